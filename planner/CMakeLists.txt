@@ -1,0 +1,32 @@
+# The planner library: point-cloud maps, terrain assessment (TA) and the three-phase
+# MUONS planner. It knows nothing of gRPC or DART.
+add_library(muons_planner
+  src/point_cloud_io.cpp
+  src/column_grid.cpp
+  src/surface_caster.cpp
+  src/terrain_map.cpp
+  src/vehicle_model.cpp
+  src/terrain_assessor.cpp
+  src/parameters.cpp
+  src/vertex_grid.cpp
+  src/bi_rrt.cpp
+  src/rrt_star.cpp
+  src/lto.cpp
+  src/planner.cpp
+  src/plan_json.cpp
+  src/synthetic_terrain.cpp
+)
+target_include_directories(muons_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(muons_planner PUBLIC Eigen3::Eigen
+                                    PRIVATE embree TBB::tbb Threads::Threads)
+# PCL is used by point_cloud_io.cpp alone; keep its headers out of every other unit.
+target_include_directories(muons_planner SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(muons_planner PRIVATE ${PCL_LIBRARIES})
+target_compile_definitions(muons_planner PRIVATE ${PCL_DEFINITIONS})
+
+add_executable(muons-plan tools/muons_plan.cpp tools/cli_args.cpp)
+target_link_libraries(muons-plan PRIVATE muons_planner)
+
+add_executable(muons-terrain tools/muons_terrain.cpp tools/cli_args.cpp)
+target_link_libraries(muons-terrain PRIVATE muons_planner)

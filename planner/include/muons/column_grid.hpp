@@ -1,0 +1,82 @@
+#pragma once
+// A 2D grid of vertical columns over the map's xy extent. Points are stored column by
+// column and sorted by z inside each column, so a query visits only the columns it
+// overlaps and binary-searches its z band. Ground maps are 2.5D almost everywhere, which
+// makes this faster than a 3D tree for the box and cylinder queries TA needs, while the z
+// band keeps multi-level maps (a ramp under a bridge) apart.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "muons/geometry.hpp"
+
+namespace muons {
+
+class ColumnGrid {
+ public:
+  ColumnGrid() = default;
+  // Takes the points and reorders them into column-major, z-sorted order.
+  ColumnGrid(PointList points, float cell_size);
+
+  const PointList& points() const { return points_; }
+  std::size_t size() const { return points_.size(); }
+  float cell_size() const { return cell_; }
+  const Bounds& bounds() const { return bounds_; }
+  std::size_t occupied_columns() const { return occupied_; }
+
+  // Calls f(index) for every point with x in [x0, x1], y in [y0, y1], z in [z0, z1].
+  template <class F>
+  void for_each_in_box(float x0, float y0, float x1, float y1, float z0, float z1, F&& f) const {
+    if (points_.empty()) return;
+    const int i0 = clamp_col(x0, bounds_.min.x(), nx_), i1 = clamp_col(x1, bounds_.min.x(), nx_);
+    const int j0 = clamp_col(y0, bounds_.min.y(), ny_), j1 = clamp_col(y1, bounds_.min.y(), ny_);
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        const std::size_t c = static_cast<std::size_t>(j) * nx_ + i;
+        auto [b, e] = z_range(c, z0, z1);
+        for (uint32_t k = b; k < e; ++k) {
+          const Point& p = points_[k];
+          if (p.x() >= x0 && p.x() <= x1 && p.y() >= y0 && p.y() <= y1) f(k);
+        }
+      }
+    }
+  }
+
+  // Calls f(index) for every point within horizontal distance r of (cx, cy) and with
+  // z in [cz - half_height, cz + half_height]: a vertical cylinder.
+  template <class F>
+  void for_each_in_cylinder(const Point& c, float r, float half_height, F&& f) const {
+    const float r2 = r * r;
+    for_each_in_box(c.x() - r, c.y() - r, c.x() + r, c.y() + r, c.z() - half_height,
+                    c.z() + half_height, [&](uint32_t k) {
+                      const float dx = points_[k].x() - c.x(), dy = points_[k].y() - c.y();
+                      if (dx * dx + dy * dy <= r2) f(k);
+                    });
+  }
+
+  // Column index range [begin, end) of column c (for cell-by-cell processing).
+  std::size_t column_count() const { return start_.empty() ? 0 : start_.size() - 1; }
+  std::pair<uint32_t, uint32_t> column(std::size_t c) const { return {start_[c], start_[c + 1]}; }
+
+ private:
+  int clamp_col(float v, float origin, int n) const {
+    const int i = static_cast<int>(std::floor((v - origin) / cell_));
+    return std::clamp(i, 0, n - 1);
+  }
+  std::pair<uint32_t, uint32_t> z_range(std::size_t c, float z0, float z1) const {
+    const auto first = points_.begin() + start_[c], last = points_.begin() + start_[c + 1];
+    auto b = std::lower_bound(first, last, z0, [](const Point& p, float z) { return p.z() < z; });
+    auto e = std::upper_bound(b, last, z1, [](float z, const Point& p) { return z < p.z(); });
+    return {static_cast<uint32_t>(b - points_.begin()), static_cast<uint32_t>(e - points_.begin())};
+  }
+
+  PointList points_;
+  std::vector<uint32_t> start_;  // column c holds points [start_[c], start_[c+1])
+  Bounds bounds_;
+  float cell_ = 1.0f;
+  int nx_ = 0, ny_ = 0;
+  std::size_t occupied_ = 0;
+};
+
+}  // namespace muons

@@ -1,0 +1,30 @@
+#pragma once
+// Basic geometric types shared across the planner.
+#include <Eigen/Core>
+#include <cmath>
+#include <vector>
+
+namespace muons {
+
+using Point = Eigen::Vector3f;  // map points are stored in float32, as sensors deliver them
+using PointList = std::vector<Point, Eigen::aligned_allocator<Point>>;
+
+// A vehicle pose on the terrain. Angles follow ROS REP-103: x forward, y left, z up;
+// yaw about z, then pitch about the new y, then roll about the new x. Positive pitch is
+// nose down (descending), positive roll is left side up.
+struct Pose {
+  double x = 0, y = 0, z = 0;
+  double roll = 0, pitch = 0, yaw = 0;
+};
+
+struct Bounds {
+  Eigen::Vector3f min{0, 0, 0};
+  Eigen::Vector3f max{0, 0, 0};
+  bool contains_xy(double x, double y) const {
+    return x >= min.x() && x <= max.x() && y >= min.y() && y <= max.y();
+  }
+};
+
+inline double wrap_angle(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+}  // namespace muons

@@ -1,0 +1,12 @@
+#pragma once
+// JSON rendering of a plan result (for muons-plan --out and scripts).
+#include <string>
+
+#include "muons/planner.hpp"
+
+namespace muons {
+
+std::string plan_result_json(const PlanResult& result, const PlanRequest& request,
+                             const std::string& params_name);
+
+}  // namespace muons

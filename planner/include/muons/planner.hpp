@@ -1,0 +1,96 @@
+#pragma once
+// The three-phase MUONS planner: Bi-RRT finds a feasible path, RRT* shortens it, and local
+// trajectory optimization (LTO) refines it for length, curvature and traversability. Every
+// phase uses terrain assessment (TA); edges are checked too unless the request asks for
+// the paper's waypoint-only behaviour.
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "muons/geometry.hpp"
+#include "muons/parameters.hpp"
+#include "muons/terrain_assessor.hpp"
+#include "muons/terrain_map.hpp"
+#include "muons/vehicle_model.hpp"
+
+namespace muons {
+
+struct PlanEndpoint {
+  double x = 0, y = 0;
+  std::optional<double> z;    // picks the level of a multi-level map; default: the top surface
+  std::optional<double> yaw;  // default: free (start faces its first edge)
+};
+
+// Fixed parameters: not among the paper's seven, documented in docs/PLANNER.md.
+struct PlanOptions {
+  bool check_edges = true;     // false: the paper's behaviour (TA at waypoints only)
+  double edge_spacing = 0.25;  // m between TA samples along an edge
+  int birrt_max_iterations = 20000;
+  int rrtstar_max_iterations = 5000;
+  int lto_max_iterations = 400;
+  double lto_segment = 1.0;    // LTO subdivides longer segments so each has lateral freedom
+  double lto_shrink = 0.5;     // an LTO step multiplies one vertex's offset by this
+  double w_curvature = 0.5;    // LTO cost: m per rad of heading change
+  double w_traversability = 0.5;  // LTO cost: a segment costs length x (1 + w x TA cost of its end),
+                                  // TA cost = mean of |roll|, |pitch|, roughness over their limits
+  double time_budget_s = 0;    // 0: no deadline
+
+  void validate() const;
+};
+
+struct PlanRequest {
+  PlanEndpoint start, goal;
+  PlannerParameters params;
+  VehicleModel vehicle;
+  PlanOptions options;
+  uint64_t seed = 0;
+};
+
+enum class PlanOutcome {
+  Success,
+  StartOffMap,
+  GoalOffMap,
+  StartUntraversable,
+  GoalUntraversable,
+  NoPath,     // an iteration cap was reached before Bi-RRT joined its trees
+  TimedOut,
+  Cancelled,
+};
+const char* plan_outcome_name(PlanOutcome outcome);
+
+struct PhaseStats {
+  std::string name;  // "bi-rrt", "rrt*", "lto"
+  bool ran = false;
+  double time_ms = 0;
+  int iterations = 0;
+  int vertices = 0;
+  double path_length = 0;  // 3D length of the phase's output path (m)
+  uint64_t ta_evaluations = 0;
+  std::string exit;  // why the phase stopped: "joined", "n_avg", "iterations", "converged", ...
+};
+
+struct PlanResult {
+  PlanOutcome outcome = PlanOutcome::NoPath;
+  std::string message;              // human-readable detail (e.g. the TA reason at the start)
+  std::vector<Pose> waypoints;      // start to goal; on TimedOut/Cancelled the best valid path so far, if any
+  std::vector<PhaseStats> phases;   // bi-rrt, rrt*, lto
+  double path_length = 0;
+  double time_ms = 0;
+  uint64_t ta_evaluations = 0;
+  std::optional<Assessment> start_assessment, goal_assessment;
+};
+
+// Plans on `map`. Throws InputError on a bad request (parameters, vehicle, options, a map
+// too sparse for the footprint); every planning failure is an outcome in the result.
+PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& request,
+                const std::atomic<bool>* cancel = nullptr);
+
+// Checks a path as the planner does: TA at every waypoint (heading of its outgoing edge)
+// and the edge check on every segment. Returns the index of the first failing segment or
+// waypoint, or -1 when the whole path passes.
+int first_invalid_segment(const TerrainAssessor& ta, const std::vector<Pose>& path,
+                          double edge_spacing);
+
+}  // namespace muons

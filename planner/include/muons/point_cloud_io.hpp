@@ -1,0 +1,46 @@
+#pragma once
+// Reading and writing point-cloud map files: PCD and PLY through PCL's readers, and raw
+// little-endian float32 xyz triples. Nothing is dropped silently: non-finite points are
+// an error unless the caller asks for them to be removed, and then they are counted.
+#include <cstddef>
+#include <string>
+
+#include "muons/geometry.hpp"
+
+namespace muons {
+
+enum class CloudFormat { Auto, Pcd, Ply, RawXyz };
+
+enum class NonFinitePolicy { Reject, Remove };
+
+struct LoadOptions {
+  CloudFormat format = CloudFormat::Auto;  // Auto: from the file extension (.pcd, .ply, .xyz/.bin/.raw)
+  NonFinitePolicy non_finite = NonFinitePolicy::Reject;
+};
+
+struct LoadReport {
+  CloudFormat format = CloudFormat::Auto;  // the format actually read
+  std::size_t points_in_file = 0;
+  std::size_t non_finite_removed = 0;
+  std::size_t bytes = 0;
+};
+
+struct LoadedCloud {
+  PointList points;
+  LoadReport report;
+};
+
+// Throws InputError naming the file on any problem (missing, unreadable, truncated, header
+// that disagrees with the data, no x/y/z fields, empty, non-finite points under Reject).
+LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options = {});
+
+// Writes a binary PCD (x y z float32) or raw float32 xyz file; the format comes from
+// `format` (Auto: from the extension). PLY is written as binary little endian.
+void save_point_cloud(const std::string& path, const PointList& points,
+                      CloudFormat format = CloudFormat::Auto);
+
+// "pcd", "ply", "xyz"/"raw" -> format; throws InputError("format", ...) otherwise.
+CloudFormat parse_cloud_format(const std::string& name);
+const char* cloud_format_name(CloudFormat format);
+
+}  // namespace muons

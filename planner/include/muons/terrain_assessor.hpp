@@ -1,0 +1,79 @@
+#pragma once
+// Terrain assessment (TA): is the vehicle safe at pose (x, y, yaw) on this map, and why not?
+// A robot-sized patch of points is fitted with a plane, giving roll, pitch and the 3D pose;
+// the patch's per-point roughness, coverage and clearance are checked against the limits.
+// The edge check runs TA along a segment at a spacing well below the footprint.
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "muons/geometry.hpp"
+#include "muons/terrain_map.hpp"
+#include "muons/vehicle_model.hpp"
+
+namespace muons {
+
+enum class TaReason {
+  Traversable,
+  OffMap,    // outside the map's extent
+  Hole,      // no surface under the pose, too few points in the patch, or an empty part of
+             // it (a hole, the map's edge, a drop-off)
+  Obstacle,  // points above the patch within the vehicle's height
+  Roll,      // roll outside (-roll_limit, roll_limit)
+  Pitch,     // pitch outside (pitch_min, pitch_max)
+  Rough,     // a patch point's roughness above roughness_limit
+};
+const char* ta_reason_name(TaReason reason);
+
+struct Assessment {
+  bool traversable = false;
+  TaReason reason = TaReason::OffMap;
+  Pose pose;              // the vehicle's 3D pose on the fitted plane
+  double roughness = 0;   // largest per-point roughness in the patch
+  int points = 0;         // points in the patch
+};
+
+struct EdgeCheck {
+  bool ok = true;
+  Assessment failure;  // the first failing sample when !ok
+  double end_z = 0;    // surface height found at b when ok
+  int samples = 0;
+};
+
+class TerrainAssessor {
+ public:
+  // Throws InputError("map", ...) when the map is too sparse for this footprint, and the
+  // vehicle's own InputError on a bad vehicle model.
+  TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle);
+
+  // TA at (x, y) with the surface found by a ray cast down from z_from (default: from above
+  // the map; pass a height to pick a level of a multi-level map).
+  Assessment assess(double x, double y, double yaw, std::optional<double> z_from = {}) const;
+  // TA at (x, y) with the surface height already known (e.g. from a ray cast).
+  Assessment assess_at(double x, double y, double surface_z, double yaw) const;
+
+  // TA every `spacing` m along a -> b (both ends included), heading a -> b, following the
+  // surface from a's height. With check_between false only b is assessed (the paper's
+  // behaviour: waypoints only).
+  EdgeCheck check_edge(const Pose& a, double bx, double by, double spacing,
+                       bool check_between = true) const;
+
+  // The height a ray should start at to find the surface `distance` m away from a point at
+  // height z, given the vehicle can climb no steeper than its pitch limit.
+  double cast_height(double z, double distance) const;
+  double max_drop(double distance) const;
+
+  const TerrainMap& map() const { return *map_; }
+  const VehicleModel& vehicle() const { return vehicle_; }
+  uint64_t evaluations() const { return evaluations_; }
+
+ private:
+  std::shared_ptr<const TerrainMap> map_;
+  VehicleModel vehicle_;
+  double slope_tan_;
+  int cover_nx_, cover_ny_;
+  int min_points_;
+  mutable uint64_t evaluations_ = 0;
+};
+
+}  // namespace muons

@@ -1,0 +1,31 @@
+#pragma once
+// The vehicle as terrain assessment sees it: a footprint and the limits the paper fixes.
+// Defaults are the Clearpath Husky A200 and the paper's fixed parameters.
+#include <string>
+
+namespace muons {
+
+struct VehicleModel {
+  // Footprint patch: chassis length 0.9874 m; width = track 0.5708 m + tyre width 0.1143 m.
+  double length = 0.99;
+  double width = 0.68;
+  // Paper's fixed parameters (radians, metres). Pitch follows REP-103 (positive = nose down).
+  double roll_limit = 0.523;     // |roll| < roll_limit
+  double pitch_min = -0.61;      // climbing limit
+  double pitch_max = 0.785;      // descending limit
+  double roughness_limit = 0.19; // the tyre radius
+  // Points within the footprint more than patch_band above or below the surface height are
+  // not part of the patch; those above it and up to body_height higher are obstacles the
+  // chassis would hit; points higher still (a bridge deck, a canopy) are ignored.
+  double patch_band = 0.75;
+  double body_height = 0.6;
+  // A patch needs at least this fraction of the points its area should hold at the map's
+  // spacing, and at least min_patch_points, and every cell of its coverage grid occupied.
+  double min_fill = 0.3;
+  int min_patch_points = 8;
+
+  // Throws InputError naming the field on a bad value.
+  void validate() const;
+};
+
+}  // namespace muons

@@ -1,0 +1,116 @@
+// Phase 1: bidirectional RRT from start and goal. Each tree extends towards a random
+// surface sample by at most r_exp^bi-rrt; the other tree then greedily extends towards the
+// new vertex (RRT-Connect), and the trees join when an edge links them.
+#include <chrono>
+#include <cmath>
+
+#include "phases.hpp"
+#include "vertex_grid.hpp"
+
+namespace muons {
+namespace {
+
+struct Tree {
+  bool forward;  // start tree: edges are driven parent -> child; goal tree: child -> parent
+  std::vector<Eigen::Vector3d> p;
+  std::vector<int> parent;
+  VertexGrid grid;
+  Tree(bool fwd, const Bounds& b, double cell) : forward(fwd), grid(b, cell) {}
+  int add(const Eigen::Vector3d& v, int par) {
+    p.push_back(v);
+    parent.push_back(par);
+    grid.insert(static_cast<int>(p.size()) - 1, v.x(), v.y());
+    return static_cast<int>(p.size()) - 1;
+  }
+  Path3 to_root(int i) const {
+    Path3 out;
+    for (; i >= 0; i = parent[i]) out.push_back(p[i]);
+    return out;
+  }
+};
+
+// Extends `t` from its vertex nearest to `target` by at most r; -1 when blocked.
+int extend(const PhaseContext& ctx, Tree& t, const Eigen::Vector2d& target, double r) {
+  const int q = t.grid.nearest(target.x(), target.y());
+  const Eigen::Vector2d from = t.p[q].head<2>();
+  const double d = (target - from).norm();
+  if (d < 1e-6) return -1;
+  const Eigen::Vector2d n = d <= r ? target : Eigen::Vector2d(from + (target - from) * (r / d));
+  auto z = ctx.connect(t.p[q], n, t.forward);
+  if (!z) return -1;
+  return t.add({n.x(), n.y(), *z}, q);
+}
+
+}  // namespace
+
+PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const uint64_t ta0 = ctx.ta.evaluations();
+  const double r = ctx.request.params.r_exp_birrt;
+  const Bounds& b = ctx.ta.map().bounds();
+  const double cell = std::clamp(2.0 * r, 0.5, 5.0);
+  Tree trees[2] = {Tree(true, b, cell), Tree(false, b, cell)};
+  trees[0].add(start, -1);
+  trees[1].add(goal, -1);
+  // Samples stay half a footprint inside the map so the patch can be complete.
+  const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
+
+  PhaseOutput out;
+  out.stats.name = "bi-rrt";
+  out.stats.ran = true;
+  const int cap = ctx.request.options.birrt_max_iterations;
+  int it = 0;
+  for (; it < cap; ++it) {
+    if (ctx.stop.should_stop()) {
+      out.end = PhaseEnd::Stopped;
+      out.stats.exit = "stopped";
+      break;
+    }
+    Tree& a = trees[it % 2];
+    Tree& other = trees[1 - it % 2];
+    const Eigen::Vector2d sample(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),
+                                 ctx.rng.uniform(b.min.y() + margin, b.max.y() - margin));
+    const int ia = extend(ctx, a, sample, r);
+    if (ia < 0) continue;
+    // Connect: the other tree walks towards the new vertex until it reaches it or is blocked.
+    const Eigen::Vector2d target = a.p[ia].head<2>();
+    int joined_at = -1;
+    for (int steps = 0; steps < 10000 && !ctx.stop.should_stop(); ++steps) {
+      const int q = other.grid.nearest(target.x(), target.y());
+      const double gap = (other.p[q].head<2>() - target).norm();
+      if (gap <= 1e-9) {  // the walk reached the vertex itself: that edge is already checked
+        joined_at = q;
+        break;
+      }
+      if (gap <= r) {
+        const bool ok = other.forward ? ctx.edge_ok(other.p[q], a.p[ia]) : ctx.edge_ok(a.p[ia], other.p[q]);
+        if (ok) joined_at = q;
+        break;
+      }
+      if (extend(ctx, other, target, r) < 0) break;
+    }
+    if (joined_at >= 0) {
+      Path3 from_a = a.to_root(ia), from_b = other.to_root(joined_at);
+      Path3& head = a.forward ? from_a : from_b;  // ends at the start
+      Path3& tail = a.forward ? from_b : from_a;  // ends at the goal
+      out.path.assign(head.rbegin(), head.rend());
+      const bool same = (head.front() - tail.front()).norm() <= 1e-9;
+      out.path.insert(out.path.end(), tail.begin() + (same ? 1 : 0), tail.end());
+      out.stats.exit = "joined";
+      ++it;
+      break;
+    }
+  }
+  if (out.path.empty() && out.end != PhaseEnd::Stopped) {
+    out.end = PhaseEnd::Failed;
+    out.stats.exit = "iterations";
+  }
+  out.stats.iterations = it;
+  out.stats.vertices = static_cast<int>(trees[0].p.size() + trees[1].p.size());
+  out.stats.path_length = path_length(out.path);
+  out.stats.ta_evaluations = ctx.ta.evaluations() - ta0;
+  out.stats.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace muons

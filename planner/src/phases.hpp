@@ -1,0 +1,44 @@
+#pragma once
+// The planner's three phases and what they share. Internal to the planner library.
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "muons/planner.hpp"
+#include "muons/random.hpp"
+#include "muons/stop_condition.hpp"
+#include "muons/terrain_assessor.hpp"
+
+namespace muons {
+
+using Path3 = std::vector<Eigen::Vector3d>;  // surface points, start to goal
+
+double path_length(const Path3& path);
+
+// What every phase needs: TA, the request, the stop condition and the seeded generator.
+struct PhaseContext {
+  const TerrainAssessor& ta;
+  const PlanRequest& request;
+  const StopCondition& stop;
+  Rng& rng;
+
+  // Driving between an existing vertex q and a new xy: forward drives q -> n, otherwise
+  // n -> q. Returns n's surface height when the edge (or, in paper mode, n alone) passes.
+  std::optional<double> connect(const Eigen::Vector3d& q, const Eigen::Vector2d& n, bool forward) const;
+  // Driving a -> b with both heights known.
+  bool edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
+};
+
+enum class PhaseEnd { Done, Stopped, Failed };
+
+struct PhaseOutput {
+  Path3 path;
+  PhaseStats stats;
+  PhaseEnd end = PhaseEnd::Done;
+};
+
+PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal);
+PhaseOutput run_rrt_star(const PhaseContext& ctx, const Path3& initial);
+PhaseOutput run_lto(const PhaseContext& ctx, const Path3& initial);
+
+}  // namespace muons

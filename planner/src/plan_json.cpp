@@ -1,0 +1,70 @@
+#include "muons/plan_json.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace muons {
+namespace {
+
+std::string quote(const std::string& s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
+    else if (c == '\n') out += "\\n";
+    else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else out += static_cast<char>(c);
+  }
+  return out + "\"";
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string pose_json(const Pose& p) {
+  return "{\"x\": " + num(p.x) + ", \"y\": " + num(p.y) + ", \"z\": " + num(p.z) + ", \"roll\": " + num(p.roll) +
+         ", \"pitch\": " + num(p.pitch) + ", \"yaw\": " + num(p.yaw) + "}";
+}
+
+std::string endpoint_json(const PlanEndpoint& e) {
+  std::string s = "{\"x\": " + num(e.x) + ", \"y\": " + num(e.y);
+  if (e.z) s += ", \"z\": " + num(*e.z);
+  if (e.yaw) s += ", \"yaw\": " + num(*e.yaw);
+  return s + "}";
+}
+
+}  // namespace
+
+std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const std::string& params_name) {
+  std::ostringstream o;
+  const PlannerParameters& p = q.params;
+  o << "{\n  \"outcome\": " << quote(plan_outcome_name(r.outcome)) << ",\n  \"message\": " << quote(r.message)
+    << ",\n  \"seed\": " << q.seed << ",\n  \"check_edges\": " << (q.options.check_edges ? "true" : "false")
+    << ",\n  \"parameters\": {\"name\": " << quote(params_name) << ", \"r_exp_birrt\": " << num(p.r_exp_birrt)
+    << ", \"k\": " << num(p.k) << ", \"r_exp_rrtstar\": " << num(p.r_exp_rrtstar) << ", \"alpha\": " << num(p.alpha)
+    << ", \"n_max_avg\": " << num(p.n_max_avg) << ", \"delta_max\": " << num(p.delta_max)
+    << ", \"delta_min\": " << num(p.delta_min) << "},\n  \"start\": " << endpoint_json(q.start)
+    << ",\n  \"goal\": " << endpoint_json(q.goal) << ",\n  \"path_length_m\": " << num(r.path_length)
+    << ",\n  \"time_ms\": " << num(r.time_ms) << ",\n  \"ta_evaluations\": " << r.ta_evaluations
+    << ",\n  \"phases\": [";
+  for (std::size_t i = 0; i < r.phases.size(); ++i) {
+    const PhaseStats& s = r.phases[i];
+    o << (i ? ",\n" : "\n") << "    {\"name\": " << quote(s.name) << ", \"time_ms\": " << num(s.time_ms)
+      << ", \"iterations\": " << s.iterations << ", \"vertices\": " << s.vertices
+      << ", \"path_length_m\": " << num(s.path_length) << ", \"ta_evaluations\": " << s.ta_evaluations
+      << ", \"exit\": " << quote(s.exit) << "}";
+  }
+  o << (r.phases.empty() ? "]" : "\n  ]") << ",\n  \"waypoints\": [";
+  for (std::size_t i = 0; i < r.waypoints.size(); ++i) o << (i ? ",\n" : "\n") << "    " << pose_json(r.waypoints[i]);
+  o << (r.waypoints.empty() ? "]" : "\n  ]") << "\n}\n";
+  return o.str();
+}
+
+}  // namespace muons

@@ -1,0 +1,189 @@
+#include "muons/terrain_assessor.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "muons/error.hpp"
+
+namespace muons {
+
+const char* ta_reason_name(TaReason reason) {
+  switch (reason) {
+    case TaReason::Traversable: return "traversable";
+    case TaReason::OffMap: return "off_map";
+    case TaReason::Hole: return "hole";
+    case TaReason::Obstacle: return "obstacle";
+    case TaReason::Roll: return "roll";
+    case TaReason::Pitch: return "pitch";
+    case TaReason::Rough: return "rough";
+  }
+  return "unknown";
+}
+
+TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle)
+    : map_(std::move(map)), vehicle_(vehicle) {
+  if (!map_) throw InputError("map", "no map");
+  vehicle_.validate();
+  const double s = map_->stats().spacing;
+  const double across = std::min(vehicle_.length, vehicle_.width);
+  if (s > across / 4.0) {
+    char msg[320];
+    std::snprintf(msg, sizeof msg,
+                  "estimated point spacing %.3f m is too sparse for the %.2f x %.2f m footprint: terrain assessment "
+                  "needs at least 4 points across the vehicle (spacing <= %.3f m), this map gives ~%.1f points per "
+                  "footprint",
+                  s, vehicle_.length, vehicle_.width, across / 4.0, vehicle_.length * vehicle_.width / (s * s));
+    throw InputError("map", msg);
+  }
+  slope_tan_ = std::tan(std::min(1.2, std::max({-vehicle_.pitch_min, vehicle_.pitch_max, vehicle_.roll_limit})));
+  // Coverage cells of about two point spacings: an empty one is a hole or the map edge.
+  const double cover_cell = std::max(2.0 * s, 0.15);
+  cover_nx_ = std::clamp(static_cast<int>(vehicle_.length / cover_cell), 1, 8);
+  cover_ny_ = std::clamp(static_cast<int>(vehicle_.width / cover_cell), 1, 8);
+  min_points_ = std::max(vehicle_.min_patch_points,
+                         static_cast<int>(vehicle_.min_fill * vehicle_.length * vehicle_.width / (s * s)));
+}
+
+double TerrainAssessor::cast_height(double z, double distance) const {
+  return z + distance * slope_tan_ + vehicle_.patch_band;
+}
+double TerrainAssessor::max_drop(double distance) const {
+  return distance * slope_tan_ + 2.0 * vehicle_.patch_band;
+}
+
+Assessment TerrainAssessor::assess(double x, double y, double yaw, std::optional<double> z_from) const {
+  std::optional<double> z;
+  if (z_from) {
+    auto hit = map_->caster().surface_below(x, y, *z_from, *z_from - map_->bounds().min.z() + 1.0);
+    if (hit) z = *hit;
+  } else {
+    z = map_->surface_z(x, y);
+  }
+  if (!z) {
+    ++evaluations_;
+    Assessment a;
+    a.reason = map_->bounds().contains_xy(x, y) ? TaReason::Hole : TaReason::OffMap;
+    a.pose.x = x;
+    a.pose.y = y;
+    a.pose.yaw = yaw;
+    return a;
+  }
+  return assess_at(x, y, *z, yaw);
+}
+
+Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw) const {
+  ++evaluations_;
+  Assessment a;
+  a.pose.x = x;
+  a.pose.y = y;
+  a.pose.z = zs;
+  a.pose.yaw = yaw;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const double hl = vehicle_.length / 2, hw = vehicle_.width / 2;
+  const double ex = std::abs(c) * hl + std::abs(s) * hw, ey = std::abs(s) * hl + std::abs(c) * hw;
+  const double band_top = zs + vehicle_.patch_band;
+  const PointList& pts = map_->points();
+  const std::vector<float>& rough = map_->roughness();
+
+  uint64_t covered = 0;  // bit per coverage cell (at most 8 x 8)
+  int n = 0, above = 0;
+  double max_rough = 0;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
+  map_->grid().for_each_in_box(
+      static_cast<float>(x - ex), static_cast<float>(y - ey), static_cast<float>(x + ex), static_cast<float>(y + ey),
+      static_cast<float>(zs - vehicle_.patch_band), static_cast<float>(band_top + vehicle_.body_height),
+      [&](uint32_t k) {
+        const Point& p = pts[k];
+        const double dx = p.x() - x, dy = p.y() - y;
+        const double u = c * dx + s * dy, v = -s * dx + c * dy;
+        if (std::abs(u) > hl || std::abs(v) > hw) return;
+        if (p.z() > band_top) {
+          ++above;
+          return;
+        }
+        const Eigen::Vector3d d(dx, dy, p.z() - zs);
+        ++n;
+        sum += d;
+        sq.noalias() += d * d.transpose();
+        max_rough = std::max(max_rough, static_cast<double>(rough[k]));
+        const int ci = std::min(cover_nx_ - 1, static_cast<int>((u + hl) / vehicle_.length * cover_nx_));
+        const int cj = std::min(cover_ny_ - 1, static_cast<int>((v + hw) / vehicle_.width * cover_ny_));
+        covered |= uint64_t{1} << (cj * cover_nx_ + ci);
+      });
+  a.points = n;
+  a.roughness = max_rough;
+  const uint64_t all = (cover_nx_ * cover_ny_ == 64) ? ~uint64_t{0} : ((uint64_t{1} << (cover_nx_ * cover_ny_)) - 1);
+  if (n < min_points_ || covered != all) {
+    a.reason = TaReason::Hole;
+    return a;
+  }
+  const Eigen::Vector3d mean = sum / n;
+  const Eigen::Matrix3d cov = sq / n - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(cov);
+  Eigen::Vector3d normal = es.eigenvectors().col(0);
+  if (normal.z() < 0) normal = -normal;
+  // Body-frame normal: R = Rz(yaw) Ry(pitch) Rx(roll) maps e_z to the normal, so
+  // Rz(-yaw) n = (cos r sin p, -sin r, cos r cos p).
+  const double bx = c * normal.x() + s * normal.y(), by = -s * normal.x() + c * normal.y(), bz = normal.z();
+  a.pose.pitch = std::atan2(bx, bz);
+  a.pose.roll = std::atan2(-by, std::hypot(bx, bz));
+  a.pose.z = zs + mean.z() + (normal.x() * mean.x() + normal.y() * mean.y()) / std::max(1e-9, normal.z());
+  if (above > 0) a.reason = TaReason::Obstacle;
+  else if (std::abs(a.pose.roll) >= vehicle_.roll_limit) a.reason = TaReason::Roll;
+  else if (a.pose.pitch <= vehicle_.pitch_min || a.pose.pitch >= vehicle_.pitch_max) a.reason = TaReason::Pitch;
+  else if (max_rough > vehicle_.roughness_limit) a.reason = TaReason::Rough;
+  else a.reason = TaReason::Traversable;
+  a.traversable = a.reason == TaReason::Traversable;
+  return a;
+}
+
+EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, double spacing, bool check_between) const {
+  EdgeCheck out;
+  const double len = std::hypot(bx - a.x, by - a.y);
+  const double yaw = len > 1e-9 ? std::atan2(by - a.y, bx - a.x) : a.yaw;
+  // TA at (x, y) on the surface found below the previous sample's height; returns that
+  // surface height, or nullopt (and records the failure) when the sample fails.
+  const auto sample = [&](double x, double y, double z_prev, double step) -> std::optional<double> {
+    ++out.samples;
+    const double from = cast_height(z_prev, step);
+    auto hit = map_->caster().surface_below(x, y, from, from - z_prev + max_drop(step));
+    if (!hit) {
+      ++evaluations_;
+      out.ok = false;
+      out.failure = Assessment{};
+      out.failure.reason = map_->bounds().contains_xy(x, y) ? TaReason::Hole : TaReason::OffMap;
+      out.failure.pose.x = x;
+      out.failure.pose.y = y;
+      out.failure.pose.yaw = yaw;
+      return std::nullopt;
+    }
+    Assessment t = assess_at(x, y, *hit, yaw);
+    if (!t.traversable) {
+      out.ok = false;
+      out.failure = t;
+      return std::nullopt;
+    }
+    return static_cast<double>(*hit);
+  };
+  if (!check_between) {
+    if (auto hit = sample(bx, by, a.z, len)) out.end_z = *hit;
+    return out;
+  }
+  const int n = std::max(1, static_cast<int>(std::ceil(len / spacing)));
+  const double step = len / n;
+  double z = a.z;
+  for (int i = 0; i <= n; ++i) {
+    const double t = static_cast<double>(i) / n;
+    auto hit = sample(a.x + t * (bx - a.x), a.y + t * (by - a.y), z, i == 0 ? 0.0 : step);
+    if (!hit) return out;
+    z = *hit;
+  }
+  out.end_z = z;
+  return out;
+}
+
+}  // namespace muons

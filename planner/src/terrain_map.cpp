@@ -1,0 +1,167 @@
+#include "muons/terrain_map.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Eigenvalues>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "muons/error.hpp"
+
+namespace muons {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Mean spacing on the surface: sqrt(occupied area / points), with the area counted on a
+// 0.5 m occupancy grid so holes and the map's outline do not count.
+float estimate_spacing(const PointList& pts, const Bounds& b) {
+  double cell = 0.5;
+  double w = b.max.x() - b.min.x(), h = b.max.y() - b.min.y();
+  while ((w / cell + 1) * (h / cell + 1) > 64.0e6) cell *= 2;
+  const std::size_t nx = static_cast<std::size_t>(w / cell) + 1, ny = static_cast<std::size_t>(h / cell) + 1;
+  std::vector<uint8_t> occ(nx * ny, 0);
+  std::size_t occupied = 0;
+  for (const Point& p : pts) {
+    const std::size_t i = std::min(nx - 1, static_cast<std::size_t>((p.x() - b.min.x()) / cell));
+    const std::size_t j = std::min(ny - 1, static_cast<std::size_t>((p.y() - b.min.y()) / cell));
+    uint8_t& o = occ[j * nx + i];
+    if (!o) {
+      o = 1;
+      ++occupied;
+    }
+  }
+  return static_cast<float>(std::sqrt(occupied * cell * cell / static_cast<double>(pts.size())));
+}
+
+}  // namespace
+
+std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!(opt.roughness_radius > 0)) throw InputError("roughness_radius", "must be > 0");
+  if (!(opt.roughness_half_height > 0)) throw InputError("roughness_half_height", "must be > 0");
+  if (!(opt.disc_radius_factor > 0)) throw InputError("disc_radius_factor", "must be > 0");
+  if (points.size() < std::max<std::size_t>(opt.min_points, 3))
+    throw InputError("points", "too few points: " + std::to_string(points.size()) + " (need at least " +
+                                   std::to_string(std::max<std::size_t>(opt.min_points, 3)) + ")");
+  for (const Point& p : points)
+    if (!p.allFinite()) throw InputError("points", "non-finite coordinates in the map");
+
+  std::unique_ptr<tbb::global_control> limit;
+  if (opt.threads > 0)
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
+
+  auto map = std::shared_ptr<TerrainMap>(new TerrainMap());
+  MapStats& st = map->stats_;
+  {
+    Bounds b{points[0], points[0]};
+    for (const Point& p : points) {
+      b.min = b.min.cwiseMin(p);
+      b.max = b.max.cwiseMax(p);
+    }
+    st.spacing = estimate_spacing(points, b);
+  }
+  st.roughness_radius = std::max(opt.roughness_radius, opt.density_radius_factor * st.spacing);
+  map->grid_ = ColumnGrid(std::move(points), st.roughness_radius);
+  st.points = map->grid_.size();
+  st.bounds = map->grid_.bounds();
+  st.index_ms = ms_since(t0);
+
+  // Per-point normal (plane fit over the cylinder neighbourhood) and roughness: the largest
+  // step between any two of those neighbours measured along the normal.
+  const auto t1 = std::chrono::steady_clock::now();
+  const ColumnGrid& grid = map->grid_;
+  const PointList& pts = grid.points();
+  map->normals_.assign(pts.size(), Point(0, 0, 1));
+  map->roughness_.assign(pts.size(), 0.0f);
+  std::atomic<std::size_t> isolated{0};
+  const float r = st.roughness_radius, hh = opt.roughness_half_height;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, grid.column_count(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+    std::vector<uint32_t> nb;
+    std::size_t lonely = 0;
+    for (std::size_t c = range.begin(); c != range.end(); ++c) {
+      const auto [b, e] = grid.column(c);
+      for (uint32_t k = b; k < e; ++k) {
+        const Point& p = pts[k];
+        nb.clear();
+        grid.for_each_in_cylinder(p, r, hh, [&](uint32_t q) { nb.push_back(q); });
+        if (nb.size() < 3) {
+          ++lonely;
+          continue;
+        }
+        Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+        Eigen::Matrix3f sq = Eigen::Matrix3f::Zero();
+        for (uint32_t q : nb) {
+          const Eigen::Vector3f d = pts[q] - p;
+          sum += d;
+          sq.noalias() += d * d.transpose();
+        }
+        const float n = static_cast<float>(nb.size());
+        const Eigen::Vector3f mean = sum / n;
+        const Eigen::Matrix3f cov = sq / n - mean * mean.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> es;
+        es.computeDirect(cov);
+        Eigen::Vector3f normal = es.eigenvectors().col(0);
+        if (normal.z() < 0) normal = -normal;
+        float lo = 0, hi = 0;
+        for (uint32_t q : nb) {
+          const float s = normal.dot(pts[q] - p);
+          lo = std::min(lo, s);
+          hi = std::max(hi, s);
+        }
+        map->normals_[k] = normal;
+        map->roughness_[k] = hi - lo;
+      }
+    }
+    isolated += lonely;
+  });
+  st.isolated_points = isolated;
+  st.normals_ms = ms_since(t1);
+
+  const auto t2 = std::chrono::steady_clock::now();
+  map->caster_ = std::make_unique<SurfaceCaster>(pts, opt.disc_radius_factor * st.spacing);
+  st.embree_ms = ms_since(t2);
+  st.total_ms = ms_since(t0);
+  return map;
+}
+
+std::optional<double> TerrainMap::surface_z(double x, double y, std::optional<double> z_from) const {
+  const double top = bounds().max.z() + 1.0;
+  const double from = z_from ? *z_from : top;
+  auto z = caster_->surface_below(x, y, from, from - bounds().min.z() + 1.0);
+  if (!z) return std::nullopt;
+  return *z;
+}
+
+std::vector<SurfaceSample> TerrainMap::profile(double ax, double ay, double bx, double by, double step,
+                                               double max_rise, std::optional<double> z_from) const {
+  if (!(step > 0)) throw InputError("step", "must be > 0");
+  const double len = std::hypot(bx - ax, by - ay);
+  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  std::vector<SurfaceSample> out;
+  out.reserve(n + 1);
+  std::optional<double> prev = z_from;
+  int since_hit = 0;  // steps since the last sample that found the surface
+  for (int i = 0; i <= n; ++i) {
+    const double t = static_cast<double>(i) / n;
+    SurfaceSample s{ax + t * (bx - ax), ay + t * (by - ay), std::nullopt};
+    s.z = prev ? surface_z(s.x, s.y, *prev + max_rise * std::max(1, since_hit)) : surface_z(s.x, s.y);
+    if (s.z) {
+      prev = s.z;
+      since_hit = 1;
+    } else {
+      ++since_hit;
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace muons

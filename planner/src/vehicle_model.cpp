@@ -1,0 +1,30 @@
+#include "muons/vehicle_model.hpp"
+
+#include <cmath>
+
+#include "muons/error.hpp"
+
+namespace muons {
+namespace {
+void positive(const char* field, double v) {
+  if (!std::isfinite(v) || v <= 0) throw InputError(std::string("vehicle.") + field, "must be a finite number > 0, got " + std::to_string(v));
+}
+}  // namespace
+
+void VehicleModel::validate() const {
+  positive("length", length);
+  positive("width", width);
+  positive("roll_limit", roll_limit);
+  if (roll_limit >= M_PI / 2) throw InputError("vehicle.roll_limit", "must be below pi/2");
+  if (!std::isfinite(pitch_min) || pitch_min >= 0 || pitch_min <= -M_PI / 2)
+    throw InputError("vehicle.pitch_min", "must be in (-pi/2, 0), got " + std::to_string(pitch_min));
+  if (!std::isfinite(pitch_max) || pitch_max <= 0 || pitch_max >= M_PI / 2)
+    throw InputError("vehicle.pitch_max", "must be in (0, pi/2), got " + std::to_string(pitch_max));
+  positive("roughness_limit", roughness_limit);
+  positive("patch_band", patch_band);
+  if (!std::isfinite(body_height) || body_height < 0) throw InputError("vehicle.body_height", "must be >= 0");
+  if (!std::isfinite(min_fill) || min_fill < 0 || min_fill > 1) throw InputError("vehicle.min_fill", "must be in [0, 1]");
+  if (min_patch_points < 3) throw InputError("vehicle.min_patch_points", "must be >= 3 (a plane needs three points)");
+}
+
+}  // namespace muons

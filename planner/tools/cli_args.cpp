@@ -1,0 +1,92 @@
+#include "cli_args.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "muons/error.hpp"
+
+namespace muons::cli {
+
+Args::Args(int argc, char** argv, const std::set<std::string>& value_options, const std::set<std::string>& flags) {
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.rfind("--", 0) != 0) throw InputError(a, "unexpected argument (options start with --)");
+    a = a.substr(2);
+    std::string value;
+    bool inline_value = false;
+    if (auto eq = a.find('='); eq != std::string::npos) {
+      value = a.substr(eq + 1);
+      a = a.substr(0, eq);
+      inline_value = true;
+    }
+    if (flags.count(a)) {
+      if (inline_value) throw InputError("--" + a, "takes no value");
+      flags_.insert(a);
+    } else if (value_options.count(a)) {
+      if (!inline_value) {
+        if (i + 1 >= argc) throw InputError("--" + a, "needs a value");
+        value = argv[++i];
+      }
+      values_.emplace(a, value);
+    } else {
+      throw InputError("--" + a, "unknown option (see --help)");
+    }
+  }
+}
+
+std::optional<std::string> Args::get(const std::string& key) const {
+  auto it = values_.equal_range(key);
+  if (it.first == it.second) return std::nullopt;
+  return std::prev(it.second)->second;  // the last one wins
+}
+
+std::vector<std::string> Args::all(const std::string& key) const {
+  std::vector<std::string> out;
+  for (auto [b, e] = values_.equal_range(key); b != e; ++b) out.push_back(b->second);
+  return out;
+}
+
+std::string Args::require(const std::string& key) const {
+  auto v = get(key);
+  if (!v) throw InputError("--" + key, "is required");
+  return *v;
+}
+
+double parse_double(const std::string& field, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used != text.size()) throw std::invalid_argument(text);
+    if (!std::isfinite(v)) throw InputError(field, "must be a finite number, got '" + text + "'");
+    return v;
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception&) {
+    throw InputError(field, "not a number: '" + text + "'");
+  }
+}
+
+long long parse_int(const std::string& field, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const long long v = std::stoll(text, &used);
+    if (used != text.size()) throw std::invalid_argument(text);
+    return v;
+  } catch (const std::exception&) {
+    throw InputError(field, "not an integer: '" + text + "'");
+  }
+}
+
+std::vector<double> parse_list(const std::string& field, const std::string& text, std::size_t min_count,
+                               std::size_t max_count) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(parse_double(field, item));
+  if (out.size() < min_count || out.size() > max_count)
+    throw InputError(field, "expected " + std::to_string(min_count) +
+                                (max_count != min_count ? " to " + std::to_string(max_count) : "") +
+                                " comma-separated numbers, got '" + text + "'");
+  return out;
+}
+
+}  // namespace muons::cli

@@ -1,0 +1,32 @@
+#pragma once
+// A small command-line parser for the muons tools: --key value options and --flag
+// switches; unknown options and bad numbers are errors that name the option.
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace muons::cli {
+
+class Args {
+ public:
+  // value_options take a value; flags do not. Throws InputError on anything else.
+  Args(int argc, char** argv, const std::set<std::string>& value_options, const std::set<std::string>& flags);
+  std::optional<std::string> get(const std::string& key) const;
+  std::vector<std::string> all(const std::string& key) const;
+  bool flag(const std::string& key) const { return flags_.count(key) > 0; }
+  std::string require(const std::string& key) const;
+
+ private:
+  std::multimap<std::string, std::string> values_;
+  std::set<std::string> flags_;
+};
+
+double parse_double(const std::string& field, const std::string& text);
+long long parse_int(const std::string& field, const std::string& text);
+// "a,b[,c...]" -> numbers; the count must be within [min_count, max_count].
+std::vector<double> parse_list(const std::string& field, const std::string& text, std::size_t min_count,
+                               std::size_t max_count);
+
+}  // namespace muons::cli

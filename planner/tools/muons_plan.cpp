@@ -1,0 +1,146 @@
+// muons-plan: loads a point-cloud map, plans with MUONS and prints or writes the path.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "cli_args.hpp"
+#include "muons/error.hpp"
+#include "muons/plan_json.hpp"
+#include "muons/planner.hpp"
+#include "muons/point_cloud_io.hpp"
+
+namespace {
+
+const char* kUsage = R"(usage: muons-plan --map FILE --start X,Y[,YAW] --goal X,Y[,YAW] [options]
+Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT, RRT*, LTO).
+  --map FILE            point-cloud map (.pcd, .ply, or raw float32 .xyz)
+  --format F            pcd, ply or xyz (default: from the extension)
+  --drop-non-finite     remove NaN/inf points (and report them) instead of refusing the map
+  --start X,Y[,YAW]     start position (m) and optional heading (rad)
+  --goal X,Y[,YAW]      goal position and optional heading
+  --start-z Z, --goal-z Z  pick the level of a multi-level map (default: the top surface)
+  --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
+  --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
+  --seed N              random seed; the same seed gives the same path (default 0)
+  --time-budget S       deadline in seconds (default: none)
+  --paper-mode          check waypoints only, not the terrain between them (the paper's behaviour)
+  --edge-spacing M      TA spacing along edges (default 0.25)
+  --out FILE            write the result as JSON
+  --json                print the result as JSON on stdout instead of the summary
+  --list-presets        print the parameter sets and exit
+exit status: 0 success, 1 planning failed (see outcome), 2 bad input, 3 internal error
+)";
+
+void list_presets() {
+  std::printf("%-5s %8s %6s %8s %6s %8s %7s %7s\n", "name", "r_bi", "k", "r_rrt*", "alpha", "N_max", "d_max", "d_min");
+  for (const auto& s : muons::parameter_sets()) {
+    const auto& v = s.values;
+    std::printf("%-5s %8.2f %6.3f %8.2f %6.2f %8.2f %7.2f %7.2f\n", s.name.c_str(), v.r_exp_birrt, v.k, v.r_exp_rrtstar,
+                v.alpha, v.n_max_avg, v.delta_max, v.delta_min);
+  }
+}
+
+muons::PlanEndpoint endpoint(const muons::cli::Args& args, const std::string& name) {
+  const auto v = muons::cli::parse_list("--" + name, args.require(name), 2, 3);
+  muons::PlanEndpoint e;
+  e.x = v[0];
+  e.y = v[1];
+  if (v.size() > 2) e.yaw = v[2];
+  if (auto z = args.get(name + "-z")) e.z = muons::cli::parse_double("--" + name + "-z", *z);
+  return e;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace muons;
+  try {
+    for (int i = 1; i < argc; ++i)
+      if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+        std::cout << kUsage;
+        return 0;
+      }
+    cli::Args args(argc, argv,
+                   {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
+                    "time-budget", "edge-spacing", "out"},
+                   {"drop-non-finite", "paper-mode", "json", "list-presets"});
+    if (args.flag("list-presets")) {
+      list_presets();
+      return 0;
+    }
+    PlanRequest req;
+    req.start = endpoint(args, "start");
+    req.goal = endpoint(args, "goal");
+    std::string params_name = "PS3";
+    if (auto v = args.get("param-values")) {
+      if (args.get("params")) throw InputError("--param-values", "give either --params or --param-values, not both");
+      const auto p = cli::parse_list("--param-values", *v, 7, 7);
+      req.params = {p[0], p[1], p[2], p[3], p[4], p[5], p[6]};
+      params_name = "custom";
+    } else {
+      if (auto n = args.get("params")) params_name = *n;
+      auto p = find_parameter_set(params_name);
+      if (!p) throw InputError("--params", "unknown parameter set '" + params_name + "' (PS1..PS20 or DoPC)");
+      req.params = *p;
+    }
+    if (auto v = args.get("seed")) req.seed = static_cast<uint64_t>(cli::parse_int("--seed", *v));
+    if (auto v = args.get("time-budget")) req.options.time_budget_s = cli::parse_double("--time-budget", *v);
+    if (auto v = args.get("edge-spacing")) req.options.edge_spacing = cli::parse_double("--edge-spacing", *v);
+    req.options.check_edges = !args.flag("paper-mode");
+    req.params.validate();
+    req.options.validate();
+
+    LoadOptions lo;
+    if (auto f = args.get("format")) lo.format = parse_cloud_format(*f);
+    if (args.flag("drop-non-finite")) lo.non_finite = NonFinitePolicy::Remove;
+    const std::string map_path = args.require("map");
+    const auto t0 = std::chrono::steady_clock::now();
+    LoadedCloud cloud = load_point_cloud(map_path, lo);
+    const double load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (cloud.report.non_finite_removed)
+      std::fprintf(stderr, "muons-plan: removed %zu non-finite points from %s\n", cloud.report.non_finite_removed,
+                   map_path.c_str());
+    std::fprintf(stderr, "muons-plan: loaded %zu points from %s in %.0f ms; building the map...\n", cloud.points.size(),
+                 map_path.c_str(), load_ms);
+    auto map = TerrainMap::build(std::move(cloud.points));
+    const MapStats& ms = map->stats();
+    std::fprintf(stderr,
+                 "muons-plan: map ready in %.0f ms (index %.0f, normals+roughness %.0f, embree %.0f); spacing %.3f m, "
+                 "roughness radius %.2f m\n",
+                 ms.total_ms, ms.index_ms, ms.normals_ms, ms.embree_ms, ms.spacing, ms.roughness_radius);
+
+    const PlanResult res = plan(map, req);
+    const std::string json = plan_result_json(res, req, params_name);
+    if (auto out = args.get("out")) {
+      std::ofstream f(*out);
+      f << json;
+      if (!f) throw InputError("--out", "cannot write " + *out);
+    }
+    if (args.flag("json")) {
+      std::cout << json;
+    } else {
+      const double straight = std::hypot(req.goal.x - req.start.x, req.goal.y - req.start.y);
+      std::printf("outcome     %s%s%s\n", plan_outcome_name(res.outcome), res.message.empty() ? "" : ": ",
+                  res.message.c_str());
+      std::printf("parameters  %s, seed %llu, edges %s\n", params_name.c_str(), static_cast<unsigned long long>(req.seed),
+                  req.options.check_edges ? "checked" : "not checked (paper mode)");
+      if (!res.waypoints.empty())
+        std::printf("path        %.2f m over %zu waypoints (straight line %.2f m, excess %.2f m)\n", res.path_length,
+                    res.waypoints.size(), straight, res.path_length - straight);
+      std::printf("planning    %.1f ms, %llu TA evaluations\n", res.time_ms,
+                  static_cast<unsigned long long>(res.ta_evaluations));
+      for (const auto& p : res.phases)
+        std::printf("  %-7s %8.1f ms %6d iterations %6d vertices %8.2f m  exit: %s\n", p.name.c_str(), p.time_ms,
+                    p.iterations, p.vertices, p.path_length, p.exit.c_str());
+    }
+    return res.outcome == PlanOutcome::Success ? 0 : 1;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "muons-plan: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "muons-plan: internal error: %s\n", e.what());
+    return 3;
+  }
+}

@@ -1,0 +1,27 @@
+# End-to-end check of the command-line tools: muons-terrain writes a map, muons-plan plans
+# across it with the default preset and writes JSON whose outcome is success.
+file(REMOVE_RECURSE ${WORK})
+file(MAKE_DIRECTORY ${WORK})
+execute_process(COMMAND ${TERRAIN} --out ${WORK}/t.pcd --size 40 --seed 3 --keep-clear -15,0 --keep-clear 15,0
+                RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "muons-terrain failed: ${rc}")
+endif()
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --seed 5 --out ${WORK}/p.json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+message("${out}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "muons-plan failed: ${rc}")
+endif()
+file(READ ${WORK}/p.json json)
+string(JSON outcome GET "${json}" outcome)
+string(JSON n LENGTH "${json}" waypoints)
+if(NOT outcome STREQUAL "success" OR n LESS 2)
+  message(FATAL_ERROR "unexpected plan: outcome ${outcome}, ${n} waypoints")
+endif()
+# Bad input: exit status 2 and a message naming the option.
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --params PS99
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--params: unknown parameter set")
+  message(FATAL_ERROR "bad --params: status ${rc}, stderr: ${err}")
+endif()

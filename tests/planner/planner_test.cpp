@@ -1,0 +1,250 @@
+#include "muons/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "muons/error.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+// Flat ground with a 6 m Gaussian hill (sigma 3 m) at the origin: between 1.6 and 4.8 m
+// from its top the slope exceeds 42 deg, beyond both the descent limit and any heading that
+// keeps climb and roll within their limits, so a path must go around it.
+std::shared_ptr<const TerrainMap> hill_map() {
+  static auto map = test::heightfield_map(-20, -12, 20, 12, [](double x, double y) {
+    return 6.0 * std::exp(-(x * x + y * y) / (2 * 9.0));
+  });
+  return map;
+}
+
+// A 1.2 m wall along x = 0; gap_lo < y < gap_hi is open (no gap when gap_lo >= gap_hi).
+std::shared_ptr<const TerrainMap> wall_map(double gap_lo, double gap_hi) {
+  return test::heightfield_map(-12, -10, 12, 10, [=](double x, double y) {
+    return (std::abs(x) < 0.25 && !(y > gap_lo && y < gap_hi)) ? 1.2 : 0.0;
+  });
+}
+
+PlanRequest request(double sx, double sy, double gx, double gy, const char* preset = "PS3", uint64_t seed = 1) {
+  PlanRequest r;
+  r.start = {sx, sy};
+  r.goal = {gx, gy};
+  r.params = *find_parameter_set(preset);
+  r.seed = seed;
+  return r;
+}
+
+// Every waypoint passes TA at its reported heading and every segment the edge check.
+void expect_valid(const std::shared_ptr<const TerrainMap>& map, const PlanResult& res) {
+  const TerrainAssessor ta(map, VehicleModel{});
+  for (std::size_t i = 0; i < res.waypoints.size(); ++i) {
+    const Pose& w = res.waypoints[i];
+    const Assessment a = ta.assess(w.x, w.y, w.yaw, w.z + 0.5);
+    EXPECT_TRUE(a.traversable) << "waypoint " << i << ": " << ta_reason_name(a.reason);
+    EXPECT_NEAR(a.pose.roll, w.roll, 1e-6);
+    EXPECT_NEAR(a.pose.pitch, w.pitch, 1e-6);
+  }
+  EXPECT_EQ(first_invalid_segment(ta, res.waypoints, 0.25), -1);
+}
+
+double min_distance_to_origin(const std::vector<Pose>& path) {
+  double best = 1e9;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i)
+    for (int k = 0; k <= 20; ++k) {
+      const double t = k / 20.0;
+      best = std::min(best, std::hypot(path[i].x + t * (path[i + 1].x - path[i].x),
+                                       path[i].y + t * (path[i + 1].y - path[i].y)));
+    }
+  return best;
+}
+
+TEST(Planner, RoutesAroundAHillThatViolatesPitch) {
+  auto map = hill_map();
+  for (const char* preset : {"PS3", "PS13", "PS18", "DoPC"}) {
+    const PlanResult res = plan(map, request(-15, 0, 15, 0, preset, 3));
+    ASSERT_EQ(res.outcome, PlanOutcome::Success) << preset << ": " << res.message;
+    ASSERT_GE(res.waypoints.size(), 3u);
+    EXPECT_NEAR(res.waypoints.front().x, -15, 1e-9);
+    EXPECT_NEAR(res.waypoints.back().x, 15, 1e-9);
+    EXPECT_GT(min_distance_to_origin(res.waypoints), 4.0) << preset;  // stays off the steep flanks
+    EXPECT_GT(res.path_length, 30.0);
+    EXPECT_LT(res.path_length, 45.0) << preset;
+    ASSERT_EQ(res.phases.size(), 3u);
+    EXPECT_EQ(res.phases[0].exit, "joined");
+    // RRT* shortens what Bi-RRT found.
+    EXPECT_LE(res.phases[1].path_length, res.phases[0].path_length + 1e-9) << preset;
+    expect_valid(map, res);
+  }
+}
+
+TEST(Planner, ThreadsTheGapInAWall) {
+  auto map = wall_map(2.0, 4.5);
+  const PlanResult res = plan(map, request(-8, -3, 8, -3));
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  expect_valid(map, res);
+  bool crossed = false;
+  for (std::size_t i = 0; i + 1 < res.waypoints.size(); ++i) {
+    const Pose &a = res.waypoints[i], &b = res.waypoints[i + 1];
+    if ((a.x < 0) != (b.x < 0)) {
+      const double y = a.y + (b.y - a.y) * (0 - a.x) / (b.x - a.x);
+      EXPECT_GT(y, 2.0);
+      EXPECT_LT(y, 4.5);
+      crossed = true;
+    }
+  }
+  EXPECT_TRUE(crossed);
+}
+
+TEST(Planner, ReportsNoPathInBoundedTimeWhenARidgeBlocksTheWay) {
+  auto map = wall_map(0, 0);
+  PlanRequest req = request(-8, 0, 8, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const PlanResult res = plan(map, req);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(res.outcome, PlanOutcome::NoPath) << res.message;
+  EXPECT_TRUE(res.waypoints.empty());
+  ASSERT_EQ(res.phases.size(), 1u);
+  EXPECT_EQ(res.phases[0].iterations, req.options.birrt_max_iterations);
+  EXPECT_LT(s, 30.0);
+}
+
+TEST(Planner, SameSeedSamePath) {
+  auto map = hill_map();
+  const PlanResult a = plan(map, request(-15, 2, 15, -1, "PS13", 42));
+  const PlanResult b = plan(map, request(-15, 2, 15, -1, "PS13", 42));
+  const PlanResult c = plan(map, request(-15, 2, 15, -1, "PS13", 43));
+  ASSERT_EQ(a.outcome, PlanOutcome::Success);
+  ASSERT_EQ(a.waypoints.size(), b.waypoints.size());
+  for (std::size_t i = 0; i < a.waypoints.size(); ++i) {
+    EXPECT_EQ(a.waypoints[i].x, b.waypoints[i].x);
+    EXPECT_EQ(a.waypoints[i].y, b.waypoints[i].y);
+    EXPECT_EQ(a.waypoints[i].z, b.waypoints[i].z);
+  }
+  bool differs = a.waypoints.size() != c.waypoints.size();
+  for (std::size_t i = 0; !differs && i < a.waypoints.size(); ++i) differs = a.waypoints[i].y != c.waypoints[i].y;
+  EXPECT_TRUE(differs) << "a different seed should explore differently";
+}
+
+TEST(Planner, CancellationStopsWithin50ms) {
+  auto map = wall_map(0, 0);  // no path: the planner would run to its iteration cap
+  PlanRequest req = request(-8, 0, 8, 0, "PS18");
+  req.options.birrt_max_iterations = 100000000;
+  std::atomic<bool> cancel{false};
+  std::chrono::steady_clock::time_point cancelled_at;
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    cancelled_at = std::chrono::steady_clock::now();
+    cancel = true;
+  });
+  const PlanResult res = plan(map, req, &cancel);
+  const auto returned_at = std::chrono::steady_clock::now();
+  canceller.join();
+  EXPECT_EQ(res.outcome, PlanOutcome::Cancelled);
+  const double latency_ms = std::chrono::duration<double, std::milli>(returned_at - cancelled_at).count();
+  EXPECT_LT(latency_ms, 50.0);
+}
+
+TEST(Planner, DeadlineStopsWithin50ms) {
+  auto map = wall_map(0, 0);
+  PlanRequest req = request(-8, 0, 8, 0, "PS18");
+  req.options.birrt_max_iterations = 100000000;
+  req.options.time_budget_s = 0.2;
+  const PlanResult res = plan(map, req);
+  EXPECT_EQ(res.outcome, PlanOutcome::TimedOut);
+  EXPECT_GE(res.time_ms, 200.0);
+  EXPECT_LT(res.time_ms, 250.0);
+}
+
+TEST(Planner, DeadlineInALaterPhaseKeepsTheBestPathSoFar) {
+  auto map = hill_map();
+  PlanRequest req = request(-15, 0, 15, 0, "PS18", 3);
+  req.params.n_max_avg = 1e9;  // RRT* never converges: only the deadline ends it
+  req.options.rrtstar_max_iterations = 100000000;
+  req.options.time_budget_s = 0.3;
+  const PlanResult res = plan(map, req);
+  ASSERT_EQ(res.outcome, PlanOutcome::TimedOut) << res.message;
+  EXPECT_LT(res.time_ms, 350.0);
+  ASSERT_GE(res.waypoints.size(), 2u);
+  ASSERT_EQ(res.phases.size(), 2u);
+  EXPECT_EQ(res.phases[1].exit, "stopped");
+  expect_valid(map, res);
+}
+
+TEST(Planner, UntraversableOrOffMapEndpointsAreOutcomes) {
+  auto map = hill_map();
+  PlanResult r = plan(map, request(3, 0, 15, 0));  // on the steepest flank, facing down it
+  EXPECT_EQ(r.outcome, PlanOutcome::StartUntraversable);
+  EXPECT_NE(r.message.find("pitch"), std::string::npos) << r.message;
+  ASSERT_TRUE(r.start_assessment);
+  EXPECT_EQ(r.start_assessment->reason, TaReason::Pitch);
+  EXPECT_EQ(plan(map, request(-15, 0, 0, 3)).outcome, PlanOutcome::GoalUntraversable);
+  EXPECT_EQ(plan(map, request(-30, 0, 15, 0)).outcome, PlanOutcome::StartOffMap);
+  EXPECT_EQ(plan(map, request(-15, 0, 15, 40)).outcome, PlanOutcome::GoalOffMap);
+  EXPECT_EQ(plan(map, request(-15, 0, 19.9, 0)).outcome, PlanOutcome::GoalUntraversable);  // at the map edge
+}
+
+TEST(Planner, BadRequestsNameTheField) {
+  auto map = hill_map();
+  const auto field_of = [&](PlanRequest r) {
+    try {
+      plan(map, r);
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("none");
+  };
+  PlanRequest r = request(-15, 0, 15, 0);
+  r.params.alpha = 2;
+  EXPECT_EQ(field_of(r), "alpha");
+  r = request(-15, 0, 15, 0);
+  r.params.delta_min = r.params.delta_max * 2;
+  EXPECT_EQ(field_of(r), "delta_min");
+  r = request(NAN, 0, 15, 0);
+  EXPECT_EQ(field_of(r), "start");
+  r = request(-15, 0, 15, 0);
+  r.goal.yaw = INFINITY;
+  EXPECT_EQ(field_of(r), "goal.yaw");
+  r = request(-15, 0, 15, 0);
+  r.options.edge_spacing = 0;
+  EXPECT_EQ(field_of(r), "options.edge_spacing");
+  r = request(-15, 0, 15, 0);
+  r.vehicle.width = 0;
+  EXPECT_EQ(field_of(r), "vehicle.width");
+}
+
+// Kerbs 0.3 m high and 0.2 m wide across the map, each open at alternate ends: a slalom.
+std::shared_ptr<const TerrainMap> kerb_map() {
+  static auto map = test::heightfield_map(-18, -8, 18, 8, [](double x, double y) {
+    for (int i = -3; i <= 3; ++i) {
+      const double kx = 4.0 * i;
+      const bool open = (i % 2 == 0) ? y > 4.5 : y < -4.5;
+      if (std::abs(x - kx) < 0.1 && !open) return 0.3;
+    }
+    return 0.0;
+  });
+  return map;
+}
+
+TEST(Planner, EdgeChecksKeepPathsOffTerrainBetweenWaypoints) {
+  auto map = kerb_map();
+  const TerrainAssessor ta(map, VehicleModel{});
+  int paper_crossings = 0;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    PlanRequest req = request(-16, 0, 16, 0, "PS14", seed);  // PS14: the longest Bi-RRT steps
+    const PlanResult checked = plan(map, req);
+    ASSERT_EQ(checked.outcome, PlanOutcome::Success) << "seed " << seed << ": " << checked.message;
+    expect_valid(map, checked);
+    req.options.check_edges = false;
+    const PlanResult paper = plan(map, req);
+    if (paper.outcome == PlanOutcome::Success && first_invalid_segment(ta, paper.waypoints, 0.25) >= 0)
+      ++paper_crossings;
+  }
+  EXPECT_GE(paper_crossings, 2) << "waypoint-only checks should let edges cross kerbs";
+}
+
+}  // namespace
+}  // namespace muons

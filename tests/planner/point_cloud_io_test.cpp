@@ -1,0 +1,150 @@
+#include "muons/point_cloud_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <limits>
+
+#include "muons/error.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+PointList sample_points() {
+  PointList pts;
+  for (int i = 0; i < 50; ++i) pts.emplace_back(0.1f * i, -0.05f * i, 0.01f * i * i);
+  return pts;
+}
+
+void write(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// The message of the InputError `f` throws (fails the test when it throws nothing).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected an InputError";
+  return "";
+}
+
+TEST(PointCloudIo, RoundTripsEveryFormat) {
+  test::TempDir dir;
+  const PointList pts = sample_points();
+  for (const char* name : {"map.pcd", "map.ply", "map.xyz"}) {
+    save_point_cloud(dir.file(name), pts);
+    const LoadedCloud c = load_point_cloud(dir.file(name));
+    ASSERT_EQ(c.points.size(), pts.size()) << name;
+    for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(c.points[i], pts[i]) << name << " point " << i;
+    EXPECT_EQ(c.report.points_in_file, pts.size());
+  }
+}
+
+TEST(PointCloudIo, ReadsAsciiPcdAndPlyWithExtraFields) {
+  test::TempDir dir;
+  write(dir.file("a.pcd"),
+        "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n"
+        "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1 2 3 9\n4 5 6 9\n7 8 9.5 9\n");
+  LoadedCloud c = load_point_cloud(dir.file("a.pcd"));
+  ASSERT_EQ(c.points.size(), 3u);
+  EXPECT_EQ(c.points[2], Point(7, 8, 9.5f));
+  write(dir.file("a.ply"),
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\n"
+        "property uchar red\nend_header\n1 2 3 255\n-4 -5 -6 0\n");
+  c = load_point_cloud(dir.file("a.ply"));
+  ASSERT_EQ(c.points.size(), 2u);
+  EXPECT_EQ(c.points[1], Point(-4, -5, -6));
+}
+
+TEST(PointCloudIo, ReadsTheRealScannedMaps) {
+  const std::string dir = MUONS_REALMAPS_DIR;
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no real maps at " << dir;
+  const LoadedCloud nm = load_point_cloud(dir + "/pdal_4_6_crop_newmexico.pcd");
+  EXPECT_EQ(nm.points.size(), 23875u);
+  const LoadedCloud isprs = load_point_cloud(dir + "/isprs_samp52-utm.pcd");
+  EXPECT_EQ(isprs.points.size(), 22474u);
+  for (const auto* c : {&nm, &isprs})
+    for (const Point& p : c->points) ASSERT_TRUE(p.allFinite());
+}
+
+TEST(PointCloudIo, NamesTheFileAndTheProblem) {
+  test::TempDir dir;
+  const PointList pts = sample_points();
+  save_point_cloud(dir.file("good.pcd"), pts);
+  const std::string good = read(dir.file("good.pcd"));
+
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("missing.pcd")); }).find("missing.pcd: cannot open"),
+            std::string::npos);
+
+  write(dir.file("cut.pcd"), good.substr(0, good.size() - 100));
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("cut.pcd")); }).find("cut.pcd: truncated"), std::string::npos);
+
+  std::string lie = good;
+  lie.replace(lie.find("POINTS 50"), 9, "POINTS 60");
+  lie.replace(lie.find("WIDTH 50"), 8, "WIDTH 60");
+  write(dir.file("lie.pcd"), lie);
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("lie.pcd")); }).find("declares 60 points"), std::string::npos);
+
+  std::string mismatch = good;
+  mismatch.replace(mismatch.find("POINTS 50"), 9, "POINTS 40");
+  write(dir.file("mismatch.pcd"), mismatch);
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("mismatch.pcd")); }).find("WIDTH x HEIGHT"), std::string::npos);
+
+  write(dir.file("short.pcd"),
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3\n");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("short.pcd")); }).find("truncated"), std::string::npos);
+
+  write(dir.file("empty.pcd"),
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("empty.pcd")); }).find("empty"), std::string::npos);
+
+  write(dir.file("noxyz.pcd"),
+        "VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("noxyz.pcd")); }).find("no 'x' field"), std::string::npos);
+
+  write(dir.file("junk.pcd"), "hello world\n");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("junk.pcd")); }).find("not a PCD file"), std::string::npos);
+
+  save_point_cloud(dir.file("good.ply"), pts);
+  const std::string ply = read(dir.file("good.ply"));
+  write(dir.file("cut.ply"), ply.substr(0, ply.size() - 7));
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("cut.ply")); }).find("cut.ply: truncated"), std::string::npos);
+
+  write(dir.file("odd.xyz"), std::string(25, '\0'));
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("odd.xyz")); }).find("not a multiple of 12"), std::string::npos);
+  write(dir.file("zero.xyz"), "");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("zero.xyz")); }).find("empty"), std::string::npos);
+
+  write(dir.file("map.las"), "x");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("map.las")); }).find("cannot tell the format"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_cloud_format("las"); }).find("format: unknown"), std::string::npos);
+}
+
+TEST(PointCloudIo, NonFinitePointsAreRefusedOrRemovedAndCounted) {
+  test::TempDir dir;
+  PointList pts = sample_points();
+  pts[3].x() = std::numeric_limits<float>::quiet_NaN();
+  pts[7].z() = std::numeric_limits<float>::infinity();
+  save_point_cloud(dir.file("nan.pcd"), pts);
+  const std::string msg = error_of([&] { load_point_cloud(dir.file("nan.pcd")); });
+  EXPECT_NE(msg.find("2 of 50 points have non-finite"), std::string::npos) << msg;
+  LoadOptions drop;
+  drop.non_finite = NonFinitePolicy::Remove;
+  const LoadedCloud c = load_point_cloud(dir.file("nan.pcd"), drop);
+  EXPECT_EQ(c.points.size(), 48u);
+  EXPECT_EQ(c.report.non_finite_removed, 2u);
+  EXPECT_EQ(c.report.points_in_file, 50u);
+}
+
+}  // namespace
+}  // namespace muons

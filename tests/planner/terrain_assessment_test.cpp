@@ -1,0 +1,186 @@
+#include "muons/terrain_assessor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "muons/error.hpp"
+#include "muons/point_cloud_io.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+using synthetic::sample_heightfield;
+
+TerrainAssessor assessor(std::shared_ptr<const TerrainMap> map) { return TerrainAssessor(std::move(map), VehicleModel{}); }
+
+// Roll and pitch of a vehicle with heading yaw on the plane z = a x + b y, from the
+// geometry of the plane's forward and lateral directions (independent of TA's formula).
+void plane_truth(double a, double b, double yaw, double& roll, double& pitch) {
+  const Eigen::Vector3d n = Eigen::Vector3d(-a, -b, 1).normalized();
+  const Eigen::Vector3d f =
+      Eigen::Vector3d(std::cos(yaw), std::sin(yaw), a * std::cos(yaw) + b * std::sin(yaw)).normalized();
+  pitch = -std::asin(f.z());                          // REP-103: nose up is negative
+  roll = std::asin(n.cross(f).z() / std::cos(pitch));  // body y = z x x; left side up is positive
+}
+
+TEST(TerrainAssessment, TiltedPlanesGiveRollAndPitchWithin1mrad) {
+  const double slopes[][2] = {{0, 0}, {0.2, 0}, {0, 0.3}, {-0.25, 0.15}, {0.4, -0.2}, {0.05, 0.45}};
+  for (const auto& s : slopes) {
+    const double a = s[0], b = s[1];
+    auto map = test::heightfield_map(-4, -4, 4, 4, [&](double x, double y) { return a * x + b * y + 1.0; });
+    const TerrainAssessor ta = assessor(map);
+    for (double yaw : {0.0, 0.7, 1.5708, 2.5, -2.0}) {
+      double roll, pitch;
+      plane_truth(a, b, yaw, roll, pitch);
+      const Assessment r = ta.assess(0.3, -0.2, yaw);
+      EXPECT_NEAR(r.pose.roll, roll, 1e-3) << "a=" << a << " b=" << b << " yaw=" << yaw;
+      EXPECT_NEAR(r.pose.pitch, pitch, 1e-3) << "a=" << a << " b=" << b << " yaw=" << yaw;
+      EXPECT_NEAR(r.pose.z, a * 0.3 - b * 0.2 + 1.0, 5e-3);
+      EXPECT_LT(r.roughness, 0.01);
+      EXPECT_GT(r.points, 40);
+    }
+  }
+}
+
+TEST(TerrainAssessment, RollAndPitchLimitsAndTheirSigns) {
+  // 0.8 rise per metre along x (38.7 deg): too steep to climb (pitch < -0.61) but fine to
+  // descend (pitch < 0.785); sideways it exceeds the roll limit.
+  auto map = test::heightfield_map(-4, -4, 4, 4, [](double x, double) { return 0.8 * x; });
+  const TerrainAssessor ta = assessor(map);
+  const Assessment up = ta.assess(0, 0, 0.0), down = ta.assess(0, 0, M_PI), side = ta.assess(0, 0, M_PI / 2);
+  EXPECT_EQ(up.reason, TaReason::Pitch);
+  EXPECT_NEAR(up.pose.pitch, -std::atan(0.8), 1e-3);
+  EXPECT_TRUE(down.traversable) << ta_reason_name(down.reason);
+  EXPECT_NEAR(down.pose.pitch, std::atan(0.8), 1e-3);
+  EXPECT_EQ(side.reason, TaReason::Roll);
+  EXPECT_NEAR(std::abs(side.pose.roll), std::atan(0.8), 1e-3);
+}
+
+TEST(TerrainAssessment, A25cmStepIsRoughA10cmStepIsNot) {
+  for (double h : {0.25, 0.10}) {
+    auto map = test::heightfield_map(-3, -3, 3, 3, [&](double x, double) { return x > 0 ? h : 0.0; });
+    const Assessment r = assessor(map).assess(0, 0, 0.0);
+    if (h > 0.19) {
+      EXPECT_EQ(r.reason, TaReason::Rough) << ta_reason_name(r.reason);
+      EXPECT_GT(r.roughness, 0.19);
+    } else {
+      EXPECT_TRUE(r.traversable) << ta_reason_name(r.reason) << " roughness " << r.roughness;
+      EXPECT_LT(r.roughness, 0.19);
+    }
+  }
+}
+
+TEST(TerrainAssessment, HolesMapEdgesAndObstaclesAreUntraversable) {
+  PointList pts = sample_heightfield(-5, -5, 5, 5, 0.1, [](double, double) { return 0.0; });
+  // A 0.8 m square hole at (2, 0) and a 1.2 m tall post (0.2 m square) at (-2, 0).
+  pts.erase(std::remove_if(pts.begin(), pts.end(),
+                           [](const Point& p) { return std::abs(p.x() - 2) < 0.4f && std::abs(p.y()) < 0.4f; }),
+            pts.end());
+  for (const Point& p : sample_heightfield(-2.1, -0.1, -1.9, 0.1, 0.05, [](double, double) { return 1.2; }))
+    pts.push_back(p);
+  auto map = TerrainMap::build(pts);
+  const TerrainAssessor ta = assessor(map);
+  EXPECT_TRUE(ta.assess(0, 0, 0).traversable);
+  EXPECT_EQ(ta.assess(2.0, 0.0, 0.3).reason, TaReason::Hole);  // no surface under the pose
+  const Assessment part = ta.assess(2.0, 0.45, M_PI / 2);      // ground under it, hole under its rear
+  EXPECT_EQ(part.reason, TaReason::Hole);
+  EXPECT_GT(part.points, 20);
+  EXPECT_EQ(ta.assess(4.8, 0, 0).reason, TaReason::Hole);  // half the footprint off the map edge
+  EXPECT_EQ(ta.assess(-4.9, -4.9, 0.8).reason, TaReason::Hole);
+  EXPECT_EQ(ta.assess(7, 0, 0).reason, TaReason::OffMap);
+  EXPECT_EQ(ta.assess(-1.7, 0.1, 0, 0.5).reason, TaReason::Obstacle);  // the post inside the footprint
+  EXPECT_TRUE(ta.assess(-1.0, 0.1, 0, 0.5).traversable);               // the post just behind it
+}
+
+TEST(TerrainAssessment, EdgeCheckFindsWhatWaypointsMiss) {
+  // A 0.3 m high, 0.3 m wide kerb across x = 0 between two flat waypoints.
+  auto map = test::heightfield_map(-4, -3, 4, 3, [](double x, double) { return std::abs(x) < 0.15 ? 0.3 : 0.0; });
+  const TerrainAssessor ta = assessor(map);
+  const Pose a{-2, 0, 0, 0, 0, 0};
+  EXPECT_TRUE(ta.assess(-2, 0, 0).traversable);
+  EXPECT_TRUE(ta.assess(2, 0, 0).traversable);
+  const EdgeCheck full = ta.check_edge(a, 2, 0, 0.25, true);
+  EXPECT_FALSE(full.ok);
+  EXPECT_EQ(full.failure.reason, TaReason::Rough);
+  EXPECT_LT(std::abs(full.failure.pose.x), 1.0);
+  EXPECT_GE(full.samples, 5);  // stops at the kerb, a quarter of the way in
+  const EdgeCheck paper = ta.check_edge(a, 2, 0, 0.25, false);
+  EXPECT_TRUE(paper.ok);
+  EXPECT_EQ(paper.samples, 1);
+  EXPECT_NEAR(paper.end_z, 0.0, 1e-3);
+}
+
+TEST(TerrainAssessment, PicksTheLevelOfAMultiLevelMap) {
+  PointList pts = sample_heightfield(-10, -10, 10, 10, 0.1, [](double, double) { return 0.0; });
+  PointList deck = sample_heightfield(-2, -10, 2, 10, 0.1, [](double, double) { return 3.0; }, 2);
+  pts.insert(pts.end(), deck.begin(), deck.end());
+  const TerrainAssessor ta = assessor(TerrainMap::build(pts));
+  const Assessment on_deck = ta.assess(0, 0, M_PI / 2), under = ta.assess(0, 0, M_PI / 2, 1.0);
+  EXPECT_TRUE(on_deck.traversable);
+  EXPECT_NEAR(on_deck.pose.z, 3.0, 1e-3);
+  EXPECT_TRUE(under.traversable) << ta_reason_name(under.reason);  // the deck is far above the body
+  EXPECT_NEAR(under.pose.z, 0.0, 1e-3);
+}
+
+TEST(TerrainAssessment, RefusesMapsTooSparseForTheFootprint) {
+  const std::string dir = MUONS_REALMAPS_DIR;
+  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no real maps at " << dir;
+  for (const char* name : {"pdal_4_6_crop_newmexico.pcd", "isprs_samp52-utm.pcd"}) {
+    auto map = TerrainMap::build(load_point_cloud(dir + "/" + name).points);
+    try {
+      assessor(map);
+      ADD_FAILURE() << name << " should be refused";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "map");
+      EXPECT_NE(std::string(e.what()).find("too sparse"), std::string::npos) << e.what();
+    }
+  }
+  // A vehicle large enough for the scan's density is accepted, and TA never passes a
+  // patch with fewer points than the vehicle's minimum.
+  auto nm = TerrainMap::build(load_point_cloud(dir + "/pdal_4_6_crop_newmexico.pcd").points);
+  EXPECT_GT(nm->stats().roughness_radius, 0.25f);  // widened to the map's density
+  VehicleModel big;
+  big.length = big.width = 1.6;
+  const TerrainAssessor ta(nm, big);
+  const Bounds& b = nm->bounds();
+  int passed = 0;
+  for (double x = b.min.x() + 2; x < b.max.x() - 2; x += 1.0)
+    for (double y = b.min.y() + 2; y < b.max.y() - 2; y += 1.0) {
+      const Assessment a = ta.assess(x, y, 0.4);
+      if (!a.traversable) continue;
+      ++passed;
+      EXPECT_GE(a.points, big.min_patch_points);
+    }
+  EXPECT_GT(passed, 10);
+}
+
+TEST(TerrainAssessment, BadVehicleModelsNameTheField) {
+  auto map = test::heightfield_map(-2, -2, 2, 2, [](double, double) { return 0.0; });
+  const auto field_of = [&](VehicleModel v) {
+    try {
+      TerrainAssessor(map, v);
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("none");
+  };
+  VehicleModel v;
+  v.length = -1;
+  EXPECT_EQ(field_of(v), "vehicle.length");
+  v = {};
+  v.roll_limit = NAN;
+  EXPECT_EQ(field_of(v), "vehicle.roll_limit");
+  v = {};
+  v.pitch_min = 0.2;
+  EXPECT_EQ(field_of(v), "vehicle.pitch_min");
+  v = {};
+  v.roughness_limit = 0;
+  EXPECT_EQ(field_of(v), "vehicle.roughness_limit");
+  EXPECT_EQ(field_of(VehicleModel{}), "none");
+}
+
+}  // namespace
+}  // namespace muons

@@ -1,0 +1,93 @@
+#include "muons/terrain_map.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "muons/error.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+TEST(TerrainMap, EstimatesSpacingAndFindsFlatGroundSmooth) {
+  auto map = test::heightfield_map(-5, -5, 5, 5, [](double x, double y) { return 0.3 * x - 0.2 * y; });
+  EXPECT_NEAR(map->stats().spacing, 0.1, 0.01);
+  EXPECT_EQ(map->stats().points, map->points().size());
+  EXPECT_EQ(map->stats().isolated_points, 0u);
+  const float worst = *std::max_element(map->roughness().begin(), map->roughness().end());
+  EXPECT_LT(worst, 0.01f);  // a plane has no steps along its normal
+  // Normals point up and away from the slope: n ~ (-0.3, 0.2, 1) normalized.
+  const Eigen::Vector3f expect = Eigen::Vector3f(-0.3f, 0.2f, 1.0f).normalized();
+  for (std::size_t i = 0; i < map->points().size(); i += 97) EXPECT_GT(map->normals()[i].dot(expect), 0.999f);
+}
+
+TEST(TerrainMap, RoughnessIsTheLargestStepAlongTheNormal) {
+  // A 0.3 m step at x = 0: points near it see both levels.
+  auto map = test::heightfield_map(-3, -3, 3, 3, [](double x, double) { return x > 0 ? 0.3 : 0.0; });
+  float near_step = 0, far_from_step = 0;
+  for (std::size_t i = 0; i < map->points().size(); ++i) {
+    const float x = map->points()[i].x();
+    if (std::abs(x) < 0.3f) near_step = std::max(near_step, map->roughness()[i]);
+    if (std::abs(x) > 0.5f) far_from_step = std::max(far_from_step, map->roughness()[i]);
+  }
+  EXPECT_GT(near_step, 0.25f);
+  EXPECT_LT(near_step, 0.31f);
+  EXPECT_LT(far_from_step, 0.01f);
+}
+
+TEST(TerrainMap, RefusesTooFewOrNonFinitePoints) {
+  PointList few(10, Point(0, 0, 0));
+  EXPECT_THROW(TerrainMap::build(few), InputError);
+  try {
+    TerrainMap::build(few);
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "points");
+    EXPECT_NE(std::string(e.what()).find("too few points: 10"), std::string::npos);
+  }
+  PointList bad = synthetic::sample_heightfield(0, 0, 2, 2, 0.1, [](double, double) { return 0.0; });
+  bad[5].y() = NAN;
+  EXPECT_THROW(TerrainMap::build(bad), InputError);
+}
+
+// A flat ground at z = 0 and a 4 m wide deck at z = 3 over it (a bridge).
+std::shared_ptr<const TerrainMap> bridge_map() {
+  PointList pts = synthetic::sample_heightfield(-10, -10, 10, 10, 0.1, [](double, double) { return 0.0; });
+  PointList deck = synthetic::sample_heightfield(-2, -10, 2, 10, 0.1, [](double, double) { return 3.0; }, 2);
+  pts.insert(pts.end(), deck.begin(), deck.end());
+  return TerrainMap::build(pts);
+}
+
+TEST(TerrainMap, RayCastsFindEachLevelOfAMultiLevelMap) {
+  auto map = bridge_map();
+  ASSERT_TRUE(map->surface_z(0, 0));
+  EXPECT_NEAR(*map->surface_z(0, 0), 3.0, 1e-4);       // from above: the deck
+  EXPECT_NEAR(*map->surface_z(0, 0, 1.0), 0.0, 1e-4);  // from under the deck: the ground
+  EXPECT_NEAR(*map->surface_z(5, 0), 0.0, 1e-4);
+  EXPECT_FALSE(map->surface_z(11, 0));  // off the map
+}
+
+TEST(TerrainMap, ProfileFollowsOneLevelAndShowsHoles) {
+  // A ramp rising 0.5 m per m in x, with a 1 m wide gap at x in [1, 2].
+  PointList pts = synthetic::sample_heightfield(-3, -1, 4, 1, 0.1, [](double x, double) { return 0.5 * x; });
+  pts.erase(std::remove_if(pts.begin(), pts.end(), [](const Point& p) { return p.x() > 1.0f && p.x() < 2.0f; }),
+            pts.end());
+  auto map = TerrainMap::build(pts);
+  const auto prof = map->profile(-2, 0, 3, 0, 0.25, 0.3);  // the ramp rises 0.125 m per step
+  ASSERT_EQ(prof.size(), 21u);
+  int holes = 0;
+  for (const auto& s : prof) {
+    if (s.x > 1.15 && s.x < 1.85) {
+      EXPECT_FALSE(s.z) << "x=" << s.x;
+      ++holes;
+    } else if (s.x < 0.9 || s.x > 2.1) {
+      ASSERT_TRUE(s.z) << "x=" << s.x;
+      EXPECT_NEAR(*s.z, 0.5 * s.x, 0.06);
+    }
+  }
+  EXPECT_GE(holes, 2);
+}
+
+}  // namespace
+}  // namespace muons
