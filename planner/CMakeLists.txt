@@ -25,8 +25,13 @@ target_include_directories(muons_planner SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(muons_planner PRIVATE ${PCL_LIBRARIES})
 target_compile_definitions(muons_planner PRIVATE ${PCL_DEFINITIONS})
 
-add_executable(muons-plan tools/muons_plan.cpp tools/cli_args.cpp)
-target_link_libraries(muons-plan PRIVATE muons_planner)
+# Command-line parsing shared by the tools and the benchmarks.
+add_library(muons_cli STATIC tools/cli_args.cpp)
+target_include_directories(muons_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+target_link_libraries(muons_cli PUBLIC muons_planner)
 
-add_executable(muons-terrain tools/muons_terrain.cpp tools/cli_args.cpp)
-target_link_libraries(muons-terrain PRIVATE muons_planner)
+add_executable(muons-plan tools/muons_plan.cpp)
+target_link_libraries(muons-plan PRIVATE muons_cli)
+
+add_executable(muons-terrain tools/muons_terrain.cpp)
+target_link_libraries(muons-terrain PRIVATE muons_cli)

@@ -129,6 +129,23 @@ TEST(Planner, SameSeedSamePath) {
   EXPECT_TRUE(differs) << "a different seed should explore differently";
 }
 
+TEST(Planner, ConcurrentPlansOnOneMapMatchSequentialOnes) {
+  auto map = hill_map();
+  const PlanResult reference = plan(map, request(-15, 3, 15, -2, "DoPC", 9));
+  ASSERT_EQ(reference.outcome, PlanOutcome::Success);
+  std::vector<PlanResult> results(4);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) threads.emplace_back([&, t] { results[t] = plan(map, request(-15, 3, 15, -2, "DoPC", 9)); });
+  for (auto& th : threads) th.join();
+  for (const PlanResult& r : results) {
+    ASSERT_EQ(r.waypoints.size(), reference.waypoints.size());
+    for (std::size_t i = 0; i < r.waypoints.size(); ++i) {
+      EXPECT_EQ(r.waypoints[i].x, reference.waypoints[i].x);
+      EXPECT_EQ(r.waypoints[i].y, reference.waypoints[i].y);
+    }
+  }
+}
+
 TEST(Planner, CancellationStopsWithin50ms) {
   auto map = wall_map(0, 0);  // no path: the planner would run to its iteration cap
   PlanRequest req = request(-8, 0, 8, 0, "PS18");
