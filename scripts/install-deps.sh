@@ -8,8 +8,10 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git
   # planner core
   libeigen3-dev libpcl-dev libembree-dev libtbb-dev libnanoflann-dev libspdlog-dev
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # planning service: gRPC, protobuf, reflection/health protos, metrics
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto prometheus-cpp-dev
+  # tests and benchmarks; Debian's Python gRPC for the example client and the reflection test
+  libgtest-dev libgmock-dev libbenchmark-dev python3-grpcio python3-grpc-tools python3-protobuf
 )
 
 missing=()

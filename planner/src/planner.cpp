@@ -103,6 +103,12 @@ std::vector<Pose> to_poses(const TerrainAssessor& ta, const Path3& path, std::op
 }  // namespace
 
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const std::atomic<bool>* cancel) {
+  PlanControl control;
+  control.cancel = cancel;
+  return plan(std::move(map), req, control);
+}
+
+PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
   const auto t0 = std::chrono::steady_clock::now();
   req.params.validate();
   req.options.validate();
@@ -113,11 +119,13 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     if (e->yaw && !std::isfinite(*e->yaw)) throw InputError(std::string(which) + ".yaw", "must be a finite number");
   }
   TerrainAssessor ta(std::move(map), req.vehicle);  // validates the vehicle and the map's density
-  std::optional<StopCondition::Clock::time_point> deadline;
-  if (req.options.time_budget_s > 0)
-    deadline = StopCondition::Clock::now() +
-               std::chrono::duration_cast<StopCondition::Clock::duration>(std::chrono::duration<double>(req.options.time_budget_s));
-  const StopCondition stop(deadline, cancel);
+  std::optional<StopCondition::Clock::time_point> deadline = control.deadline;
+  if (req.options.time_budget_s > 0) {
+    const auto budget = StopCondition::Clock::now() + std::chrono::duration_cast<StopCondition::Clock::duration>(
+                                                          std::chrono::duration<double>(req.options.time_budget_s));
+    deadline = deadline ? std::min(*deadline, budget) : budget;
+  }
+  const StopCondition stop(deadline, control.cancel, control.is_cancelled);
   Rng rng(req.seed);
   const PhaseContext ctx{ta, req, stop, rng};
 
@@ -159,13 +167,18 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
   }
 
   const auto stopped_outcome = [&] { return stop.cancelled() ? PlanOutcome::Cancelled : PlanOutcome::TimedOut; };
+  const auto starting = [&](const char* phase) {
+    if (control.on_progress) control.on_progress(PlanProgress{phase, false, {}});
+  };
   const auto record = [&](const PhaseOutput& p) {
     res.phases.push_back(p.stats);
+    if (control.on_progress) control.on_progress(PlanProgress{p.stats.name, true, p.stats});
     if (!p.path.empty()) {
       res.waypoints = to_poses(ta, p.path, req.goal.yaw);
       res.path_length = p.stats.path_length;
     }
   };
+  starting("bi-rrt");
   PhaseOutput bi = run_bi_rrt(ctx, ends[0], ends[1]);
   record(bi);
   if (bi.end == PhaseEnd::Stopped) {
@@ -176,12 +189,14 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     res.message = "bi-rrt found no path within " + std::to_string(req.options.birrt_max_iterations) + " iterations";
     return finish(PlanOutcome::NoPath);
   }
+  starting("rrt*");
   PhaseOutput star = run_rrt_star(ctx, bi.path);
   record(star);
   if (star.end == PhaseEnd::Stopped) {
     res.message = "stopped during rrt*; waypoints hold its best path so far";
     return finish(stopped_outcome());
   }
+  starting("lto");
   PhaseOutput lto = run_lto(ctx, star.path);
   record(lto);
   if (lto.end == PhaseEnd::Stopped) {

@@ -7,10 +7,15 @@
 
 namespace muons::cli {
 
-Args::Args(int argc, char** argv, const std::set<std::string>& value_options, const std::set<std::string>& flags) {
+Args::Args(int argc, char** argv, const std::set<std::string>& value_options, const std::set<std::string>& flags,
+           bool allow_positional) {
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
-    if (a.rfind("--", 0) != 0) throw InputError(a, "unexpected argument (options start with --)");
+    if (a.rfind("--", 0) != 0) {
+      if (!allow_positional) throw InputError(a, "unexpected argument (options start with --)");
+      positional_.push_back(a);
+      continue;
+    }
     a = a.substr(2);
     std::string value;
     bool inline_value = false;

@@ -11,8 +11,11 @@ namespace muons::cli {
 
 class Args {
  public:
-  // value_options take a value; flags do not. Throws InputError on anything else.
-  Args(int argc, char** argv, const std::set<std::string>& value_options, const std::set<std::string>& flags);
+  // value_options take a value; flags do not. Arguments without -- are positional when
+  // allowed, an error otherwise. Throws InputError on anything else.
+  Args(int argc, char** argv, const std::set<std::string>& value_options, const std::set<std::string>& flags,
+       bool allow_positional = false);
+  const std::vector<std::string>& positional() const { return positional_; }
   std::optional<std::string> get(const std::string& key) const;
   std::vector<std::string> all(const std::string& key) const;
   bool flag(const std::string& key) const { return flags_.count(key) > 0; }
@@ -21,6 +24,7 @@ class Args {
  private:
   std::multimap<std::string, std::string> values_;
   std::set<std::string> flags_;
+  std::vector<std::string> positional_;
 };
 
 double parse_double(const std::string& field, const std::string& text);

@@ -4,7 +4,9 @@
 // phase uses terrain assessment (TA); edges are checked too unless the request asks for
 // the paper's waypoint-only behaviour.
 #include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -82,8 +84,25 @@ struct PlanResult {
   std::optional<Assessment> start_assessment, goal_assessment;
 };
 
+// A phase starting (done = false) or ending (done = true, stats filled in).
+struct PlanProgress {
+  std::string phase;
+  bool done = false;
+  PhaseStats stats;
+};
+
+// How a caller steers a running plan: cancellation (a flag, a callback or both), a deadline
+// on top of the request's time budget, and progress events.
+struct PlanControl {
+  const std::atomic<bool>* cancel = nullptr;
+  std::function<bool()> is_cancelled;
+  std::optional<std::chrono::steady_clock::time_point> deadline;
+  std::function<void(const PlanProgress&)> on_progress;
+};
+
 // Plans on `map`. Throws InputError on a bad request (parameters, vehicle, options, a map
 // too sparse for the footprint); every planning failure is an outcome in the result.
+PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& request, const PlanControl& control);
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& request,
                 const std::atomic<bool>* cancel = nullptr);
 

@@ -1,0 +1,2 @@
+add_executable(muons-client muons_client.cpp)
+target_link_libraries(muons-client PRIVATE muons_proto muons_cli)

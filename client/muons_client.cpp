@@ -1,0 +1,381 @@
+// muons-client: a command-line client for every RPC of the muons planning service.
+#include <google/protobuf/util/json_util.h>
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "cli_args.hpp"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "muons/error.hpp"
+#include "muons/v1/planning.grpc.pb.h"
+
+namespace {
+
+using muons::InputError;
+namespace v1 = muons::v1;
+
+const char* kUsage = R"(usage: muons-client [options] COMMAND [arguments]
+Talks to a muons-server.
+commands:
+  upload FILE [--name NAME] [--format pcd|ply|xyz] [--frame FRAME] [--drop-non-finite]
+  maps                            list the stored maps
+  get MAP                         one map's record (MAP: id or unique name)
+  delete MAP
+  plan MAP --start X,Y[,YAW] --goal X,Y[,YAW] [--start-z Z] [--goal-z Z]
+       [--params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min]
+       [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
+  assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
+  presets                         the parameter sets
+  health [SERVICE]                the standard gRPC health check
+options:
+  --server ADDR        default 127.0.0.1:50051 (or MUONS_SERVER)
+  --token TOKEN | --token-file FILE   bearer token (or MUONS_TOKEN)
+  --tls [--tls-ca FILE] [--tls-server-name NAME]   use TLS (default roots unless --tls-ca)
+  --timeout S          RPC deadline in seconds (default 600; plans also take --time-budget)
+  --json               print the response as JSON instead of a summary
+exit status: 0 ok, 1 the plan's outcome is not success (or health is not SERVING),
+             2 bad usage, 64 + the gRPC status code on an RPC error (as grpcurl does)
+)";
+
+struct Client {
+  std::shared_ptr<grpc::Channel> channel;
+  std::unique_ptr<v1::PlanningService::Stub> stub;
+  std::string token;
+  double timeout_s = 600;
+  bool json = false;
+
+  void prepare(grpc::ClientContext& ctx) const {
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::duration<double>(timeout_s)));
+  }
+};
+
+std::string to_json(const google::protobuf::Message& m) {
+  google::protobuf::util::JsonPrintOptions o;
+  o.add_whitespace = true;
+  o.always_print_primitive_fields = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
+  return out;
+}
+
+int rpc_failed(const grpc::Status& st) {
+  std::fprintf(stderr, "muons-client: %s: %s\n", grpc::StatusCode(st.error_code()) == grpc::StatusCode::UNAVAILABLE
+                                                     ? "server unavailable"
+                                                     : "rpc failed",
+               st.error_message().c_str());
+  return 64 + static_cast<int>(st.error_code());
+}
+
+std::string read_file(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(what, "cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string trim(std::string s) {
+  const auto b = s.find_first_not_of(" \t\r\n"), e = s.find_last_not_of(" \t\r\n");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+void print_map(const v1::MapInfo& m) {
+  const auto& b = m.bounds();
+  std::printf("%s  %-24s %10llu points  spacing %.3f m  %.1f x %.1f m  %.1f MB  %s%s\n", m.id().c_str(), m.name().c_str(),
+              static_cast<unsigned long long>(m.point_count()), m.spacing_m(), b.max_x() - b.min_x(),
+              b.max_y() - b.min_y(), m.byte_size() / 1e6, v1::MapFormat_Name(m.format()).c_str() + 11,
+              m.loaded() ? "  loaded" : "");
+}
+
+int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw InputError(path, "cannot open file");
+  const std::size_t total = static_cast<std::size_t>(in.tellg());
+  in.seekg(0);
+  v1::MapFormat format = v1::MAP_FORMAT_UNSPECIFIED;
+  std::string fmt = a.get("format").value_or(path.substr(path.find_last_of('.') + 1));
+  for (auto& ch : fmt) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (fmt == "pcd") format = v1::MAP_FORMAT_PCD;
+  else if (fmt == "ply") format = v1::MAP_FORMAT_PLY;
+  else if (fmt == "xyz" || fmt == "raw" || fmt == "bin") format = v1::MAP_FORMAT_XYZ;
+  else throw InputError("--format", "unknown format '" + fmt + "' (pcd, ply or xyz)");
+  grpc::ClientContext ctx;
+  c.prepare(ctx);
+  v1::MapInfo info;
+  auto writer = c.stub->UploadMap(&ctx, &info);
+  v1::UploadMapRequest req;
+  auto* h = req.mutable_header();
+  const std::string base = path.substr(path.find_last_of('/') + 1);
+  h->set_name(a.get("name").value_or(base.substr(0, base.find_last_of('.'))));
+  h->set_format(format);
+  h->set_frame(a.get("frame").value_or(""));
+  h->set_drop_non_finite(a.flag("drop-non-finite"));
+  bool ok = writer->Write(req);
+  std::string buf(1 << 20, '\0');
+  std::size_t sent = 0;
+  int last_pct = -1;
+  const bool tty = isatty(STDERR_FILENO);
+  while (ok && sent < total) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const std::size_t n = static_cast<std::size_t>(in.gcount());
+    if (n == 0) break;
+    v1::UploadMapRequest chunk;
+    chunk.set_chunk(buf.data(), n);
+    ok = writer->Write(chunk);
+    sent += n;
+    const int pct = static_cast<int>(100.0 * sent / total);
+    if (total > (4u << 20) && (tty ? pct != last_pct : pct / 25 != last_pct / 25)) {
+      std::fprintf(stderr, tty ? "\ruploading %s: %3d%% (%.1f of %.1f MB)" : "uploading %s: %3d%% (%.1f of %.1f MB)\n",
+                   base.c_str(), pct, sent / 1e6, total / 1e6);
+      last_pct = pct;
+    }
+  }
+  if (tty && last_pct >= 0) std::fprintf(stderr, "\n");
+  writer->WritesDone();
+  const grpc::Status st = writer->Finish();
+  if (!st.ok()) return rpc_failed(st);
+  if (c.json) std::cout << to_json(info);
+  else {
+    std::printf("stored ");
+    print_map(info);
+    std::printf("ingest %.0f ms%s\n", info.ingest_ms(),
+                info.non_finite_removed() ? (", " + std::to_string(info.non_finite_removed()) + " non-finite points removed").c_str() : "");
+  }
+  return 0;
+}
+
+v1::Endpoint endpoint(const muons::cli::Args& a, const std::string& name) {
+  auto opt = a.get(name);
+  if (!opt) throw InputError("--" + name, "is required");
+  const auto v = muons::cli::parse_list("--" + name, *opt, 2, 3);
+  v1::Endpoint e;
+  e.set_x(v[0]);
+  e.set_y(v[1]);
+  if (v.size() > 2) e.set_yaw(v[2]);
+  if (auto z = a.get(name + "-z")) e.set_z(muons::cli::parse_double("--" + name + "-z", *z));
+  return e;
+}
+
+void print_plan(const v1::PlanResponse& r) {
+  std::printf("outcome     %s%s%s\n", v1::PlanOutcome_Name(r.outcome()).c_str() + 13, r.message().empty() ? "" : ": ",
+              r.message().c_str());
+  if (r.waypoints_size() > 0) {
+    const auto &s = r.waypoints(0), &g = r.waypoints(r.waypoints_size() - 1);
+    const double straight = std::hypot(g.x() - s.x(), g.y() - s.y());
+    std::printf("path        %.2f m over %d waypoints (straight line %.2f m, excess %.2f m)\n", r.path_length_m(),
+                r.waypoints_size(), straight, r.path_length_m() - straight);
+  }
+  std::printf("planning    %.1f ms on the server, %llu TA evaluations\n", r.planning_time_ms(),
+              static_cast<unsigned long long>(r.ta_evaluations()));
+  for (const auto& p : r.phases())
+    std::printf("  %-7s %8.1f ms %6d iterations %6d vertices %8.2f m  exit: %s\n", p.name().c_str(), p.time_ms(),
+                p.iterations(), p.vertices(), p.path_length_m(), p.exit().c_str());
+}
+
+int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
+  v1::PlanRequest req;
+  req.set_map(map);
+  *req.mutable_start() = endpoint(a, "start");
+  *req.mutable_goal() = endpoint(a, "goal");
+  if (auto v = a.get("param-values")) {
+    if (a.get("params")) throw InputError("--param-values", "give either --params or --param-values, not both");
+    const auto p = muons::cli::parse_list("--param-values", *v, 7, 7);
+    auto* pv = req.mutable_values();
+    pv->set_r_exp_birrt(p[0]);
+    pv->set_k(p[1]);
+    pv->set_r_exp_rrtstar(p[2]);
+    pv->set_alpha(p[3]);
+    pv->set_n_max_avg(p[4]);
+    pv->set_delta_max(p[5]);
+    pv->set_delta_min(p[6]);
+  } else {
+    req.set_preset(a.get("params").value_or("PS3"));
+  }
+  if (auto v = a.get("seed")) req.set_seed(static_cast<uint64_t>(muons::cli::parse_int("--seed", *v)));
+  if (auto v = a.get("time-budget")) req.set_time_budget_s(muons::cli::parse_double("--time-budget", *v));
+  req.set_paper_mode(a.flag("paper-mode"));
+  grpc::ClientContext ctx;
+  c.prepare(ctx);
+  v1::PlanResponse resp;
+  grpc::Status st;
+  if (a.flag("stream")) {
+    auto reader = c.stub->PlanStream(&ctx, req);
+    v1::PlanEvent ev;
+    while (reader->Read(&ev)) {
+      if (ev.has_progress()) {
+        const auto& p = ev.progress();
+        if (c.json) std::cout << to_json(ev);
+        else if (p.done())
+          std::fprintf(stderr, "%-7s done in %.1f ms (%s)\n", p.phase().c_str(), p.stats().time_ms(), p.stats().exit().c_str());
+        else
+          std::fprintf(stderr, "%-7s started\n", p.phase().c_str());
+      } else if (ev.has_result()) {
+        resp = ev.result();
+      }
+    }
+    st = reader->Finish();
+  } else {
+    st = c.stub->Plan(&ctx, req, &resp);
+  }
+  if (!st.ok()) return rpc_failed(st);
+  if (auto out = a.get("out")) {
+    std::ofstream f(*out);
+    f << to_json(resp);
+    if (!f) throw InputError("--out", "cannot write " + *out);
+  }
+  if (c.json) std::cout << to_json(resp);
+  else print_plan(resp);
+  return resp.outcome() == v1::PLAN_OUTCOME_SUCCESS ? 0 : 1;
+}
+
+int cmd_assess(Client& c, const muons::cli::Args& a, const std::string& map) {
+  v1::AssessTerrainRequest req;
+  req.set_map(map);
+  const auto poses = a.all("pose");
+  if (poses.empty()) throw InputError("--pose", "give at least one --pose X,Y[,YAW]");
+  for (const auto& p : poses) {
+    const auto v = muons::cli::parse_list("--pose", p, 2, 3);
+    auto* ap = req.add_poses();
+    ap->set_x(v[0]);
+    ap->set_y(v[1]);
+    ap->set_yaw(v.size() > 2 ? v[2] : 0.0);
+  }
+  grpc::ClientContext ctx;
+  c.prepare(ctx);
+  v1::AssessTerrainResponse resp;
+  const grpc::Status st = c.stub->AssessTerrain(&ctx, req, &resp);
+  if (!st.ok()) return rpc_failed(st);
+  if (c.json) {
+    std::cout << to_json(resp);
+    return 0;
+  }
+  for (int i = 0; i < resp.assessments_size(); ++i) {
+    const auto& t = resp.assessments(i);
+    std::printf("%8.2f %8.2f  %-11s z %7.2f  roll %6.3f  pitch %6.3f  roughness %.3f  %d points\n", req.poses(i).x(),
+                req.poses(i).y(), t.reason().c_str(), t.pose().z(), t.pose().roll(), t.pose().pitch(), t.roughness(),
+                t.points());
+  }
+  return 0;
+}
+
+int cmd_health(Client& c, const std::string& service) {
+  auto stub = grpc::health::v1::Health::NewStub(c.channel);
+  grpc::ClientContext ctx;
+  c.prepare(ctx);
+  grpc::health::v1::HealthCheckRequest req;
+  req.set_service(service);
+  grpc::health::v1::HealthCheckResponse resp;
+  const grpc::Status st = stub->Check(&ctx, req, &resp);
+  if (!st.ok()) return rpc_failed(st);
+  if (c.json) std::cout << to_json(resp);
+  else std::printf("%s\n", grpc::health::v1::HealthCheckResponse::ServingStatus_Name(resp.status()).c_str());
+  return resp.status() == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    for (int i = 1; i < argc; ++i)
+      if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+        std::cout << kUsage;
+        return 0;
+      }
+    muons::cli::Args a(argc, argv,
+                       {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
+                        "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
+                        "out", "pose"},
+                       {"json", "tls", "drop-non-finite", "paper-mode", "stream"}, true);
+    const auto& pos = a.positional();
+    if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");
+    const std::string cmd = pos[0];
+    const auto arg = [&](const char* what) {
+      if (pos.size() < 2) throw InputError(cmd, std::string("needs ") + what);
+      return pos[1];
+    };
+    Client c;
+    c.json = a.flag("json");
+    const char* env_server = std::getenv("MUONS_SERVER");
+    const std::string server = a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051");
+    if (auto t = a.get("token")) c.token = *t;
+    else if (auto f = a.get("token-file")) c.token = trim(read_file(*f, "--token-file"));
+    else if (const char* env = std::getenv("MUONS_TOKEN")) c.token = env;
+    if (auto t = a.get("timeout")) c.timeout_s = muons::cli::parse_double("--timeout", *t);
+    std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(64 << 20);
+    if (a.flag("tls") || a.get("tls-ca")) {
+      grpc::SslCredentialsOptions ssl;
+      if (auto ca = a.get("tls-ca")) ssl.pem_root_certs = read_file(*ca, "--tls-ca");
+      creds = grpc::SslCredentials(ssl);
+      if (auto n = a.get("tls-server-name")) args.SetSslTargetNameOverride(*n);
+    }
+    c.channel = grpc::CreateCustomChannel(server, creds, args);
+    c.stub = v1::PlanningService::NewStub(c.channel);
+
+    if (cmd == "upload") return cmd_upload(c, a, arg("a FILE"));
+    if (cmd == "plan") return cmd_plan(c, a, arg("a MAP (id or name)"));
+    if (cmd == "assess") return cmd_assess(c, a, arg("a MAP (id or name)"));
+    if (cmd == "health") return cmd_health(c, pos.size() > 1 ? pos[1] : "");
+    grpc::ClientContext ctx;
+    c.prepare(ctx);
+    if (cmd == "maps") {
+      v1::ListMapsResponse resp;
+      const auto st = c.stub->ListMaps(&ctx, {}, &resp);
+      if (!st.ok()) return rpc_failed(st);
+      if (c.json) std::cout << to_json(resp);
+      else if (resp.maps().empty()) std::printf("no maps\n");
+      else for (const auto& m : resp.maps()) print_map(m);
+      return 0;
+    }
+    if (cmd == "get" || cmd == "delete") {
+      const std::string map = arg("a MAP (id or name)");
+      if (cmd == "get") {
+        v1::GetMapRequest req;
+        req.set_map(map);
+        v1::MapInfo info;
+        const auto st = c.stub->GetMap(&ctx, req, &info);
+        if (!st.ok()) return rpc_failed(st);
+        if (c.json) std::cout << to_json(info);
+        else print_map(info);
+      } else {
+        v1::DeleteMapRequest req;
+        req.set_map(map);
+        v1::DeleteMapResponse resp;
+        const auto st = c.stub->DeleteMap(&ctx, req, &resp);
+        if (!st.ok()) return rpc_failed(st);
+        if (c.json) std::cout << to_json(resp);
+        else std::printf("deleted %s\n", resp.id().c_str());
+      }
+      return 0;
+    }
+    if (cmd == "presets") {
+      v1::ListParameterSetsResponse resp;
+      const auto st = c.stub->ListParameterSets(&ctx, {}, &resp);
+      if (!st.ok()) return rpc_failed(st);
+      if (c.json) {
+        std::cout << to_json(resp);
+        return 0;
+      }
+      std::printf("%-5s %8s %6s %8s %6s %8s %7s %7s\n", "name", "r_bi", "k", "r_rrt*", "alpha", "N_max", "d_max", "d_min");
+      for (const auto& s : resp.sets()) {
+        const auto& v = s.values();
+        std::printf("%-5s %8.2f %6.3f %8.2f %6.2f %8.2f %7.2f %7.2f\n", s.name().c_str(), v.r_exp_birrt(), v.k(),
+                    v.r_exp_rrtstar(), v.alpha(), v.n_max_avg(), v.delta_max(), v.delta_min());
+      }
+      return 0;
+    }
+    throw InputError("command", "unknown command '" + cmd + "' (see --help)");
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "muons-client: error: %s\n", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,145 @@
+// muons-server: the planning service. See `muons-server --help` and README.md.
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "grpc/health/v1/health.pb.h"
+#include "map_store.hpp"
+#include "metrics.hpp"
+#include "muons/error.hpp"
+#include "plan_pool.hpp"
+#include "planning_service.hpp"
+#include "reflection_service.hpp"
+#include "request_log.hpp"
+#include "server_options.hpp"
+
+namespace {
+
+std::string read_file(const std::string& path, const std::string& flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw muons::InputError(flag, "cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string trim(std::string s) {
+  const auto b = s.find_first_not_of(" \t\r\n"), e = s.find_last_not_of(" \t\r\n");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace muons;
+  using namespace muons::server;
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      std::cout << kServerUsage;
+      return 0;
+    }
+  // Signals are taken by one thread with sigwait; block them everywhere else first.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  ServerOptions opt;
+  try {
+    opt = parse_server_options(argc, argv);
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "muons-server: error: %s\n", e.what());
+    return 2;
+  }
+  try {
+    RequestLog log(opt.log_json, opt.log_level);
+    std::string token;
+    if (!opt.auth_token_file.empty()) {
+      token = trim(read_file(opt.auth_token_file, "--auth-token-file"));
+      if (token.empty()) throw InputError("--auth-token-file", opt.auth_token_file + " is empty");
+    }
+    MapStore store(opt.data_dir, opt.limits);
+    for (const std::string& f : store.set_aside()) log.warn("damaged map file set aside: " + f);
+    Metrics metrics(opt.metrics_listen);
+    PlanPool pool(opt.workers, opt.queue);
+    PlanningService service(store, pool, metrics, log, token);
+    const std::string planning_name = muons::v1::PlanningService::service_full_name();
+    auto reflection = make_reflection_services({planning_name, "grpc.health.v1.Health"},
+                                               [&](grpc::ServerContext* ctx) { return service.check_auth(ctx); });
+    // Link health.proto's descriptors so reflection can describe grpc.health.v1.Health.
+    (void)grpc::health::v1::HealthCheckRequest::descriptor();
+
+    grpc::EnableDefaultHealthCheckService(true);
+    std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
+    if (!opt.tls_cert.empty()) {
+      grpc::SslServerCredentialsOptions ssl;
+      ssl.pem_key_cert_pairs.push_back({read_file(opt.tls_key, "--tls-key"), read_file(opt.tls_cert, "--tls-cert")});
+      creds = grpc::SslServerCredentials(ssl);
+    }
+    grpc::ServerBuilder builder;
+    int port = 0;
+    builder.AddListeningPort(opt.listen, creds, &port);
+    builder.RegisterService(&service);
+    for (auto& s : reflection) builder.RegisterService(s.get());
+    builder.SetMaxReceiveMessageSize(8 << 20);
+    grpc::ResourceQuota quota("muons-server");
+    quota.SetMaxThreads(opt.workers + opt.queue + 16);
+    builder.SetResourceQuota(quota);
+    std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+    if (!server || port == 0) {
+      log.error("cannot listen on " + opt.listen);
+      return 1;
+    }
+    auto* health = server->GetHealthCheckService();
+    health->SetServingStatus(planning_name, true);
+    health->SetServingStatus("", true);
+
+    std::ostringstream hello;
+    hello << "listening on " << opt.listen.substr(0, opt.listen.rfind(':')) << ":" << port
+          << (opt.tls_cert.empty() ? " (plaintext" : " (TLS") << (token.empty() ? ", no auth)" : ", bearer token)")
+          << "; metrics " << (metrics.port() ? "on port " + std::to_string(metrics.port()) : std::string("off"))
+          << "; data " << opt.data_dir << " with " << store.stored_count() << " maps; " << opt.workers
+          << " workers, queue " << opt.queue;
+    log.info(hello.str());
+    if (!opt.port_file.empty()) {
+      const std::string tmp = opt.port_file + ".tmp";
+      std::ofstream(tmp) << port << "\n" << metrics.port() << "\n";
+      std::rename(tmp.c_str(), opt.port_file.c_str());
+    }
+
+    std::thread waiter([&] {
+      int sig = 0;
+      sigwait(&signals, &sig);
+      log.info(std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down (grace " +
+               std::to_string(opt.shutdown_grace_s) + " s)");
+      health->Shutdown();
+      const auto grace = std::chrono::system_clock::now() +
+                         std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                             std::chrono::duration<double>(opt.shutdown_grace_s));
+      std::thread([&] {  // past the grace period, running plans are cancelled
+        std::this_thread::sleep_until(grace);
+        service.begin_shutdown();
+      }).detach();
+      server->Shutdown(grace);
+    });
+    server->Wait();
+    waiter.join();
+    log.info("stopped");
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "muons-server: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "muons-server: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,62 @@
+#include "metrics.hpp"
+
+#include <prometheus/counter.h>
+#include <prometheus/exposer.h>
+#include <prometheus/gauge.h>
+#include <prometheus/histogram.h>
+#include <prometheus/registry.h>
+
+namespace muons::server {
+
+struct Metrics::Impl {
+  std::shared_ptr<prometheus::Registry> registry = std::make_shared<prometheus::Registry>();
+  std::unique_ptr<prometheus::Exposer> exposer;
+  prometheus::Family<prometheus::Counter>& requests =
+      prometheus::BuildCounter().Name("muons_requests_total").Help("RPCs by method and status code").Register(*registry);
+  prometheus::Family<prometheus::Counter>& plans =
+      prometheus::BuildCounter().Name("muons_plans_total").Help("Plans by outcome").Register(*registry);
+  prometheus::Histogram& plan_seconds =
+      prometheus::BuildHistogram()
+          .Name("muons_plan_duration_seconds")
+          .Help("Planning time of Plan and PlanStream requests")
+          .Register(*registry)
+          .Add({}, prometheus::Histogram::BucketBoundaries{0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30});
+  prometheus::Family<prometheus::Gauge>& maps =
+      prometheus::BuildGauge().Name("muons_maps").Help("Maps stored on disk and loaded in memory").Register(*registry);
+  prometheus::Gauge& maps_stored = maps.Add({{"state", "stored"}});
+  prometheus::Gauge& maps_loaded = maps.Add({{"state", "loaded"}});
+  prometheus::Gauge& bytes_stored =
+      prometheus::BuildGauge().Name("muons_map_bytes_stored").Help("Bytes of map files on disk").Register(*registry).Add({});
+};
+
+Metrics::Metrics(const std::string& listen) : impl_(std::make_unique<Impl>()) {
+  if (!listen.empty()) {
+    impl_->exposer = std::make_unique<prometheus::Exposer>(listen);
+    impl_->exposer->RegisterCollectable(impl_->registry);
+  }
+}
+
+Metrics::~Metrics() = default;
+
+void Metrics::count_request(const std::string& method, const std::string& code) {
+  impl_->requests.Add({{"method", method}, {"code", code}}).Increment();
+}
+
+void Metrics::observe_plan(const std::string& outcome, double seconds) {
+  impl_->plans.Add({{"outcome", outcome}}).Increment();
+  impl_->plan_seconds.Observe(seconds);
+}
+
+void Metrics::set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes) {
+  impl_->maps_stored.Set(static_cast<double>(stored));
+  impl_->maps_loaded.Set(static_cast<double>(loaded));
+  impl_->bytes_stored.Set(static_cast<double>(bytes));
+}
+
+int Metrics::port() const {
+  if (!impl_->exposer) return 0;
+  auto ports = impl_->exposer->GetListeningPorts();
+  return ports.empty() ? 0 : ports.front();
+}
+
+}  // namespace muons::server

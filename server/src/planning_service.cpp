@@ -1,0 +1,240 @@
+#include "planning_service.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "muons/error.hpp"
+#include "proto_convert.hpp"
+#include "service_errors.hpp"
+
+namespace muons::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr std::size_t kMaxChunk = 1 << 20;
+constexpr int kMaxPoses = 100000;
+
+const char* code_name(grpc::StatusCode c) {
+  static const char* names[] = {"OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT", "DEADLINE_EXCEEDED", "NOT_FOUND",
+                                "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
+                                "ABORTED", "OUT_OF_RANGE", "UNIMPLEMENTED", "INTERNAL", "UNAVAILABLE", "DATA_LOSS",
+                                "UNAUTHENTICATED"};
+  const int i = static_cast<int>(c);
+  return i >= 0 && i <= 16 ? names[i] : "UNKNOWN";
+}
+
+// The RPC deadline on the steady clock; nullopt when the client set none.
+std::optional<Clock::time_point> rpc_deadline(const grpc::ServerContext* ctx) {
+  const auto left = ctx->deadline() - std::chrono::system_clock::now();
+  if (left > std::chrono::hours(24 * 365)) return std::nullopt;
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(left);
+}
+
+}  // namespace
+
+PlanningService::PlanningService(MapStore& store, PlanPool& pool, Metrics& metrics, RequestLog& log, std::string token)
+    : store_(store), pool_(pool), metrics_(metrics), log_(log), token_(std::move(token)) {
+  update_map_gauges();
+}
+
+grpc::Status PlanningService::check_auth(grpc::ServerContext* ctx) const {
+  if (token_.empty()) return grpc::Status::OK;
+  const auto& md = ctx->client_metadata();
+  auto it = md.find("authorization");
+  if (it == md.end()) return {grpc::StatusCode::UNAUTHENTICATED, "missing bearer token (authorization metadata)"};
+  const std::string got(it->second.data(), it->second.size()), want = "Bearer " + token_;
+  unsigned diff = got.size() != want.size();
+  for (std::size_t i = 0; i < std::min(got.size(), want.size()); ++i) diff |= got[i] ^ want[i];  // constant time
+  if (diff) return {grpc::StatusCode::UNAUTHENTICATED, "wrong bearer token"};
+  return grpc::Status::OK;
+}
+
+void PlanningService::update_map_gauges() {
+  metrics_.set_maps(store_.stored_count(), store_.loaded_count(), store_.stored_bytes());
+}
+
+template <class Body>
+grpc::Status PlanningService::handle(const char* method, grpc::ServerContext* ctx, Body&& body) {
+  const auto t0 = Clock::now();
+  Call call;
+  grpc::Status st = check_auth(ctx);
+  if (st.ok()) {
+    try {
+      st = body(call);
+    } catch (const InputError& e) {
+      st = {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+    } catch (const NotFoundError& e) {
+      st = {grpc::StatusCode::NOT_FOUND, e.what()};
+    } catch (const LimitError& e) {
+      st = {grpc::StatusCode::RESOURCE_EXHAUSTED, e.what()};
+    } catch (const DamagedError& e) {
+      st = {grpc::StatusCode::DATA_LOSS, e.what()};
+      log_.error(e.what());
+    } catch (const std::exception& e) {
+      st = {grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what()};
+      log_.error(std::string(method) + ": " + e.what());
+    }
+  }
+  const char* code = code_name(st.error_code());
+  metrics_.count_request(method, code);
+  if (!st.ok() && call.outcome.empty()) call.outcome = st.error_message();
+  log_.request(method, call.map, call.outcome, code,
+               std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), ctx->peer());
+  return st;
+}
+
+grpc::Status PlanningService::UploadMap(grpc::ServerContext* ctx, grpc::ServerReader<v1::UploadMapRequest>* reader,
+                                        v1::MapInfo* response) {
+  return handle("UploadMap", ctx, [&](Call& call) -> grpc::Status {
+    v1::UploadMapRequest msg;
+    if (!reader->Read(&msg) || !msg.has_header())
+      throw InputError("header", "the first message of an upload must be the header");
+    UploadHeader h{msg.header().name(), msg.header().frame(), to_cloud_format(msg.header().format()),
+                   msg.header().drop_non_finite()};
+    call.map = h.name;
+    auto upload = store_.begin_upload(h);
+    while (reader->Read(&msg)) {
+      if (msg.has_header()) throw InputError("header", "sent twice; only the first message is a header");
+      if (msg.chunk().size() > kMaxChunk)
+        throw InputError("chunk", std::to_string(msg.chunk().size()) + " bytes, more than 1 MiB");
+      upload->write(msg.chunk());
+      if (ctx->IsCancelled()) break;
+    }
+    if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "upload interrupted; nothing was stored"};
+    if (upload->bytes() == 0) throw InputError("chunk", "no data: the map is empty");
+    const MapRecord r = upload->commit();
+    to_proto(r, response);
+    call.map = r.id;
+    call.outcome = "stored " + std::to_string(r.points) + " points";
+    update_map_gauges();
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::ListMaps(grpc::ServerContext* ctx, const v1::ListMapsRequest*,
+                                       v1::ListMapsResponse* response) {
+  return handle("ListMaps", ctx, [&](Call& call) -> grpc::Status {
+    for (const MapRecord& r : store_.list()) to_proto(r, response->add_maps());
+    call.outcome = std::to_string(response->maps_size()) + " maps";
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::GetMap(grpc::ServerContext* ctx, const v1::GetMapRequest* request, v1::MapInfo* response) {
+  return handle("GetMap", ctx, [&](Call& call) -> grpc::Status {
+    call.map = request->map();
+    to_proto(store_.find(request->map()), response);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::DeleteMap(grpc::ServerContext* ctx, const v1::DeleteMapRequest* request,
+                                        v1::DeleteMapResponse* response) {
+  return handle("DeleteMap", ctx, [&](Call& call) -> grpc::Status {
+    call.map = request->map();
+    response->set_id(store_.remove(request->map()));
+    call.outcome = "deleted";
+    update_map_gauges();
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& in, v1::PlanResponse* out,
+                                       const std::function<void(const PlanProgress&)>& progress, Call& call) {
+  call.map = in.map();
+  const PlanRequest req = to_plan_request(in);
+  std::string map_id;
+  auto map = store_.load(in.map(), &map_id);
+  call.map = map_id;
+  auto ticket = pool_.try_enter();
+  if (!ticket)
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+            "planning pool full: " + std::to_string(pool_.workers()) + " plans running and " +
+                std::to_string(pool_.queue_capacity()) + " queued; retry later"};
+  const auto deadline = rpc_deadline(ctx);
+  const auto gone = [&] {
+    return shutting_down_.load() || ctx->IsCancelled() || (deadline && Clock::now() >= *deadline);
+  };
+  if (!ticket->run_when_ready(gone)) {
+    if (shutting_down_) return {grpc::StatusCode::UNAVAILABLE, "server shutting down"};
+    if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "cancelled while queued"};
+    return {grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed while queued for a worker"};
+  }
+  PlanControl control;
+  control.is_cancelled = [&] { return shutting_down_.load() || ctx->IsCancelled(); };
+  control.deadline = deadline;
+  control.on_progress = progress;
+  const PlanResult res = plan(map, req, control);
+  metrics_.observe_plan(plan_outcome_name(res.outcome), res.time_ms / 1000.0);
+  to_proto(res, req, map_id, out);
+  call.outcome = plan_outcome_name(res.outcome);
+  if (res.outcome == PlanOutcome::Cancelled && ctx->IsCancelled())
+    return {grpc::StatusCode::CANCELLED, "cancelled by the client"};
+  return grpc::Status::OK;
+}
+
+grpc::Status PlanningService::Plan(grpc::ServerContext* ctx, const v1::PlanRequest* request,
+                                   v1::PlanResponse* response) {
+  return handle("Plan", ctx, [&](Call& call) { return run_plan(ctx, *request, response, {}, call); });
+}
+
+grpc::Status PlanningService::PlanStream(grpc::ServerContext* ctx, const v1::PlanRequest* request,
+                                         grpc::ServerWriter<v1::PlanEvent>* writer) {
+  return handle("PlanStream", ctx, [&](Call& call) -> grpc::Status {
+    v1::PlanEvent result;
+    const auto progress = [&](const PlanProgress& p) {
+      v1::PlanEvent e;
+      auto* pr = e.mutable_progress();
+      pr->set_phase(p.phase);
+      pr->set_done(p.done);
+      if (p.done) to_proto(p.stats, pr->mutable_stats());
+      writer->Write(e);
+    };
+    grpc::Status st = run_plan(ctx, *request, result.mutable_result(), progress, call);
+    if (st.ok()) writer->Write(result);
+    return st;
+  });
+}
+
+grpc::Status PlanningService::AssessTerrain(grpc::ServerContext* ctx, const v1::AssessTerrainRequest* request,
+                                            v1::AssessTerrainResponse* response) {
+  return handle("AssessTerrain", ctx, [&](Call& call) -> grpc::Status {
+    call.map = request->map();
+    if (request->poses_size() > kMaxPoses)
+      throw InputError("poses", std::to_string(request->poses_size()) + " poses, more than " +
+                                    std::to_string(kMaxPoses) + " per request");
+    const VehicleModel vehicle = to_vehicle(request->vehicle());
+    std::string map_id;
+    auto map = store_.load(request->map(), &map_id);
+    call.map = map_id;
+    const TerrainAssessor ta(map, vehicle);
+    int passed = 0;
+    for (int i = 0; i < request->poses_size(); ++i) {
+      const auto& p = request->poses(i);
+      const std::string field = "poses[" + std::to_string(i) + "]";
+      if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw()))
+        throw InputError(field, "x, y and yaw must be finite numbers");
+      if (p.has_z_from() && !std::isfinite(p.z_from())) throw InputError(field + ".z_from", "must be a finite number");
+      const Assessment a = ta.assess(p.x(), p.y(), p.yaw(), p.has_z_from() ? std::optional<double>(p.z_from()) : std::nullopt);
+      passed += a.traversable;
+      to_proto(a, response->add_assessments());
+    }
+    call.outcome = std::to_string(passed) + " of " + std::to_string(request->poses_size()) + " traversable";
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::ListParameterSets(grpc::ServerContext* ctx, const v1::ListParameterSetsRequest*,
+                                                v1::ListParameterSetsResponse* response) {
+  return handle("ListParameterSets", ctx, [&](Call&) -> grpc::Status {
+    for (const auto& s : parameter_sets()) {
+      auto* out = response->add_sets();
+      out->set_name(s.name);
+      to_proto(s.values, out->mutable_values());
+      out->set_note(s.note);
+    }
+    return grpc::Status::OK;
+  });
+}
+
+}  // namespace muons::server

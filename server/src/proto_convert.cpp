@@ -1,0 +1,172 @@
+#include "proto_convert.hpp"
+
+#include <cmath>
+
+#include "muons/error.hpp"
+
+namespace muons::server {
+namespace {
+
+PlanEndpoint endpoint(const v1::Endpoint& e, const char* name) {
+  PlanEndpoint out;
+  out.x = e.x();
+  out.y = e.y();
+  if (e.has_z()) out.z = e.z();
+  if (e.has_yaw()) out.yaw = e.yaw();
+  if (!std::isfinite(out.x)) throw InputError(std::string(name) + ".x", "must be a finite number");
+  if (!std::isfinite(out.y)) throw InputError(std::string(name) + ".y", "must be a finite number");
+  return out;
+}
+
+}  // namespace
+
+VehicleModel to_vehicle(const v1::VehicleLimits& in) {
+  VehicleModel v;
+  if (in.has_roll_limit()) v.roll_limit = in.roll_limit();
+  if (in.has_pitch_min()) v.pitch_min = in.pitch_min();
+  if (in.has_pitch_max()) v.pitch_max = in.pitch_max();
+  if (in.has_roughness_limit()) v.roughness_limit = in.roughness_limit();
+  if (in.has_length()) v.length = in.length();
+  if (in.has_width()) v.width = in.width();
+  v.validate();
+  return v;
+}
+
+PlanRequest to_plan_request(const v1::PlanRequest& in) {
+  PlanRequest r;
+  if (!in.has_start()) throw InputError("start", "is required");
+  if (!in.has_goal()) throw InputError("goal", "is required");
+  r.start = endpoint(in.start(), "start");
+  r.goal = endpoint(in.goal(), "goal");
+  switch (in.parameters_case()) {
+    case v1::PlanRequest::kPreset: {
+      auto p = find_parameter_set(in.preset());
+      if (!p) throw InputError("preset", "unknown parameter set '" + in.preset() + "' (PS1..PS20 or DoPC)");
+      r.params = *p;
+      break;
+    }
+    case v1::PlanRequest::kValues: {
+      const auto& v = in.values();
+      r.params = {v.r_exp_birrt(), v.k(), v.r_exp_rrtstar(), v.alpha(), v.n_max_avg(), v.delta_max(), v.delta_min()};
+      try {
+        r.params.validate();
+      } catch (const InputError& e) {
+        throw InputError("values." + e.field(), std::string(e.what()).substr(e.field().size() + 2));
+      }
+      break;
+    }
+    default: throw InputError("parameters", "give a preset or all seven values");
+  }
+  r.vehicle = to_vehicle(in.vehicle());
+  r.seed = in.seed();
+  if (!std::isfinite(in.time_budget_s()) || in.time_budget_s() < 0)
+    throw InputError("time_budget_s", "must be a finite number >= 0");
+  r.options.time_budget_s = in.time_budget_s();
+  r.options.check_edges = !in.paper_mode();
+  return r;
+}
+
+CloudFormat to_cloud_format(v1::MapFormat f) {
+  switch (f) {
+    case v1::MAP_FORMAT_PCD: return CloudFormat::Pcd;
+    case v1::MAP_FORMAT_PLY: return CloudFormat::Ply;
+    case v1::MAP_FORMAT_XYZ: return CloudFormat::RawXyz;
+    default: return CloudFormat::Auto;
+  }
+}
+
+v1::MapFormat to_map_format(CloudFormat f) {
+  switch (f) {
+    case CloudFormat::Pcd: return v1::MAP_FORMAT_PCD;
+    case CloudFormat::Ply: return v1::MAP_FORMAT_PLY;
+    case CloudFormat::RawXyz: return v1::MAP_FORMAT_XYZ;
+    default: return v1::MAP_FORMAT_UNSPECIFIED;
+  }
+}
+
+v1::PlanOutcome to_proto(PlanOutcome o) {
+  switch (o) {
+    case PlanOutcome::Success: return v1::PLAN_OUTCOME_SUCCESS;
+    case PlanOutcome::StartOffMap: return v1::PLAN_OUTCOME_START_OFF_MAP;
+    case PlanOutcome::GoalOffMap: return v1::PLAN_OUTCOME_GOAL_OFF_MAP;
+    case PlanOutcome::StartUntraversable: return v1::PLAN_OUTCOME_START_UNTRAVERSABLE;
+    case PlanOutcome::GoalUntraversable: return v1::PLAN_OUTCOME_GOAL_UNTRAVERSABLE;
+    case PlanOutcome::NoPath: return v1::PLAN_OUTCOME_NO_PATH;
+    case PlanOutcome::TimedOut: return v1::PLAN_OUTCOME_TIMED_OUT;
+    case PlanOutcome::Cancelled: return v1::PLAN_OUTCOME_CANCELLED;
+  }
+  return v1::PLAN_OUTCOME_UNSPECIFIED;
+}
+
+void to_proto(const Pose& in, v1::Pose* out) {
+  out->set_x(in.x);
+  out->set_y(in.y);
+  out->set_z(in.z);
+  out->set_roll(in.roll);
+  out->set_pitch(in.pitch);
+  out->set_yaw(in.yaw);
+}
+
+void to_proto(const PhaseStats& in, v1::PhaseStats* out) {
+  out->set_name(in.name);
+  out->set_time_ms(in.time_ms);
+  out->set_iterations(in.iterations);
+  out->set_vertices(in.vertices);
+  out->set_path_length_m(in.path_length);
+  out->set_ta_evaluations(in.ta_evaluations);
+  out->set_exit(in.exit);
+}
+
+void to_proto(const PlannerParameters& p, v1::PlannerParameters* out) {
+  out->set_r_exp_birrt(p.r_exp_birrt);
+  out->set_k(p.k);
+  out->set_r_exp_rrtstar(p.r_exp_rrtstar);
+  out->set_alpha(p.alpha);
+  out->set_n_max_avg(p.n_max_avg);
+  out->set_delta_max(p.delta_max);
+  out->set_delta_min(p.delta_min);
+}
+
+void to_proto(const PlanResult& in, const PlanRequest& request, const std::string& map_id, v1::PlanResponse* out) {
+  out->set_outcome(to_proto(in.outcome));
+  out->set_message(in.message);
+  for (const Pose& p : in.waypoints) to_proto(p, out->add_waypoints());
+  for (const PhaseStats& s : in.phases) to_proto(s, out->add_phases());
+  out->set_path_length_m(in.path_length);
+  out->set_planning_time_ms(in.time_ms);
+  out->set_ta_evaluations(in.ta_evaluations);
+  to_proto(request.params, out->mutable_parameters());
+  out->set_map_id(map_id);
+}
+
+void to_proto(const Assessment& in, v1::TerrainAssessment* out) {
+  out->set_traversable(in.traversable);
+  out->set_reason(ta_reason_name(in.reason));
+  to_proto(in.pose, out->mutable_pose());
+  out->set_roughness(in.roughness);
+  out->set_points(in.points);
+}
+
+void to_proto(const MapRecord& in, v1::MapInfo* out) {
+  out->set_id(in.id);
+  out->set_name(in.name);
+  out->set_frame(in.frame);
+  out->set_format(to_map_format(in.format));
+  out->set_point_count(in.points);
+  auto* b = out->mutable_bounds();
+  b->set_min_x(in.bounds.min.x());
+  b->set_min_y(in.bounds.min.y());
+  b->set_min_z(in.bounds.min.z());
+  b->set_max_x(in.bounds.max.x());
+  b->set_max_y(in.bounds.max.y());
+  b->set_max_z(in.bounds.max.z());
+  out->set_spacing_m(in.spacing);
+  out->set_byte_size(in.upload_bytes);
+  out->set_ingest_ms(in.ingest_ms);
+  out->mutable_created()->set_seconds(in.created_unix_ms / 1000);
+  out->mutable_created()->set_nanos(static_cast<int32_t>((in.created_unix_ms % 1000) * 1000000));
+  out->set_non_finite_removed(in.non_finite_removed);
+  out->set_loaded(in.loaded);
+}
+
+}  // namespace muons::server

@@ -1,0 +1,23 @@
+#pragma once
+// Conversions between the muons.v1 messages and the planner's types. Request conversions
+// validate and throw InputError naming the message field.
+#include "map_store.hpp"
+#include "muons/planner.hpp"
+#include "muons/v1/planning.pb.h"
+
+namespace muons::server {
+
+PlanRequest to_plan_request(const v1::PlanRequest& in);
+VehicleModel to_vehicle(const v1::VehicleLimits& in);
+CloudFormat to_cloud_format(v1::MapFormat f);
+v1::MapFormat to_map_format(CloudFormat f);
+
+void to_proto(const PlanResult& in, const PlanRequest& request, const std::string& map_id, v1::PlanResponse* out);
+void to_proto(const PhaseStats& in, v1::PhaseStats* out);
+void to_proto(const Pose& in, v1::Pose* out);
+void to_proto(const Assessment& in, v1::TerrainAssessment* out);
+void to_proto(const MapRecord& in, v1::MapInfo* out);
+void to_proto(const PlannerParameters& in, v1::PlannerParameters* out);
+v1::PlanOutcome to_proto(PlanOutcome outcome);
+
+}  // namespace muons::server
