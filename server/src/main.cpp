@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -94,6 +95,8 @@ int main(int argc, char** argv) {
     grpc::ResourceQuota quota("muons-server");
     quota.SetMaxThreads(opt.workers + opt.queue + 16);
     builder.SetResourceQuota(quota);
+    // Idle polling threads notice a shutdown within this time.
+    builder.SetSyncServerOption(grpc::ServerBuilder::SyncServerOption::CQ_TIMEOUT_MSEC, 50);
     std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
     if (!server || port == 0) {
       log.error("cannot listen on " + opt.listen);
@@ -133,7 +136,12 @@ int main(int argc, char** argv) {
     });
     server->Wait();
     waiter.join();
+    server.reset();
     log.info("stopped");
+    // Every map is already durable on disk. Exit now rather than wait the seconds that
+    // civetweb (metrics) and gRPC's background threads take to wind down in destructors.
+    std::fflush(nullptr);
+    std::_Exit(0);
     return 0;
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-server: error: %s\n", e.what());

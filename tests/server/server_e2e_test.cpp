@@ -1,0 +1,583 @@
+// End to end: a real muons-server on a free loopback port, driven through its gRPC API.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <sstream>
+#include <thread>
+
+#include "../planner/test_maps.hpp"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "muons/point_cloud_io.hpp"
+#include "muons/v1/planning.grpc.pb.h"
+#include "server_process.hpp"
+
+namespace muons {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// A 30 x 20 m field with a steep 6 m hill in the middle (60 k points).
+const PointList& field_points() {
+  static const PointList pts = synthetic::sample_heightfield(-15, -10, 15, 10, 0.1, [](double x, double y) {
+    return 6.0 * std::exp(-(x * x + y * y) / 18.0);
+  });
+  return pts;
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string encoded(const PointList& pts, CloudFormat format, const test::TempDir& dir) {
+  const std::string path = dir.file(std::string("map.") + cloud_format_name(format));
+  save_point_cloud(path, pts, format);
+  return file_bytes(path);
+}
+
+struct Api {
+  std::unique_ptr<v1::PlanningService::Stub> stub;
+  std::string token;
+  explicit Api(const test::ServerProcess& s, std::string t = "") : stub(v1::PlanningService::NewStub(s.channel())), token(std::move(t)) {}
+  void prepare(grpc::ClientContext& ctx, double timeout_s = 60) const {
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(static_cast<int>(timeout_s * 1000)));
+  }
+  grpc::Status upload(const std::string& name, const std::string& bytes, v1::MapFormat format, v1::MapInfo* info,
+                      bool drop_non_finite = false, std::size_t chunk = 256 << 10) const {
+    grpc::ClientContext ctx;
+    prepare(ctx);
+    auto w = stub->UploadMap(&ctx, info);
+    v1::UploadMapRequest h;
+    h.mutable_header()->set_name(name);
+    h.mutable_header()->set_format(format);
+    h.mutable_header()->set_drop_non_finite(drop_non_finite);
+    w->Write(h);
+    for (std::size_t off = 0; off < bytes.size(); off += chunk) {
+      v1::UploadMapRequest c;
+      c.set_chunk(bytes.substr(off, chunk));
+      if (!w->Write(c)) break;
+    }
+    w->WritesDone();
+    return w->Finish();
+  }
+  grpc::Status plan(const v1::PlanRequest& req, v1::PlanResponse* resp, double timeout_s = 60) const {
+    grpc::ClientContext ctx;
+    prepare(ctx, timeout_s);
+    return stub->Plan(&ctx, req, resp);
+  }
+  std::vector<v1::MapInfo> maps() const {
+    grpc::ClientContext ctx;
+    prepare(ctx);
+    v1::ListMapsResponse r;
+    EXPECT_TRUE(stub->ListMaps(&ctx, {}, &r).ok());
+    return {r.maps().begin(), r.maps().end()};
+  }
+};
+
+v1::PlanRequest plan_request(const std::string& map, const std::string& preset = "PS3", uint64_t seed = 1) {
+  v1::PlanRequest r;
+  r.set_map(map);
+  r.mutable_start()->set_x(-12);
+  r.mutable_start()->set_y(0);
+  r.mutable_goal()->set_x(12);
+  r.mutable_goal()->set_y(0);
+  r.set_preset(preset);
+  r.set_seed(seed);
+  return r;
+}
+
+// A plan that runs for seconds: RRT* with r_near over the whole map and an exit threshold
+// it never reaches.
+v1::PlanRequest slow_request(const std::string& map) {
+  v1::PlanRequest r = plan_request(map);
+  auto* v = r.mutable_values();
+  v->set_r_exp_birrt(1.0);
+  v->set_k(1.0);
+  v->set_r_exp_rrtstar(1.0);
+  v->set_alpha(0.01);
+  v->set_n_max_avg(1e9);
+  v->set_delta_max(0.5);
+  v->set_delta_min(0.01);
+  return r;
+}
+
+class ServerTest : public ::testing::Test {
+ protected:
+  test::TempDir dir;
+  std::string data() const { return dir.file("data"); }
+  std::string upload_field(const Api& api, const char* name = "field") {
+    v1::MapInfo info;
+    const grpc::Status st = api.upload(name, encoded(field_points(), CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD, &info);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return info.id();
+  }
+};
+
+TEST_F(ServerTest, UploadsEachFormatAndPlansOnIt) {
+  test::ServerProcess server(data());
+  Api api(server);
+  for (auto [format, proto] : {std::pair{CloudFormat::Pcd, v1::MAP_FORMAT_PCD}, std::pair{CloudFormat::Ply, v1::MAP_FORMAT_PLY},
+                               std::pair{CloudFormat::RawXyz, v1::MAP_FORMAT_XYZ}}) {
+    v1::MapInfo info;
+    const grpc::Status st = api.upload(std::string("field-") + cloud_format_name(format),
+                                       encoded(field_points(), format, dir), proto, &info);
+    ASSERT_TRUE(st.ok()) << cloud_format_name(format) << ": " << st.error_message();
+    EXPECT_EQ(info.point_count(), field_points().size());
+    EXPECT_EQ(info.format(), proto);
+    EXPECT_NEAR(info.spacing_m(), 0.1, 0.01);
+    EXPECT_NEAR(info.bounds().min_x(), -15, 1e-3);
+    EXPECT_NEAR(info.bounds().max_y(), 10, 1e-3);
+    EXPECT_GT(info.created().seconds(), 1700000000);
+    v1::PlanResponse resp;
+    ASSERT_TRUE(api.plan(plan_request(info.id()), &resp).ok());
+    EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS) << resp.message();
+    EXPECT_GE(resp.waypoints_size(), 3);
+    EXPECT_EQ(resp.phases_size(), 3);
+    EXPECT_EQ(resp.map_id(), info.id());
+    EXPECT_DOUBLE_EQ(resp.parameters().r_exp_birrt(), 1.84);  // PS3
+  }
+  EXPECT_EQ(api.maps().size(), 3u);
+  // A name works where it is unique.
+  v1::PlanResponse by_name;
+  ASSERT_TRUE(api.plan(plan_request("field-ply"), &by_name).ok());
+  EXPECT_EQ(by_name.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+}
+
+TEST_F(ServerTest, SameSeedSamePathOverTheNetwork) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const std::string id = upload_field(api);
+  v1::PlanResponse a, b;
+  ASSERT_TRUE(api.plan(plan_request(id, "DoPC", 5), &a).ok());
+  ASSERT_TRUE(api.plan(plan_request(id, "DoPC", 5), &b).ok());
+  ASSERT_EQ(a.waypoints_size(), b.waypoints_size());
+  for (int i = 0; i < a.waypoints_size(); ++i) EXPECT_EQ(a.waypoints(i).y(), b.waypoints(i).y());
+}
+
+TEST_F(ServerTest, MapsSurviveARestartAndLoadOnDemand) {
+  std::string id;
+  {
+    test::ServerProcess server(data());
+    id = upload_field(Api(server));
+    EXPECT_EQ(WEXITSTATUS(server.stop(SIGTERM)), 0);
+  }
+  test::ServerProcess server(data());
+  Api api(server);
+  const auto maps = api.maps();
+  ASSERT_EQ(maps.size(), 1u);
+  EXPECT_EQ(maps[0].id(), id);
+  EXPECT_FALSE(maps[0].loaded());
+  v1::PlanResponse resp;
+  ASSERT_TRUE(api.plan(plan_request(id), &resp).ok());
+  EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+  EXPECT_TRUE(api.maps()[0].loaded());
+}
+
+TEST_F(ServerTest, AKillDuringAnUploadLeavesNoPartialMap) {
+  const std::string bytes = encoded(field_points(), CloudFormat::Pcd, dir);
+  {
+    test::ServerProcess server(data());
+    Api api(server);
+    grpc::ClientContext ctx;
+    api.prepare(ctx);
+    v1::MapInfo info;
+    auto w = api.stub->UploadMap(&ctx, &info);
+    v1::UploadMapRequest h;
+    h.mutable_header()->set_name("interrupted");
+    h.mutable_header()->set_format(v1::MAP_FORMAT_PCD);
+    ASSERT_TRUE(w->Write(h));
+    v1::UploadMapRequest c;
+    c.set_chunk(bytes.substr(0, bytes.size() / 2));
+    ASSERT_TRUE(w->Write(c));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the server has the half
+    ASSERT_FALSE(fs::is_empty(data() + "/tmp"));
+    server.stop(SIGKILL);
+    EXPECT_FALSE(w->Finish().ok());
+  }
+  test::ServerProcess server(data());
+  Api api(server);
+  EXPECT_TRUE(api.maps().empty());
+  EXPECT_TRUE(fs::is_empty(data() + "/tmp"));
+  EXPECT_TRUE(fs::is_empty(data() + "/maps"));
+}
+
+TEST_F(ServerTest, ACancelledUploadLeavesNothing) {
+  test::ServerProcess server(data());
+  Api api(server);
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  v1::MapInfo info;
+  auto w = api.stub->UploadMap(&ctx, &info);
+  v1::UploadMapRequest h;
+  h.mutable_header()->set_name("cancelled");
+  h.mutable_header()->set_format(v1::MAP_FORMAT_PCD);
+  w->Write(h);
+  v1::UploadMapRequest c;
+  c.set_chunk(encoded(field_points(), CloudFormat::Pcd, dir).substr(0, 100000));
+  w->Write(c);
+  ctx.TryCancel();
+  EXPECT_EQ(w->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_TRUE(api.maps().empty());
+  EXPECT_TRUE(fs::is_empty(data() + "/tmp"));
+}
+
+TEST_F(ServerTest, DamagedMapFilesAreSetAsideNotServed) {
+  std::string id;
+  {
+    test::ServerProcess server(data());
+    id = upload_field(Api(server));
+  }
+  {  // flip a byte in the point data
+    std::fstream f(data() + "/maps/" + id + ".pcd", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(-100, std::ios::end);
+    f.put('\x7f');
+  }
+  test::ServerProcess server(data());
+  Api api(server);
+  EXPECT_TRUE(api.maps().empty());
+  EXPECT_FALSE(fs::is_empty(data() + "/damaged"));
+  std::ifstream log(server.log_path());
+  std::stringstream ss;
+  ss << log.rdbuf();
+  EXPECT_NE(ss.str().find("damaged map file set aside"), std::string::npos);
+}
+
+TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
+  test::ServerProcess server(data(), {"--max-upload-bytes", "1000000", "--max-points", "70000"});
+  Api api(server);
+  const std::string good = upload_field(api);
+  const std::string pcd = encoded(field_points(), CloudFormat::Pcd, dir);
+  const auto upload_error = [&](const std::string& bytes, v1::MapFormat format, bool drop = false) {
+    v1::MapInfo info;
+    return api.upload("bad", bytes, format, &info, drop);
+  };
+  struct Case {
+    const char* what;
+    grpc::Status st;
+    grpc::StatusCode code;
+    const char* text;
+  };
+  PointList with_nan(field_points().begin(), field_points().begin() + 5000);
+  with_nan[10].x() = NAN;
+  const std::string nan_pcd = encoded(with_nan, CloudFormat::Pcd, dir);
+  std::string lie = pcd;
+  lie.replace(lie.find("POINTS"), 6, "POINTZ");
+  PointList big = synthetic::sample_heightfield(0, 0, 40, 40, 0.1, [](double, double) { return 0.0; });
+  const Case cases[] = {
+      {"truncated", upload_error(pcd.substr(0, pcd.size() - 1000), v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "truncated"},
+      {"header lies", upload_error(lie, v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "no points line"},
+      {"non-finite", upload_error(nan_pcd, v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "non-finite"},
+      {"unknown format", upload_error(pcd, v1::MAP_FORMAT_UNSPECIFIED), grpc::StatusCode::INVALID_ARGUMENT, "header.format"},
+      {"empty map", upload_error("", v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "empty"},
+      {"odd xyz", upload_error(std::string(1201, 'x'), v1::MAP_FORMAT_XYZ), grpc::StatusCode::INVALID_ARGUMENT, "multiple of 12"},
+      {"too large", upload_error(encoded(big, CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD), grpc::StatusCode::RESOURCE_EXHAUSTED, "larger than"},
+      {"too many points", upload_error(encoded(big, CloudFormat::RawXyz, dir).substr(0, 75000 * 12), v1::MAP_FORMAT_XYZ),
+       grpc::StatusCode::RESOURCE_EXHAUSTED, "points"},
+  };
+  for (const Case& c : cases) {
+    EXPECT_EQ(c.st.error_code(), c.code) << c.what << ": " << c.st.error_message();
+    EXPECT_NE(c.st.error_message().find(c.text), std::string::npos) << c.what << ": " << c.st.error_message();
+  }
+  v1::MapInfo dropped;
+  ASSERT_TRUE(api.upload("dropped", nan_pcd, v1::MAP_FORMAT_PCD, &dropped, true).ok());
+  EXPECT_EQ(dropped.non_finite_removed(), 1u);
+  EXPECT_EQ(dropped.point_count(), 4999u);
+
+  {  // a header-less stream and an oversized chunk
+    grpc::ClientContext ctx;
+    api.prepare(ctx);
+    v1::MapInfo info;
+    auto w = api.stub->UploadMap(&ctx, &info);
+    v1::UploadMapRequest c;
+    c.set_chunk("abc");
+    w->Write(c);
+    w->WritesDone();
+    const grpc::Status st = w->Finish();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("header"), std::string::npos);
+  }
+  {
+    v1::MapInfo info;
+    const grpc::Status st = api.upload("big-chunk", encoded(big, CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD, &info, false, 1500000);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(st.error_message().find("1 MiB"), std::string::npos) << st.error_message();
+  }
+  // Planning requests.
+  const auto plan_error = [&](v1::PlanRequest r) {
+    v1::PlanResponse resp;
+    return api.plan(r, &resp);
+  };
+  v1::PlanRequest r = plan_request("nosuch");
+  EXPECT_EQ(plan_error(r).error_code(), grpc::StatusCode::NOT_FOUND);
+  r = plan_request(good, "PS99");
+  EXPECT_NE(plan_error(r).error_message().find("preset: unknown parameter set"), std::string::npos);
+  r = slow_request(good);
+  r.mutable_values()->set_alpha(2);
+  EXPECT_NE(plan_error(r).error_message().find("values.alpha"), std::string::npos);
+  r = plan_request(good);
+  r.clear_preset();
+  EXPECT_NE(plan_error(r).error_message().find("parameters"), std::string::npos);
+  r = plan_request(good);
+  r.mutable_start()->set_x(NAN);
+  EXPECT_NE(plan_error(r).error_message().find("start.x"), std::string::npos);
+  r = plan_request(good);
+  r.mutable_vehicle()->set_width(-1);
+  EXPECT_NE(plan_error(r).error_message().find("vehicle.width"), std::string::npos);
+  r = plan_request(good);
+  r.clear_goal();
+  EXPECT_EQ(plan_error(r).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  {
+    grpc::ClientContext ctx;
+    api.prepare(ctx);
+    v1::DeleteMapRequest d;
+    d.set_map("nosuch");
+    v1::DeleteMapResponse out;
+    EXPECT_EQ(api.stub->DeleteMap(&ctx, d, &out).error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  // A planning failure is an outcome, not an error.
+  r = plan_request(good);
+  r.mutable_start()->set_x(-3);  // on the hill's steep flank
+  v1::PlanResponse resp;
+  ASSERT_TRUE(api.plan(r, &resp).ok());
+  EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_START_UNTRAVERSABLE);
+
+  // Nothing stored was lost: the good map is still there and plans.
+  const auto maps = api.maps();
+  ASSERT_EQ(maps.size(), 2u);
+  ASSERT_TRUE(api.plan(plan_request(good), &resp).ok());
+  EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+  EXPECT_TRUE(fs::is_empty(data() + "/tmp"));
+}
+
+TEST_F(ServerTest, DeadlineAndCancellationStopPlanningWithin50ms) {
+  // One worker and no queue: a plan is admitted only once the previous one has stopped.
+  test::ServerProcess server(data(), {"--workers", "1", "--queue", "0"});
+  Api api(server);
+  const std::string id = upload_field(api);
+  v1::PlanResponse resp;
+  const auto t0 = Clock::now();
+  const grpc::Status st = api.plan(slow_request(id), &resp, 0.3);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 1.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(api.plan(plan_request(id), &resp).ok()) << "the worker is still busy with the expired plan";
+
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  std::promise<grpc::Status> done;
+  std::thread t([&] {
+    v1::PlanResponse r;
+    done.set_value(api.stub->Plan(&ctx, slow_request(id), &r));
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ctx.TryCancel();
+  EXPECT_EQ(done.get_future().get().error_code(), grpc::StatusCode::CANCELLED);
+  t.join();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const grpc::Status after = api.plan(plan_request(id), &resp);
+  EXPECT_TRUE(after.ok()) << after.error_message();
+
+  // The request's own time budget is an outcome with the best path so far.
+  v1::PlanRequest budget = slow_request(id);
+  budget.set_time_budget_s(0.2);
+  ASSERT_TRUE(api.plan(budget, &resp).ok());
+  EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_TIMED_OUT);
+  EXPECT_LT(resp.planning_time_ms(), 250);
+  EXPECT_GE(resp.waypoints_size(), 2);
+}
+
+TEST_F(ServerTest, AFullPoolAnswersResourceExhaustedAtOnce) {
+  test::ServerProcess server(data(), {"--workers", "1", "--queue", "1"});
+  Api api(server);
+  const std::string id = upload_field(api);
+  std::vector<std::future<std::pair<grpc::Status, double>>> calls;
+  for (int i = 0; i < 6; ++i) {
+    calls.push_back(std::async(std::launch::async, [&] {
+      const auto t0 = Clock::now();
+      v1::PlanResponse r;
+      const grpc::Status st = api.plan(slow_request(id), &r, 1.5);
+      return std::pair{st, std::chrono::duration<double>(Clock::now() - t0).count()};
+    }));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  int exhausted = 0, expired = 0;
+  for (auto& c : calls) {
+    auto [st, seconds] = c.get();
+    if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+      ++exhausted;
+      EXPECT_LT(seconds, 0.5) << "a full pool must answer at once";
+      EXPECT_NE(st.error_message().find("pool full"), std::string::npos);
+    } else {
+      EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << st.error_message();
+      ++expired;
+    }
+  }
+  EXPECT_EQ(exhausted, 4);  // one running, one queued
+  EXPECT_EQ(expired, 2);
+  // Still healthy afterwards.
+  v1::PlanResponse r;
+  ASSERT_TRUE(api.plan(plan_request(id), &r).ok());
+}
+
+TEST_F(ServerTest, BearerTokenGuardsEveryRpcButHealth) {
+  const std::string token_file = dir.file("token");
+  std::ofstream(token_file) << "s3cret-token\n";
+  test::ServerProcess server(data(), {"--auth-token-file", token_file});
+  Api none(server), wrong(server, "nope"), right(server, "s3cret-token");
+  for (const Api* api : {&none, &wrong}) {
+    grpc::ClientContext ctx;
+    api->prepare(ctx);
+    v1::ListMapsResponse r;
+    const grpc::Status st = api->stub->ListMaps(&ctx, {}, &r);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAUTHENTICATED) << st.error_message();
+    v1::MapInfo info;
+    EXPECT_EQ(api->upload("x", "abc", v1::MAP_FORMAT_XYZ, &info).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+  const std::string id = upload_field(right);
+  v1::PlanResponse resp;
+  ASSERT_TRUE(right.plan(plan_request(id), &resp).ok());
+  EXPECT_EQ(none.plan(plan_request(id), &resp).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  auto health = grpc::health::v1::Health::NewStub(server.channel());
+  grpc::ClientContext hctx;
+  grpc::health::v1::HealthCheckRequest hreq;
+  grpc::health::v1::HealthCheckResponse hresp;
+  ASSERT_TRUE(health->Check(&hctx, hreq, &hresp).ok());
+  EXPECT_EQ(hresp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+}
+
+TEST_F(ServerTest, HealthIsPerService) {
+  test::ServerProcess server(data());
+  auto health = grpc::health::v1::Health::NewStub(server.channel());
+  for (const char* service : {"", "muons.v1.PlanningService"}) {
+    grpc::ClientContext ctx;
+    grpc::health::v1::HealthCheckRequest req;
+    req.set_service(service);
+    grpc::health::v1::HealthCheckResponse resp;
+    ASSERT_TRUE(health->Check(&ctx, req, &resp).ok()) << service;
+    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  }
+  grpc::ClientContext ctx;
+  grpc::health::v1::HealthCheckRequest req;
+  req.set_service("no.such.Service");
+  grpc::health::v1::HealthCheckResponse resp;
+  EXPECT_EQ(health->Check(&ctx, req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServerTest, StreamsProgressPerPhaseThenTheResult) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const std::string id = upload_field(api);
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  auto reader = api.stub->PlanStream(&ctx, plan_request(id));
+  std::vector<std::string> events;
+  v1::PlanEvent ev;
+  bool result = false;
+  while (reader->Read(&ev)) {
+    if (ev.has_progress()) events.push_back(ev.progress().phase() + (ev.progress().done() ? " done" : " start"));
+    if (ev.has_result()) {
+      result = true;
+      EXPECT_EQ(ev.result().outcome(), v1::PLAN_OUTCOME_SUCCESS);
+    }
+  }
+  ASSERT_TRUE(reader->Finish().ok());
+  EXPECT_TRUE(result);
+  const std::vector<std::string> want = {"bi-rrt start", "bi-rrt done", "rrt* start", "rrt* done", "lto start", "lto done"};
+  EXPECT_EQ(events, want);
+}
+
+TEST_F(ServerTest, AssessesTerrainAndListsPresets) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const std::string id = upload_field(api);
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  v1::AssessTerrainRequest req;
+  req.set_map(id);
+  auto* flat = req.add_poses();
+  flat->set_x(-12);
+  flat->set_y(5);
+  auto* steep = req.add_poses();
+  steep->set_x(3);
+  steep->set_yaw(M_PI / 2);
+  v1::AssessTerrainResponse resp;
+  ASSERT_TRUE(api.stub->AssessTerrain(&ctx, req, &resp).ok());
+  ASSERT_EQ(resp.assessments_size(), 2);
+  EXPECT_TRUE(resp.assessments(0).traversable());
+  EXPECT_EQ(resp.assessments(1).reason(), "roll");
+  grpc::ClientContext pctx;
+  api.prepare(pctx);
+  v1::ListParameterSetsResponse sets;
+  ASSERT_TRUE(api.stub->ListParameterSets(&pctx, {}, &sets).ok());
+  ASSERT_EQ(sets.sets_size(), 21);
+  EXPECT_EQ(sets.sets(17).name(), "PS18");
+  EXPECT_DOUBLE_EQ(sets.sets(17).values().n_max_avg(), 8.23);
+}
+
+TEST_F(ServerTest, ManyClientsAtOnceDoNotCorruptAnything) {
+  test::ServerProcess server(data(), {"--workers", "2", "--queue", "64"});
+  Api api(server);
+  const std::string id = upload_field(api);
+  std::atomic<int> ok{0}, failed{0};
+  std::vector<std::thread> clients;
+  for (int c = 0; c < 8; ++c)
+    clients.emplace_back([&, c] {
+      Api mine(server);
+      for (int i = 0; i < 4; ++i) {
+        v1::PlanResponse r;
+        const grpc::Status st = mine.plan(plan_request(id, "PS3", c * 10 + i), &r);
+        (st.ok() && r.outcome() == v1::PLAN_OUTCOME_SUCCESS ? ok : failed)++;
+        if (c % 4 == 0) {  // some clients also upload and delete their own maps meanwhile
+          v1::MapInfo info;
+          PointList small(field_points().begin(), field_points().begin() + 20000);
+          test::TempDir mine_dir;
+          if (mine.upload("tmp", encoded(small, CloudFormat::RawXyz, mine_dir), v1::MAP_FORMAT_XYZ, &info).ok()) {
+            grpc::ClientContext ctx;
+            mine.prepare(ctx);
+            v1::DeleteMapRequest d;
+            d.set_map(info.id());
+            v1::DeleteMapResponse out;
+            mine.stub->DeleteMap(&ctx, d, &out);
+          }
+        }
+      }
+    });
+  for (auto& t : clients) t.join();
+  EXPECT_EQ(ok.load(), 32);
+  EXPECT_EQ(failed.load(), 0);
+  const auto maps = api.maps();
+  ASSERT_EQ(maps.size(), 1u);
+  EXPECT_EQ(maps[0].id(), id);
+}
+
+TEST_F(ServerTest, ServesPrometheusMetrics) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const std::string id = upload_field(api);
+  v1::PlanResponse resp;
+  ASSERT_TRUE(api.plan(plan_request(id), &resp).ok());
+  // A plain HTTP GET over a loopback socket.
+  const std::string cmd = "exec 3<>/dev/tcp/127.0.0.1/" + std::to_string(server.metrics_port()) +
+                          "; printf 'GET /metrics HTTP/1.0\\r\\n\\r\\n' >&3; cat <&3";
+  FILE* p = popen(("bash -c \"" + cmd + "\"").c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string body;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, p)) body.append(buf, n);
+  pclose(p);
+  EXPECT_NE(body.find("muons_requests_total{code=\"OK\",method=\"Plan\"} 1"), std::string::npos) << body;
+  EXPECT_NE(body.find("muons_plans_total{outcome=\"success\"} 1"), std::string::npos);
+  EXPECT_NE(body.find("muons_plan_duration_seconds_count 1"), std::string::npos);
+  EXPECT_NE(body.find("muons_maps{state=\"stored\"} 1"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace muons
