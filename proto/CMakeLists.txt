@@ -28,3 +28,23 @@ add_library(muons_proto STATIC ${proto_srcs})
 target_include_directories(muons_proto SYSTEM PUBLIC ${gen})
 target_link_libraries(muons_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)
 target_compile_options(muons_proto PRIVATE -w)
+
+# The same protos as a descriptor set with their comments (source info), embedded in the
+# server so that reflection (grpcurl describe) shows the documentation. Generated code
+# carries no comments.
+set(desc ${gen}/muons_descriptors.pb)
+add_custom_command(
+  OUTPUT ${desc}
+  COMMAND protobuf::protoc --include_imports --include_source_info --descriptor_set_out=${desc}
+          -I ${CMAKE_CURRENT_SOURCE_DIR} -I ${MUONS_GRPC_PROTO_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/muons/v1/planning.proto
+          ${MUONS_GRPC_PROTO_DIR}/grpc/health/v1/health.proto
+          ${MUONS_GRPC_PROTO_DIR}/grpc/reflection/v1alpha/reflection.proto
+          ${MUONS_GRPC_PROTO_DIR}/grpc/reflection/v1/reflection.proto
+  DEPENDS muons/v1/planning.proto protobuf::protoc
+  COMMENT "protoc descriptor set with source info")
+add_custom_command(
+  OUTPUT ${gen}/muons_descriptors.cpp
+  COMMAND ${CMAKE_COMMAND} -DIN=${desc} -DOUT=${gen}/muons_descriptors.cpp -P ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake
+  DEPENDS ${desc} ${CMAKE_CURRENT_SOURCE_DIR}/embed.cmake)
+add_library(muons_descriptors STATIC ${gen}/muons_descriptors.cpp)

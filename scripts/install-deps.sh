@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   # toolchain
-  build-essential cmake ninja-build ccache pkg-config git
+  build-essential cmake ninja-build ccache pkg-config git openssl
   # planner core
   libeigen3-dev libpcl-dev libembree-dev libtbb-dev libnanoflann-dev libspdlog-dev
   # planning service: gRPC, protobuf, reflection/health protos, metrics

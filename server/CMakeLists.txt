@@ -11,7 +11,7 @@ add_library(muons_server STATIC
   src/server_options.cpp
 )
 target_include_directories(muons_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(muons_server PUBLIC muons_planner muons_cli muons_proto spdlog::spdlog
+target_link_libraries(muons_server PUBLIC muons_planner muons_cli muons_proto muons_descriptors spdlog::spdlog
                                           prometheus-cpp::pull prometheus-cpp::core Threads::Threads)
 
 add_executable(muons-server src/main.cpp)

@@ -24,3 +24,11 @@ target_link_libraries(muons_server_tests PRIVATE muons_planner muons_proto GTest
 target_compile_definitions(muons_server_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
 add_dependencies(muons_server_tests muons-server)
 gtest_discover_tests(muons_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# A client that knows nothing but server reflection (the way grpcurl works), in Python.
+add_test(NAME server.reflection_only_client
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/reflection_client_test.py $<TARGET_FILE:muons-server>)
+# muons-client and the Python example end to end, with TLS, a token and graceful shutdown.
+add_test(NAME server.cli_client
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/cli_client_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(server.reflection_only_client server.cli_client PROPERTIES TIMEOUT 300)

@@ -3,15 +3,32 @@
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/descriptor.pb.h>
 
+#include <unordered_map>
 #include <unordered_set>
 
 #include "grpc/reflection/v1/reflection.grpc.pb.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 
+// Defined by the generated muons_descriptors.cpp.
+extern const unsigned char muons_descriptor_set[];
+extern const std::size_t muons_descriptor_set_size;
+
 namespace muons::server {
 namespace {
 
 namespace pb = google::protobuf;
+
+// The descriptor set with comments embedded at build time (proto/CMakeLists.txt).
+const std::unordered_map<std::string, std::string>& documented_files() {
+  static const auto files = [] {
+    pb::FileDescriptorSet set;
+    set.ParseFromArray(muons_descriptor_set, static_cast<int>(muons_descriptor_set_size));
+    std::unordered_map<std::string, std::string> out;
+    for (const auto& f : set.file()) out[f.name()] = f.SerializeAsString();
+    return out;
+  }();
+  return files;
+}
 
 template <class Svc, class Req, class Resp>
 class Reflection final : public Svc::Service {
@@ -82,9 +99,14 @@ class Reflection final : public Svc::Service {
   template <class FileResp>
   static void add_file(const pb::FileDescriptor* f, std::unordered_set<std::string>& seen, FileResp* out) {
     if (!seen.insert(f->name()).second) return;
-    pb::FileDescriptorProto proto;
-    f->CopyTo(&proto);
-    out->add_file_descriptor_proto(proto.SerializeAsString());
+    const auto& documented = documented_files();
+    if (auto it = documented.find(f->name()); it != documented.end()) {
+      out->add_file_descriptor_proto(it->second);
+    } else {
+      pb::FileDescriptorProto proto;
+      f->CopyTo(&proto);
+      out->add_file_descriptor_proto(proto.SerializeAsString());
+    }
     for (int i = 0; i < f->dependency_count(); ++i) add_file(f->dependency(i), seen, out);
   }
 

@@ -1,0 +1,91 @@
+#!/usr/bin/python3
+"""A short muons client in Python (Debian's python3-grpcio): upload a map, plan, print the path.
+
+    /usr/bin/python3 client/python/muons_example.py --server 127.0.0.1:50051 MAP.pcd \
+        --start=-17.5,0 --goal=17.5,0 [--preset PS3] [--token TOKEN]
+
+The stubs are generated at start from proto/muons/v1/planning.proto with Debian's protoc and
+grpc_python_plugin (python3-grpc-tools bundles a protoc too old for proto3 optional fields)."""
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import grpc
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+PROTO_ROOT = os.path.join(HERE, "..", "..", "proto")
+
+
+def load_stubs():
+    out = tempfile.mkdtemp(prefix="muons-py-")
+    args = ["protoc", "-I" + PROTO_ROOT, "-I/usr/include", "--python_out=" + out, "--grpc_out=" + out,
+            "--plugin=protoc-gen-grpc=/usr/bin/grpc_python_plugin", os.path.join(PROTO_ROOT, "muons/v1/planning.proto")]
+    if subprocess.call(args) != 0:
+        sys.exit("cannot compile planning.proto (needs protobuf-compiler and protobuf-compiler-grpc)")
+    sys.path.insert(0, out)
+    from muons.v1 import planning_pb2, planning_pb2_grpc
+    return planning_pb2, planning_pb2_grpc
+
+
+def xy(text):
+    parts = [float(v) for v in text.split(",")]
+    if len(parts) not in (2, 3):
+        raise argparse.ArgumentTypeError("expected X,Y[,YAW]")
+    return parts
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("map", help="point-cloud file (.pcd, .ply or .xyz)")
+    ap.add_argument("--server", default="127.0.0.1:50051")
+    ap.add_argument("--start", type=xy, required=True)
+    ap.add_argument("--goal", type=xy, required=True)
+    ap.add_argument("--preset", default="PS3")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--token", default=os.environ.get("MUONS_TOKEN"))
+    args = ap.parse_args()
+
+    pb, pb_grpc = load_stubs()
+    metadata = [("authorization", "Bearer " + args.token)] if args.token else []
+    stub = pb_grpc.PlanningServiceStub(grpc.insecure_channel(args.server))
+    formats = {".pcd": pb.MAP_FORMAT_PCD, ".ply": pb.MAP_FORMAT_PLY, ".xyz": pb.MAP_FORMAT_XYZ}
+    ext = os.path.splitext(args.map)[1].lower()
+    if ext not in formats:
+        sys.exit("unknown map format " + ext)
+
+    def upload():
+        name = os.path.splitext(os.path.basename(args.map))[0]
+        yield pb.UploadMapRequest(header=pb.MapHeader(name=name, format=formats[ext]))
+        with open(args.map, "rb") as f:
+            while chunk := f.read(1 << 20):
+                yield pb.UploadMapRequest(chunk=chunk)
+
+    try:
+        info = stub.UploadMap(upload(), metadata=metadata, timeout=600)
+        print("uploaded %s: %d points, spacing %.3f m, ingest %.0f ms" % (info.id, info.point_count, info.spacing_m,
+                                                                          info.ingest_ms))
+
+        def endpoint(v):
+            e = pb.Endpoint(x=v[0], y=v[1])
+            if len(v) > 2:
+                e.yaw = v[2]
+            return e
+
+        resp = stub.Plan(pb.PlanRequest(map=info.id, start=endpoint(args.start), goal=endpoint(args.goal),
+                                        preset=args.preset, seed=args.seed), metadata=metadata, timeout=600)
+    except grpc.RpcError as e:
+        sys.exit("rpc failed: %s: %s" % (e.code().name, e.details()))
+    straight = math.hypot(args.goal[0] - args.start[0], args.goal[1] - args.start[1])
+    print("outcome %s: %.2f m over %d waypoints (excess %.2f m), planned in %.1f ms" % (
+        pb.PlanOutcome.Name(resp.outcome), resp.path_length_m, len(resp.waypoints), resp.path_length_m - straight,
+        resp.planning_time_ms))
+    for phase in resp.phases:
+        print("  %-7s %7.1f ms  %s" % (phase.name, phase.time_ms, phase.exit))
+    return 0 if resp.outcome == pb.PLAN_OUTCOME_SUCCESS else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# muons-client, the Python example, TLS and graceful shutdown against a real muons-server on
+# a free loopback port. Usage: cli_client_test.sh BUILD_DIR SOURCE_DIR
+set -uo pipefail
+build=$1 src=$2
+server_bin=$build/server/muons-server client=$build/client/muons-client
+work=$(mktemp -d)
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done; rm -rf "$work"; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; [ -f "$work/server.log" ] && tail -20 "$work/server.log"; exit 1; }
+
+start_server() {  # start_server NAME [extra flags...]; sets $port and $pid
+  local name=$1; shift
+  rm -f "$work/$name.port"
+  "$server_bin" --listen 127.0.0.1:0 --data-dir "$work/$name" --port-file "$work/$name.port" \
+    --metrics-listen off "$@" 2>>"$work/server.log" &
+  pid=$!
+  pids+=("$pid")
+  for _ in $(seq 500); do [ -s "$work/$name.port" ] && break; sleep 0.02; done
+  port=$(head -1 "$work/$name.port" 2>/dev/null) || fail "server $name did not start"
+}
+expect_status() {  # expect_status WANT COMMAND...
+  local want=$1; shift
+  "$@" >"$work/out" 2>"$work/err"
+  local got=$?
+  [ "$got" = "$want" ] || fail "$* exited $got, expected $want: $(cat "$work/err")"
+}
+
+"$build/planner/muons-terrain" --out "$work/t.pcd" --size 40 --seed 3 --keep-clear -15,0 --keep-clear 15,0 2>/dev/null
+start_server plain
+c=("$client" --server "127.0.0.1:$port")
+expect_status 0 "${c[@]}" health
+grep -q SERVING "$work/out" || fail "health is not SERVING"
+expect_status 0 "${c[@]}" upload "$work/t.pcd" --name field
+grep -q "160801 points" "$work/out" || fail "upload summary: $(cat "$work/out")"
+expect_status 0 "${c[@]}" maps
+grep -q field "$work/out" || fail "maps lists no field"
+expect_status 0 "${c[@]}" --json get field
+grep -q '"pointCount": "160801"' "$work/out" || fail "get --json: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --seed 2 --out "$work/plan.json"
+grep -q "outcome     SUCCESS" "$work/out" || fail "plan summary: $(cat "$work/out")"
+grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/plan.json" || fail "plan --out JSON"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --stream
+grep -q "lto     done" "$work/err" || fail "plan --stream shows no progress"
+expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0          # untraversable start: an outcome
+expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --params PS0   # INVALID_ARGUMENT = 64 + 3
+expect_status 69 "${c[@]}" plan nosuch --start -15,0 --goal 15,0               # NOT_FOUND = 64 + 5
+expect_status 2 "${c[@]}" plan field --start -15 --goal 15,0                   # bad usage
+expect_status 0 "${c[@]}" assess field --pose 0,0 --pose -15,0,1.57
+[ "$(wc -l <"$work/out")" = 2 ] || fail "assess prints one line per pose"
+expect_status 0 "${c[@]}" presets
+grep -q "^PS18" "$work/out" || fail "presets"
+expect_status 0 /usr/bin/python3 "$src/client/python/muons_example.py" --server "127.0.0.1:$port" "$work/t.pcd" \
+  --start=-15,0 --goal=15,0
+grep -q "outcome PLAN_OUTCOME_SUCCESS" "$work/out" || fail "python example: $(cat "$work/out")"
+expect_status 0 "${c[@]}" delete field
+expect_status 69 "${c[@]}" get field
+
+# Graceful shutdown: a plan in flight at SIGTERM finishes; the server exits.
+"${c[@]}" plan t --start -15,0 --goal 15,0 >/dev/null 2>&1 || true
+slow=(--param-values 1.0,1.0,1.0,0.01,1e9,0.5,0.01)
+"${c[@]}" plan t --start -15,0 --goal 15,0 --time-budget 1.5 "${slow[@]}" >"$work/inflight" 2>&1 &
+client_pid=$!
+sleep 0.5
+kill -TERM "$pid"
+wait "$client_pid"
+grep -q "TIMED_OUT" "$work/inflight" || fail "the in-flight plan did not finish during the grace period: $(cat "$work/inflight")"
+for _ in $(seq 200); do kill -0 "$pid" 2>/dev/null || break; sleep 0.05; done
+kill -0 "$pid" 2>/dev/null && fail "server still running after SIGTERM"
+
+# TLS with a self-signed certificate, and a bearer token.
+openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost -addext subjectAltName=DNS:localhost \
+  -keyout "$work/key.pem" -out "$work/cert.pem" 2>/dev/null || fail "openssl"
+echo "tok-123" >"$work/token"
+start_server tls --tls-cert "$work/cert.pem" --tls-key "$work/key.pem" --auth-token-file "$work/token"
+t=("$client" --server "127.0.0.1:$port" --tls-ca "$work/cert.pem" --tls-server-name localhost)
+expect_status 0 "${t[@]}" health
+expect_status 80 "${t[@]}" maps                          # UNAUTHENTICATED = 64 + 16
+expect_status 0 "${t[@]}" --token-file "$work/token" maps
+expect_status 78 "$client" --server "127.0.0.1:$port" --timeout 3 health   # plaintext to a TLS port: UNAVAILABLE
+echo "1 passed, 0 failed"
