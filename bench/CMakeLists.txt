@@ -1,12 +1,25 @@
 # Planner benchmark: ingest, TA throughput, spatial-index peers and plan time per phase on a
 # generated rough terrain. PCL's kd-tree is a peer here only, so its headers stay in this unit.
 find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree)
+add_library(muons_bench_common STATIC missions.cpp)
+target_link_libraries(muons_bench_common PUBLIC muons_planner)
+
 add_executable(muons-bench-planner planner_bench.cpp index_peers.cpp)
-target_link_libraries(muons-bench-planner PRIVATE muons_cli ${PCL_LIBRARIES})
+target_link_libraries(muons-bench-planner PRIVATE muons_cli muons_bench_common ${PCL_LIBRARIES})
 target_include_directories(muons-bench-planner SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 if(MUONS_BUILD_TESTS)
   # Smoke run on a small terrain so the benchmark keeps building and running.
   add_test(NAME bench.planner_smoke
            COMMAND muons-bench-planner --size 45 --missions 3 --presets PS3,DoPC --index-queries 2000)
+endif()
+
+# The planning service against the in-process planner; starts its own muons-server.
+add_executable(muons-bench-service service_bench.cpp)
+target_link_libraries(muons-bench-service PRIVATE muons_cli muons_bench_common muons_proto)
+target_compile_definitions(muons-bench-service PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
+add_dependencies(muons-bench-service muons-server)
+if(MUONS_BUILD_TESTS)
+  add_test(NAME bench.service_smoke
+           COMMAND muons-bench-service --size 40 --missions 3 --clients 2 --plans-per-client 2)
 endif()

@@ -15,6 +15,7 @@
 
 #include "cli_args.hpp"
 #include "index_peers.hpp"
+#include "missions.hpp"
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
@@ -27,43 +28,8 @@ using namespace muons;
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-double percentile(std::vector<double> v, double q) {  // linear interpolation, as numpy's default
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(pos)), hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
-
-std::string cpu_model() {
-  std::ifstream in("/proc/cpuinfo");
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
-  return "unknown CPU";
-}
-
-struct Mission {
-  double sx, sy, gx, gy;
-};
-
-// Random missions of the given length whose start and goal pass TA facing each other.
-std::vector<Mission> random_missions(const TerrainAssessor& ta, int n, double distance, uint64_t seed) {
-  Rng rng(seed);
-  const Bounds& b = ta.map().bounds();
-  const double margin = 3.0;
-  std::vector<Mission> out;
-  for (int tries = 0; static_cast<int>(out.size()) < n && tries < 100000; ++tries) {
-    const double sx = rng.uniform(b.min.x() + margin, b.max.x() - margin);
-    const double sy = rng.uniform(b.min.y() + margin, b.max.y() - margin);
-    const double th = rng.uniform(-M_PI, M_PI);
-    const double gx = sx + distance * std::cos(th), gy = sy + distance * std::sin(th);
-    if (gx < b.min.x() + margin || gx > b.max.x() - margin || gy < b.min.y() + margin || gy > b.max.y() - margin)
-      continue;
-    if (!ta.assess(sx, sy, th).traversable || !ta.assess(gx, gy, th).traversable) continue;
-    out.push_back({sx, sy, gx, gy});
-  }
-  return out;
-}
+using bench::cpu_model;
+using bench::percentile;
 
 struct Run {
   PlanOutcome outcome;
@@ -167,10 +133,10 @@ int main(int argc, char** argv) {
     }
 
     // Missions and plans.
-    const auto missions = random_missions(ta, missions_n, distance, seed + 13);
+    const auto missions = bench::random_missions(ta, missions_n, distance, seed + 13);
     std::fprintf(stderr, "bench: %zu missions of %.0f m\n", missions.size(), distance);
     int straight_ok = 0;  // how hard the missions are: does the straight segment pass the edge check?
-    for (const Mission& m : missions) {
+    for (const bench::Mission& m : missions) {
       const auto z = map->surface_z(m.sx, m.sy);
       straight_ok += z && ta.check_edge(Pose{m.sx, m.sy, *z, 0, 0, 0}, m.gx, m.gy, 0.25).ok;
     }

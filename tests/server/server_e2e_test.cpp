@@ -14,7 +14,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "muons/point_cloud_io.hpp"
 #include "muons/v1/planning.grpc.pb.h"
-#include "server_process.hpp"
+#include "../support/server_process.hpp"
 
 namespace muons {
 namespace {
