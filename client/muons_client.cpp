@@ -74,19 +74,6 @@ int rpc_failed(const grpc::Status& st) {
   return 64 + static_cast<int>(st.error_code());
 }
 
-std::string read_file(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(what, "cannot read " + path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string trim(std::string s) {
-  const auto b = s.find_first_not_of(" \t\r\n"), e = s.find_last_not_of(" \t\r\n");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
-
 void print_map(const v1::MapInfo& m) {
   const auto& b = m.bounds();
   std::printf("%s  %-24s %10llu points  spacing %.3f m  %.1f x %.1f m  %.1f MB  %s%s\n", m.id().c_str(), m.name().c_str(),
@@ -284,11 +271,10 @@ int cmd_health(Client& c, const std::string& service) {
 
 int main(int argc, char** argv) {
   try {
-    for (int i = 1; i < argc; ++i)
-      if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-        std::cout << kUsage;
-        return 0;
-      }
+    if (muons::cli::wants_help(argc, argv)) {
+      std::cout << kUsage;
+      return 0;
+    }
     muons::cli::Args a(argc, argv,
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
@@ -306,7 +292,7 @@ int main(int argc, char** argv) {
     const char* env_server = std::getenv("MUONS_SERVER");
     const std::string server = a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051");
     if (auto t = a.get("token")) c.token = *t;
-    else if (auto f = a.get("token-file")) c.token = trim(read_file(*f, "--token-file"));
+    else if (auto f = a.get("token-file")) c.token = muons::cli::trim(muons::cli::read_file(*f, "--token-file"));
     else if (const char* env = std::getenv("MUONS_TOKEN")) c.token = env;
     if (auto t = a.get("timeout")) c.timeout_s = muons::cli::parse_double("--timeout", *t);
     std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
@@ -314,7 +300,7 @@ int main(int argc, char** argv) {
     args.SetMaxReceiveMessageSize(64 << 20);
     if (a.flag("tls") || a.get("tls-ca")) {
       grpc::SslCredentialsOptions ssl;
-      if (auto ca = a.get("tls-ca")) ssl.pem_root_certs = read_file(*ca, "--tls-ca");
+      if (auto ca = a.get("tls-ca")) ssl.pem_root_certs = muons::cli::read_file(*ca, "--tls-ca");
       creds = grpc::SslCredentials(ssl);
       if (auto n = a.get("tls-server-name")) args.SetSslTargetNameOverride(*n);
     }

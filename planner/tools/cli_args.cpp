@@ -1,6 +1,8 @@
 #include "cli_args.hpp"
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include "muons/error.hpp"
@@ -55,6 +57,25 @@ std::string Args::require(const std::string& key) const {
   auto v = get(key);
   if (!v) throw InputError("--" + key, "is required");
   return *v;
+}
+
+bool wants_help(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) return true;
+  return false;
+}
+
+std::string read_file(const std::string& path, const std::string& field) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(field, "cannot read " + path);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r\n"), e = s.find_last_not_of(" \t\r\n");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
 }
 
 double parse_double(const std::string& field, const std::string& text) {

@@ -29,6 +29,13 @@ class Args {
 
 double parse_double(const std::string& field, const std::string& text);
 long long parse_int(const std::string& field, const std::string& text);
+// True when argv asks for --help or -h.
+bool wants_help(int argc, char** argv);
+// A whole file, or InputError(field, "cannot read PATH").
+std::string read_file(const std::string& path, const std::string& field);
+// s without leading and trailing white space.
+std::string trim(const std::string& s);
+
 // "a,b[,c...]" -> numbers; the count must be within [min_count, max_count].
 std::vector<double> parse_list(const std::string& field, const std::string& text, std::size_t min_count,
                                std::size_t max_count);

@@ -57,11 +57,10 @@ muons::PlanEndpoint endpoint(const muons::cli::Args& args, const std::string& na
 int main(int argc, char** argv) {
   using namespace muons;
   try {
-    for (int i = 1; i < argc; ++i)
-      if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-        std::cout << kUsage;
-        return 0;
-      }
+    if (cli::wants_help(argc, argv)) {
+      std::cout << kUsage;
+      return 0;
+    }
     cli::Args args(argc, argv,
                    {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
                     "time-budget", "edge-spacing", "out"},

@@ -24,11 +24,10 @@ Writes a procedural rough terrain (rolling base, steep mounds, rocks) as a point
 int main(int argc, char** argv) {
   using namespace muons;
   try {
-    for (int i = 1; i < argc; ++i)
-      if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-        std::cout << kUsage;
-        return 0;
-      }
+    if (cli::wants_help(argc, argv)) {
+      std::cout << kUsage;
+      return 0;
+    }
     cli::Args args(argc, argv, {"out", "size", "spacing", "seed", "relief", "mounds", "rocks", "keep-clear"}, {});
     synthetic::RoughTerrainOptions o;
     const std::string out = args.require("out");

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli_args.hpp"
 #include "grpc/health/v1/health.pb.h"
 #include "map_store.hpp"
 #include "metrics.hpp"
@@ -21,31 +22,13 @@
 #include "request_log.hpp"
 #include "server_options.hpp"
 
-namespace {
-
-std::string read_file(const std::string& path, const std::string& flag) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw muons::InputError(flag, "cannot read " + path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::string trim(std::string s) {
-  const auto b = s.find_first_not_of(" \t\r\n"), e = s.find_last_not_of(" \t\r\n");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   using namespace muons;
   using namespace muons::server;
-  for (int i = 1; i < argc; ++i)
-    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
-      std::cout << kServerUsage;
-      return 0;
-    }
+  if (cli::wants_help(argc, argv)) {
+    std::cout << kServerUsage;
+    return 0;
+  }
   // Signals are taken by one thread with sigwait; block them everywhere else first.
   sigset_t signals;
   sigemptyset(&signals);
@@ -65,7 +48,7 @@ int main(int argc, char** argv) {
     RequestLog log(opt.log_json, opt.log_level);
     std::string token;
     if (!opt.auth_token_file.empty()) {
-      token = trim(read_file(opt.auth_token_file, "--auth-token-file"));
+      token = cli::trim(cli::read_file(opt.auth_token_file, "--auth-token-file"));
       if (token.empty()) throw InputError("--auth-token-file", opt.auth_token_file + " is empty");
     }
     MapStore store(opt.data_dir, opt.limits);
@@ -83,7 +66,7 @@ int main(int argc, char** argv) {
     std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
     if (!opt.tls_cert.empty()) {
       grpc::SslServerCredentialsOptions ssl;
-      ssl.pem_key_cert_pairs.push_back({read_file(opt.tls_key, "--tls-key"), read_file(opt.tls_cert, "--tls-cert")});
+      ssl.pem_key_cert_pairs.push_back({cli::read_file(opt.tls_key, "--tls-key"), cli::read_file(opt.tls_cert, "--tls-cert")});
       creds = grpc::SslServerCredentials(ssl);
     }
     grpc::ServerBuilder builder;
