@@ -23,3 +23,12 @@ if(MUONS_BUILD_TESTS)
   add_test(NAME bench.service_smoke
            COMMAND muons-bench-service --size 40 --missions 3 --clients 2 --plans-per-client 2)
 endif()
+
+# MUONS against OMPL on the same terrain assessment. OMPL's config gives variables only.
+find_package(ompl REQUIRED)
+add_executable(muons-bench-ompl ompl_bench.cpp)
+target_include_directories(muons-bench-ompl SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(muons-bench-ompl PRIVATE muons_cli muons_bench_common ${OMPL_LIBRARIES})
+if(MUONS_BUILD_TESTS)
+  add_test(NAME bench.ompl_smoke COMMAND muons-bench-ompl --size 40 --missions 2 --budget 0.1 --presets PS3)
+endif()

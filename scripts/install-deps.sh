@@ -10,6 +10,8 @@ packages=(
   libeigen3-dev libpcl-dev libembree-dev libtbb-dev libnanoflann-dev libspdlog-dev
   # planning service: gRPC, protobuf, reflection/health protos, metrics
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto prometheus-cpp-dev
+  # OMPL, the peer in the planner comparison benchmark
+  libompl-dev
   # tests and benchmarks; Debian's Python gRPC for the example client and the reflection test
   libgtest-dev libgmock-dev libbenchmark-dev python3-grpcio python3-grpc-tools python3-protobuf
 )
