@@ -35,6 +35,7 @@ add_subdirectory(planner)
 add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(sim)
 
 if(MUONS_BUILD_TESTS)
   enable_testing()

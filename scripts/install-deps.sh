@@ -12,6 +12,8 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto prometheus-cpp-dev
   # OMPL, the peer in the planner comparison benchmark
   libompl-dev
+  # simulation client: DART with the ODE collision detector (ikfast: a missing dependency of libdart-dev), zlib for PNG
+  libdart-dev libdart-collision-ode-dev libdart-external-ikfast-dev zlib1g-dev
   # tests and benchmarks; Debian's Python gRPC for the example client and the reflection test
   libgtest-dev libgmock-dev libbenchmark-dev python3-grpcio python3-grpc-tools python3-protobuf
 )

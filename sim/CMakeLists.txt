@@ -1,0 +1,8 @@
+# muons-sim: the simulation client. It talks to the planner only through muons-server's
+# gRPC API; DART and PCL stay inside the few units that need them.
+add_library(muons_sim STATIC
+  src/fractal_terrain.cpp
+  src/missions.cpp
+)
+target_include_directories(muons_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(muons_sim PUBLIC muons_planner)

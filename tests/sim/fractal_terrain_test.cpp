@@ -1,0 +1,83 @@
+#include "fractal_terrain.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "muons/error.hpp"
+
+namespace muons::sim {
+namespace {
+
+TerrainSpec single_layer(double D, uint64_t seed, double size = 50) {
+  TerrainSpec t;
+  t.size = size;
+  t.seed = seed;
+  WmLayer l;
+  l.D = D;
+  l.G = 1e-3;
+  l.L = size;
+  t.layers = {l};
+  return t;
+}
+
+TEST(FractalTerrain, TheEstimatedFractalDimensionAgreesWithD) {
+  for (double D : {2.3, 2.45, 2.6}) {
+    const Heightmap h = generate_terrain(single_layer(D, 7));
+    EXPECT_NEAR(estimate_fractal_dimension(h, 0.2, 2.0), D, 0.05) << "D = " << D;
+  }
+}
+
+TEST(FractalTerrain, SameSeedSameTerrainOtherSeedOtherTerrain) {
+  const Heightmap a = generate_terrain(terrain_preset("T1"));
+  const Heightmap b = generate_terrain(terrain_preset("t1"));
+  const Heightmap c = generate_terrain(terrain_preset("T2"));
+  ASSERT_EQ(a.z.size(), 1001u * 1001u);
+  EXPECT_EQ(a.z, b.z);
+  double diff = 0;
+  for (std::size_t k = 0; k < a.z.size(); ++k) diff += std::abs(a.z[k] - c.z[k]);
+  EXPECT_GT(diff / a.z.size(), 0.1);
+}
+
+TEST(FractalTerrain, T3IsRougherThanT1AndT2) {
+  const auto high = [](const char* name) {
+    const auto cls = classify(generate_terrain(terrain_preset(name)));
+    return std::count(cls.begin(), cls.end(), TerrainClass::High) / static_cast<double>(cls.size());
+  };
+  const double t1 = high("T1"), t2 = high("T2"), t3 = high("T3");
+  EXPECT_GT(t3, t1);
+  EXPECT_GT(t3, t2);
+  EXPECT_NEAR(t1, t2, 0.05);  // same statistics, different features
+}
+
+TEST(FractalTerrain, ClassesFollowTheGradient) {
+  Heightmap h;
+  h.nx = h.ny = 51;
+  h.resolution = 0.1;
+  h.z.assign(51 * 51, 0.0f);
+  for (double slope : {0.1, 0.3, 0.6}) {
+    for (int j = 0; j < h.ny; ++j)
+      for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(slope * h.x(i));
+    const auto cls = classify(h);
+    const TerrainClass want = slope < 0.2 ? TerrainClass::Low : slope < 0.45 ? TerrainClass::Semi : TerrainClass::High;
+    EXPECT_EQ(cls[25 * 51 + 25], want) << "slope " << slope;
+  }
+}
+
+TEST(FractalTerrain, BadSpecsNameTheField) {
+  TerrainSpec t = single_layer(2.45, 1);
+  t.layers[0].D = 3.2;
+  try {
+    generate_terrain(t);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "layers[0].D");
+  }
+  t = single_layer(2.45, 1);
+  t.resolution = 0;
+  EXPECT_THROW(generate_terrain(t), InputError);
+  EXPECT_THROW(terrain_preset("T9"), InputError);
+}
+
+}  // namespace
+}  // namespace muons::sim
