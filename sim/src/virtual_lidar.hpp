@@ -1,0 +1,46 @@
+#pragma once
+// Point-cloud maps of a terrain as a robot's lidar would make them: a spinning 64-beam
+// sensor (Ouster OS1-64-like by default) pushbroomed along parallel sweep lines, each ray
+// cast with Embree against the terrain's triangle mesh, and the hits voxel-filtered (PCL
+// VoxelGrid) to consistent sampling. Occlusion shadows and range-dependent density are
+// what the sensor gives, not a resampled grid.
+#include <cstdint>
+
+#include "heightmap.hpp"
+#include "muons/geometry.hpp"
+
+namespace muons::sim {
+
+struct LidarModel {
+  int beams = 64;
+  double vertical_fov_deg = 33.2;  // centred on the horizon (OS1-64 Gen 2)
+  int columns = 1024;              // per revolution
+  double max_range = 120;          // m
+  double min_range = 0.5;          // m; closer returns (the vehicle itself) are dropped
+  double mount_height = 0.7;       // m above the ground under the sensor
+};
+
+struct SweepPlan {
+  double line_spacing = 10;  // m between sweep lines (lines run along x)
+  double scan_spacing = 5;   // m between scans along a line
+  double margin = 2;         // m kept from the map's edge
+};
+
+struct LidarMapOptions {
+  LidarModel lidar;
+  SweepPlan sweep;
+  double voxel = 0.1;  // m; 0 disables the filter
+};
+
+struct LidarMapStats {
+  std::size_t scans = 0, rays = 0, hits = 0, points = 0;
+  double ms = 0;
+};
+
+// Throws InputError naming the field on bad options.
+PointList scan_terrain(const Heightmap& h, const LidarMapOptions& options, LidarMapStats* stats = nullptr);
+
+// Centroid of the points in each occupied voxel of the given size (PCL VoxelGrid).
+PointList voxel_filter(const PointList& points, double voxel);
+
+}  // namespace muons::sim
