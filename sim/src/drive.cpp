@@ -1,0 +1,65 @@
+#include "drive.hpp"
+
+#include <cmath>
+#include <deque>
+
+namespace muons::sim {
+
+const char* drive_outcome_name(DriveOutcome o) {
+  switch (o) {
+    case DriveOutcome::Success: return "success";
+    case DriveOutcome::RolledOver: return "rolled_over";
+    case DriveOutcome::Stuck: return "stuck";
+    case DriveOutcome::TimedOut: return "timed_out";
+    case DriveOutcome::LeftMap: return "left_map";
+  }
+  return "unknown";
+}
+
+DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector<Eigen::Vector2d>& path,
+                       const DriveOptions& o) {
+  PurePursuit pursuit(path, o.pursuit);
+  DriveResult r;
+  const double limit = std::max(o.min_timeout, o.timeout_factor * pursuit.length() / o.pursuit.speed);
+  const double t0 = husky.state().time;
+  HuskyState s = husky.state();
+  Eigen::Vector3d last(s.x, s.y, s.z);
+  r.trajectory.push_back(last);
+  std::deque<std::pair<double, Eigen::Vector2d>> window;  // recent positions, for the stuck test
+  double next_record = t0 + o.record_period;
+  for (;;) {
+    husky.step(pursuit.command(s.x, s.y, s.yaw));
+    s = husky.state();
+    const double t = s.time - t0;
+    const Eigen::Vector3d here(s.x, s.y, s.z);
+    if (s.time >= next_record) {
+      r.traversed += (here - last).norm();
+      last = here;
+      r.trajectory.push_back(here);
+      next_record += o.record_period;
+      window.emplace_back(t, here.head<2>());
+      while (!window.empty() && window.front().first < t - o.stuck_seconds) window.pop_front();
+    }
+    const auto finish = [&](DriveOutcome out) {
+      r.traversed += (here - last).norm();
+      r.trajectory.push_back(here);
+      r.outcome = out;
+      r.time_s = t;
+      r.final_state = s;
+      return r;
+    };
+    // At the goal, and at the end of the path (which may pass near its own end earlier).
+    if ((here.head<2>() - path.back()).norm() <= o.goal_tolerance &&
+        pursuit.progress() >= pursuit.length() - o.goal_tolerance - o.pursuit.lookahead)
+      return finish(DriveOutcome::Success);
+    if (std::abs(s.roll) > o.rollover_angle || std::abs(s.pitch) > o.rollover_angle || s.up_z < 0.3)
+      return finish(DriveOutcome::RolledOver);
+    if (!terrain.contains(s.x, s.y)) return finish(DriveOutcome::LeftMap);
+    if (t > o.stuck_seconds && !window.empty() && window.front().first <= t - o.stuck_seconds + 2 * o.record_period &&
+        (window.back().second - window.front().second).norm() < o.stuck_distance)
+      return finish(DriveOutcome::Stuck);
+    if (t > limit) return finish(DriveOutcome::TimedOut);
+  }
+}
+
+}  // namespace muons::sim

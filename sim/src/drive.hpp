@@ -1,0 +1,40 @@
+#pragma once
+// Driving a path with the simulated Husky and pure pursuit, and judging the outcome as the
+// paper's trials do: success within the goal tolerance, or rolled over, stuck, timed out,
+// or off the map.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "husky.hpp"
+#include "pure_pursuit.hpp"
+
+namespace muons::sim {
+
+enum class DriveOutcome { Success, RolledOver, Stuck, TimedOut, LeftMap };
+const char* drive_outcome_name(DriveOutcome o);
+
+struct DriveOptions {
+  double goal_tolerance = 1.0;  // m from the path's last point
+  double stuck_seconds = 10;    // no progress of stuck_distance in this long: stuck
+  double stuck_distance = 0.25; // m
+  double timeout_factor = 3.0;  // time limit = max(min_timeout, factor x path length / speed)
+  double min_timeout = 30;      // s
+  double rollover_angle = 1.0;  // rad of roll or pitch (57 deg): rolled over
+  double record_period = 0.1;   // s between trajectory samples
+  PursuitParams pursuit;
+};
+
+struct DriveResult {
+  DriveOutcome outcome = DriveOutcome::TimedOut;
+  double time_s = 0;
+  double traversed = 0;  // 3D length of the driven trajectory (TPL), m
+  std::vector<Eigen::Vector3d> trajectory;  // base_link every record_period
+  HuskyState final_state;
+};
+
+// Drives `path` (xy, start to goal) from the Husky's current pose.
+DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector<Eigen::Vector2d>& path,
+                       const DriveOptions& options = {});
+
+}  // namespace muons::sim

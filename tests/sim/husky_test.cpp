@@ -1,0 +1,102 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "drive.hpp"
+#include "husky.hpp"
+
+namespace muons::sim {
+namespace {
+
+Heightmap plane(double size, double slope_x, double slope_y = 0) {
+  Heightmap h;
+  h.resolution = 0.1;
+  h.nx = h.ny = static_cast<int>(std::round(size / h.resolution)) + 1;
+  h.x0 = h.y0 = -size / 2;
+  h.z.resize(static_cast<std::size_t>(h.nx) * h.ny);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(slope_x * h.x(i) + slope_y * h.y(j));
+  return h;
+}
+
+TEST(Husky, DrivesStraightOnFlatGround) {
+  const Heightmap flat = plane(30, 0);
+  Husky husky(flat);
+  husky.place(-6, 0, 0);
+  const HuskyState s0 = husky.state();
+  EXPECT_NEAR(s0.z, 0.13228, 0.03);  // base_link height above the ground at rest
+  const int steps = static_cast<int>(10.0 / husky.params().time_step);
+  for (int i = 0; i < steps; ++i) husky.step({1.0, 0.0});
+  const HuskyState s = husky.state();
+  const double dist = std::hypot(s.x - s0.x, s.y - s0.y);
+  EXPECT_NEAR(dist, 10.0, 0.5);  // 1 m/s for 10 s, within 5 %
+  EXPECT_LT(std::abs(s.yaw - s0.yaw), 0.05);
+  EXPECT_NEAR(s.speed, 1.0, 0.05);
+}
+
+// Flat ground that turns into a ramp (x in [0, 3]) of the given angle, then a plateau.
+Heightmap ramp(double degrees) {
+  Heightmap h = plane(30, 0);
+  const double t = std::tan(degrees * M_PI / 180);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(t * std::clamp(h.x(i), 0.0, 3.0));
+  return h;
+}
+
+TEST(Husky, ClimbsA40DegreeRampButGetsStuckAt50) {
+  for (double deg : {40.0, 50.0}) {
+    const Heightmap h = ramp(deg);
+    Husky husky(h);
+    husky.place(-3, 0, 0);
+    DriveOptions o;
+    o.stuck_seconds = 5;
+    const DriveResult r = drive_path(husky, h, {{-3, 0}, {8, 0}}, o);
+    if (deg < 45) {  // tan(40 deg) < mu = 1
+      EXPECT_EQ(r.outcome, DriveOutcome::Success) << deg << ": " << drive_outcome_name(r.outcome);
+    } else {
+      EXPECT_TRUE(r.outcome == DriveOutcome::Stuck || r.outcome == DriveOutcome::RolledOver) << drive_outcome_name(r.outcome);
+      EXPECT_LT(r.final_state.x, 1.5);  // no further than the foot of the ramp
+    }
+  }
+}
+
+TEST(Husky, RollsOverWhereTheGroundTiltsBeyondItsTippingAngle) {
+  // Flat along y = 0 where it starts; beyond x = 2 the ground is tilted sideways by 60 deg.
+  HuskyParams p;
+  p.friction = 3.0;  // grip enough that it tips rather than slides
+  Heightmap h = plane(30, 0);
+  const double t = std::tan(60 * M_PI / 180);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(t * h.y(j) * std::clamp(h.x(i) / 2, 0.0, 1.0));
+  Husky husky(h, p);
+  husky.place(-4, 0, 0);
+  EXPECT_GT(husky.state().up_z, 0.99);  // upright on the flat part
+  const DriveResult r = drive_path(husky, h, {{-4, 0}, {10, 0}});
+  EXPECT_EQ(r.outcome, DriveOutcome::RolledOver) << drive_outcome_name(r.outcome);
+  EXPECT_GT(r.time_s, 2.0);  // on the tilted ground, not at the start
+}
+
+TEST(PurePursuit, FollowsACircleWithinTwentyCentimetres) {
+  const Heightmap flat = plane(30, 0);
+  Husky husky(flat);
+  const double R = 5.0;
+  std::vector<Eigen::Vector2d> circle;
+  for (int k = 0; k <= 400; ++k) {
+    const double a = -M_PI / 2 + 2 * M_PI * k / 400.0 * 1.05;  // a bit more than a lap
+    circle.emplace_back(R * std::cos(a), R * std::sin(a) + 0.0);
+  }
+  husky.place(circle[0].x(), circle[0].y(), 0.0);  // on the circle, facing along it
+  DriveOptions o;
+  o.goal_tolerance = 0.3;
+  const DriveResult r = drive_path(husky, flat, circle, o);
+  ASSERT_EQ(r.outcome, DriveOutcome::Success) << drive_outcome_name(r.outcome);
+  double worst = 0;
+  for (std::size_t i = 20; i < r.trajectory.size(); ++i)  // after the first two seconds
+    worst = std::max(worst, std::abs(r.trajectory[i].head<2>().norm() - R));
+  EXPECT_LT(worst, 0.2);
+  EXPECT_NEAR(r.traversed, 2 * M_PI * R * 1.05, 1.5);
+}
+
+}  // namespace
+}  // namespace muons::sim
