@@ -8,11 +8,18 @@ add_library(muons_sim STATIC
   src/husky.cpp
   src/pure_pursuit.cpp
   src/drive.cpp
+  src/world.cpp
+  src/trial.cpp
+  src/picture.cpp
 )
 target_include_directories(muons_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(muons_sim PUBLIC muons_planner PRIVATE embree TBB::tbb)
+find_package(ZLIB REQUIRED)
+target_link_libraries(muons_sim PUBLIC muons_planner muons_proto PRIVATE embree TBB::tbb ZLIB::ZLIB)
 find_package(PCL 1.10 REQUIRED COMPONENTS common filters)
 target_include_directories(muons_sim SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(muons_sim PRIVATE ${PCL_LIBRARIES})
 find_package(DART 6.12 REQUIRED COMPONENTS collision-ode CONFIG)
 target_link_libraries(muons_sim PRIVATE dart dart-collision-ode)
+
+add_executable(muons-sim src/main.cpp)
+target_link_libraries(muons-sim PRIVATE muons_sim muons_cli)

@@ -15,14 +15,14 @@ struct LidarModel {
   int beams = 64;
   double vertical_fov_deg = 33.2;  // centred on the horizon (OS1-64 Gen 2)
   int columns = 1024;              // per revolution
-  double max_range = 120;          // m
+  double max_range = 30;           // m; the OS1-64 reaches 120 m, but beyond 30 m its rings are too sparse to map with
   double min_range = 0.5;          // m; closer returns (the vehicle itself) are dropped
-  double mount_height = 0.7;       // m above the ground under the sensor
+  double mount_height = 2.0;       // m above the ground: a mapping mast
 };
 
 struct SweepPlan {
-  double line_spacing = 10;  // m between sweep lines (lines run along x)
-  double scan_spacing = 5;   // m between scans along a line
+  double line_spacing = 4;   // m between sweep lines (lines run along x)
+  double scan_spacing = 1;   // m between scans along a line
   double margin = 2;         // m kept from the map's edge
 };
 

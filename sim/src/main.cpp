@@ -1,0 +1,172 @@
+// muons-sim: the simulation client. Generates terrains and their lidar maps, lists missions,
+// runs trials against a muons-server, and draws pictures.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "cli_args.hpp"
+#include "muons/error.hpp"
+#include "picture.hpp"
+#include "trial.hpp"
+#include "world.hpp"
+
+namespace {
+
+using namespace muons;
+using namespace muons::sim;
+
+const char* kUsage = R"(usage: muons-sim COMMAND [options]
+The simulation client: fractal terrains, lidar maps, missions and Husky trials.
+commands:
+  map       make a terrain and its lidar map (cached) and print their statistics
+  missions  list a terrain's missions
+  trial     plan one mission through muons-server and drive it with the Husky
+  picture   draw a terrain with its missions (and a trial's paths) as PNG
+options:
+  --terrain T1|T2|T3      the terrain (default T1)
+  --size M                terrain side in metres (default 100)
+  --distance M            start-goal distance of the missions (default 35)
+  --cache-dir DIR         where lidar maps are kept (default ./muons-sim-cache)
+  --out FILE              map: copy the map PCD there; trial: write the JSON record; picture: the PNG
+trial:
+  --mission N             1..5
+  --params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min
+  --seed N                planner seed (default 0)
+  --straight-line         drive the straight segment instead (the baseline)
+  --paper-mode            the planner checks waypoints only
+  --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
+  --token TOKEN           bearer token (or MUONS_TOKEN)
+  --paths                 include the planned path and the driven trajectory in the JSON
+  --json                  print the JSON record instead of a summary
+picture:
+  --trial FILE            a trial's JSON (written with --paths) whose paths to draw
+exit status: 0 ok (trial: success), 1 the trial failed, 2 bad input, 3 error (e.g. no server)
+)";
+
+void progress(const std::string& line) { std::fprintf(stderr, "muons-sim: %s\n", line.c_str()); }
+
+// The [[x, y, z], ...] array after "key": in a trial record.
+std::vector<Eigen::Vector3d> read_path(const std::string& json, const std::string& key) {
+  std::vector<Eigen::Vector3d> out;
+  auto at = json.find("\"" + key + "\": [");
+  if (at == std::string::npos) return out;
+  std::size_t i = json.find('[', at) + 1;
+  while (i < json.size() && json[i] != ']') {
+    const std::size_t open = json.find('[', i), close = json.find(']', open);
+    if (open == std::string::npos || close == std::string::npos) break;
+    std::stringstream ss(json.substr(open + 1, close - open - 1));
+    double x, y, z;
+    char c;
+    if (ss >> x >> c >> y >> c >> z) out.emplace_back(x, y, z);
+    i = close + 1;
+    while (i < json.size() && (json[i] == ',' || json[i] == ' ')) ++i;
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    if (cli::wants_help(argc, argv)) {
+      std::cout << kUsage;
+      return 0;
+    }
+    cli::Args a(argc, argv,
+                {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
+                 "token", "trial"},
+                {"straight-line", "paper-mode", "paths", "json"}, true);
+    if (a.positional().size() != 1) throw InputError("command", "give one of map, missions, trial, picture");
+    const std::string cmd = a.positional()[0];
+    const double size = a.get("size") ? cli::parse_double("--size", *a.get("size")) : 0;
+    const double distance = a.get("distance") ? cli::parse_double("--distance", *a.get("distance")) : 0;
+    const WorldSpec spec = world_preset(a.get("terrain").value_or("T1"), size, distance);
+    const std::string cache = a.get("cache-dir").value_or("muons-sim-cache");
+
+    if (cmd == "missions") {
+      const Heightmap h = generate_terrain(spec.terrain);
+      for (const Mission& m : random_missions(h, spec.missions))
+        std::printf("M%d  start (%.2f, %.2f)  goal (%.2f, %.2f)  %.1f m\n", m.index, m.sx, m.sy, m.gx, m.gy, m.distance());
+      return 0;
+    }
+    const World world = make_world(spec, cache, progress);
+    if (cmd == "map") {
+      const auto cls = classify(world.terrain);
+      double f[3] = {0, 0, 0};
+      for (TerrainClass c : cls) f[static_cast<int>(c)] += 1.0 / cls.size();
+      const auto [lo, hi] = std::minmax_element(world.terrain.z.begin(), world.terrain.z.end());
+      std::printf("terrain %s: %.0f x %.0f m at %.2f m, relief %.2f m, classes low %.2f semi %.2f high %.2f, "
+                  "estimated D %.3f\nmap %s\n",
+                  spec.terrain.name.c_str(), world.terrain.width(), world.terrain.depth(), world.terrain.resolution, *hi - *lo,
+                  f[0], f[1], f[2], estimate_fractal_dimension(world.terrain, 0.6, 6.0), world.map_path.c_str());
+      if (auto out = a.get("out")) {
+        std::ifstream in(world.map_path, std::ios::binary);
+        std::ofstream o(*out, std::ios::binary);
+        o << in.rdbuf();
+        if (!o) throw InputError("--out", "cannot write " + *out);
+      }
+      return 0;
+    }
+    if (cmd == "picture") {
+      Overlay overlay;
+      if (auto t = a.get("trial")) {
+        const std::string json = cli::read_file(*t, "--trial");
+        overlay.planned = read_path(json, "planned");
+        overlay.driven = read_path(json, "trajectory");
+      }
+      const std::string out = a.require("out");
+      write_terrain_png(out, world.terrain, world.missions, overlay);
+      progress("wrote " + out);
+      return 0;
+    }
+    if (cmd == "trial") {
+      TrialRequest req;
+      const int mission = static_cast<int>(cli::parse_int("--mission", a.require("mission")));
+      if (auto v = a.get("param-values")) {
+        const auto p = cli::parse_list("--param-values", *v, 7, 7);
+        req.values = PlannerParameters{p[0], p[1], p[2], p[3], p[4], p[5], p[6]};
+        req.values->validate();
+      } else {
+        req.preset = a.get("params").value_or("PS3");
+        if (!find_parameter_set(req.preset)) throw InputError("--params", "unknown parameter set '" + req.preset + "'");
+      }
+      if (auto s = a.get("seed")) req.seed = static_cast<uint64_t>(cli::parse_int("--seed", *s));
+      req.straight_line = a.flag("straight-line");
+      req.paper_mode = a.flag("paper-mode");
+      const char* env_server = std::getenv("MUONS_SERVER");
+      const char* env_token = std::getenv("MUONS_TOKEN");
+      PlanningClient client(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
+                            a.get("token").value_or(env_token ? env_token : ""));
+      const std::string map_id = req.straight_line ? "" : client.ensure_map(world);
+      const TrialRecord r = run_trial(client, world, map_id, mission, req);
+      const std::string json = trial_json(r, a.flag("paths"));
+      if (auto out = a.get("out")) {
+        std::ofstream o(*out);
+        o << json;
+        if (!o) throw InputError("--out", "cannot write " + *out);
+      }
+      if (a.flag("json")) {
+        std::cout << json;
+      } else {
+        std::printf("trial       %s M%d, %s, seed %llu\n", r.terrain.c_str(), r.mission, r.preset.c_str(),
+                    static_cast<unsigned long long>(r.seed));
+        std::printf("outcome     %s%s%s\n", r.outcome.c_str(), r.failure_reason.empty() ? "" : ": ", r.failure_reason.c_str());
+        if (!req.straight_line)
+          std::printf("plan        %s in %.1f ms (PT), planned length %.2f m\n", r.plan_outcome.c_str(), r.pt_ms, r.planned_length);
+        if (r.outcome != "plan_failed")
+          std::printf("drive       TPL %.2f m, excess %.2f m over %.1f m straight, %.1f s simulated in %.0f ms\n", r.tpl,
+                      r.excess, r.distance, r.drive_time_s, r.drive_wall_ms);
+      }
+      return r.outcome == "success" ? 0 : 1;
+    }
+    throw InputError("command", "unknown command '" + cmd + "' (map, missions, trial, picture)");
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "muons-sim: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "muons-sim: error: %s\n", e.what());
+    return 3;
+  }
+}

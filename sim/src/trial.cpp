@@ -1,0 +1,208 @@
+#include "trial.hpp"
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "muons/error.hpp"
+#include "muons/v1/planning.grpc.pb.h"
+
+namespace muons::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+std::string escaped(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
+    else if (c >= 0x20) out += static_cast<char>(c);
+  }
+  return out;
+}
+
+std::runtime_error rpc_error(const char* what, const grpc::Status& st) {
+  return std::runtime_error(std::string(what) + " failed: " + st.error_message() + " (status " +
+                            std::to_string(static_cast<int>(st.error_code())) + ")");
+}
+
+}  // namespace
+
+struct PlanningClient::Impl {
+  std::unique_ptr<v1::PlanningService::Stub> stub;
+  std::string token;
+  void prepare(grpc::ClientContext& ctx, double seconds) const {
+    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(static_cast<long>(seconds * 1000)));
+  }
+};
+
+PlanningClient::PlanningClient(const std::string& address, std::string token) : impl_(std::make_unique<Impl>()) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(64 << 20);
+  impl_->stub = v1::PlanningService::NewStub(grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args));
+  impl_->token = std::move(token);
+}
+
+PlanningClient::~PlanningClient() = default;
+
+std::string PlanningClient::ensure_map(const World& world) {
+  {
+    grpc::ClientContext ctx;
+    impl_->prepare(ctx, 30);
+    v1::ListMapsResponse maps;
+    const grpc::Status st = impl_->stub->ListMaps(&ctx, {}, &maps);
+    if (!st.ok()) throw rpc_error("ListMaps", st);
+    for (const auto& m : maps.maps())
+      if (m.name() == world.map_key) return m.id();
+  }
+  std::ifstream in(world.map_path, std::ios::binary);
+  if (!in) throw InputError(world.map_path, "cannot read the map");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  grpc::ClientContext ctx;
+  impl_->prepare(ctx, 600);
+  v1::MapInfo info;
+  auto w = impl_->stub->UploadMap(&ctx, &info);
+  v1::UploadMapRequest h;
+  h.mutable_header()->set_name(world.map_key);
+  h.mutable_header()->set_format(v1::MAP_FORMAT_PCD);
+  h.mutable_header()->set_frame("sim");
+  w->Write(h);
+  for (std::size_t off = 0; off < bytes.size(); off += 1 << 20) {
+    v1::UploadMapRequest c;
+    c.set_chunk(bytes.substr(off, 1 << 20));
+    if (!w->Write(c)) break;
+  }
+  w->WritesDone();
+  const grpc::Status st = w->Finish();
+  if (!st.ok()) throw rpc_error("UploadMap", st);
+  return info.id();
+}
+
+PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Mission& m, const std::string& preset,
+                                          const std::optional<PlannerParameters>& values, uint64_t seed,
+                                          double time_budget_s, bool paper_mode) {
+  v1::PlanRequest req;
+  req.set_map(map_id);
+  req.mutable_start()->set_x(m.sx);
+  req.mutable_start()->set_y(m.sy);
+  req.mutable_goal()->set_x(m.gx);
+  req.mutable_goal()->set_y(m.gy);
+  if (values) {
+    auto* v = req.mutable_values();
+    v->set_r_exp_birrt(values->r_exp_birrt);
+    v->set_k(values->k);
+    v->set_r_exp_rrtstar(values->r_exp_rrtstar);
+    v->set_alpha(values->alpha);
+    v->set_n_max_avg(values->n_max_avg);
+    v->set_delta_max(values->delta_max);
+    v->set_delta_min(values->delta_min);
+  } else {
+    req.set_preset(preset);
+  }
+  req.set_seed(seed);
+  req.set_time_budget_s(time_budget_s);
+  req.set_paper_mode(paper_mode);
+  grpc::ClientContext ctx;
+  impl_->prepare(ctx, time_budget_s > 0 ? time_budget_s + 60 : 3600);
+  v1::PlanResponse resp;
+  const auto t0 = Clock::now();
+  const grpc::Status st = impl_->stub->Plan(&ctx, req, &resp);
+  Plan out;
+  out.wall_ms = ms_since(t0);
+  if (!st.ok()) throw rpc_error("Plan", st);
+  out.outcome = v1::PlanOutcome_Name(resp.outcome()).substr(std::string("PLAN_OUTCOME_").size());
+  out.message = resp.message();
+  for (const auto& w : resp.waypoints()) out.waypoints.emplace_back(w.x(), w.y(), w.z());
+  out.planning_ms = resp.planning_time_ms();
+  out.length = resp.path_length_m();
+  const auto& p = resp.parameters();
+  out.params = {p.r_exp_birrt(), p.k(), p.r_exp_rrtstar(), p.alpha(), p.n_max_avg(), p.delta_max(), p.delta_min()};
+  return out;
+}
+
+TrialRecord run_trial(PlanningClient& client, const World& world, const std::string& map_id, int mission,
+                      const TrialRequest& req) {
+  if (mission < 1 || mission > static_cast<int>(world.missions.size()))
+    throw InputError("mission", "must be in [1, " + std::to_string(world.missions.size()) + "]");
+  const Mission& m = world.missions[mission - 1];
+  TrialRecord r;
+  r.terrain = world.spec.terrain.name;
+  r.mission = mission;
+  r.sx = m.sx, r.sy = m.sy, r.gx = m.gx, r.gy = m.gy;
+  r.distance = m.distance();
+  r.seed = req.seed;
+  std::vector<Eigen::Vector2d> path;
+  if (req.straight_line) {
+    r.preset = "straight-line";
+    r.plan_outcome = "-";
+    path = {{m.sx, m.sy}, {m.gx, m.gy}};
+    r.planned = {{m.sx, m.sy, world.terrain.height(m.sx, m.sy)}, {m.gx, m.gy, world.terrain.height(m.gx, m.gy)}};
+    r.planned_length = r.distance;
+  } else {
+    r.preset = req.values ? "custom" : req.preset;
+    const PlanningClient::Plan p = client.plan(map_id, m, req.preset, req.values, req.seed, req.time_budget_s, req.paper_mode);
+    r.params = p.params;
+    r.plan_outcome = p.outcome;
+    r.pt_ms = p.planning_ms;
+    r.plan_wall_ms = p.wall_ms;
+    r.planned_length = p.length;
+    r.planned = p.waypoints;
+    if (p.outcome != "SUCCESS") {
+      r.outcome = "plan_failed";
+      r.failure_reason = p.outcome + (p.message.empty() ? "" : ": " + p.message);
+      return r;
+    }
+    for (const auto& w : p.waypoints) path.emplace_back(w.x(), w.y());
+  }
+  const auto t0 = Clock::now();
+  Husky husky(world.terrain);
+  const Eigen::Vector2d d = path[1] - path[0];
+  husky.place(path[0].x(), path[0].y(), std::atan2(d.y(), d.x()));
+  const DriveResult dr = drive_path(husky, world.terrain, path, req.drive);
+  r.drive_wall_ms = ms_since(t0);
+  r.outcome = drive_outcome_name(dr.outcome);
+  if (dr.outcome != DriveOutcome::Success) r.failure_reason = r.outcome;
+  r.tpl = dr.traversed;
+  r.excess = dr.traversed - r.distance;
+  r.drive_time_s = dr.time_s;
+  r.trajectory = dr.trajectory;
+  return r;
+}
+
+std::string trial_json(const TrialRecord& r, bool keep_paths) {
+  std::ostringstream o;
+  o.precision(6);
+  const auto path = [&](const std::vector<Eigen::Vector3d>& pts) {
+    o << "[";
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      o << (i ? ", " : "") << "[" << pts[i].x() << ", " << pts[i].y() << ", " << pts[i].z() << "]";
+    o << "]";
+  };
+  const PlannerParameters& p = r.params;
+  o << "{\"terrain\": \"" << r.terrain << "\", \"mission\": " << r.mission << ", \"start\": [" << r.sx << ", " << r.sy
+    << "], \"goal\": [" << r.gx << ", " << r.gy << "], \"distance_m\": " << r.distance << ", \"preset\": \"" << r.preset
+    << "\", \"parameters\": {\"r_exp_birrt\": " << p.r_exp_birrt << ", \"k\": " << p.k << ", \"r_exp_rrtstar\": "
+    << p.r_exp_rrtstar << ", \"alpha\": " << p.alpha << ", \"n_max_avg\": " << p.n_max_avg << ", \"delta_max\": "
+    << p.delta_max << ", \"delta_min\": " << p.delta_min << "}, \"seed\": " << r.seed << ", \"plan_outcome\": \""
+    << r.plan_outcome << "\", \"pt_ms\": " << r.pt_ms << ", \"planned_length_m\": " << r.planned_length
+    << ", \"outcome\": \"" << r.outcome << "\", \"failure_reason\": \"" << escaped(r.failure_reason) << "\", \"tpl_m\": " << r.tpl
+    << ", \"excess_m\": " << r.excess << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
+    << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms;
+  if (keep_paths) {
+    o << ", \"planned\": ";
+    path(r.planned);
+    o << ", \"trajectory\": ";
+    path(r.trajectory);
+  }
+  o << "}\n";
+  return o.str();
+}
+
+}  // namespace muons::sim

@@ -1,0 +1,72 @@
+#pragma once
+// One trial as the paper runs it: the map uploaded to muons-server (once), a plan requested
+// for a mission, and the plan driven by the simulated Husky with pure pursuit. The sim talks
+// to the planner only through the service's gRPC API, as fleet software would.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "drive.hpp"
+#include "muons/parameters.hpp"
+#include "world.hpp"
+
+namespace muons::sim {
+
+class PlanningClient {
+ public:
+  PlanningClient(const std::string& address, std::string token = "");
+  ~PlanningClient();
+  // The id of the world's map on the server, uploading it if no map has its key as name.
+  std::string ensure_map(const World& world);
+
+  struct Plan {
+    std::string outcome, message;  // outcome as the proto enum name without its prefix, e.g. "SUCCESS"
+    std::vector<Eigen::Vector3d> waypoints;
+    double planning_ms = 0, length = 0, wall_ms = 0;
+    PlannerParameters params;
+  };
+  // Throws std::runtime_error with the status on an RPC error.
+  Plan plan(const std::string& map_id, const Mission& m, const std::string& preset,
+            const std::optional<PlannerParameters>& values, uint64_t seed, double time_budget_s, bool paper_mode);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct TrialRequest {
+  std::string preset = "PS3";
+  std::optional<PlannerParameters> values;  // instead of the preset
+  uint64_t seed = 0;
+  bool straight_line = false;  // the baseline: drive the straight segment, no planning
+  bool paper_mode = false;
+  double time_budget_s = 0;
+  DriveOptions drive;
+};
+
+struct TrialRecord {
+  std::string terrain;
+  int mission = 0;
+  double sx = 0, sy = 0, gx = 0, gy = 0, distance = 0;
+  std::string preset;  // "straight-line" for the baseline
+  PlannerParameters params;
+  uint64_t seed = 0;
+  std::string plan_outcome;  // "SUCCESS", "NO_PATH", ... ("-" for the baseline)
+  double pt_ms = 0;          // planning time reported by the server
+  double planned_length = 0;
+  std::string outcome;         // success, plan_failed, rolled_over, stuck, timed_out, left_map
+  std::string failure_reason;  // empty on success
+  double tpl = 0;              // traversed path length (m)
+  double excess = 0;           // delta x = TPL - straight-line distance
+  double drive_time_s = 0;     // simulated
+  double plan_wall_ms = 0, drive_wall_ms = 0;
+  std::vector<Eigen::Vector3d> planned, trajectory;
+};
+
+TrialRecord run_trial(PlanningClient& client, const World& world, const std::string& map_id, int mission,
+                      const TrialRequest& request);
+// JSON, with the planned path and the trajectory when keep_paths.
+std::string trial_json(const TrialRecord& r, bool keep_paths);
+
+}  // namespace muons::sim

@@ -1,0 +1,72 @@
+#include "world.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "muons/point_cloud_io.hpp"
+
+namespace muons::sim {
+namespace {
+
+uint64_t fnv(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+// Everything the map depends on, as text.
+std::string describe(const WorldSpec& w) {
+  std::ostringstream o;
+  o.precision(17);
+  const TerrainSpec& t = w.terrain;
+  o << "v1 " << t.size << " " << t.resolution << " " << t.seed << " " << t.mask_sharpness;
+  for (const WmLayer& l : t.layers)
+    o << " [" << l.D << " " << l.G << " " << l.L << " " << l.gamma << " " << l.M << " " << l.min_wavelength << " " << l.masked << "]";
+  const LidarModel& L = w.lidar.lidar;
+  o << " lidar " << L.beams << " " << L.vertical_fov_deg << " " << L.columns << " " << L.max_range << " " << L.min_range << " "
+    << L.mount_height << " " << w.lidar.sweep.line_spacing << " " << w.lidar.sweep.scan_spacing << " " << w.lidar.sweep.margin
+    << " " << w.lidar.voxel;
+  return o.str();
+}
+
+}  // namespace
+
+WorldSpec world_preset(const std::string& terrain, double size, double distance) {
+  WorldSpec w;
+  w.terrain = terrain_preset(terrain);
+  if (size > 0) w.terrain.size = size;
+  w.missions.seed = w.terrain.seed;
+  if (distance > 0) w.missions.distance = distance;
+  return w;
+}
+
+World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*progress)(const std::string&)) {
+  World w;
+  w.spec = spec;
+  w.terrain = generate_terrain(spec.terrain);
+  w.missions = random_missions(w.terrain, spec.missions);
+  char key[32];
+  std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv(describe(spec))));
+  w.map_key = (spec.terrain.name.empty() ? std::string("terrain") : spec.terrain.name) + "-" + key;
+  std::filesystem::create_directories(cache_dir);
+  w.map_path = cache_dir + "/" + w.map_key + ".pcd";
+  if (!std::filesystem::exists(w.map_path)) {
+    if (progress) progress("scanning " + w.map_key + " with the virtual lidar...");
+    LidarMapStats st;
+    const PointList pts = scan_terrain(w.terrain, spec.lidar, &st);
+    save_point_cloud(w.map_path, pts);  // written to a temporary file and renamed
+    if (progress) {
+      char line[200];
+      std::snprintf(line, sizeof line, "map %s: %zu scans, %zu rays, %zu hits, %zu points after the voxel filter, %.1f s",
+                    w.map_key.c_str(), st.scans, st.rays, st.hits, st.points, st.ms / 1000);
+      progress(line);
+    }
+  }
+  return w;
+}
+
+}  // namespace muons::sim

@@ -1,0 +1,37 @@
+#pragma once
+// A simulation world: a terrain (preset or spec), its lidar point-cloud map and its
+// missions, all derived deterministically from the spec and seeds. The map is cached on
+// disk, keyed by everything it depends on, since scanning takes seconds.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fractal_terrain.hpp"
+#include "missions.hpp"
+#include "virtual_lidar.hpp"
+
+namespace muons::sim {
+
+struct WorldSpec {
+  TerrainSpec terrain;
+  LidarMapOptions lidar;
+  MissionOptions missions;
+};
+
+// A named preset world: terrain T1/T2/T3, optionally resized (size 0 keeps 100 m); missions
+// of the paper's 35 m unless `distance` is given, seeded from the terrain.
+WorldSpec world_preset(const std::string& terrain, double size = 0, double distance = 0);
+
+struct World {
+  WorldSpec spec;
+  Heightmap terrain;
+  std::vector<Mission> missions;
+  std::string map_path;  // the lidar map, binary PCD
+  std::string map_key;   // a name for the map that changes with everything it depends on
+};
+
+// Generates the terrain and missions, and the map unless it is cached under cache_dir.
+// `progress` (may be null) gets one line per long step.
+World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*progress)(const std::string&) = nullptr);
+
+}  // namespace muons::sim
