@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The main job end to end on built-in defaults: make a rough terrain point cloud, plan a
-# 35 m mission across it with the paper's best parameter set (PS3) and print the result.
+# The main job end to end on built-in defaults: start muons-server, make the fractal terrain
+# T1 and its virtual-lidar map, plan mission M3 through the server with the paper's best
+# parameter set (PS3), drive the plan with the simulated Husky, and print the result.
 # Installs what it needs first (run as root on a fresh Debian 12 machine).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -8,11 +9,25 @@ bash scripts/install-deps.sh
 build_dir=${MUONS_BUILD_DIR:-build}
 export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=true
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$build_dir" -j2 --target muons-terrain muons-plan
+cmake --build "$build_dir" -j2 --target muons-server muons-sim muons-client
 out="$build_dir/demo"
 mkdir -p "$out"
-"$build_dir/planner/muons-terrain" --out "$out/terrain.pcd" --size 100 --spacing 0.1 --seed 7 \
-  --keep-clear -17.5,0 --keep-clear 17.5,0
-"$build_dir/planner/muons-plan" --map "$out/terrain.pcd" --start -17.5,0 --goal 17.5,0 --params PS3 --seed 1 \
-  --out "$out/path.json"
-echo "path written to $out/path.json"
+rm -f "$out/server.port"
+
+"$build_dir/server/muons-server" --listen 127.0.0.1:0 --data-dir "$out/data" --port-file "$out/server.port" \
+  --metrics-listen off 2>"$out/server.log" &
+server_pid=$!
+trap 'kill "$server_pid" 2>/dev/null; wait "$server_pid" 2>/dev/null || true' EXIT
+for _ in $(seq 500); do [ -s "$out/server.port" ] && break; sleep 0.02; done
+port=$(head -1 "$out/server.port")
+echo "muons-server listening on 127.0.0.1:$port (log: $out/server.log)"
+
+sim=("$build_dir/sim/muons-sim" --terrain T1 --cache-dir "$out/cache")
+"${sim[@]}" map 2> >(grep -v '^.\[1;36mDbg' >&2)
+"${sim[@]}" missions
+status=0
+"${sim[@]}" trial --mission 3 --params PS3 --seed 1 --server "127.0.0.1:$port" --paths --out "$out/trial.json" \
+  > >(grep -v Dbg) 2>&1 || status=$?
+"${sim[@]}" picture --trial "$out/trial.json" --out "$out/T1.png" 2> >(grep -v '^.\[1;36mDbg' >&2)
+echo "trial record: $out/trial.json; picture: $out/T1.png"
+exit "$status"

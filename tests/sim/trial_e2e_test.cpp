@@ -1,0 +1,76 @@
+// The simulation client end to end: a real muons-server on a free loopback port, a small
+// fractal terrain and its lidar map, plans fetched over gRPC and driven by the DART Husky.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "../planner/test_maps.hpp"
+#include "../support/server_process.hpp"
+#include "picture.hpp"
+#include "trial.hpp"
+#include "world.hpp"
+
+namespace muons::sim {
+namespace {
+
+std::string bytes_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
+  test::TempDir dir;
+  test::ServerProcess server(dir.file("data"));
+  const World world = make_world(world_preset("T2", 30, 12), dir.file("cache"));
+  ASSERT_EQ(world.missions.size(), 5u);
+  PlanningClient client(server.address());
+  const std::string id = client.ensure_map(world);
+  EXPECT_EQ(client.ensure_map(world), id);  // uploaded once
+  int successes = 0;
+  for (int m = 1; m <= 5; ++m) {
+    TrialRequest req;
+    req.preset = "PS3";
+    req.seed = 1;
+    const TrialRecord r = run_trial(client, world, id, m, req);
+    EXPECT_NEAR(r.distance, 12.0, 1e-9);
+    if (r.outcome == "success") {
+      ++successes;
+      EXPECT_EQ(r.plan_outcome, "SUCCESS");
+      EXPECT_GT(r.pt_ms, 0);
+      EXPECT_GT(r.tpl, r.distance - 1.5);  // the goal tolerance is 1 m
+      EXPECT_NEAR(r.excess, r.tpl - r.distance, 1e-9);
+      EXPECT_GT(r.trajectory.size(), 20u);
+      EXPECT_DOUBLE_EQ(r.params.r_exp_birrt, 1.84);
+    } else {
+      EXPECT_FALSE(r.failure_reason.empty()) << "mission " << m;
+    }
+  }
+  EXPECT_GE(successes, 1);
+  TrialRequest straight;
+  straight.straight_line = true;
+  const TrialRecord b = run_trial(client, world, id, 1, straight);
+  EXPECT_EQ(b.preset, "straight-line");
+  EXPECT_FALSE(b.outcome.empty());
+  const std::string json = trial_json(b, true);
+  EXPECT_NE(json.find("\"trajectory\": [["), std::string::npos);
+  write_terrain_png(dir.file("t.png"), world.terrain, world.missions, {b.planned, b.trajectory}, 0.2);
+  EXPECT_EQ(bytes_of(dir.file("t.png")).substr(1, 3), "PNG");
+}
+
+TEST(SimWorld, SameSeedSameTerrainMapAndMissions) {
+  test::TempDir a, b;
+  const WorldSpec spec = world_preset("T3", 24, 10);
+  const World w1 = make_world(spec, a.file("cache")), w2 = make_world(spec, b.file("cache"));
+  EXPECT_EQ(w1.terrain.z, w2.terrain.z);
+  EXPECT_EQ(w1.map_key, w2.map_key);
+  EXPECT_EQ(bytes_of(w1.map_path), bytes_of(w2.map_path));
+  ASSERT_EQ(w1.missions.size(), w2.missions.size());
+  for (std::size_t i = 0; i < w1.missions.size(); ++i) EXPECT_EQ(w1.missions[i].gx, w2.missions[i].gx);
+  WorldSpec other = spec;
+  other.terrain.seed += 1;
+  EXPECT_NE(make_world(other, a.file("cache")).map_key, w1.map_key);
+}
+
+}  // namespace
+}  // namespace muons::sim
