@@ -32,3 +32,9 @@ target_link_libraries(muons-bench-ompl PRIVATE muons_cli muons_bench_common ${OM
 if(MUONS_BUILD_TESTS)
   add_test(NAME bench.ompl_smoke COMMAND muons-bench-ompl --size 40 --missions 2 --budget 0.1 --presets PS3)
 endif()
+
+# The simulator: Husky speed and whole-trial wall time; starts its own muons-server.
+add_executable(muons-bench-sim sim_bench.cpp)
+target_link_libraries(muons-bench-sim PRIVATE muons_sim muons_cli muons_bench_common)
+target_compile_definitions(muons-bench-sim PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
+add_dependencies(muons-bench-sim muons-server)

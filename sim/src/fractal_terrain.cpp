@@ -78,7 +78,7 @@ TerrainSpec terrain_preset(const std::string& name) {
     t.seed = 101;
     t.layers = layers(2.45, 3e-3, 4.5e-3);
   } else if (n == "T2") {
-    t.seed = 202;
+    t.seed = 206;
     t.layers = layers(2.45, 3e-3, 4.5e-3);
   } else if (n == "T3") {
     t.seed = 303;
