@@ -20,6 +20,7 @@ function(muons_add_proto root rel)
 endfunction()
 
 muons_add_proto(${CMAKE_CURRENT_SOURCE_DIR} muons/v1/planning.proto)
+muons_add_proto(${CMAKE_CURRENT_SOURCE_DIR} muons/sim/v1/campaign.proto)
 muons_add_proto(${MUONS_GRPC_PROTO_DIR} grpc/health/v1/health.proto)
 muons_add_proto(${MUONS_GRPC_PROTO_DIR} grpc/reflection/v1alpha/reflection.proto)
 muons_add_proto(${MUONS_GRPC_PROTO_DIR} grpc/reflection/v1/reflection.proto)

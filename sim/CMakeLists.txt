@@ -11,6 +11,7 @@ add_library(muons_sim STATIC
   src/world.cpp
   src/trial.cpp
   src/picture.cpp
+  src/campaign.cpp
 )
 target_include_directories(muons_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 find_package(ZLIB REQUIRED)

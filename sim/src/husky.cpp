@@ -12,6 +12,7 @@
 #include <dart/dynamics/SphereShape.hpp>
 #include <dart/dynamics/WeldJoint.hpp>
 #include <dart/simulation/World.hpp>
+#include <ode/odeinit.h>
 
 #include <algorithm>
 #include <cmath>
@@ -40,6 +41,11 @@ struct Husky::Impl {
 };
 
 Husky::Husky(const Heightmap& terrain, HuskyParams params) : impl_(std::make_unique<Impl>()), params_(params) {
+  // ODE keeps collision data per thread; campaign workers each simulate their own Husky.
+  static const int ode_library = dInitODE2(0);
+  static thread_local const int ode_thread_data = dAllocateODEDataForThread(dAllocateMaskAll);
+  (void)ode_library;
+  (void)ode_thread_data;
   Impl& m = *impl_;
   m.terrain = &terrain;
   m.world = dart::simulation::World::create("muons");

@@ -1,11 +1,18 @@
 // muons-sim: the simulation client. Generates terrains and their lidar maps, lists missions,
 // runs trials against a muons-server, and draws pictures.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <thread>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
+#include "campaign.hpp"
 #include "cli_args.hpp"
 #include "muons/error.hpp"
 #include "picture.hpp"
@@ -24,6 +31,8 @@ commands:
   missions  list a terrain's missions
   trial     plan one mission through muons-server and drive it with the Husky
   picture   draw a terrain with its missions (and a trial's paths) as PNG
+  campaign FILE   run a campaign (JSON; see sim/campaigns/ and docs/CAMPAIGNS.md)
+  merge IN...     merge shard results files into --out
 options:
   --terrain T1|T2|T3      the terrain (default T1)
   --size M                terrain side in metres (default 100)
@@ -42,6 +51,12 @@ trial:
   --json                  print the JSON record instead of a summary
 picture:
   --trial FILE            a trial's JSON (written with --paths) whose paths to draw
+campaign:
+  --results FILE          results CSV, appended to and resumed (default results.csv)
+  --jobs N                worker processes running trials in parallel (default 1)
+  --quiet                 no progress output
+  --shard I/N             run only trials with index % N == I (for many machines)
+  --server, --token, --cache-dir as above
 exit status: 0 ok (trial: success), 1 the trial failed, 2 bad input, 3 error (e.g. no server)
 )";
 
@@ -76,10 +91,99 @@ int main(int argc, char** argv) {
     }
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial"},
-                {"straight-line", "paper-mode", "paths", "json"}, true);
-    if (a.positional().size() != 1) throw InputError("command", "give one of map, missions, trial, picture");
+                 "token", "trial", "results", "jobs", "shard"},
+                {"straight-line", "paper-mode", "paths", "json", "quiet", "worker"}, true);
+    if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     const std::string cmd = a.positional()[0];
+    const char* env_server = std::getenv("MUONS_SERVER");
+    const char* env_token = std::getenv("MUONS_TOKEN");
+    if (cmd == "campaign") {
+      if (a.positional().size() != 2) throw InputError("campaign", "needs one campaign FILE");
+      const CampaignPlan plan = load_campaign(a.positional()[1]);
+      CampaignRun run;
+      run.results = a.get("results").value_or("results.csv");
+      run.server = a.get("server").value_or(env_server ? env_server : "");
+      run.token = a.get("token").value_or(env_token ? env_token : "");
+      run.cache_dir = a.get("cache-dir").value_or("muons-sim-cache");
+      if (auto sh = a.get("shard")) {
+        const auto slash = sh->find('/');
+        if (slash == std::string::npos) throw InputError("--shard", "must be I/N, e.g. 0/4");
+        run.shard = static_cast<int>(cli::parse_int("--shard", sh->substr(0, slash)));
+        run.shards = static_cast<int>(cli::parse_int("--shard", sh->substr(slash + 1)));
+      }
+      const int jobs = a.get("jobs") ? static_cast<int>(cli::parse_int("--jobs", *a.get("jobs"))) : 1;
+      if (jobs < 1 || jobs > 64) throw InputError("--jobs", "must be in [1, 64]");
+      run.progress = !a.flag("quiet");
+      run.worker = a.flag("worker");  // set by --jobs for the processes it starts
+      if (run.progress)
+        std::fprintf(stderr, "muons-sim: campaign %s: %zu trials (%zu parameter sets incl. baseline), shard %d/%d, %d jobs\n",
+                     plan.name.c_str(), plan.trials.size(), plan.sets.size(), run.shard, run.shards, jobs);
+      if (jobs == 1) {
+        const CampaignSummary s = run_campaign(plan, run);
+        if (run.progress)
+          std::printf("campaign %s: %zu trials in this shard, %zu already done, %zu run (%zu succeeded) in %.0f s -> %s\n",
+                      plan.name.c_str(), s.in_shard, s.already_done, s.ran, s.succeeded, s.seconds, run.results.c_str());
+        return 0;
+      }
+      // N worker processes on sub-shards of this shard (trial k: k % (shards x jobs) == shard + shards x j).
+      prepare_campaign(plan, run);
+      std::vector<pid_t> workers;
+      for (int j = 0; j < jobs; ++j) {
+        std::vector<std::string> args = {"/proc/self/exe", "campaign", a.positional()[1], "--results", run.results,
+                                         "--cache-dir", run.cache_dir, "--quiet", "--worker", "--shard",
+                                         std::to_string(run.shard + run.shards * j) + "/" + std::to_string(run.shards * jobs)};
+        if (!run.server.empty()) args.insert(args.end(), {"--server", run.server});
+        if (!run.token.empty()) args.insert(args.end(), {"--token", run.token});
+        std::vector<char*> argv2;
+        for (auto& s2 : args) argv2.push_back(s2.data());
+        argv2.push_back(nullptr);
+        pid_t pid = 0;
+        if (posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv2.data(), environ) != 0)
+          throw std::runtime_error("cannot start a campaign worker");
+        workers.push_back(pid);
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      std::size_t in_shard = 0;
+      for (std::size_t k = 0; k < plan.trials.size(); ++k) in_shard += static_cast<int>(k % run.shards) == run.shard;
+      const auto rows = [&] {
+        std::ifstream in(run.results);
+        std::size_t n = 0, ok = 0;
+        for (std::string line; std::getline(in, line);) {
+          ++n;
+          ok += line.find(",success,") != std::string::npos;
+        }
+        return std::pair<std::size_t, std::size_t>{n ? n - 1 : 0, ok};
+      };
+      int failed = 0;
+      for (std::size_t alive = workers.size(); alive > 0;) {
+        for (pid_t& pid : workers) {
+          int status = 0;
+          if (pid > 0 && waitpid(pid, &status, WNOHANG) == pid) {
+            failed += !(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+            pid = -1;
+            --alive;
+          }
+        }
+        const auto [n, ok] = rows();
+        const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::fprintf(stderr, "%s%zu rows in %s, SR %.3f, %d workers running, %dm%02ds%s", isatty(2) ? "\r" : "", n,
+                     run.results.c_str(), n ? static_cast<double>(ok) / n : 0.0, static_cast<int>(alive),
+                     static_cast<int>(el) / 60, static_cast<int>(el) % 60, isatty(2) && alive ? "" : "\n");
+        if (alive) std::this_thread::sleep_for(std::chrono::seconds(isatty(2) ? 1 : 10));
+      }
+      const auto [n, ok] = rows();
+      std::printf("campaign %s: %zu trials in this shard; results hold %zu rows (%zu succeeded) -> %s\n", plan.name.c_str(),
+                  in_shard, n, ok, run.results.c_str());
+      if (failed) throw std::runtime_error(std::to_string(failed) + " campaign workers failed; rerun to resume");
+      return 0;
+    }
+    if (cmd == "merge") {
+      std::vector<std::string> inputs(a.positional().begin() + 1, a.positional().end());
+      if (inputs.empty()) throw InputError("merge", "name the shard files to merge");
+      merge_results(inputs, a.require("out"));
+      return 0;
+    }
+    if (a.positional().size() != 1) throw InputError("command", "takes no further arguments: " + a.positional()[1]);
     const double size = a.get("size") ? cli::parse_double("--size", *a.get("size")) : 0;
     const double distance = a.get("distance") ? cli::parse_double("--distance", *a.get("distance")) : 0;
     const WorldSpec spec = world_preset(a.get("terrain").value_or("T1"), size, distance);
@@ -135,8 +239,6 @@ int main(int argc, char** argv) {
       if (auto s = a.get("seed")) req.seed = static_cast<uint64_t>(cli::parse_int("--seed", *s));
       req.straight_line = a.flag("straight-line");
       req.paper_mode = a.flag("paper-mode");
-      const char* env_server = std::getenv("MUONS_SERVER");
-      const char* env_token = std::getenv("MUONS_TOKEN");
       PlanningClient client(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
                             a.get("token").value_or(env_token ? env_token : ""));
       const std::string map_id = req.straight_line ? "" : client.ensure_map(world);

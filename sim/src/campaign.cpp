@@ -1,0 +1,356 @@
+#include "campaign.hpp"
+
+#include <fcntl.h>
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "muons/error.hpp"
+#include "muons/random.hpp"
+#include "muons/sim/v1/campaign.pb.h"
+#include "trial.hpp"
+#include "world.hpp"
+
+namespace muons::sim {
+namespace {
+
+uint64_t mix(uint64_t x) {  // splitmix64 finalizer
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+uint64_t fnv(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    if (c != '\n') out += c;
+  }
+  return out + "\"";
+}
+
+// Splits one CSV line (quoted fields allowed).
+std::vector<std::string> csv_split(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') out.back() += '"', ++i;
+      else if (c == '"') quoted = false;
+      else out.back() += c;
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+std::string num(double v, int prec = 6) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.*g", prec, v);
+  return b;
+}
+
+std::size_t header_fields() { return csv_split(results_header()).size(); }
+
+// Keys of the complete rows of an existing results file; cuts a torn last row when asked
+// (not by parallel workers, whose siblings may be appending).
+std::set<std::string> finished_keys(const std::string& path, bool cut_torn = true) {
+  std::set<std::string> keys;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return keys;
+  const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  std::size_t good_end = 0, pos = 0;
+  bool first = true;
+  while (pos < all.size()) {
+    const std::size_t nl = all.find('\n', pos);
+    if (nl == std::string::npos) break;  // a torn row: no newline
+    const std::string line = all.substr(pos, nl - pos);
+    if (first) {
+      if (line + "\n" != results_header())
+        throw InputError(path, "is not a results file of this version (its header differs); use another --results");
+      first = false;
+    } else {
+      const auto f = csv_split(line);
+      if (f.size() != header_fields()) break;
+      keys.insert(f[0]);
+    }
+    good_end = nl + 1;
+    pos = nl + 1;
+  }
+  if (cut_torn && good_end < all.size() && truncate(path.c_str(), static_cast<off_t>(good_end)) != 0)
+    throw std::runtime_error("cannot cut the torn last row of " + path);
+  return keys;
+}
+
+}  // namespace
+
+const std::string& results_header() {
+  static const std::string h =
+      "key,campaign,terrain,mission,set,repetition,seed,r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min,"
+      "straight_line,distance_m,plan_outcome,pt_ms,planned_length_m,outcome,failure_reason,tpl_m,excess_m,"
+      "drive_time_s,plan_wall_ms,drive_wall_ms\n";
+  return h;
+}
+
+std::vector<PlannerParameters> sample_parameter_sets(int count, uint64_t seed) {
+  Rng rng(seed);
+  const auto positive_gauss = [&](double mu, double sigma, double hi) {
+    for (;;) {
+      const double v = mu + sigma * rng.gaussian();
+      if (v > 0 && v <= hi) return v;
+    }
+  };
+  std::vector<PlannerParameters> out;
+  for (int i = 0; i < count; ++i) {
+    PlannerParameters p;
+    p.r_exp_birrt = rng.uniform(0.03, 3.0);
+    p.k = positive_gauss(0.1, 0.1, 1e9);
+    p.r_exp_rrtstar = positive_gauss(0.1, 0.1, 1e9);
+    p.alpha = positive_gauss(0.25, 0.25, 1.0);
+    p.n_max_avg = rng.uniform(5, 100);
+    do {
+      p.delta_max = rng.uniform(0.01, 1.0);
+      p.delta_min = rng.uniform(0.001, 0.1);
+    } while (p.delta_min > p.delta_max);
+    out.push_back(p);
+  }
+  return out;
+}
+
+CampaignPlan parse_campaign(const std::string& json, const std::string& source) {
+  v1::Campaign c;
+  google::protobuf::util::JsonParseOptions opt;
+  const auto st = google::protobuf::util::JsonStringToMessage(json, &c, opt);
+  if (!st.ok()) throw InputError(source, "not a valid campaign: " + std::string(st.message()));
+  CampaignPlan plan;
+  plan.name = c.name().empty() ? "campaign" : c.name();
+  plan.server = c.server();
+  if (c.terrain_size() < 0) throw InputError("terrain_size", "must be > 0");
+  if (c.terrain_size() > 0) plan.terrain_size = c.terrain_size();
+  if (c.mission_distance() < 0) throw InputError("mission_distance", "must be > 0");
+  if (c.mission_distance() > 0) plan.mission_distance = c.mission_distance();
+  if (!(c.time_budget_s() >= 0)) throw InputError("time_budget_s", "must be >= 0");
+  plan.time_budget_s = c.time_budget_s();
+  if (c.terrains().empty()) throw InputError("terrains", "name at least one terrain (T1, T2, T3)");
+  for (const auto& t : c.terrains()) plan.terrains.push_back(terrain_preset(t).name);  // validates
+  std::vector<int> missions(c.missions().begin(), c.missions().end());
+  if (missions.empty()) missions = {1, 2, 3, 4, 5};
+  for (int m : missions)
+    if (m < 1 || m > 5) throw InputError("missions", "must be in 1..5, got " + std::to_string(m));
+  if (c.repetitions() < 1) throw InputError("repetitions", "must be >= 1");
+  for (int i = 0; i < c.parameter_sets_size(); ++i) {
+    const auto& ref = c.parameter_sets(i);
+    CampaignSet s;
+    if (ref.has_values()) {
+      const auto& v = ref.values();
+      s.values = {v.r_exp_birrt(), v.k(), v.r_exp_rrtstar(), v.alpha(), v.n_max_avg(), v.delta_max(), v.delta_min()};
+      try {
+        s.values.validate();
+      } catch (const InputError& e) {
+        throw InputError("parameter_sets[" + std::to_string(i) + "].values." + e.field(),
+                         std::string(e.what()).substr(e.field().size() + 2));
+      }
+      s.name = ref.name().empty() ? "custom" + std::to_string(i + 1) : ref.name();
+    } else {
+      auto p = find_parameter_set(ref.preset());
+      if (!p) throw InputError("parameter_sets[" + std::to_string(i) + "].preset", "unknown parameter set '" + ref.preset() + "'");
+      s.preset = ref.preset();
+      s.values = *p;
+      s.name = ref.name().empty() ? ref.preset() : ref.name();
+    }
+    plan.sets.push_back(s);
+  }
+  if (c.sampled().count() < 0 || c.sampled().count() > 10000) throw InputError("sampled.count", "must be in [0, 10000]");
+  const auto drawn = sample_parameter_sets(c.sampled().count(), c.sampled().seed());
+  for (std::size_t i = 0; i < drawn.size(); ++i) plan.sets.push_back({"S" + std::to_string(i + 1), "", drawn[i], false});
+  if (plan.sets.empty() && !c.straight_line_baseline())
+    throw InputError("parameter_sets", "name at least one parameter set, sample some, or ask for the baseline");
+  std::set<std::string> names;
+  for (const auto& s : plan.sets)
+    if (!names.insert(s.name).second) throw InputError("parameter_sets", "the name '" + s.name + "' is used twice");
+  const int planned_sets = static_cast<int>(plan.sets.size());
+  if (c.straight_line_baseline()) plan.sets.push_back({"straight-line", "", {}, true});
+
+  for (const auto& t : plan.terrains)
+    for (int m : missions)
+      for (int s = 0; s < static_cast<int>(plan.sets.size()); ++s) {
+        const int reps = s < planned_sets ? c.repetitions() : 1;  // the baseline is deterministic
+        for (int r = 1; r <= reps; ++r) {
+          CampaignTrial tr;
+          tr.terrain = t;
+          tr.mission = m;
+          tr.set = s;
+          tr.repetition = r;
+          tr.key = t + "/M" + std::to_string(m) + "/" + plan.sets[s].name + "/r" + std::to_string(r);
+          tr.seed = mix(fnv(tr.key) ^ c.seed()) >> 1;  // fits an int64 column
+          plan.trials.push_back(tr);
+        }
+      }
+  return plan;
+}
+
+CampaignPlan load_campaign(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot read the campaign file");
+  return parse_campaign(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), path);
+}
+
+// Creates the results file with its header if it does not exist or is empty.
+void ensure_results_file(const std::string& path) {
+  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError(path, "cannot open the results file for appending");
+  const bool empty = lseek(fd, 0, SEEK_END) == 0;
+  const bool ok = !empty || (write(fd, results_header().data(), results_header().size()) ==
+                             static_cast<ssize_t>(results_header().size()) && fsync(fd) == 0);
+  close(fd);
+  if (!ok) throw std::runtime_error("cannot write " + path);
+}
+
+void prepare_campaign(const CampaignPlan& plan, const CampaignRun& run) {
+  ensure_results_file(run.results);
+  finished_keys(run.results);  // checks the header and cuts a torn last row before workers start
+  const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
+  PlanningClient client(server, run.token);
+  for (const auto& t : plan.terrains)
+    client.ensure_map(make_world(world_preset(t, plan.terrain_size, plan.mission_distance), run.cache_dir,
+                                 [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
+}
+
+CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
+  if (run.shards < 1 || run.shard < 0 || run.shard >= run.shards) throw InputError("--shard", "must be i/N with 0 <= i < N");
+  const auto t0 = std::chrono::steady_clock::now();
+  CampaignSummary sum;
+  std::vector<const CampaignTrial*> todo;
+  ensure_results_file(run.results);
+  const std::set<std::string> done = finished_keys(run.results, !run.worker);
+  for (std::size_t k = 0; k < plan.trials.size(); ++k) {
+    if (static_cast<int>(k % run.shards) != run.shard) continue;
+    ++sum.in_shard;
+    if (done.count(plan.trials[k].key)) ++sum.already_done;
+    else todo.push_back(&plan.trials[k]);
+  }
+  const int fd = open(run.results.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) throw InputError(run.results, "cannot open the results file for appending");
+  // Worlds (terrain, missions, map) once per terrain, before the workers start.
+  std::map<std::string, World> worlds;
+  for (const auto& t : plan.terrains)
+    worlds.emplace(t, make_world(world_preset(t, plan.terrain_size, plan.mission_distance), run.cache_dir,
+                                 [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
+  const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
+  std::map<std::string, std::string> map_ids;
+  {
+    PlanningClient client(server, run.token);
+    for (auto& [t, w] : worlds) map_ids[t] = client.ensure_map(w);
+  }
+
+  std::size_t finished = 0, ok = 0;
+  const bool tty = isatty(STDERR_FILENO);
+  const auto report = [&](bool last) {
+    const std::size_t n = finished, total = todo.size();
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double eta = n ? el / n * (total - n) : 0;
+    const int width = 30, bar = total ? static_cast<int>(width * n / total) : width;
+    char line[200];
+    std::snprintf(line, sizeof line, "[%s%s] %zu/%zu trials  SR %.3f  elapsed %dm%02ds  ETA %dm%02ds",
+                  std::string(bar, '#').c_str(), std::string(width - bar, '.').c_str(), n, total,
+                  n ? static_cast<double>(ok) / n : 0.0, static_cast<int>(el) / 60, static_cast<int>(el) % 60,
+                  static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
+    std::fprintf(stderr, tty ? "\r%s%s" : "%s%s", line, (tty && !last) ? "" : "\n");
+  };
+  PlanningClient client(server, run.token);
+  std::exception_ptr failure;
+  for (const CampaignTrial* t : todo) {
+    const CampaignTrial& tr = *t;
+    const CampaignSet& set = plan.sets[tr.set];
+    TrialRequest req;
+    req.straight_line = set.straight_line;
+    if (set.preset.empty()) req.values = set.values;
+    else req.preset = set.preset;
+    req.seed = tr.seed;
+    req.time_budget_s = plan.time_budget_s;
+    TrialRecord r;
+    try {
+      r = run_trial(client, worlds.at(tr.terrain), map_ids.at(tr.terrain), tr.mission, req);
+    } catch (...) {
+      failure = std::current_exception();  // rows written so far stay; a rerun resumes
+      break;
+    }
+    const PlannerParameters& p = set.straight_line ? r.params : set.values;
+    std::ostringstream row;
+    row << csv_field(tr.key) << "," << csv_field(plan.name) << "," << tr.terrain << "," << tr.mission << ","
+        << csv_field(set.name) << "," << tr.repetition << "," << tr.seed << "," << num(p.r_exp_birrt) << "," << num(p.k)
+        << "," << num(p.r_exp_rrtstar) << "," << num(p.alpha) << "," << num(p.n_max_avg) << "," << num(p.delta_max)
+        << "," << num(p.delta_min) << "," << (set.straight_line ? 1 : 0) << "," << num(r.distance, 8) << ","
+        << r.plan_outcome << "," << num(r.pt_ms) << "," << num(r.planned_length, 8) << "," << r.outcome << ","
+        << csv_field(r.failure_reason) << "," << num(r.tpl, 8) << "," << num(r.excess, 8) << "," << num(r.drive_time_s)
+        << "," << num(r.plan_wall_ms) << "," << num(r.drive_wall_ms) << "\n";
+    const std::string line = row.str();
+    // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
+    // trial in flight, and a torn row (no newline) is cut when the campaign resumes.
+    if (write(fd, line.data(), line.size()) != static_cast<ssize_t>(line.size()) || fsync(fd) != 0) {
+      failure = std::make_exception_ptr(std::runtime_error("cannot append to " + run.results));
+      break;
+    }
+    ++finished;
+    ok += r.outcome == "success";
+    if (run.progress && (tty || finished % std::max<std::size_t>(1, todo.size() / 10) == 0 || finished == todo.size()))
+      report(finished == todo.size());
+  }
+  close(fd);
+  if (failure) std::rethrow_exception(failure);
+  sum.ran = finished;
+  sum.succeeded = ok;
+  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sum;
+}
+
+void merge_results(const std::vector<std::string>& inputs, const std::string& output) {
+  std::map<std::string, std::string> rows;  // by key: sorted, each once
+  for (const auto& path : inputs) {
+    std::ifstream in(path);
+    if (!in) throw InputError(path, "cannot read");
+    std::string line;
+    if (!std::getline(in, line) || line + "\n" != results_header()) throw InputError(path, "is not a muons results file");
+    while (std::getline(in, line)) {
+      const auto f = csv_split(line);
+      if (f.size() != header_fields()) continue;  // a torn last row
+      rows.emplace(f[0], line);
+    }
+  }
+  const std::string tmp = output + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << results_header();
+    for (const auto& [k, line] : rows) out << line << "\n";
+    if (!out) throw InputError(output, "cannot write");
+  }
+  if (std::rename(tmp.c_str(), output.c_str()) != 0) throw InputError(output, "cannot move the merged file into place");
+}
+
+}  // namespace muons::sim

@@ -1,0 +1,75 @@
+#pragma once
+// Monte-Carlo campaigns: a campaign file (JSON, the muons.sim.v1.Campaign message) expanded
+// into trials, each with a deterministic seed derived from (terrain, mission, parameter set,
+// repetition); run in parallel, resumable, shardable across machines, with one CSV row per
+// trial appended atomically.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "muons/parameters.hpp"
+
+namespace muons::sim {
+
+struct CampaignSet {
+  std::string name;
+  std::string preset;          // empty for explicit or sampled values
+  PlannerParameters values;
+  bool straight_line = false;  // the baseline
+};
+
+struct CampaignTrial {
+  std::string key;  // "T1/M3/PS3/r7": unique, stable
+  std::string terrain;
+  int mission = 0;
+  int set = 0;  // index into CampaignPlan::sets
+  int repetition = 0;
+  uint64_t seed = 0;
+};
+
+struct CampaignPlan {
+  std::string name, server;
+  double terrain_size = 100, mission_distance = 35, time_budget_s = 0;
+  std::vector<std::string> terrains;
+  std::vector<CampaignSet> sets;
+  std::vector<CampaignTrial> trials;  // in a fixed order
+};
+
+// Parses and validates a campaign file; throws InputError naming the field.
+CampaignPlan load_campaign(const std::string& path);
+CampaignPlan parse_campaign(const std::string& json, const std::string& source);
+
+// Parameter sets drawn from the paper's distributions: r_exp^bi-rrt ~ U[0.03, 3];
+// k, r_exp^rrt* ~ N(0.1, 0.1) > 0; alpha ~ N(0.25, 0.25) in (0, 1]; N_max ~ U[5, 100];
+// delta_max ~ U[0.01, 1] and delta_min ~ U[0.001, 0.1] with delta_min <= delta_max.
+std::vector<PlannerParameters> sample_parameter_sets(int count, uint64_t seed);
+
+// One process runs its trials one after the other (DART and ODE keep per-process state
+// that is not safe to share between threads); `muons-sim campaign --jobs N` runs N such
+// processes on sub-shards. Each appends its rows to the same results file.
+struct CampaignRun {
+  std::string results = "results.csv";
+  std::string server;  // overrides the campaign's
+  std::string cache_dir = "muons-sim-cache";
+  std::string token;
+  int shard = 0, shards = 1;  // runs trials with index % shards == shard
+  bool progress = true;
+  bool worker = false;  // one of several processes appending to the same file
+};
+
+// Makes the worlds' maps (cached) and uploads them, so that parallel workers find them ready.
+void prepare_campaign(const CampaignPlan& plan, const CampaignRun& run);
+
+struct CampaignSummary {
+  std::size_t in_shard = 0, already_done = 0, ran = 0, succeeded = 0;
+  double seconds = 0;
+};
+
+CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run);
+
+// The results file: its header, and a merge of shard files into one (rows by key, each once).
+const std::string& results_header();
+void merge_results(const std::vector<std::string>& inputs, const std::string& output);
+
+}  // namespace muons::sim

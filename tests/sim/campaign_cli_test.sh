@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Campaigns end to end against a real muons-server on a free loopback port: a kill -9 in the
+# middle and a resume give exactly the rows of an uninterrupted run; two shards merged give
+# the unsharded rows; --jobs 2 gives them too. Rows are compared on everything but times.
+# Usage: campaign_cli_test.sh BUILD_DIR
+set -uo pipefail
+build=$1
+work=$(mktemp -d)
+trap 'kill -9 ${server_pid:-0} 2>/dev/null; rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+"$build/server/muons-server" --listen 127.0.0.1:0 --data-dir "$work/data" --port-file "$work/port" --metrics-listen off 2>/dev/null &
+server_pid=$!
+for _ in $(seq 500); do [ -s "$work/port" ] && break; sleep 0.02; done
+port=$(head -1 "$work/port") || fail "no server"
+cat >"$work/c.json" <<JSON
+{"name": "cli", "terrains": ["T2"], "missions": [1, 2], "terrain_size": 30, "mission_distance": 12,
+ "parameter_sets": [{"preset": "PS3"}, {"preset": "PS14"}], "repetitions": 2, "straight_line_baseline": true, "seed": 3}
+JSON
+sim=("$build/sim/muons-sim" campaign "$work/c.json" --server "127.0.0.1:$port" --cache-dir "$work/cache" --quiet)
+# Deterministic columns: key..distance, plan_outcome, planned length, outcome, failure, TPL, excess, drive time.
+det() { tail -n +2 "$1" | cut -d, -f1-17,19-24 | sort; }
+
+"${sim[@]}" --results "$work/full.csv" >/dev/null 2>&1 || fail "uninterrupted run"
+[ "$(tail -n +2 "$work/full.csv" | wc -l)" = 10 ] || fail "expected 10 rows, got $(tail -n +2 "$work/full.csv" | wc -l)"
+
+"${sim[@]}" --results "$work/killed.csv" >/dev/null 2>&1 &
+run_pid=$!
+rows_in() { [ -f "$1" ] && wc -l <"$1" || echo 0; }
+for _ in $(seq 600); do [ "$(rows_in "$work/killed.csv")" -ge 4 ] && break; sleep 0.05; done
+kill -9 "$run_pid"; wait "$run_pid" 2>/dev/null
+printf 'T2/M9/torn-row' >>"$work/killed.csv"   # as if killed in the middle of a write
+before=$(tail -n +2 "$work/killed.csv" | wc -l)
+[ "$before" -lt 11 ] || fail "the kill came too late to test anything"
+"${sim[@]}" --results "$work/killed.csv" >"$work/resume.log" 2>&1 || fail "resume: $(grep -v Dbg "$work/resume.log")"
+[ "$(det "$work/killed.csv")" = "$(det "$work/full.csv")" ] ||
+  fail "resumed rows differ from the uninterrupted run: $(diff <(det "$work/killed.csv") <(det "$work/full.csv"))"
+
+"${sim[@]}" --results "$work/s0.csv" --shard 0/2 >/dev/null 2>&1 || fail "shard 0"
+"${sim[@]}" --results "$work/s1.csv" --shard 1/2 >/dev/null 2>&1 || fail "shard 1"
+[ "$(tail -n +2 "$work/s0.csv" | wc -l)" = 5 ] || fail "shard 0 should hold half the trials"
+"$build/sim/muons-sim" merge "$work/s0.csv" "$work/s1.csv" "$work/s1.csv" --out "$work/merged.csv" || fail "merge"
+[ "$(det "$work/merged.csv")" = "$(det "$work/full.csv")" ] || fail "merged shards differ from the unsharded run"
+
+"${sim[@]}" --results "$work/jobs.csv" --jobs 2 >/dev/null 2>&1 || fail "--jobs 2"
+[ "$(det "$work/jobs.csv")" = "$(det "$work/full.csv")" ] || fail "--jobs 2 rows differ from the serial run"
+echo "1 passed, 0 failed"

@@ -1,0 +1,80 @@
+#include "campaign.hpp"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "muons/error.hpp"
+
+namespace muons::sim {
+namespace {
+
+const char* kCampaign = R"({"name": "t", "terrains": ["T1", "T3"], "missions": [1, 2],
+  "parameter_sets": [{"preset": "PS3"}, {"values": {"r_exp_birrt": 1, "k": 0.1, "r_exp_rrtstar": 0.1, "alpha": 0.5,
+  "n_max_avg": 20, "delta_max": 0.3, "delta_min": 0.03}, "name": "mine"}], "sampled": {"count": 3, "seed": 5},
+  "repetitions": 4, "straight_line_baseline": true, "seed": 9})";
+
+TEST(Campaign, ExpandsEveryCombinationWithStableSeeds) {
+  const CampaignPlan p = parse_campaign(kCampaign, "test");
+  ASSERT_EQ(p.sets.size(), 6u);  // PS3, mine, S1..S3, straight-line
+  EXPECT_EQ(p.sets[1].name, "mine");
+  EXPECT_EQ(p.sets[2].name, "S1");
+  EXPECT_TRUE(p.sets[5].straight_line);
+  EXPECT_EQ(p.trials.size(), 2u * 2u * (5u * 4u + 1u));  // the baseline runs once per mission
+  std::set<std::string> keys;
+  std::set<uint64_t> seeds;
+  for (const auto& t : p.trials) {
+    keys.insert(t.key);
+    seeds.insert(t.seed);
+  }
+  EXPECT_EQ(keys.size(), p.trials.size());
+  EXPECT_EQ(seeds.size(), p.trials.size());
+  EXPECT_EQ(p.trials[0].key, "T1/M1/PS3/r1");
+  // The same file gives the same seeds; another campaign seed changes them.
+  const CampaignPlan again = parse_campaign(kCampaign, "test");
+  EXPECT_EQ(again.trials[7].seed, p.trials[7].seed);
+  std::string other = kCampaign;
+  other.replace(other.find("\"seed\": 9"), 9, "\"seed\": 8");
+  EXPECT_NE(parse_campaign(other, "test").trials[7].seed, p.trials[7].seed);
+}
+
+TEST(Campaign, SampledSetsFollowThePapersDistributions) {
+  const auto sets = sample_parameter_sets(2000, 3);
+  double mean_k = 0, mean_bi = 0;
+  for (const auto& s : sets) {
+    EXPECT_NO_THROW(s.validate());
+    EXPECT_GE(s.r_exp_birrt, 0.03);
+    EXPECT_LE(s.r_exp_birrt, 3.0);
+    EXPECT_GE(s.n_max_avg, 5);
+    EXPECT_LE(s.n_max_avg, 100);
+    EXPECT_LE(s.delta_min, s.delta_max);
+    EXPECT_LE(s.delta_min, 0.1);
+    mean_k += s.k / sets.size();
+    mean_bi += s.r_exp_birrt / sets.size();
+  }
+  EXPECT_NEAR(mean_bi, 1.515, 0.06);
+  EXPECT_NEAR(mean_k, 0.1 + 0.1 * 0.2876, 0.01);  // N(0.1, 0.1) truncated at 0: mean mu + sigma phi(1)/Phi(1)
+  EXPECT_EQ(sample_parameter_sets(5, 3)[4].alpha, sets[4].alpha);
+}
+
+TEST(Campaign, BadFilesNameTheField) {
+  const auto field = [](const std::string& json) {
+    try {
+      parse_campaign(json, "c.json");
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("none");
+  };
+  EXPECT_EQ(field(R"({"terrains": ["T1"], "parameter_sets": [{"preset": "PS3"}]})"), "repetitions");
+  EXPECT_EQ(field(R"({"terrains": ["T9"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}]})"), "terrain");
+  EXPECT_EQ(field(R"({"terrains": ["T1"], "repetitions": 1, "missions": [6], "parameter_sets": [{"preset": "PS3"}]})"), "missions");
+  EXPECT_EQ(field(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS33"}]})"), "parameter_sets[0].preset");
+  EXPECT_EQ(field(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"values": {"alpha": 3}}]})"),
+            "parameter_sets[0].values.r_exp_birrt");
+  EXPECT_EQ(field(R"({"terrains": ["T1"], "repetitions": 1, "bogus": 1})"), "c.json");
+  EXPECT_EQ(field(R"({"terrains": ["T1"], "repetitions": 1})"), "parameter_sets");
+}
+
+}  // namespace
+}  // namespace muons::sim
