@@ -257,6 +257,10 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   }
   const int fd = open(run.results.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd < 0) throw InputError(run.results, "cannot open the results file for appending");
+  // Planned paths (for the waypoint heatmaps), one JSON line per trial beside the results.
+  const std::string paths = run.results + ".paths.jsonl";
+  const int pfd = open(paths.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (pfd < 0) throw InputError(paths, "cannot open the paths file for appending");
   // Worlds (terrain, missions, map) once per terrain, before the workers start.
   std::map<std::string, World> worlds;
   for (const auto& t : plan.terrains)
@@ -317,12 +321,22 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
       failure = std::make_exception_ptr(std::runtime_error("cannot append to " + run.results));
       break;
     }
+    std::ostringstream pl;
+    pl << "{\"key\": \"" << tr.key << "\", \"waypoints\": [";
+    for (std::size_t w = 0; w < r.planned.size(); ++w) pl << (w ? ", " : "") << "[" << num(r.planned[w].x()) << ", " << num(r.planned[w].y()) << "]";
+    pl << "]}\n";
+    const std::string pline = pl.str();
+    if (write(pfd, pline.data(), pline.size()) != static_cast<ssize_t>(pline.size())) {
+      failure = std::make_exception_ptr(std::runtime_error("cannot append to " + paths));
+      break;
+    }
     ++finished;
     ok += r.outcome == "success";
     if (run.progress && (tty || finished % std::max<std::size_t>(1, todo.size() / 10) == 0 || finished == todo.size()))
       report(finished == todo.size());
   }
   close(fd);
+  close(pfd);
   if (failure) std::rethrow_exception(failure);
   sum.ran = finished;
   sum.succeeded = ok;
@@ -351,6 +365,17 @@ void merge_results(const std::vector<std::string>& inputs, const std::string& ou
     if (!out) throw InputError(output, "cannot write");
   }
   if (std::rename(tmp.c_str(), output.c_str()) != 0) throw InputError(output, "cannot move the merged file into place");
+  // The planned paths beside each input, each key once.
+  std::map<std::string, std::string> paths;
+  for (const auto& path : inputs) {
+    std::ifstream in(path + ".paths.jsonl");
+    for (std::string line; std::getline(in, line);) {
+      const auto a = line.find("\"key\": \""), b = line.find('"', a + 8);
+      if (a != std::string::npos && b != std::string::npos) paths.emplace(line.substr(a + 8, b - a - 8), line);
+    }
+  }
+  std::ofstream out(output + ".paths.jsonl");
+  for (const auto& [k, line] : paths) out << line << "\n";
 }
 
 }  // namespace muons::sim
