@@ -43,3 +43,6 @@ gtest_discover_tests(muons_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
 # Campaigns end to end: resume after kill -9, shards merged, parallel workers.
 add_test(NAME sim.campaign_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/campaign_cli_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(sim.campaign_cli PROPERTIES TIMEOUT 600)
+# The campaign report: statistics against independent references (the end-to-end part runs
+# on the small results the campaign test leaves behind, when present).
+add_test(NAME sim.report_statistics COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/report_test.py)

@@ -70,8 +70,8 @@ def partial_spearman(x, y, controls):
     rc = np.column_stack([stats.rankdata(c) for c in controls.T] + [np.ones(len(rx))])
     res_x = rx - rc @ np.linalg.lstsq(rc, rx, rcond=None)[0]
     res_y = ry - rc @ np.linalg.lstsq(rc, ry, rcond=None)[0]
-    if res_x.std() == 0 or res_y.std() == 0:
-        return math.nan
+    if res_x.std() < 1e-9 * rx.std() or res_y.std() < 1e-9 * ry.std():
+        return math.nan  # x or y is fully explained by the controls
     return float(np.corrcoef(res_x, res_y)[0, 1])
 
 

@@ -11,7 +11,7 @@ namespace muons::sim {
 
 struct HuskyParams {
   double time_step = 0.004;          // s (SERVO wheels were stable at 1-5 ms)
-  double wheel_torque_limit = 30;    // N m per wheel
+  double wheel_torque_limit = 60;    // N m per wheel
   double friction = 1.0;             // tyre-ground, mu1 = mu2
   double max_speed = 1.0;            // m/s
   double max_omega = 2.0;            // rad/s

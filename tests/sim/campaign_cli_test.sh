@@ -2,7 +2,7 @@
 # Campaigns end to end against a real muons-server on a free loopback port: a kill -9 in the
 # middle and a resume give exactly the rows of an uninterrupted run; two shards merged give
 # the unsharded rows; --jobs 2 gives them too. Rows are compared on everything but times.
-# Usage: campaign_cli_test.sh BUILD_DIR
+# Then the campaign report on the results. Usage: campaign_cli_test.sh BUILD_DIR
 set -uo pipefail
 build=$1
 work=$(mktemp -d)
@@ -43,4 +43,7 @@ before=$(tail -n +2 "$work/killed.csv" | wc -l)
 
 "${sim[@]}" --results "$work/jobs.csv" --jobs 2 >/dev/null 2>&1 || fail "--jobs 2"
 [ "$(det "$work/jobs.csv")" = "$(det "$work/full.csv")" ] || fail "--jobs 2 rows differ from the serial run"
+# The report, end to end, on the uninterrupted run: every section and figure.
+/usr/bin/python3 "$(dirname "$0")/report_test.py" "$work/full.csv" >"$work/report.log" 2>&1 ||
+  fail "report: $(tail -20 "$work/report.log")"
 echo "1 passed, 0 failed"
