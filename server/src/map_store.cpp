@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "muons/error.hpp"
+#include "muons/hash.hpp"
 #include "service_errors.hpp"
 
 namespace muons::server {
@@ -56,14 +57,6 @@ std::vector<std::string> list_dir(const std::string& dir) {
   }
   std::sort(out.begin(), out.end());
   return out;
-}
-
-uint64_t fnv1a(const char* data, std::size_t n, uint64_t h = 1469598103934665603ull) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
 }
 
 // Names and frames go into one header line each: percent-encode anything but printable ASCII.
@@ -147,7 +140,7 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
   std::vector<char> data(points * 12);
   in.read(data.data(), static_cast<std::streamsize>(data.size()));
   char want[17];
-  std::snprintf(want, sizeof want, "%016llx", static_cast<unsigned long long>(fnv1a(data.data(), data.size())));
+  std::snprintf(want, sizeof want, "%016llx", static_cast<unsigned long long>(fnv1a64(data.data(), data.size())));
   if (kv["checksum"] != want) throw std::runtime_error("checksum mismatch");
   MapRecord r;
   try {
@@ -279,7 +272,7 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
     for (int a = 0; a < 3; ++a) data[3 * i + a] = points[i][a];
   char checksum[17];
   std::snprintf(checksum, sizeof checksum, "%016llx",
-                static_cast<unsigned long long>(fnv1a(reinterpret_cast<const char*>(data.data()), data.size() * 4)));
+                static_cast<unsigned long long>(fnv1a64(reinterpret_cast<const char*>(data.data()), data.size() * 4)));
   std::ostringstream hdr;
   hdr.precision(17);
   hdr << "# .PCD v0.7 - muons map\n# muons version 1\n# muons id " << id << "\n# muons name " << encode(h.name)

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "muons/error.hpp"
+#include "muons/hash.hpp"
 #include "muons/random.hpp"
 #include "muons/sim/v1/campaign.pb.h"
 #include "trial.hpp"
@@ -27,15 +28,6 @@ uint64_t mix(uint64_t x) {  // splitmix64 finalizer
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
   return x ^ (x >> 31);
-}
-
-uint64_t fnv(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
 }
 
 std::string csv_field(const std::string& s) {
@@ -208,7 +200,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
           tr.set = s;
           tr.repetition = r;
           tr.key = t + "/M" + std::to_string(m) + "/" + plan.sets[s].name + "/r" + std::to_string(r);
-          tr.seed = mix(fnv(tr.key) ^ c.seed()) >> 1;  // fits an int64 column
+          tr.seed = mix(fnv1a64(tr.key) ^ c.seed()) >> 1;  // fits an int64 column
           plan.trials.push_back(tr);
         }
       }

@@ -4,19 +4,11 @@
 #include <filesystem>
 #include <sstream>
 
+#include "muons/hash.hpp"
 #include "muons/point_cloud_io.hpp"
 
 namespace muons::sim {
 namespace {
-
-uint64_t fnv(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 // Everything the map depends on, as text.
 std::string describe(const WorldSpec& w) {
@@ -50,7 +42,7 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
   w.terrain = generate_terrain(spec.terrain);
   w.missions = random_missions(w.terrain, spec.missions);
   char key[32];
-  std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv(describe(spec))));
+  std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a64(describe(spec))));
   w.map_key = (spec.terrain.name.empty() ? std::string("terrain") : spec.terrain.name) + "-" + key;
   std::filesystem::create_directories(cache_dir);
   w.map_path = cache_dir + "/" + w.map_key + ".pcd";
