@@ -241,8 +241,8 @@ class Report:
             if valid:
                 order = sorted(valid, key=valid.get)
                 typical = order[len(order) // 2]
-                self.w(f"Best {label}: **{order[-1]}**, typical: **{typical}**, worst: **{order[0]}** "
-                       "(the paper: PS3, PS13, PS18 and M13, M10, M2).")
+                paper = "PS3, PS13 and PS18" if key == "set" else "M13, M10 and M2"
+                self.w(f"Best {label}: **{order[-1]}**, typical: **{typical}**, worst: **{order[0]}** (the paper: {paper}).")
                 self.w()
             self.ranks[key] = ranks
 
