@@ -11,6 +11,7 @@
 #include <cstring>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "muons/error.hpp"
@@ -171,21 +172,43 @@ MapStore::MapStore(std::string data_dir, StoreLimits limits) : dir_(std::move(da
   make_dir(dir_ + "/maps");
   make_dir(dir_ + "/tmp");
   make_dir(dir_ + "/damaged");
-  for (const std::string& f : list_dir(dir_ + "/tmp")) std::remove((dir_ + "/tmp/" + f).c_str());
+  // Each server keeps its temporary files under tmp/<host>, so replicas sharing the data
+  // directory never remove each other's uploads in progress.
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::string h = host[0] ? host : "localhost";
+  for (char& c : h)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '_';
+  tmp_ = dir_ + "/tmp/" + h;
+  make_dir(tmp_);
+  for (const std::string& f : list_dir(tmp_)) std::remove((tmp_ + "/" + f).c_str());
+  std::lock_guard<std::mutex> lock(mu_);
+  refresh_locked();
+}
+
+// Brings the registry in line with maps/: new files (another replica's uploads) are verified
+// and added, damaged ones set aside, entries whose file is gone (deleted elsewhere) dropped.
+void MapStore::refresh_locked() {
+  std::set<std::string> present;
   for (const std::string& f : list_dir(dir_ + "/maps")) {
-    const std::string path = dir_ + "/maps/" + f;
     if (f.size() < 5 || f.substr(f.size() - 4) != ".pcd") continue;
+    const std::string id = f.substr(0, f.size() - 4);
+    present.insert(id);
+    if (entries_.count(id)) continue;
+    const std::string path = dir_ + "/maps/" + f;
     try {
       Entry e;
       e.record = read_record(path, e.file_bytes);
-      if (e.record.id + ".pcd" != f) throw std::runtime_error("file name does not match its id");
-      entries_[e.record.id] = std::move(e);
+      if (e.record.id != id) throw std::runtime_error("file name does not match its id");
+      entries_[id] = std::move(e);
     } catch (const std::exception& ex) {
       const std::string aside = dir_ + "/damaged/" + f + "." + std::to_string(now_unix_ms());
       std::rename(path.c_str(), aside.c_str());
       set_aside_.push_back(aside + " (" + ex.what() + ")");
     }
   }
+  for (auto it = entries_.begin(); it != entries_.end();)
+    it = present.count(it->first) || it->second.loading.valid() ? std::next(it) : entries_.erase(it);
 }
 
 std::string MapStore::map_path(const std::string& id) const { return dir_ + "/maps/" + id + ".pcd"; }
@@ -197,7 +220,7 @@ std::unique_ptr<MapUpload> MapStore::begin_upload(UploadHeader h) {
   if (h.frame.size() > 128) throw InputError("header.frame", "must be at most 128 characters");
   if (h.format == CloudFormat::Auto) throw InputError("header.format", "must be PCD, PLY or XYZ");
   const std::string id = new_id();
-  const std::string path = dir_ + "/tmp/" + id + ".upload." + extension_of(h.format);
+  const std::string path = tmp_ + "/" + id + ".upload." + extension_of(h.format);
   return std::unique_ptr<MapUpload>(new MapUpload(*this, std::move(h), id, path));
 }
 
@@ -284,7 +307,7 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
       << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
       << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size() << "\nDATA binary\n";
   const std::string header = hdr.str();
-  const std::string tmp = dir_ + "/tmp/" + id + ".pcd.partial";
+  const std::string tmp = tmp_ + "/" + id + ".pcd.partial";
   const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw sys_error("cannot create " + tmp);
   try {
@@ -309,8 +332,10 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   return r;
 }
 
-std::string MapStore::resolve_locked(const std::string& key) const {
+std::string MapStore::resolve_locked(const std::string& key) {
   if (key.empty()) throw InputError("map", "is required (a map id or name)");
+  if (entries_.count(key)) return key;
+  refresh_locked();  // perhaps another replica stored it
   if (entries_.count(key)) return key;
   std::string found;
   int n = 0;
@@ -324,8 +349,9 @@ std::string MapStore::resolve_locked(const std::string& key) const {
   return found;
 }
 
-std::vector<MapRecord> MapStore::list() const {
+std::vector<MapRecord> MapStore::list() {
   std::lock_guard<std::mutex> lock(mu_);
+  refresh_locked();
   std::vector<MapRecord> out;
   for (const auto& [id, e] : entries_) {
     out.push_back(e.record);
@@ -337,7 +363,7 @@ std::vector<MapRecord> MapStore::list() const {
   return out;
 }
 
-MapRecord MapStore::find(const std::string& key) const {
+MapRecord MapStore::find(const std::string& key) {
   std::lock_guard<std::mutex> lock(mu_);
   const Entry& e = entries_.at(resolve_locked(key));
   MapRecord r = e.record;

@@ -1,6 +1,9 @@
 #pragma once
 // Durable map storage under a data directory, and the in-memory cache of ingested maps.
 //
+// Several servers may share one data directory (replicas on shared storage): each keeps its
+// temporary files apart and picks up the others' maps from maps/ when asked for them.
+//
 // Each map is one file, maps/<id>.pcd: a binary PCD whose header comments carry the map's
 // record and a checksum of its point data. An upload is written to tmp/, parsed, ingested,
 // written as that file, fsynced and renamed into maps/, so a crash at any moment leaves the
@@ -76,9 +79,10 @@ class MapStore {
 
   // Throws InputError on a bad header.
   std::unique_ptr<MapUpload> begin_upload(UploadHeader header);
-  std::vector<MapRecord> list() const;
+  // Stored maps, including those other servers sharing the data directory have stored.
+  std::vector<MapRecord> list();
   // By id, or by a name exactly one map has; throws NotFoundError or InputError (ambiguous).
-  MapRecord find(const std::string& id_or_name) const;
+  MapRecord find(const std::string& id_or_name);
   // The ingested map, loading it if needed (concurrent callers share one load).
   std::shared_ptr<const TerrainMap> load(const std::string& id_or_name, std::string* id_out = nullptr);
   // Removes the map from memory and disk; returns its id. Throws NotFoundError.
@@ -101,14 +105,15 @@ class MapStore {
     std::shared_future<std::shared_ptr<const TerrainMap>> loading;
     uint64_t last_used = 0;
   };
-  std::string resolve_locked(const std::string& id_or_name) const;
+  std::string resolve_locked(const std::string& id_or_name);
+  void refresh_locked();
   std::string map_path(const std::string& id) const;
   void add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map);
   void evict_locked();
   MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,
                            const TerrainMap& map, uint64_t upload_bytes, uint64_t non_finite_removed);
 
-  std::string dir_;
+  std::string dir_, tmp_;
   StoreLimits limits_;
   mutable std::mutex mu_;
   std::map<std::string, Entry> entries_;

@@ -108,6 +108,13 @@ v1::PlanRequest slow_request(const std::string& map) {
   return r;
 }
 
+// No file anywhere under dir (temporary files live in per-host subfolders).
+bool no_files_under(const std::string& dir) {
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) return false;
+  return true;
+}
+
 class ServerTest : public ::testing::Test {
  protected:
   test::TempDir dir;
@@ -197,14 +204,14 @@ TEST_F(ServerTest, AKillDuringAnUploadLeavesNoPartialMap) {
     c.set_chunk(bytes.substr(0, bytes.size() / 2));
     ASSERT_TRUE(w->Write(c));
     std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the server has the half
-    ASSERT_FALSE(fs::is_empty(data() + "/tmp"));
+    ASSERT_FALSE(no_files_under(data() + "/tmp"));
     server.stop(SIGKILL);
     EXPECT_FALSE(w->Finish().ok());
   }
   test::ServerProcess server(data());
   Api api(server);
   EXPECT_TRUE(api.maps().empty());
-  EXPECT_TRUE(fs::is_empty(data() + "/tmp"));
+  EXPECT_TRUE(no_files_under(data() + "/tmp"));
   EXPECT_TRUE(fs::is_empty(data() + "/maps"));
 }
 
@@ -226,7 +233,24 @@ TEST_F(ServerTest, ACancelledUploadLeavesNothing) {
   EXPECT_EQ(w->Finish().error_code(), grpc::StatusCode::CANCELLED);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_TRUE(api.maps().empty());
-  EXPECT_TRUE(fs::is_empty(data() + "/tmp"));
+  EXPECT_TRUE(no_files_under(data() + "/tmp"));
+}
+
+TEST_F(ServerTest, ReplicasSharingADataDirectorySeeEachOthersMaps) {
+  test::ServerProcess a(data()), b(data());
+  Api api_a(a), api_b(b);
+  const std::string id = upload_field(api_a);
+  v1::PlanResponse resp;
+  ASSERT_TRUE(api_b.plan(plan_request(id), &resp).ok());  // stored by a, planned on by b
+  EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+  ASSERT_EQ(api_b.maps().size(), 1u);
+  grpc::ClientContext ctx;
+  api_a.prepare(ctx);
+  v1::DeleteMapRequest d;
+  d.set_map(id);
+  v1::DeleteMapResponse out;
+  ASSERT_TRUE(api_a.stub->DeleteMap(&ctx, d, &out).ok());
+  EXPECT_TRUE(api_b.maps().empty());  // deleted by a, gone for b too
 }
 
 TEST_F(ServerTest, DamagedMapFilesAreSetAsideNotServed) {
@@ -354,7 +378,7 @@ TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
   ASSERT_EQ(maps.size(), 2u);
   ASSERT_TRUE(api.plan(plan_request(good), &resp).ok());
   EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS);
-  EXPECT_TRUE(fs::is_empty(data() + "/tmp"));
+  EXPECT_TRUE(no_files_under(data() + "/tmp"));
 }
 
 TEST_F(ServerTest, DeadlineAndCancellationStopPlanningWithin50ms) {
