@@ -9,8 +9,11 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DMUONS_BUILD_TE
  && cmake --build /build -j"$(nproc)" --target muons-server muons-client muons-sim \
  && mkdir -p /out/bin \
  && cp /build/server/muons-server /build/client/muons-client /build/sim/muons-sim /out/bin/ \
- && for b in /out/bin/*; do ldd "$b"; done | awk '/=> \//{print $3}' | sort -u \
-    | xargs -r dpkg -S 2>/dev/null | cut -d: -f1 | sort -u > /out/runtime-packages.txt
+ && for b in /out/bin/*; do ldd "$b"; done | awk '/=> \//{print $3}' | sort -u | while read -r lib; do \
+      real=$(readlink -f "$lib"); \
+      dpkg -S "$lib" "$real" "/usr${real#/usr}" "/usr${lib#/usr}" 2>/dev/null | head -1 | cut -d: -f1; \
+    done | sort -u > /out/runtime-packages.txt \
+ && test -s /out/runtime-packages.txt
 
 FROM docker.io/library/debian:bookworm-slim
 COPY --from=build /out/runtime-packages.txt /tmp/runtime-packages.txt
