@@ -9,7 +9,8 @@ log() { echo "test-image: $*"; }
 export DEBIAN_FRONTEND=noninteractive
 command -v podman >/dev/null && command -v runc >/dev/null && command -v debootstrap >/dev/null ||
   { apt-get update -q && apt-get install -y -q --no-install-recommends podman runc debootstrap; }
-# crun fails on this kernel's hybrid cgroups: runc, cgroupfs, no default ulimits.
+# crun fails on this kernel's hybrid cgroups: runc, cgroupfs, no default ulimits. Images are built in
+# Docker format: the OCI format has no HEALTHCHECK.
 if [ ! -f /etc/containers/containers.conf ]; then
   mkdir -p /etc/containers
   printf '[containers]\ndefault_ulimits = []\n[engine]\ncgroup_manager = "cgroupfs"\n' >/etc/containers/containers.conf
@@ -27,7 +28,7 @@ if ! "${pm[@]}" image exists "$base"; then
 fi
 log "building the image"
 start=$(date +%s)
-"${pm[@]}" build --pull=never --network host -t muons -f deploy/Dockerfile . >/tmp/muons-image-build.log 2>&1 ||
+"${pm[@]}" build --format docker --pull=never --network host -t muons -f deploy/Dockerfile . >/tmp/muons-image-build.log 2>&1 ||
   { tail -30 /tmp/muons-image-build.log; exit 1; }
 log "image built in $(( $(date +%s) - start )) s ($("${pm[@]}" image inspect muons --format '{{.Size}}' | awk '{printf "%.0f MB", $1/1e6}'))"
 
