@@ -33,6 +33,7 @@ EXPOSE 50051 9464
 # Every flag is also an environment variable (MUONS_<FLAG>); these make the container listen
 # on all interfaces and keep maps on the volume.
 ENV MUONS_LISTEN=0.0.0.0:50051 MUONS_METRICS_LISTEN=0.0.0.0:9464 MUONS_DATA_DIR=/data MUONS_LOG_FORMAT=json
+# The gRPC health service, on the port MUONS_LISTEN names.
 HEALTHCHECK --interval=10s --timeout=3s --start-period=10s --retries=3 \
-  CMD ["muons-client", "--server", "127.0.0.1:50051", "--timeout", "2", "health"]
+  CMD ["/bin/sh", "-c", "exec muons-client --server 127.0.0.1:${MUONS_LISTEN##*:} --timeout 2 health"]
 ENTRYPOINT ["muons-server"]
