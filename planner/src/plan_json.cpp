@@ -7,19 +7,7 @@
 namespace muons {
 namespace {
 
-std::string quote(const std::string& s) {
-  std::string out = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
-    else if (c == '\n') out += "\\n";
-    else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else out += static_cast<char>(c);
-  }
-  return out + "\"";
-}
+std::string quote(const std::string& s) { return "\"" + json_escape(s) + "\""; }
 
 std::string num(double v) {
   if (!std::isfinite(v)) return "null";
@@ -41,6 +29,20 @@ std::string endpoint_json(const PlanEndpoint& e) {
 }
 
 }  // namespace
+
+std::string json_escape(const std::string& s) {
+  std::string out;
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
+    else if (c == '\n') out += "\\n";
+    else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else out += static_cast<char>(c);
+  }
+  return out;
+}
 
 std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const std::string& params_name) {
   std::ostringstream o;

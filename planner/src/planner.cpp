@@ -130,7 +130,9 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
   const PhaseContext ctx{ta, req, stop, rng};
 
   PlanResult res;
+  Path3 latest;  // the newest phase's path: the result's waypoints
   const auto finish = [&](PlanOutcome outcome) -> PlanResult& {
+    if (!latest.empty()) res.waypoints = to_poses(ta, latest, req.goal.yaw);
     res.outcome = outcome;
     res.ta_evaluations = ta.evaluations();
     res.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -174,7 +176,7 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     res.phases.push_back(p.stats);
     if (control.on_progress) control.on_progress(PlanProgress{p.stats.name, true, p.stats});
     if (!p.path.empty()) {
-      res.waypoints = to_poses(ta, p.path, req.goal.yaw);
+      latest = p.path;
       res.path_length = p.stats.path_length;
     }
   };

@@ -6,25 +6,9 @@
 #include <cstdio>
 
 #include "muons/error.hpp"
+#include "muons/plan_json.hpp"
 
 namespace muons::server {
-namespace {
-
-std::string json_escape(const std::string& s) {
-  std::string out;
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
-    else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else out += static_cast<char>(c);
-  }
-  return out;
-}
-
-}  // namespace
-
 RequestLog::RequestLog(bool json, const std::string& level) : json_(json) {
   log_ = std::make_shared<spdlog::logger>("muons", std::make_shared<spdlog::sinks::stderr_sink_mt>());
   const auto lvl = spdlog::level::from_str(level);

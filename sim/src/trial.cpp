@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "muons/error.hpp"
+#include "muons/plan_json.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 
 namespace muons::sim {
@@ -17,15 +18,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
-
-std::string escaped(const std::string& s) {
-  std::string out;
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') out += '\\', out += static_cast<char>(c);
-    else if (c >= 0x20) out += static_cast<char>(c);
-  }
-  return out;
-}
 
 std::runtime_error rpc_error(const char* what, const grpc::Status& st) {
   return std::runtime_error(std::string(what) + " failed: " + st.error_message() + " (status " +
@@ -192,7 +184,7 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << p.r_exp_rrtstar << ", \"alpha\": " << p.alpha << ", \"n_max_avg\": " << p.n_max_avg << ", \"delta_max\": "
     << p.delta_max << ", \"delta_min\": " << p.delta_min << "}, \"seed\": " << r.seed << ", \"plan_outcome\": \""
     << r.plan_outcome << "\", \"pt_ms\": " << r.pt_ms << ", \"planned_length_m\": " << r.planned_length
-    << ", \"outcome\": \"" << r.outcome << "\", \"failure_reason\": \"" << escaped(r.failure_reason) << "\", \"tpl_m\": " << r.tpl
+    << ", \"outcome\": \"" << r.outcome << "\", \"failure_reason\": \"" << json_escape(r.failure_reason) << "\", \"tpl_m\": " << r.tpl
     << ", \"excess_m\": " << r.excess << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
     << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms;
   if (keep_paths) {

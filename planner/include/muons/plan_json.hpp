@@ -6,6 +6,9 @@
 
 namespace muons {
 
+// s with the characters JSON strings cannot hold as they are escaped (no quotes around it).
+std::string json_escape(const std::string& s);
+
 std::string plan_result_json(const PlanResult& result, const PlanRequest& request,
                              const std::string& params_name);
 
