@@ -30,6 +30,7 @@ commands:
   plan MAP --start X,Y[,YAW] --goal X,Y[,YAW] [--start-z Z] [--goal-z Z]
        [--params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min]
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
+       [--goal-tolerance M] [--allow-untraversable-start]
   assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
   presets                         the parameter sets
   health [SERVICE]                the standard gRPC health check
@@ -154,6 +155,10 @@ v1::Endpoint endpoint(const muons::cli::Args& a, const std::string& name) {
 void print_plan(const v1::PlanResponse& r) {
   std::printf("outcome     %s%s%s\n", v1::PlanOutcome_Name(r.outcome()).c_str() + 13, r.message().empty() ? "" : ": ",
               r.message().c_str());
+  if (r.has_goal_substitute())
+    std::printf("goal        substituted (goal was %s): (%.2f, %.2f, %.2f)\n", r.goal_assessment().reason().c_str(),
+                r.goal_substitute().x(), r.goal_substitute().y(), r.goal_substitute().z());
+  if (r.start_forgiven()) std::printf("start       %s, allowed\n", r.start_assessment().reason().c_str());
   if (r.waypoints_size() > 0) {
     const auto &s = r.waypoints(0), &g = r.waypoints(r.waypoints_size() - 1);
     const double straight = std::hypot(g.x() - s.x(), g.y() - s.y());
@@ -189,6 +194,8 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   if (auto v = a.get("seed")) req.set_seed(static_cast<uint64_t>(muons::cli::parse_int("--seed", *v)));
   if (auto v = a.get("time-budget")) req.set_time_budget_s(muons::cli::parse_double("--time-budget", *v));
   req.set_paper_mode(a.flag("paper-mode"));
+  if (auto v = a.get("goal-tolerance")) req.set_goal_tolerance_m(muons::cli::parse_double("--goal-tolerance", *v));
+  req.set_allow_untraversable_start(a.flag("allow-untraversable-start"));
   grpc::ClientContext ctx;
   c.prepare(ctx);
   v1::PlanResponse resp;
@@ -278,8 +285,8 @@ int main(int argc, char** argv) {
     muons::cli::Args a(argc, argv,
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
-                        "out", "pose"},
-                       {"json", "tls", "drop-non-finite", "paper-mode", "stream"}, true);
+                        "out", "pose", "goal-tolerance"},
+                       {"json", "tls", "drop-non-finite", "paper-mode", "stream", "allow-untraversable-start"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");
     const std::string cmd = pos[0];

@@ -25,3 +25,26 @@ execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--params: unknown parameter set")
   message(FATAL_ERROR "bad --params: status ${rc}, stderr: ${err}")
 endif()
+# Goal tolerance: a goal whose footprint hangs over the map's edge fails TA (exit 1); with a
+# tolerance the plan ends on the nearest traversable pose and the JSON says why and where.
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 1 OR NOT out MATCHES "goal_untraversable")
+  message(FATAL_ERROR "goal over the edge without tolerance: status ${rc}: ${out}")
+endif()
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5 --goal-tolerance 1.5
+                        --out ${WORK}/tol.json RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "goal        substituted")
+  message(FATAL_ERROR "goal tolerance: status ${rc}: ${out}")
+endif()
+file(READ ${WORK}/tol.json json)
+string(JSON reason GET "${json}" goal_assessment reason)
+string(JSON sub_x GET "${json}" goal_substitute x)
+if(NOT reason STREQUAL "hole" OR NOT sub_x LESS 19.95)
+  message(FATAL_ERROR "goal tolerance JSON: reason ${reason}, substitute x ${sub_x}")
+endif()
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --goal-tolerance -1
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--goal-tolerance")
+  message(FATAL_ERROR "bad --goal-tolerance: status ${rc}, stderr: ${err}")
+endif()

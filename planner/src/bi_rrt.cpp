@@ -78,8 +78,8 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
     for (int steps = 0; steps < 10000 && !ctx.stop.should_stop(); ++steps) {
       const int q = other.grid.nearest(target.x(), target.y());
       const double gap = (other.p[q].head<2>() - target).norm();
-      if (gap <= 1e-9) {  // the walk reached the vertex itself: that edge is already checked
-        joined_at = q;
+      if (gap <= 1e-9) {  // the walk reached the vertex's xy: joined if on its level (that edge is checked)
+        if (ctx.ta.same_level(other.p[q].z(), a.p[ia].z())) joined_at = q;
         break;
       }
       if (gap <= r) {

@@ -65,7 +65,20 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
   }
   o << (r.phases.empty() ? "]" : "\n  ]") << ",\n  \"waypoints\": [";
   for (std::size_t i = 0; i < r.waypoints.size(); ++i) o << (i ? ",\n" : "\n") << "    " << pose_json(r.waypoints[i]);
-  o << (r.waypoints.empty() ? "]" : "\n  ]") << "\n}\n";
+  o << (r.waypoints.empty() ? "]" : "\n  ]");
+  const auto assessment = [&](const char* name, const std::optional<Assessment>& a) {
+    if (!a) return;
+    o << ",\n  \"" << name << "\": {\"traversable\": " << (a->traversable ? "true" : "false")
+      << ", \"reason\": " << quote(ta_reason_name(a->reason)) << ", \"roughness\": " << num(a->roughness)
+      << ", \"points\": " << a->points << ", \"pose\": " << pose_json(a->pose) << "}";
+  };
+  o << ",\n  \"goal_tolerance_m\": " << num(q.goal_tolerance)
+    << ",\n  \"allow_untraversable_start\": " << (q.allow_untraversable_start ? "true" : "false")
+    << ",\n  \"start_forgiven\": " << (r.start_forgiven ? "true" : "false");
+  assessment("start_assessment", r.start_assessment);
+  assessment("goal_assessment", r.goal_assessment);
+  if (r.goal_substitute) o << ",\n  \"goal_substitute\": " << pose_json(*r.goal_substitute);
+  o << "\n}\n";
   return o.str();
 }
 

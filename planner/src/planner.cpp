@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "muons/error.hpp"
 #include "phases.hpp"
@@ -50,31 +51,22 @@ std::optional<double> PhaseContext::connect(const Eigen::Vector3d& q, const Eige
   const double from = ta.cast_height(q.z(), len);
   auto hit = ta.map().caster().surface_below(n.x(), n.y(), from, from - q.z() + ta.max_drop(len));
   if (!hit) return std::nullopt;
-  const double z = *hit;
-  const PlanOptions& o = request.options;
-  if (!o.check_edges) {
+  const Eigen::Vector3d v(n.x(), n.y(), *hit);
+  if (!request.options.check_edges) {  // the paper's behaviour: the new vertex alone, heading as driven
     const double yaw = forward ? std::atan2(n.y() - q.y(), n.x() - q.x()) : std::atan2(q.y() - n.y(), q.x() - n.x());
-    if (!ta.assess_at(n.x(), n.y(), z, yaw).traversable) return std::nullopt;
-    return z;
+    if (!ta.assess_at(n.x(), n.y(), v.z(), yaw).traversable) return std::nullopt;
+    return v.z();
   }
-  if (forward) {
-    const EdgeCheck e = ta.check_edge(Pose{q.x(), q.y(), q.z(), 0, 0, 0}, n.x(), n.y(), o.edge_spacing);
-    if (!e.ok) return std::nullopt;
-    return z;
-  }
-  const EdgeCheck e = ta.check_edge(Pose{n.x(), n.y(), z, 0, 0, 0}, q.x(), q.y(), o.edge_spacing);
-  if (!e.ok) return std::nullopt;
-  return z;
+  if (!(forward ? edge_ok(q, v) : edge_ok(v, q))) return std::nullopt;
+  return v.z();
 }
 
 bool PhaseContext::edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
   const PlanOptions& o = request.options;
-  if ((b - a).head<2>().norm() < 1e-9) return true;
-  if (!o.check_edges) {
-    const double yaw = std::atan2(b.y() - a.y(), b.x() - a.x());
-    return ta.assess_at(b.x(), b.y(), b.z(), yaw).traversable;
-  }
-  return ta.check_edge(Pose{a.x(), a.y(), a.z(), 0, 0, 0}, b.x(), b.y(), o.edge_spacing).ok;
+  if ((b - a).head<2>().norm() < 1e-9) return ta.same_level(a.z(), b.z());
+  // Both modes follow the surface from a and must arrive on b's level; the paper's mode
+  // assesses only b, ours every edge_spacing m.
+  return ta.check_edge(Pose{a.x(), a.y(), a.z(), 0, 0, 0}, b.x(), b.y(), o.edge_spacing, o.check_edges, b.z()).ok;
 }
 
 namespace {
@@ -100,6 +92,80 @@ std::vector<Pose> to_poses(const TerrainAssessor& ta, const Path3& path, std::op
   return out;
 }
 
+std::string format_metres(double m) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f m", m);
+  return buf;
+}
+
+// The surface under an endpoint: on the level its z names (within the patch band), or the top one.
+std::optional<double> endpoint_surface(const TerrainAssessor& ta, const PlanEndpoint& ep) {
+  if (!ep.z) return ta.map().surface_z(ep.x, ep.y);
+  const double band = ta.vehicle().patch_band;
+  auto hit = ta.map().caster().surface_below(ep.x, ep.y, *ep.z + band, 2 * band);
+  if (!hit) return std::nullopt;
+  return *hit;
+}
+
+// The surface height under an assessed pose (its own cast height, not the fitted plane's).
+double surface_at(const TerrainAssessor& ta, const Assessment& a) {
+  const double band = ta.vehicle().patch_band;
+  auto hit = ta.map().caster().surface_below(a.pose.x, a.pose.y, a.pose.z + band, 2 * band);
+  return hit ? *hit : a.pose.z;
+}
+
+// The surface at (x, y) on the level of (x0, y0, z0): followed outward in small steps, each
+// cast within the climb or drop the vehicle could make over it (as the edge check does), so a
+// deck's edge does not lead down to the ground below. Gaps (a hole in the scan) are crossed
+// at the last height found; nullopt when (x, y) itself has no surface on that level.
+std::optional<double> follow_level(const TerrainAssessor& ta, double x0, double y0, double z0, double x, double y) {
+  const double len = std::hypot(x - x0, y - y0);
+  const int n = std::max(1, static_cast<int>(std::ceil(len / 0.1)));
+  double z = z0;
+  int since = 1;  // steps since the surface was last found
+  std::optional<float> hit;
+  for (int i = 1; i <= n; ++i) {
+    const double t = static_cast<double>(i) / n, d = since * len / n;
+    const double from = ta.cast_height(z, d);
+    hit = ta.map().caster().surface_below(x0 + t * (x - x0), y0 + t * (y - y0), from, from - z + ta.max_drop(d));
+    if (hit) {
+      z = *hit;
+      since = 1;
+    } else {
+      ++since;
+    }
+  }
+  if (!hit) return std::nullopt;
+  return z;
+}
+
+// Goal tolerance: the nearest pose within `tolerance` of the goal (rings `step` apart,
+// nearest first; on a ring the directions closest to the start first) that passes TA with
+// the goal's heading, on the goal's level (its surface, or the requested z, followed
+// outward; with neither, the top surface).
+std::optional<Assessment> nearest_traversable(const TerrainAssessor& ta, const PlanEndpoint& goal,
+                                              std::optional<double> goal_z, double yaw, double tolerance,
+                                              const Eigen::Vector3d& start) {
+  const double step = std::max({0.1, 2.0 * ta.map().stats().spacing, tolerance / 40});
+  const std::optional<double> level = goal_z ? goal_z : goal.z;
+  const double toward = std::atan2(start.y() - goal.y, start.x() - goal.x);
+  for (double r = step; r <= tolerance + 1e-9; r += step) {
+    const int n = std::max(8, static_cast<int>(std::ceil(2 * M_PI * r / step)));
+    for (int k = 0; k < n; ++k) {
+      // 0, +1, -1, +2, -2, ... steps around the ring from the direction of the start.
+      const int m = (k + 1) / 2 * (k % 2 ? 1 : -1);
+      const double th = toward + 2 * M_PI * m / n;
+      const double x = goal.x + r * std::cos(th), y = goal.y + r * std::sin(th);
+      if (!ta.map().bounds().contains_xy(x, y)) continue;
+      const std::optional<double> z = level ? follow_level(ta, goal.x, goal.y, *level, x, y) : ta.map().surface_z(x, y);
+      if (!z) continue;
+      const Assessment a = ta.assess_at(x, y, *z, yaw);
+      if (a.traversable) return a;
+    }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const std::atomic<bool>* cancel) {
@@ -118,6 +184,8 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     if (e->z && !std::isfinite(*e->z)) throw InputError(std::string(which) + ".z", "must be a finite number");
     if (e->yaw && !std::isfinite(*e->yaw)) throw InputError(std::string(which) + ".yaw", "must be a finite number");
   }
+  if (!std::isfinite(req.goal_tolerance) || req.goal_tolerance < 0)
+    throw InputError("goal_tolerance", "must be a finite number >= 0 (m)");
   TerrainAssessor ta(std::move(map), req.vehicle);  // validates the vehicle and the map's density
   std::optional<StopCondition::Clock::time_point> deadline = control.deadline;
   if (req.options.time_budget_s > 0) {
@@ -139,33 +207,53 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     return res;
   };
 
-  // The endpoints: on the surface (the requested level, or the top one), traversable.
+  // The endpoints: on the surface (the requested level, or the top one), traversable; a goal
+  // that fails TA may give way to the nearest pose within goal_tolerance that passes, and a
+  // start that fails may be forgiven (the vehicle is already there).
   const double straight_yaw = std::atan2(req.goal.y - req.start.y, req.goal.x - req.start.x);
   Eigen::Vector3d ends[2];
   for (int e = 0; e < 2; ++e) {
     const PlanEndpoint& ep = e == 0 ? req.start : req.goal;
-    const double band = req.vehicle.patch_band;
-    std::optional<double> z;
-    if (ep.z) {
-      if (auto hit = ta.map().caster().surface_below(ep.x, ep.y, *ep.z + band, 2 * band)) z = *hit;
-    } else {
-      z = ta.map().surface_z(ep.x, ep.y);
-    }
+    const std::string which = e == 0 ? "start" : "goal";
     if (!ta.map().bounds().contains_xy(ep.x, ep.y)) {
-      res.message = std::string(e == 0 ? "start" : "goal") + " is outside the map's extent";
+      res.message = which + " is outside the map's extent";
       return finish(e == 0 ? PlanOutcome::StartOffMap : PlanOutcome::GoalOffMap);
     }
-    if (!z) {
-      res.message = std::string(e == 0 ? "start" : "goal") + " is untraversable: hole (no surface under it)";
-      return finish(e == 0 ? PlanOutcome::StartUntraversable : PlanOutcome::GoalUntraversable);
+    const std::optional<double> z = endpoint_surface(ta, ep);
+    const double yaw = ep.yaw.value_or(straight_yaw);
+    Assessment a;
+    if (z) {
+      a = ta.assess_at(ep.x, ep.y, *z, yaw);
+    } else {
+      a.reason = TaReason::Hole;
+      a.pose = Pose{ep.x, ep.y, ep.z.value_or(0), 0, 0, yaw};
     }
-    const Assessment a = ta.assess_at(ep.x, ep.y, *z, ep.yaw.value_or(straight_yaw));
     (e == 0 ? res.start_assessment : res.goal_assessment) = a;
-    if (!a.traversable) {
-      res.message = std::string(e == 0 ? "start" : "goal") + " is untraversable: " + ta_reason_name(a.reason);
+    const std::string why = which + " is untraversable: " + ta_reason_name(a.reason) + (z ? "" : " (no surface under it)");
+    if (a.traversable) {
+      ends[e] = {ep.x, ep.y, *z};
+    } else if (e == 0 && req.allow_untraversable_start && z) {
+      // The vehicle stands there: poses whose footprint overlaps the start's (centres within
+      // one footprint diagonal) pass; anything beyond is checked.
+      ta.forgive_footprint({ep.x, ep.y, *z}, std::hypot(req.vehicle.length, req.vehicle.width));
+      ends[e] = {ep.x, ep.y, *z};
+      res.start_forgiven = true;
+      res.message = why + "; allowed (allow_untraversable_start): its footprint is not checked";
+    } else if (e == 1 && req.goal_tolerance > 0) {
+      const std::optional<Assessment> sub = nearest_traversable(ta, ep, z, yaw, req.goal_tolerance, ends[0]);
+      if (!sub) {
+        res.message = why + "; no traversable pose on its level within " + format_metres(req.goal_tolerance);
+        return finish(PlanOutcome::GoalUntraversable);
+      }
+      const double offset = std::hypot(sub->pose.x - ep.x, sub->pose.y - ep.y);
+      ends[e] = {sub->pose.x, sub->pose.y, surface_at(ta, *sub)};
+      res.goal_substitute = sub->pose;
+      res.message += (res.message.empty() ? "" : "; ") + why + "; planned to the nearest traversable pose, " +
+                     format_metres(offset) + " away";
+    } else {
+      res.message = why;
       return finish(e == 0 ? PlanOutcome::StartUntraversable : PlanOutcome::GoalUntraversable);
     }
-    ends[e] = {ep.x, ep.y, *z};
   }
 
   const auto stopped_outcome = [&] { return stop.cancelled() ? PlanOutcome::Cancelled : PlanOutcome::TimedOut; };
@@ -209,14 +297,18 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
 }
 
 int first_invalid_segment(const TerrainAssessor& ta, const std::vector<Pose>& path, double edge_spacing) {
+  // Each waypoint on the surface under it (the pose z is the fitted plane's); every segment
+  // must follow the surface from one to the next, arriving on the next one's level.
+  const double band = ta.vehicle().patch_band;
+  const auto surface = [&](const Pose& p) { return ta.map().caster().surface_below(p.x, p.y, p.z + band, 2 * band); };
+  std::optional<float> z = path.empty() ? std::nullopt : surface(path[0]);
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-    // Start each segment on the surface under the waypoint (the pose z is the fitted plane's).
-    const double band = ta.vehicle().patch_band;
-    auto z = ta.map().caster().surface_below(path[i].x, path[i].y, path[i].z + band, 2 * band);
-    if (!z) return static_cast<int>(i);
+    const std::optional<float> next = surface(path[i + 1]);
+    if (!z || !next) return static_cast<int>(i);
     Pose a = path[i];
     a.z = *z;
-    if (!ta.check_edge(a, path[i + 1].x, path[i + 1].y, edge_spacing).ok) return static_cast<int>(i);
+    if (!ta.check_edge(a, path[i + 1].x, path[i + 1].y, edge_spacing, true, *next).ok) return static_cast<int>(i);
+    z = next;
   }
   return -1;
 }

@@ -18,6 +18,7 @@ const char* ta_reason_name(TaReason reason) {
     case TaReason::Roll: return "roll";
     case TaReason::Pitch: return "pitch";
     case TaReason::Rough: return "rough";
+    case TaReason::LevelChange: return "level_change";
   }
   return "unknown";
 }
@@ -118,6 +119,7 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
   const uint64_t all = (cover_nx_ * cover_ny_ == 64) ? ~uint64_t{0} : ((uint64_t{1} << (cover_nx_ * cover_ny_)) - 1);
   if (n < min_points_ || covered != all) {
     a.reason = TaReason::Hole;
+    forgive(a);
     return a;
   }
   const Eigen::Vector3d mean = sum / n;
@@ -138,10 +140,24 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
   else if (max_rough > vehicle_.roughness_limit) a.reason = TaReason::Rough;
   else a.reason = TaReason::Traversable;
   a.traversable = a.reason == TaReason::Traversable;
+  forgive(a);
   return a;
 }
 
-EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, double spacing, bool check_between) const {
+void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double radius) {
+  forgiven_centre_ = centre;
+  forgiven_radius_ = radius;
+}
+
+void TerrainAssessor::forgive(Assessment& a) const {
+  if (a.traversable || !forgiven_centre_) return;
+  const Eigen::Vector3d& c = *forgiven_centre_;
+  if (std::hypot(a.pose.x - c.x(), a.pose.y - c.y()) <= forgiven_radius_ && std::abs(a.pose.z - c.z()) <= vehicle_.patch_band)
+    a.traversable = a.forgiven = true;
+}
+
+EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, double spacing, bool check_between,
+                                      std::optional<double> end_z) const {
   EdgeCheck out;
   const double len = std::hypot(bx - a.x, by - a.y);
   const double yaw = len > 1e-9 ? std::atan2(by - a.y, bx - a.x) : a.yaw;
@@ -169,8 +185,18 @@ EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, doubl
     }
     return static_cast<double>(*hit);
   };
+  // The surface followed reached b on another level than b's own (e.g. under a deck).
+  const auto arrived = [&](double z) {
+    out.end_z = z;
+    if (end_z && !same_level(z, *end_z)) {
+      out.ok = false;
+      out.failure = Assessment{};
+      out.failure.reason = TaReason::LevelChange;
+      out.failure.pose = Pose{bx, by, z, 0, 0, yaw};
+    }
+  };
   if (!check_between) {
-    if (auto hit = sample(bx, by, a.z, len)) out.end_z = *hit;
+    if (auto hit = sample(bx, by, a.z, len)) arrived(*hit);
     return out;
   }
   const int n = std::max(1, static_cast<int>(std::ceil(len / spacing)));
@@ -182,7 +208,7 @@ EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, doubl
     if (!hit) return out;
     z = *hit;
   }
-  out.end_z = z;
+  arrived(z);
   return out;
 }
 

@@ -21,6 +21,9 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --start X,Y[,YAW]     start position (m) and optional heading (rad)
   --goal X,Y[,YAW]      goal position and optional heading
   --start-z Z, --goal-z Z  pick the level of a multi-level map (default: the top surface)
+  --goal-tolerance M    when the goal fails TA, plan to the nearest traversable pose within M m
+                        on its level (default 0: none)
+  --allow-untraversable-start  plan from a start that fails TA, letting its own footprint pass
   --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
   --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
   --seed N              random seed; the same seed gives the same path (default 0)
@@ -63,8 +66,8 @@ int main(int argc, char** argv) {
     }
     cli::Args args(argc, argv,
                    {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
-                    "time-budget", "edge-spacing", "out"},
-                   {"drop-non-finite", "paper-mode", "json", "list-presets"});
+                    "time-budget", "edge-spacing", "out", "goal-tolerance"},
+                   {"drop-non-finite", "paper-mode", "json", "list-presets", "allow-untraversable-start"});
     if (args.flag("list-presets")) {
       list_presets();
       return 0;
@@ -88,6 +91,11 @@ int main(int argc, char** argv) {
     if (auto v = args.get("time-budget")) req.options.time_budget_s = cli::parse_double("--time-budget", *v);
     if (auto v = args.get("edge-spacing")) req.options.edge_spacing = cli::parse_double("--edge-spacing", *v);
     req.options.check_edges = !args.flag("paper-mode");
+    if (auto v = args.get("goal-tolerance")) {
+      req.goal_tolerance = cli::parse_double("--goal-tolerance", *v);
+      if (req.goal_tolerance < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
+    }
+    req.allow_untraversable_start = args.flag("allow-untraversable-start");
     req.params.validate();
     req.options.validate();
 
@@ -125,6 +133,10 @@ int main(int argc, char** argv) {
                   res.message.c_str());
       std::printf("parameters  %s, seed %llu, edges %s\n", params_name.c_str(), static_cast<unsigned long long>(req.seed),
                   req.options.check_edges ? "checked" : "not checked (paper mode)");
+      if (res.goal_substitute)
+        std::printf("goal        substituted: (%.2f, %.2f, %.2f), %.2f m from the requested goal\n",
+                    res.goal_substitute->x, res.goal_substitute->y, res.goal_substitute->z,
+                    std::hypot(res.goal_substitute->x - req.goal.x, res.goal_substitute->y - req.goal.y));
       if (!res.waypoints.empty())
         std::printf("path        %.2f m over %zu waypoints (straight line %.2f m, excess %.2f m)\n", res.path_length,
                     res.waypoints.size(), straight, res.path_length - straight);

@@ -63,6 +63,10 @@ PlanRequest to_plan_request(const v1::PlanRequest& in) {
     throw InputError("time_budget_s", "must be a finite number >= 0");
   r.options.time_budget_s = in.time_budget_s();
   r.options.check_edges = !in.paper_mode();
+  if (!std::isfinite(in.goal_tolerance_m()) || in.goal_tolerance_m() < 0)
+    throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");
+  r.goal_tolerance = in.goal_tolerance_m();
+  r.allow_untraversable_start = in.allow_untraversable_start();
   return r;
 }
 
@@ -137,6 +141,10 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
   out->set_ta_evaluations(in.ta_evaluations);
   to_proto(request.params, out->mutable_parameters());
   out->set_map_id(map_id);
+  if (in.start_assessment) to_proto(*in.start_assessment, out->mutable_start_assessment());
+  if (in.goal_assessment) to_proto(*in.goal_assessment, out->mutable_goal_assessment());
+  if (in.goal_substitute) to_proto(*in.goal_substitute, out->mutable_goal_substitute());
+  out->set_start_forgiven(in.start_forgiven);
 }
 
 void to_proto(const Assessment& in, v1::TerrainAssessment* out) {

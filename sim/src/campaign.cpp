@@ -149,6 +149,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (c.mission_distance() > 0) plan.mission_distance = c.mission_distance();
   if (!(c.time_budget_s() >= 0)) throw InputError("time_budget_s", "must be >= 0");
   plan.time_budget_s = c.time_budget_s();
+  if (!(c.goal_tolerance_m() >= 0) || !std::isfinite(c.goal_tolerance_m()))
+    throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");
+  plan.goal_tolerance_m = c.goal_tolerance_m();
   if (c.terrains().empty()) throw InputError("terrains", "name at least one terrain (T1, T2, T3)");
   for (const auto& t : c.terrains()) plan.terrains.push_back(terrain_preset(t).name);  // validates
   std::vector<int> missions(c.missions().begin(), c.missions().end());
@@ -290,6 +293,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     else req.preset = set.preset;
     req.seed = tr.seed;
     req.time_budget_s = plan.time_budget_s;
+    req.goal_tolerance_m = plan.goal_tolerance_m;
     TrialRecord r;
     try {
       r = run_trial(client, worlds.at(tr.terrain), map_ids.at(tr.terrain), tr.mission, req);

@@ -30,7 +30,7 @@ struct CampaignTrial {
 
 struct CampaignPlan {
   std::string name, server;
-  double terrain_size = 100, mission_distance = 35, time_budget_s = 0;
+  double terrain_size = 100, mission_distance = 35, time_budget_s = 0, goal_tolerance_m = 0;
   std::vector<std::string> terrains;
   std::vector<CampaignSet> sets;
   std::vector<CampaignTrial> trials;  // in a fixed order

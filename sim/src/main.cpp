@@ -45,6 +45,7 @@ trial:
   --seed N                planner seed (default 0)
   --straight-line         drive the straight segment instead (the baseline)
   --paper-mode            the planner checks waypoints only
+  --goal-tolerance M      plan to the nearest traversable pose within M m when the goal fails TA
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -91,7 +92,7 @@ int main(int argc, char** argv) {
     }
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard"},
+                 "token", "trial", "results", "jobs", "shard", "goal-tolerance"},
                 {"straight-line", "paper-mode", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     const std::string cmd = a.positional()[0];
@@ -239,6 +240,10 @@ int main(int argc, char** argv) {
       if (auto s = a.get("seed")) req.seed = static_cast<uint64_t>(cli::parse_int("--seed", *s));
       req.straight_line = a.flag("straight-line");
       req.paper_mode = a.flag("paper-mode");
+      if (auto v = a.get("goal-tolerance")) {
+        req.goal_tolerance_m = cli::parse_double("--goal-tolerance", *v);
+        if (req.goal_tolerance_m < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
+      }
       PlanningClient client(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
                             a.get("token").value_or(env_token ? env_token : ""));
       const std::string map_id = req.straight_line ? "" : client.ensure_map(world);

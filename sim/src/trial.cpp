@@ -77,9 +77,9 @@ std::string PlanningClient::ensure_map(const World& world) {
   return info.id();
 }
 
-PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Mission& m, const std::string& preset,
-                                          const std::optional<PlannerParameters>& values, uint64_t seed,
-                                          double time_budget_s, bool paper_mode) {
+PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Mission& m, const TrialRequest& request) {
+  const std::optional<PlannerParameters>& values = request.values;
+  const double time_budget_s = request.time_budget_s;
   v1::PlanRequest req;
   req.set_map(map_id);
   req.mutable_start()->set_x(m.sx);
@@ -96,11 +96,12 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     v->set_delta_max(values->delta_max);
     v->set_delta_min(values->delta_min);
   } else {
-    req.set_preset(preset);
+    req.set_preset(request.preset);
   }
-  req.set_seed(seed);
+  req.set_seed(request.seed);
   req.set_time_budget_s(time_budget_s);
-  req.set_paper_mode(paper_mode);
+  req.set_paper_mode(request.paper_mode);
+  req.set_goal_tolerance_m(request.goal_tolerance_m);
   grpc::ClientContext ctx;
   impl_->prepare(ctx, time_budget_s > 0 ? time_budget_s + 60 : 3600);
   v1::PlanResponse resp;
@@ -139,7 +140,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.planned_length = r.distance;
   } else {
     r.preset = req.values ? "custom" : req.preset;
-    const PlanningClient::Plan p = client.plan(map_id, m, req.preset, req.values, req.seed, req.time_budget_s, req.paper_mode);
+    const PlanningClient::Plan p = client.plan(map_id, m, req);
     r.params = p.params;
     r.plan_outcome = p.outcome;
     r.pt_ms = p.planning_ms;

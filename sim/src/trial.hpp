@@ -13,6 +13,8 @@
 
 namespace muons::sim {
 
+struct TrialRequest;
+
 class PlanningClient {
  public:
   PlanningClient(const std::string& address, std::string token = "");
@@ -26,9 +28,9 @@ class PlanningClient {
     double planning_ms = 0, length = 0, wall_ms = 0;
     PlannerParameters params;
   };
+  // Plans mission m as `request` says (preset or values, seed, budget, mode, tolerance).
   // Throws std::runtime_error with the status on an RPC error.
-  Plan plan(const std::string& map_id, const Mission& m, const std::string& preset,
-            const std::optional<PlannerParameters>& values, uint64_t seed, double time_budget_s, bool paper_mode);
+  Plan plan(const std::string& map_id, const Mission& m, const TrialRequest& request);
 
  private:
   struct Impl;
@@ -42,6 +44,7 @@ struct TrialRequest {
   bool straight_line = false;  // the baseline: drive the straight segment, no planning
   bool paper_mode = false;
   double time_budget_s = 0;
+  double goal_tolerance_m = 0;  // the plan request's goal tolerance
   DriveOptions drive;
 };
 

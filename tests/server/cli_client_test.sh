@@ -44,6 +44,13 @@ grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/plan.json" || fail "plan --ou
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --stream
 grep -q "lto     done" "$work/err" || fail "plan --stream shows no progress"
 expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0          # untraversable start: an outcome
+expect_status 1 "${c[@]}" plan field --start -15,0 --goal 19.95,0          # goal over the map's edge
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --goal-tolerance 1.5
+grep -q "goal        substituted (goal was hole)" "$work/out" || fail "goal tolerance summary: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field --start -19.9,0 --goal 15,0 --allow-untraversable-start
+grep -q "start       hole, allowed" "$work/out" || fail "allowed start summary: $(cat "$work/out")"
+expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --goal-tolerance -1
+grep -q "goal_tolerance_m" "$work/err" || fail "bad goal tolerance: $(cat "$work/err")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --params PS0   # INVALID_ARGUMENT = 64 + 3
 expect_status 69 "${c[@]}" plan nosuch --start -15,0 --goal 15,0               # NOT_FOUND = 64 + 5
 expect_status 2 "${c[@]}" plan field --start -15 --goal 15,0                   # bad usage

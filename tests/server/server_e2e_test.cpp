@@ -274,6 +274,51 @@ TEST_F(ServerTest, DamagedMapFilesAreSetAsideNotServed) {
   EXPECT_NE(ss.str().find("damaged map file set aside"), std::string::npos);
 }
 
+TEST_F(ServerTest, GoalToleranceAndStartFootprintOverTheNetwork) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const std::string id = upload_field(api);
+  v1::PlanRequest req = plan_request(id);
+  req.mutable_goal()->set_x(14.95);  // the footprint hangs over the map's edge: a hole
+  v1::PlanResponse refused;
+  ASSERT_TRUE(api.plan(req, &refused).ok());
+  EXPECT_EQ(refused.outcome(), v1::PLAN_OUTCOME_GOAL_UNTRAVERSABLE);
+  EXPECT_EQ(refused.goal_assessment().reason(), "hole");
+  EXPECT_FALSE(refused.has_goal_substitute());
+  req.set_goal_tolerance_m(1.5);
+  v1::PlanResponse resp;
+  ASSERT_TRUE(api.plan(req, &resp).ok());
+  ASSERT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS) << resp.message();
+  ASSERT_TRUE(resp.has_goal_substitute());
+  EXPECT_EQ(resp.goal_assessment().reason(), "hole");
+  EXPECT_FALSE(resp.goal_assessment().traversable());
+  EXPECT_LT(resp.goal_substitute().x(), 14.95);
+  EXPECT_LE(std::hypot(resp.goal_substitute().x() - 14.95, resp.goal_substitute().y()), 1.5 + 1e-9);
+  const auto& last = resp.waypoints(resp.waypoints_size() - 1);
+  EXPECT_DOUBLE_EQ(last.x(), resp.goal_substitute().x());
+  EXPECT_DOUBLE_EQ(last.y(), resp.goal_substitute().y());
+  EXPECT_TRUE(resp.start_assessment().traversable());
+  EXPECT_FALSE(resp.start_forgiven());
+
+  // A start over the edge is refused unless the request lets its footprint pass.
+  v1::PlanRequest from_edge = plan_request(id);
+  from_edge.mutable_start()->set_x(-14.9);
+  v1::PlanResponse no, yes;
+  ASSERT_TRUE(api.plan(from_edge, &no).ok());
+  EXPECT_EQ(no.outcome(), v1::PLAN_OUTCOME_START_UNTRAVERSABLE);
+  from_edge.set_allow_untraversable_start(true);
+  ASSERT_TRUE(api.plan(from_edge, &yes).ok());
+  EXPECT_EQ(yes.outcome(), v1::PLAN_OUTCOME_SUCCESS) << yes.message();
+  EXPECT_TRUE(yes.start_forgiven());
+  EXPECT_EQ(yes.start_assessment().reason(), "hole");
+
+  req.set_goal_tolerance_m(-1);
+  v1::PlanResponse bad;
+  const grpc::Status st = api.plan(req, &bad);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("goal_tolerance_m"), std::string::npos) << st.error_message();
+}
+
 TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
   test::ServerProcess server(data(), {"--max-upload-bytes", "1000000", "--max-points", "70000"});
   Api api(server);

@@ -48,6 +48,11 @@ struct PlanRequest {
   VehicleModel vehicle;
   PlanOptions options;
   uint64_t seed = 0;
+  // When the goal fails TA: plan to the nearest pose within this many metres (same level)
+  // that passes; 0: none, the plan ends goal_untraversable.
+  double goal_tolerance = 0;
+  // When the start fails TA (but has a surface): let poses within its footprint pass.
+  bool allow_untraversable_start = false;
 };
 
 enum class PlanOutcome {
@@ -81,7 +86,9 @@ struct PlanResult {
   double path_length = 0;
   double time_ms = 0;
   uint64_t ta_evaluations = 0;
-  std::optional<Assessment> start_assessment, goal_assessment;
+  std::optional<Assessment> start_assessment, goal_assessment;  // the requested endpoints' own TA
+  std::optional<Pose> goal_substitute;  // where the path ends when the goal failed TA (goal_tolerance)
+  bool start_forgiven = false;          // the start failed TA and allow_untraversable_start let it pass
 };
 
 // A phase starting (done = false) or ending (done = true, stats filled in).

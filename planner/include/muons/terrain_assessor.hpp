@@ -22,6 +22,7 @@ enum class TaReason {
   Roll,      // roll outside (-roll_limit, roll_limit)
   Pitch,     // pitch outside (pitch_min, pitch_max)
   Rough,     // a patch point's roughness above roughness_limit
+  LevelChange,  // an edge arrives on another level than its end vertex (no drivable surface joins them)
 };
 const char* ta_reason_name(TaReason reason);
 
@@ -31,6 +32,7 @@ struct Assessment {
   Pose pose;              // the vehicle's 3D pose on the fitted plane
   double roughness = 0;   // largest per-point roughness in the patch
   int points = 0;         // points in the patch
+  bool forgiven = false;  // failed TA (reason says why) but lies in the forgiven start footprint
 };
 
 struct EdgeCheck {
@@ -54,9 +56,20 @@ class TerrainAssessor {
 
   // TA every `spacing` m along a -> b (both ends included), heading a -> b, following the
   // surface from a's height. With check_between false only b is assessed (the paper's
-  // behaviour: waypoints only).
-  EdgeCheck check_edge(const Pose& a, double bx, double by, double spacing,
-                       bool check_between = true) const;
+  // behaviour: waypoints only). With end_z, the surface followed must arrive at that height
+  // (same_level): an edge cannot change level except along surface it drives.
+  EdgeCheck check_edge(const Pose& a, double bx, double by, double spacing, bool check_between = true,
+                       std::optional<double> end_z = {}) const;
+
+  // Two surface heights at one xy belong to the same level: they differ by less than a step
+  // the tyres climb (roughness_limit). Casts of one level from different heights agree exactly.
+  bool same_level(double z1, double z2) const { return std::abs(z1 - z2) <= vehicle_.roughness_limit; }
+
+  // Lets poses whose centre lies within `radius` of `centre` (and within the patch band of its
+  // height) pass whatever TA says: the vehicle is already there (PlanRequest's
+  // allow_untraversable_start). Their Assessment keeps its reason and has forgiven set. A
+  // sample with no surface under it at all still fails.
+  void forgive_footprint(const Eigen::Vector3d& centre, double radius);
 
   // The height a ray should start at to find the surface `distance` m away from a point at
   // height z, given the vehicle can climb no steeper than its pitch limit.
@@ -73,6 +86,9 @@ class TerrainAssessor {
   double slope_tan_;
   int cover_nx_, cover_ny_;
   int min_points_;
+  void forgive(Assessment& a) const;
+  std::optional<Eigen::Vector3d> forgiven_centre_;
+  double forgiven_radius_ = 0;
   mutable uint64_t evaluations_ = 0;
 };
 
