@@ -1,5 +1,7 @@
 #include "campaign.hpp"
 
+#include "capability.hpp"
+
 #include <fcntl.h>
 #include <google/protobuf/util/json_util.h>
 #include <unistd.h>
@@ -106,7 +108,8 @@ const std::string& results_header() {
   static const std::string h =
       "key,campaign,terrain,mission,set,repetition,seed,r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min,"
       "straight_line,distance_m,plan_outcome,pt_ms,planned_length_m,outcome,failure_reason,tpl_m,excess_m,"
-      "drive_time_s,plan_wall_ms,drive_wall_ms\n";
+      "drive_time_s,plan_wall_ms,drive_wall_ms,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,fail_roughness,"
+      "fail_cross_track_m,fail_max_cross_track_m,fail_in_corridor\n";
   return h;
 }
 
@@ -152,12 +155,32 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!(c.goal_tolerance_m() >= 0) || !std::isfinite(c.goal_tolerance_m()))
     throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");
   plan.goal_tolerance_m = c.goal_tolerance_m();
+  if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
+  if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
+    throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
   if (c.terrains().empty()) throw InputError("terrains", "name at least one terrain (T1, T2, T3)");
   for (const auto& t : c.terrains()) plan.terrains.push_back(terrain_preset(t).name);  // validates
+  if (c.missions_per_terrain() < 0 || c.missions_per_terrain() > 10000)
+    throw InputError("missions_per_terrain", "must be in [1, 10000]");
+  if (c.baseline_missions() < 0 || c.baseline_missions() > 10000) throw InputError("baseline_missions", "must be in [1, 10000]");
+  if (c.baseline_missions() > 0 && !c.straight_line_baseline())
+    throw InputError("baseline_missions", "needs straight_line_baseline: true");
   std::vector<int> missions(c.missions().begin(), c.missions().end());
-  if (missions.empty()) missions = {1, 2, 3, 4, 5};
+  const int per_terrain = c.missions_per_terrain() > 0 ? c.missions_per_terrain() : 5;
+  if (missions.empty())
+    for (int m = 1; m <= per_terrain; ++m) missions.push_back(m);
   for (int m : missions)
-    if (m < 1 || m > 5) throw InputError("missions", "must be in 1..5, got " + std::to_string(m));
+    if (m < 1 || m > per_terrain)
+      throw InputError("missions", "must be in 1.." + std::to_string(per_terrain) + " (missions_per_terrain), got " +
+                                       std::to_string(m));
+  std::vector<int> baseline_missions = missions;
+  if (c.baseline_missions() > 0) {
+    baseline_missions.clear();
+    for (int m = 1; m <= c.baseline_missions(); ++m) baseline_missions.push_back(m);
+  }
+  plan.missions_per_terrain = std::max(per_terrain, c.baseline_missions());
+  std::vector<int> all_missions = missions;
+  all_missions.insert(all_missions.end(), baseline_missions.begin(), baseline_missions.end());
   if (c.repetitions() < 1) throw InputError("repetitions", "must be >= 1");
   for (int i = 0; i < c.parameter_sets_size(); ++i) {
     const auto& ref = c.parameter_sets(i);
@@ -193,9 +216,13 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (c.straight_line_baseline()) plan.sets.push_back({"straight-line", "", {}, true});
 
   for (const auto& t : plan.terrains)
-    for (int m : missions)
+    for (int m : std::set<int>(all_missions.begin(), all_missions.end()))
       for (int s = 0; s < static_cast<int>(plan.sets.size()); ++s) {
-        const int reps = s < planned_sets ? c.repetitions() : 1;  // the baseline is deterministic
+        const bool baseline = s >= planned_sets;
+        if (!std::count(baseline ? baseline_missions.begin() : missions.begin(),
+                        baseline ? baseline_missions.end() : missions.end(), m))
+          continue;
+        const int reps = baseline ? 1 : c.repetitions();  // the baseline is deterministic
         for (int r = 1; r <= reps; ++r) {
           CampaignTrial tr;
           tr.terrain = t;
@@ -227,13 +254,20 @@ void ensure_results_file(const std::string& path) {
   if (!ok) throw std::runtime_error("cannot write " + path);
 }
 
+// A campaign's world for terrain t: its size, mission length and number of missions.
+WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t) {
+  WorldSpec spec = world_preset(t, plan.terrain_size, plan.mission_distance);
+  spec.missions.count = plan.missions_per_terrain;
+  return spec;
+}
+
 void prepare_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   ensure_results_file(run.results);
   finished_keys(run.results);  // checks the header and cuts a torn last row before workers start
   const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
   PlanningClient client(server, run.token);
   for (const auto& t : plan.terrains)
-    client.ensure_map(make_world(world_preset(t, plan.terrain_size, plan.mission_distance), run.cache_dir,
+    client.ensure_map(make_world(campaign_world(plan, t), run.cache_dir,
                                  [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
 }
 
@@ -259,7 +293,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   // Worlds (terrain, missions, map) once per terrain, before the workers start.
   std::map<std::string, World> worlds;
   for (const auto& t : plan.terrains)
-    worlds.emplace(t, make_world(world_preset(t, plan.terrain_size, plan.mission_distance), run.cache_dir,
+    worlds.emplace(t, make_world(campaign_world(plan, t), run.cache_dir,
                                  [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
   const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
   std::map<std::string, std::string> map_ids;
@@ -267,6 +301,9 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     PlanningClient client(server, run.token);
     for (auto& [t, w] : worlds) map_ids[t] = client.ensure_map(w);
   }
+
+  std::optional<VehicleModel> vehicle;  // unset: the planner's defaults, the paper's limits
+  if (plan.vehicle_profile == "measured") vehicle = measured_vehicle(cached_capability(run.cache_dir));
 
   std::size_t finished = 0, ok = 0;
   const bool tty = isatty(STDERR_FILENO);
@@ -294,6 +331,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.seed = tr.seed;
     req.time_budget_s = plan.time_budget_s;
     req.goal_tolerance_m = plan.goal_tolerance_m;
+    req.vehicle = vehicle;
     TrialRecord r;
     try {
       r = run_trial(client, worlds.at(tr.terrain), map_ids.at(tr.terrain), tr.mission, req);
@@ -309,7 +347,14 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
         << "," << num(p.delta_min) << "," << (set.straight_line ? 1 : 0) << "," << num(r.distance, 8) << ","
         << r.plan_outcome << "," << num(r.pt_ms) << "," << num(r.planned_length, 8) << "," << r.outcome << ","
         << csv_field(r.failure_reason) << "," << num(r.tpl, 8) << "," << num(r.excess, 8) << "," << num(r.drive_time_s)
-        << "," << num(r.plan_wall_ms) << "," << num(r.drive_wall_ms) << "\n";
+        << "," << num(r.plan_wall_ms) << "," << num(r.drive_wall_ms);
+    const TrialRecord::Forensics& f = r.failure;  // empty fields unless a drive failed
+    if (f.set)
+      row << "," << num(f.x) << "," << num(f.y) << "," << f.ta_reason << "," << num(f.roll) << "," << num(f.pitch) << ","
+          << num(f.roughness) << "," << num(f.cross_track) << "," << num(f.max_cross_track) << "," << (f.in_corridor ? 1 : 0);
+    else
+      row << ",,,,,,,,,";
+    row << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
     // trial in flight, and a torn row (no newline) is cut when the campaign resumes.

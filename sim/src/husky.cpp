@@ -16,6 +16,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
+#include <streambuf>
 
 namespace muons::sim {
 namespace {
@@ -29,6 +31,24 @@ constexpr double kWheelRadius = 0.1651, kWheelMass = 2.637;
 constexpr double kWheelbase = 0.512, kTrack = 0.5708;
 constexpr double kBaseHeight = 0.13228;  // base_link above the ground
 
+// Debian's DART is built without NDEBUG and prints "Dbg" lines (e.g. the ODE heightfield's
+// AABB) on std::cout; the sim prints only its own output, so DART calls run with std::cout
+// sent nowhere. The sim writes with stdio, which this does not touch.
+class QuietDart {
+ public:
+  QuietDart() : saved_(std::cout.rdbuf(&null_)) {}
+  ~QuietDart() { std::cout.rdbuf(saved_); }
+  QuietDart(const QuietDart&) = delete;
+  QuietDart& operator=(const QuietDart&) = delete;
+
+ private:
+  struct NullBuffer : std::streambuf {
+    int overflow(int c) override { return traits_type::not_eof(c); }
+  };
+  NullBuffer null_;
+  std::streambuf* saved_;
+};
+
 }  // namespace
 
 struct Husky::Impl {
@@ -41,6 +61,7 @@ struct Husky::Impl {
 };
 
 Husky::Husky(const Heightmap& terrain, HuskyParams params) : impl_(std::make_unique<Impl>()), params_(params) {
+  const QuietDart quiet;
   // ODE keeps collision data per thread; campaign workers each simulate their own Husky.
   static const int ode_library = dInitODE2(0);
   static thread_local const int ode_thread_data = dAllocateODEDataForThread(dAllocateMaskAll);
@@ -133,6 +154,7 @@ void Husky::place(double x, double y, double yaw) {
 }
 
 void Husky::step(const DriveCommand& command) {
+  const QuietDart quiet;
   Impl& m = *impl_;
   const double dt = params_.time_step;
   const auto toward = [dt](double from, double to, double rate, double limit) {

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "campaign.hpp"
+#include "capability.hpp"
 #include "cli_args.hpp"
 #include "muons/error.hpp"
 #include "picture.hpp"
@@ -31,6 +32,8 @@ commands:
   missions  list a terrain's missions
   trial     plan one mission through muons-server and drive it with the Husky
   picture   draw a terrain with its missions (and a trial's paths) as PNG
+  capability  measure what the simulated Husky drives (steps, bumps, slopes) and print the
+            measured vehicle profile beside the paper's limits
   campaign FILE   run a campaign (JSON; see sim/campaigns/ and docs/CAMPAIGNS.md)
   merge IN...     merge shard results files into --out
 options:
@@ -185,14 +188,20 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (a.positional().size() != 1) throw InputError("command", "takes no further arguments: " + a.positional()[1]);
+    if (cmd == "capability") {
+      progress("driving the Husky over steps, a bump and ramps...");
+      const VehicleCapability c = measure_capability();
+      std::printf("%s", capability_table(c, VehicleModel{}, measured_vehicle(c)).c_str());
+      return 0;
+    }
     const double size = a.get("size") ? cli::parse_double("--size", *a.get("size")) : 0;
     const double distance = a.get("distance") ? cli::parse_double("--distance", *a.get("distance")) : 0;
     const WorldSpec spec = world_preset(a.get("terrain").value_or("T1"), size, distance);
     const std::string cache = a.get("cache-dir").value_or("muons-sim-cache");
 
     if (cmd == "missions") {
-      const Heightmap h = generate_terrain(spec.terrain);
-      for (const Mission& m : random_missions(h, spec.missions))
+      const World w = make_world(spec, cache, progress);  // missions must pass TA on its lidar map
+      for (const Mission& m : w.missions)
         std::printf("M%d  start (%.2f, %.2f)  goal (%.2f, %.2f)  %.1f m\n", m.index, m.sx, m.sy, m.gx, m.gy, m.distance());
       return 0;
     }

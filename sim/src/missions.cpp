@@ -21,7 +21,8 @@ bool area_is(const Heightmap& h, const std::vector<TerrainClass>& cls, double x,
   return true;
 }
 
-std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& o) {
+std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& o,
+                                     const std::function<bool(const Mission&)>& accept) {
   if (o.count < 1 || o.count > 10000) throw InputError("count", "must be in [1, 10000]");
   if (!(o.distance > 0)) throw InputError("distance", "must be > 0");
   if (!(o.margin >= 0)) throw InputError("margin", "must be >= 0");
@@ -45,6 +46,7 @@ std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& o
     if (m.gx < lo_x || m.gx > hi_x || m.gy < lo_y || m.gy > hi_y) continue;
     if (!area_is(h, cls, m.sx, m.sy, o.clear_radius, TerrainClass::Low)) continue;
     if (!area_is(h, cls, m.gx, m.gy, o.clear_radius, TerrainClass::Semi)) continue;
+    if (accept && !accept(m)) continue;
     m.index = static_cast<int>(out.size()) + 1;
     out.push_back(m);
   }

@@ -4,6 +4,7 @@
 // the map with a margin. Seeded, so the paper's 15 missions (5 per terrain) are a
 // reproducible set.
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "fractal_terrain.hpp"
@@ -25,8 +26,10 @@ struct MissionOptions {
   ClassThresholds classes;
 };
 
-// Throws InputError when the options are bad or the map has no room for them.
-std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& options);
+// Throws InputError when the options are bad or the map has no room for them. `accept`, when
+// given, must also hold for a mission to be kept (e.g. both ends pass TA on the lidar map).
+std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& options,
+                                     const std::function<bool(const Mission&)>& accept = {});
 
 // Whether every DEM cell within `radius` of (x, y) has a class in [Low, worst].
 bool area_is(const Heightmap& h, const std::vector<TerrainClass>& cls, double x, double y, double radius,

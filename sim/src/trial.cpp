@@ -2,6 +2,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,7 @@
 
 #include "muons/error.hpp"
 #include "muons/plan_json.hpp"
+#include "muons/terrain_assessor.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 
 namespace muons::sim {
@@ -22,6 +24,39 @@ double ms_since(Clock::time_point t) { return std::chrono::duration<double, std:
 std::runtime_error rpc_error(const char* what, const grpc::Status& st) {
   return std::runtime_error(std::string(what) + " failed: " + st.error_message() + " (status " +
                             std::to_string(static_cast<int>(st.error_code())) + ")");
+}
+
+// Distance from p to the polyline `path` (xy).
+double cross_track(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) {
+  double best = 1e18;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector2d d = path[i + 1] - path[i];
+    const double len2 = d.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((p - path[i]).dot(d) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (p - path[i] - t * d).norm());
+  }
+  return best;
+}
+
+TrialRecord::Forensics explain_failure(const World& world, const std::vector<Eigen::Vector2d>& path, const DriveResult& dr) {
+  TrialRecord::Forensics f;
+  f.set = true;
+  const HuskyState& s = dr.final_state;
+  f.x = s.x;
+  f.y = s.y;
+  for (const auto& p : dr.trajectory) f.max_cross_track = std::max(f.max_cross_track, cross_track(path, p.head<2>()));
+  f.cross_track = cross_track(path, {s.x, s.y});
+  const VehicleModel vehicle;
+  f.in_corridor = f.cross_track <= vehicle.width / 2;
+  if (world.map) {
+    const TerrainAssessor ta(world.map, vehicle);
+    const Assessment a = ta.assess(s.x, s.y, s.yaw, s.z + vehicle.patch_band);  // base_link is ~0.13 m above the ground
+    f.ta_reason = ta_reason_name(a.reason);
+    f.roll = a.pose.roll;
+    f.pitch = a.pose.pitch;
+    f.roughness = a.roughness;
+  }
+  return f;
 }
 
 }  // namespace
@@ -102,6 +137,15 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_time_budget_s(time_budget_s);
   req.set_paper_mode(request.paper_mode);
   req.set_goal_tolerance_m(request.goal_tolerance_m);
+  if (request.vehicle) {
+    auto* v = req.mutable_vehicle();
+    v->set_roll_limit(request.vehicle->roll_limit);
+    v->set_pitch_min(request.vehicle->pitch_min);
+    v->set_pitch_max(request.vehicle->pitch_max);
+    v->set_roughness_limit(request.vehicle->roughness_limit);
+    v->set_length(request.vehicle->length);
+    v->set_width(request.vehicle->width);
+  }
   grpc::ClientContext ctx;
   impl_->prepare(ctx, time_budget_s > 0 ? time_budget_s + 60 : 3600);
   v1::PlanResponse resp;
@@ -166,6 +210,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.excess = dr.traversed - r.distance;
   r.drive_time_s = dr.time_s;
   r.trajectory = dr.trajectory;
+  if (dr.outcome != DriveOutcome::Success) r.failure = explain_failure(world, path, dr);
   return r;
 }
 
@@ -188,6 +233,13 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << ", \"outcome\": \"" << r.outcome << "\", \"failure_reason\": \"" << json_escape(r.failure_reason) << "\", \"tpl_m\": " << r.tpl
     << ", \"excess_m\": " << r.excess << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
     << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms;
+  if (r.failure.set) {
+    const auto& f = r.failure;
+    o << ", \"failure\": {\"x\": " << f.x << ", \"y\": " << f.y << ", \"ta_reason\": \"" << f.ta_reason
+      << "\", \"roll\": " << f.roll << ", \"pitch\": " << f.pitch << ", \"roughness\": " << f.roughness
+      << ", \"cross_track_m\": " << f.cross_track << ", \"max_cross_track_m\": " << f.max_cross_track
+      << ", \"in_corridor\": " << (f.in_corridor ? "true" : "false") << "}";
+  }
   if (keep_paths) {
     o << ", \"planned\": ";
     path(r.planned);

@@ -9,6 +9,7 @@
 
 #include "drive.hpp"
 #include "muons/parameters.hpp"
+#include "muons/vehicle_model.hpp"
 #include "world.hpp"
 
 namespace muons::sim {
@@ -45,6 +46,7 @@ struct TrialRequest {
   bool paper_mode = false;
   double time_budget_s = 0;
   double goal_tolerance_m = 0;  // the plan request's goal tolerance
+  std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
   DriveOptions drive;
 };
 
@@ -65,6 +67,17 @@ struct TrialRecord {
   double drive_time_s = 0;     // simulated
   double plan_wall_ms = 0, drive_wall_ms = 0;
   std::vector<Eigen::Vector3d> planned, trajectory;
+  // Why a drive failed, in numbers: where it ended, what TA says of the map there (the
+  // vehicle's heading, its level), how far it was from the planned path, and whether it was
+  // still inside the planned corridor (cross-track <= half the footprint width).
+  struct Forensics {
+    bool set = false;
+    double x = 0, y = 0;
+    std::string ta_reason;
+    double roll = 0, pitch = 0, roughness = 0;
+    double cross_track = 0, max_cross_track = 0;
+    bool in_corridor = false;
+  } failure;
 };
 
 TrialRecord run_trial(PlanningClient& client, const World& world, const std::string& map_id, int mission,

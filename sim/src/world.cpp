@@ -1,11 +1,13 @@
 #include "world.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
 
 #include "muons/hash.hpp"
 #include "muons/point_cloud_io.hpp"
+#include "muons/terrain_assessor.hpp"
 
 namespace muons::sim {
 namespace {
@@ -40,7 +42,6 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
   World w;
   w.spec = spec;
   w.terrain = generate_terrain(spec.terrain);
-  w.missions = random_missions(w.terrain, spec.missions);
   char key[32];
   std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a64(describe(spec))));
   w.map_key = (spec.terrain.name.empty() ? std::string("terrain") : spec.terrain.name) + "-" + key;
@@ -58,6 +59,12 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
       progress(line);
     }
   }
+  w.map = TerrainMap::build(load_point_cloud(w.map_path).points);
+  const TerrainAssessor ta(w.map, VehicleModel{});
+  w.missions = random_missions(w.terrain, spec.missions, [&](const Mission& m) {
+    const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
+    return ta.assess(m.sx, m.sy, yaw).traversable && ta.assess(m.gx, m.gy, yaw).traversable;
+  });
   return w;
 }
 

@@ -8,6 +8,7 @@
 
 #include "fractal_terrain.hpp"
 #include "missions.hpp"
+#include "muons/terrain_map.hpp"
 #include "virtual_lidar.hpp"
 
 namespace muons::sim {
@@ -28,9 +29,14 @@ struct World {
   std::vector<Mission> missions;
   std::string map_path;  // the lidar map, binary PCD
   std::string map_key;   // a name for the map that changes with everything it depends on
+  // The lidar map as the planner sees it (ingested here too): missions are drawn so both ends
+  // pass TA on it, and failed drives are explained with it.
+  std::shared_ptr<const TerrainMap> map;
 };
 
-// Generates the terrain and missions, and the map unless it is cached under cache_dir.
+// Generates the terrain, the map unless it is cached under cache_dir, and the missions: the
+// paper's DEM-class rules, and both ends passing TA (the Husky with the paper's limits, the
+// start facing the goal) on the lidar map, as the paper picks feasible missions.
 // `progress` (may be null) gets one line per long step.
 World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*progress)(const std::string&) = nullptr);
 

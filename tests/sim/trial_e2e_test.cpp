@@ -2,11 +2,14 @@
 // fractal terrain and its lidar map, plans fetched over gRPC and driven by the DART Husky.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "../planner/test_maps.hpp"
 #include "../support/server_process.hpp"
+#include "muons/point_cloud_io.hpp"
+#include "muons/terrain_assessor.hpp"
 #include "picture.hpp"
 #include "trial.hpp"
 #include "world.hpp"
@@ -56,6 +59,63 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   EXPECT_NE(json.find("\"trajectory\": [["), std::string::npos);
   write_terrain_png(dir.file("t.png"), world.terrain, world.missions, {b.planned, b.trajectory}, 0.2);
   EXPECT_EQ(bytes_of(dir.file("t.png")).substr(1, 3), "PNG");
+}
+
+TEST(SimWorld, MissionsPassTerrainAssessmentOnTheLidarMap) {
+  test::TempDir dir;
+  WorldSpec spec = world_preset("T3", 40, 15);
+  spec.missions.count = 12;
+  const World world = make_world(spec, dir.file("cache"));
+  ASSERT_EQ(world.missions.size(), 12u);
+  ASSERT_TRUE(world.map);
+  // An independent look at the same map file: both ends of every mission pass TA there.
+  const TerrainAssessor ta(TerrainMap::build(load_point_cloud(world.map_path).points), VehicleModel{});
+  for (const Mission& m : world.missions) {
+    const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
+    EXPECT_TRUE(ta.assess(m.sx, m.sy, yaw).traversable) << "start of M" << m.index;
+    EXPECT_TRUE(ta.assess(m.gx, m.gy, yaw).traversable) << "goal of M" << m.index;
+  }
+  // Drawn with the DEM rules alone, some of these positions fail TA on the map: the filter matters.
+  MissionOptions dem_only = spec.missions;
+  dem_only.count = 30;
+  int failing = 0;
+  for (const Mission& m : random_missions(world.terrain, dem_only)) {
+    const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
+    failing += !ta.assess(m.sx, m.sy, yaw).traversable || !ta.assess(m.gx, m.gy, yaw).traversable;
+  }
+  EXPECT_GT(failing, 0);
+}
+
+TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
+  test::TempDir dir;
+  test::ServerProcess server(dir.file("data"));
+  const World world = make_world(world_preset("T3", 40, 15), dir.file("cache"));
+  PlanningClient client(server.address());
+  const std::string id = client.ensure_map(world);
+  int explained = 0, failed = 0;
+  for (int m = 1; m <= 5; ++m) {
+    TrialRequest straight;
+    straight.straight_line = true;
+    const TrialRecord r = run_trial(client, world, id, m, straight);
+    if (r.outcome == "success") {
+      EXPECT_FALSE(r.failure.set);
+      continue;
+    }
+    ++failed;
+    ASSERT_TRUE(r.failure.set) << r.outcome;
+    const Eigen::Vector3d& last = r.trajectory.back();
+    EXPECT_NEAR(r.failure.x, last.x(), 1e-9);
+    EXPECT_NEAR(r.failure.y, last.y(), 1e-9);
+    EXPECT_FALSE(r.failure.ta_reason.empty());
+    // The path is the straight segment: the cross-track error is the distance to that line.
+    const Eigen::Vector2d a(r.sx, r.sy), b(r.gx, r.gy), p(r.failure.x, r.failure.y);
+    const Eigen::Vector2d d = (b - a).normalized();
+    EXPECT_NEAR(r.failure.cross_track, std::abs(d.x() * (p - a).y() - d.y() * (p - a).x()), 1e-6);
+    EXPECT_EQ(r.failure.in_corridor, r.failure.cross_track <= VehicleModel{}.width / 2);
+    EXPECT_GE(r.failure.max_cross_track, r.failure.cross_track - 1e-9);
+    explained += trial_json(r, false).find("\"failure\": {") != std::string::npos;
+  }
+  EXPECT_EQ(explained, failed);
 }
 
 TEST(SimWorld, SameSeedSameTerrainMapAndMissions) {
