@@ -19,6 +19,7 @@ const char* ta_reason_name(TaReason reason) {
     case TaReason::Pitch: return "pitch";
     case TaReason::Rough: return "rough";
     case TaReason::LevelChange: return "level_change";
+    case TaReason::Clearance: return "clearance";
   }
   return "unknown";
 }
@@ -88,6 +89,11 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
   const PointList& pts = map_->points();
   const std::vector<float>& rough = map_->roughness();
 
+  // Patch points in the vehicle frame (u ahead, v left, d from the surface point), kept only
+  // for the clearance check.
+  thread_local std::vector<std::array<double, 5>> patch;
+  const bool clearance = vehicle_.ground_clearance > 0;
+  patch.clear();
   uint64_t covered = 0;  // bit per coverage cell (at most 8 x 8)
   int n = 0, above = 0;
   double max_rough = 0;
@@ -110,6 +116,7 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
         sum += d;
         sq.noalias() += d * d.transpose();
         max_rough = std::max(max_rough, static_cast<double>(rough[k]));
+        if (clearance) patch.push_back({u, v, d.x(), d.y(), d.z()});
         const int ci = std::min(cover_nx_ - 1, static_cast<int>((u + hl) / vehicle_.length * cover_nx_));
         const int cj = std::min(cover_ny_ - 1, static_cast<int>((v + hw) / vehicle_.width * cover_ny_));
         covered |= uint64_t{1} << (cj * cover_nx_ + ci);
@@ -138,10 +145,46 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
   else if (std::abs(a.pose.roll) >= vehicle_.roll_limit) a.reason = TaReason::Roll;
   else if (a.pose.pitch <= vehicle_.pitch_min || a.pose.pitch >= vehicle_.pitch_max) a.reason = TaReason::Pitch;
   else if (max_rough > vehicle_.roughness_limit) a.reason = TaReason::Rough;
+  else if (clearance && body_contact(patch, normal, mean)) a.reason = TaReason::Clearance;
   else a.reason = TaReason::Traversable;
   a.traversable = a.reason == TaReason::Traversable;
   forgive(a);
   return a;
+}
+
+bool TerrainAssessor::body_contact(const std::vector<std::array<double, 5>>& patch, const Eigen::Vector3d& normal,
+                                   const Eigen::Vector3d& mean) const {
+  const VehicleModel& v = vehicle_;
+  const double wu = v.wheelbase / 2, wv = v.track / 2, r = v.tyre_radius, hw = v.tyre_width / 2;
+  // Heights above the fitted plane; each tyre rests on the highest point under it.
+  double support[4] = {0, 0, 0, 0};  // front-left, front-right, rear-left, rear-right
+  bool touched[4] = {false, false, false, false};
+  const auto height = [&](const std::array<double, 5>& p) {
+    return normal.dot(Eigen::Vector3d(p[2], p[3], p[4]) - mean);
+  };
+  const auto tyre = [&](double u, double vv) {  // index of the tyre whose contact region holds (u, v), or -1
+    const int front = std::abs(u - wu) <= r ? 0 : (std::abs(u + wu) <= r ? 2 : -1);
+    const int side = std::abs(vv - wv) <= hw ? 0 : (std::abs(vv + wv) <= hw ? 1 : -1);
+    return front < 0 || side < 0 ? -1 : front + side;
+  };
+  for (const auto& p : patch) {
+    const int t = tyre(p[0], p[1]);
+    if (t < 0) continue;
+    const double h = height(p);
+    support[t] = touched[t] ? std::max(support[t], h) : h;
+    touched[t] = true;
+  }
+  // The chassis plane through the four supports (least squares: mean, front-rear and left-right slopes).
+  const double c0 = (support[0] + support[1] + support[2] + support[3]) / 4;
+  const double cu = ((support[0] + support[1]) - (support[2] + support[3])) / (2 * v.wheelbase);
+  const double cv = ((support[0] + support[2]) - (support[1] + support[3])) / (2 * v.track);
+  for (const auto& p : patch) {
+    const double u = p[0], vv = p[1];
+    // Under the chassis (as wide as the track, as long as the footprint), not under a tyre.
+    const bool under = std::abs(vv) <= wv && tyre(u, vv) < 0;
+    if (under && height(p) > c0 + cu * u + cv * vv + v.ground_clearance) return true;
+  }
+  return false;
 }
 
 void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double radius) {

@@ -25,6 +25,16 @@ void VehicleModel::validate() const {
   if (!std::isfinite(body_height) || body_height < 0) throw InputError("vehicle.body_height", "must be >= 0");
   if (!std::isfinite(min_fill) || min_fill < 0 || min_fill > 1) throw InputError("vehicle.min_fill", "must be in [0, 1]");
   if (min_patch_points < 3) throw InputError("vehicle.min_patch_points", "must be >= 3 (a plane needs three points)");
+  if (!std::isfinite(ground_clearance) || ground_clearance < 0)
+    throw InputError("vehicle.ground_clearance", "must be a finite number >= 0 (0: not checked)");
+  if (ground_clearance > 0) {
+    positive("wheelbase", wheelbase);
+    positive("track", track);
+    positive("tyre_radius", tyre_radius);
+    positive("tyre_width", tyre_width);
+    if (wheelbase > length) throw InputError("vehicle.wheelbase", "must not exceed the footprint length");
+    if (track > width) throw InputError("vehicle.track", "the wheel centres must lie inside the footprint width");
+  }
 }
 
 }  // namespace muons

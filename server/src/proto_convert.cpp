@@ -28,6 +28,11 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in) {
   if (in.has_roughness_limit()) v.roughness_limit = in.roughness_limit();
   if (in.has_length()) v.length = in.length();
   if (in.has_width()) v.width = in.width();
+  if (in.has_ground_clearance()) v.ground_clearance = in.ground_clearance();
+  if (in.has_wheelbase()) v.wheelbase = in.wheelbase();
+  if (in.has_track()) v.track = in.track();
+  if (in.has_tyre_radius()) v.tyre_radius = in.tyre_radius();
+  if (in.has_tyre_width()) v.tyre_width = in.tyre_width();
   v.validate();
   return v;
 }

@@ -173,6 +173,65 @@ class Report:
         self.w("![failure rate](failure_rate.png)")
         self.w()
 
+    def failure_section(self):
+        """Why trials fail, by cause: plan failures by the outcome and TA reason in the message;
+        drive failures by outcome, the TA verdict of the map where the drive ended, and whether
+        the vehicle was still inside the planned corridor (cross-track <= half its width)."""
+        self.w("## Why trials fail")
+        self.w()
+        failed = self.all[~self.all["success"]]
+        if failed.empty:
+            self.w("No trial failed.")
+            self.w()
+            return
+        if "fail_ta_reason" not in failed.columns:
+            self.w("These results predate failure forensics (no fail_* columns).")
+            self.w()
+            return
+
+        def cause(r):
+            if r["outcome"] == "plan_failed":
+                msg = str(r["failure_reason"]) if isinstance(r["failure_reason"], str) else ""
+                head = msg.split(":")[0].lower()
+                reason = msg.split("untraversable: ")[1].split(" ")[0].split(";")[0] if "untraversable: " in msg else ""
+                return f"plan: {head}" + (f" ({reason})" if reason else "")
+            ta = r["fail_ta_reason"] if isinstance(r["fail_ta_reason"], str) else "?"
+            where = "in corridor" if r["fail_in_corridor"] == 1 else "off corridor"
+            verdict = "TA passes there" if ta == "traversable" else f"TA: {ta}"
+            return f"drive: {r['outcome']}, {verdict}, {where}"
+
+        failed = failed.assign(cause=failed.apply(cause, axis=1),
+                               who=failed["straight_line"].map({1: "straight-line", 0: "MUONS"}))
+        rows = []
+        for (who, c), g in failed.groupby(["who", "cause"]):
+            ct = g["fail_cross_track_m"].median() if g["outcome"].iloc[0] != "plan_failed" else float("nan")
+            rough = g["fail_roughness"].median() if g["outcome"].iloc[0] != "plan_failed" else float("nan")
+            rows.append([who, c, len(g), fmt(len(g) / len(failed), 3), fmt(ct), fmt(rough, 3),
+                         ", ".join(sorted(g["mission_id"].unique())[:6])])
+        rows.sort(key=lambda r: (r[0], -r[2]))
+        self.table(["who", "cause", "trials", "share of failures", "median cross-track (m)", "median roughness there (m)",
+                    "missions"], rows)
+        drives = failed[failed["outcome"] != "plan_failed"]
+        if len(drives):
+            fig, ax = plt.subplots(1, len(sorted(drives["terrain"].unique())), figsize=(4 * drives["terrain"].nunique(), 4),
+                                   squeeze=False)
+            for a, (t, g) in zip(ax[0], drives.groupby("terrain")):
+                for (outcome, who), h in g.groupby(["outcome", "who"]):
+                    a.scatter(h["fail_x"], h["fail_y"], s=12, marker="o" if who == "MUONS" else "x",
+                              label=f"{who}: {outcome}")
+                for key in g["key"]:  # the planned paths of the failed trials, faintly
+                    wp = self.paths.get(key)
+                    if wp:
+                        a.plot([p[0] for p in wp], [p[1] for p in wp], color="0.8", lw=0.5, zorder=0)
+                a.set_title(f"{t}: where drives failed")
+                a.set_aspect("equal")
+                a.legend(fontsize=6)
+            fig.tight_layout()
+            fig.savefig(os.path.join(self.out, "failure_points.png"), dpi=110)
+            plt.close(fig)
+            self.w("![failure points](failure_points.png)")
+            self.w()
+
     def stats_section(self):
         self.w("## Excess path length and planning time")
         self.w()
@@ -377,6 +436,7 @@ class Report:
         self.w()
         self.populations()
         self.success_section()
+        self.failure_section()
         self.stats_section()
         self.rank_section()
         self.correlation_section()

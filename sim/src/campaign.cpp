@@ -108,8 +108,8 @@ const std::string& results_header() {
   static const std::string h =
       "key,campaign,terrain,mission,set,repetition,seed,r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min,"
       "straight_line,distance_m,plan_outcome,pt_ms,planned_length_m,outcome,failure_reason,tpl_m,excess_m,"
-      "drive_time_s,plan_wall_ms,drive_wall_ms,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,fail_roughness,"
-      "fail_cross_track_m,fail_max_cross_track_m,fail_in_corridor\n";
+      "drive_time_s,plan_wall_ms,drive_wall_ms,max_cross_track_m,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,"
+      "fail_roughness,fail_cross_track_m,fail_in_corridor\n";
   return h;
 }
 
@@ -347,13 +347,13 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
         << "," << num(p.delta_min) << "," << (set.straight_line ? 1 : 0) << "," << num(r.distance, 8) << ","
         << r.plan_outcome << "," << num(r.pt_ms) << "," << num(r.planned_length, 8) << "," << r.outcome << ","
         << csv_field(r.failure_reason) << "," << num(r.tpl, 8) << "," << num(r.excess, 8) << "," << num(r.drive_time_s)
-        << "," << num(r.plan_wall_ms) << "," << num(r.drive_wall_ms);
+        << "," << num(r.plan_wall_ms) << "," << num(r.drive_wall_ms) << "," << num(r.max_cross_track);
     const TrialRecord::Forensics& f = r.failure;  // empty fields unless a drive failed
     if (f.set)
       row << "," << num(f.x) << "," << num(f.y) << "," << f.ta_reason << "," << num(f.roll) << "," << num(f.pitch) << ","
-          << num(f.roughness) << "," << num(f.cross_track) << "," << num(f.max_cross_track) << "," << (f.in_corridor ? 1 : 0);
+          << num(f.roughness) << "," << num(f.cross_track) << "," << (f.in_corridor ? 1 : 0);
     else
-      row << ",,,,,,,,,";
+      row << ",,,,,,,,";
     row << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the

@@ -143,6 +143,7 @@ VehicleModel measured_vehicle(const VehicleCapability& c, double margin) {
   v.pitch_min = -margin * c.climb_deg * kDeg;
   v.pitch_max = margin * c.descent_deg * kDeg;
   v.roll_limit = margin * c.side_slope_deg * kDeg;
+  v.ground_clearance = margin * c.belly_bump;  // the block between the tracks the belly clears
   v.validate();
   return v;
 }

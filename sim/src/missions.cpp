@@ -34,7 +34,7 @@ std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& o
   const double lo_x = h.x0 + o.margin, hi_x = h.x0 + h.width() - o.margin;
   const double lo_y = h.y0 + o.margin, hi_y = h.y0 + h.depth() - o.margin;
   for (long tries = 0; static_cast<int>(out.size()) < o.count; ++tries) {
-    if (tries > 2000000)
+    if (tries > 20000000)
       throw InputError("map", "found only " + std::to_string(out.size()) + " of " + std::to_string(o.count) +
                                   " missions: too little low-roughness terrain for starts");
     Mission m;

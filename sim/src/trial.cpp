@@ -44,7 +44,6 @@ TrialRecord::Forensics explain_failure(const World& world, const std::vector<Eig
   const HuskyState& s = dr.final_state;
   f.x = s.x;
   f.y = s.y;
-  for (const auto& p : dr.trajectory) f.max_cross_track = std::max(f.max_cross_track, cross_track(path, p.head<2>()));
   f.cross_track = cross_track(path, {s.x, s.y});
   const VehicleModel vehicle;
   f.in_corridor = f.cross_track <= vehicle.width / 2;
@@ -145,6 +144,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     v->set_roughness_limit(request.vehicle->roughness_limit);
     v->set_length(request.vehicle->length);
     v->set_width(request.vehicle->width);
+    if (request.vehicle->ground_clearance > 0) v->set_ground_clearance(request.vehicle->ground_clearance);
   }
   grpc::ClientContext ctx;
   impl_->prepare(ctx, time_budget_s > 0 ? time_budget_s + 60 : 3600);
@@ -210,6 +210,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.excess = dr.traversed - r.distance;
   r.drive_time_s = dr.time_s;
   r.trajectory = dr.trajectory;
+  for (const auto& p : dr.trajectory) r.max_cross_track = std::max(r.max_cross_track, cross_track(path, p.head<2>()));
   if (dr.outcome != DriveOutcome::Success) r.failure = explain_failure(world, path, dr);
   return r;
 }
@@ -232,12 +233,12 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << r.plan_outcome << "\", \"pt_ms\": " << r.pt_ms << ", \"planned_length_m\": " << r.planned_length
     << ", \"outcome\": \"" << r.outcome << "\", \"failure_reason\": \"" << json_escape(r.failure_reason) << "\", \"tpl_m\": " << r.tpl
     << ", \"excess_m\": " << r.excess << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
-    << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms;
+    << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track;
   if (r.failure.set) {
     const auto& f = r.failure;
     o << ", \"failure\": {\"x\": " << f.x << ", \"y\": " << f.y << ", \"ta_reason\": \"" << f.ta_reason
       << "\", \"roll\": " << f.roll << ", \"pitch\": " << f.pitch << ", \"roughness\": " << f.roughness
-      << ", \"cross_track_m\": " << f.cross_track << ", \"max_cross_track_m\": " << f.max_cross_track
+      << ", \"cross_track_m\": " << f.cross_track
       << ", \"in_corridor\": " << (f.in_corridor ? "true" : "false") << "}";
   }
   if (keep_paths) {

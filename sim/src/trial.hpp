@@ -67,6 +67,7 @@ struct TrialRecord {
   double drive_time_s = 0;     // simulated
   double plan_wall_ms = 0, drive_wall_ms = 0;
   std::vector<Eigen::Vector3d> planned, trajectory;
+  double max_cross_track = 0;  // m: the driven trajectory's largest distance from the planned path
   // Why a drive failed, in numbers: where it ended, what TA says of the map there (the
   // vehicle's heading, its level), how far it was from the planned path, and whether it was
   // still inside the planned corridor (cross-track <= half the footprint width).
@@ -75,7 +76,7 @@ struct TrialRecord {
     double x = 0, y = 0;
     std::string ta_reason;
     double roll = 0, pitch = 0, roughness = 0;
-    double cross_track = 0, max_cross_track = 0;
+    double cross_track = 0;
     bool in_corridor = false;
   } failure;
 };

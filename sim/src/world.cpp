@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "capability.hpp"
 #include "muons/hash.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_assessor.hpp"
@@ -60,10 +61,13 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
     }
   }
   w.map = TerrainMap::build(load_point_cloud(w.map_path).points);
-  const TerrainAssessor ta(w.map, VehicleModel{});
+  // Feasible for every profile a study compares: the paper's limits and the measured Husky's.
+  const TerrainAssessor paper(w.map, VehicleModel{}), measured(w.map, measured_vehicle(cached_capability(cache_dir)));
   w.missions = random_missions(w.terrain, spec.missions, [&](const Mission& m) {
     const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
-    return ta.assess(m.sx, m.sy, yaw).traversable && ta.assess(m.gx, m.gy, yaw).traversable;
+    for (const TerrainAssessor* ta : {&paper, &measured})
+      if (!ta->assess(m.sx, m.sy, yaw).traversable || !ta->assess(m.gx, m.gy, yaw).traversable) return false;
+    return true;
   });
   return w;
 }

@@ -35,8 +35,9 @@ struct World {
 };
 
 // Generates the terrain, the map unless it is cached under cache_dir, and the missions: the
-// paper's DEM-class rules, and both ends passing TA (the Husky with the paper's limits, the
-// start facing the goal) on the lidar map, as the paper picks feasible missions.
+// paper's DEM-class rules, and both ends passing TA (the start facing the goal) on the lidar
+// map under both vehicle profiles (the paper's limits and the measured Husky's), as the paper
+// picks feasible missions.
 // `progress` (may be null) gets one line per long step.
 World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*progress)(const std::string&) = nullptr);
 

@@ -182,5 +182,46 @@ TEST(TerrainAssessment, BadVehicleModelsNameTheField) {
   EXPECT_EQ(field_of(VehicleModel{}), "none");
 }
 
+// Body clearance: a block under the belly that the paper's roughness limit lets pass is
+// refused once ground_clearance is set; the same block under a tyre (which the tyre climbs,
+// tilting the chassis) is not; and bad wheel layouts are errors naming the field.
+TEST(TerrainAssessment, ClearanceCatchesGroundUnderTheBelly) {
+  const auto block_at = [](double bx, double by) {
+    return test::heightfield_map(-4, -4, 4, 4, [=](double x, double y) {
+      return (std::abs(x - bx) <= 0.1 && std::abs(y - by) <= 0.1) ? 0.12 : 0.0;
+    }, 0.05);
+  };
+  VehicleModel paper, checked;
+  checked.ground_clearance = 0.09;
+  auto belly = block_at(0, 0);
+  const Assessment p = TerrainAssessor(belly, paper).assess(0, 0, 0);
+  EXPECT_TRUE(p.traversable) << ta_reason_name(p.reason) << " " << p.roughness;  // roughness < 0.19
+  const Assessment c = TerrainAssessor(belly, checked).assess(0, 0, 0);
+  EXPECT_EQ(c.reason, TaReason::Clearance);
+  // A lower block clears the belly.
+  auto low = test::heightfield_map(-4, -4, 4, 4, [](double x, double y) {
+    return (std::abs(x) <= 0.1 && std::abs(y) <= 0.1) ? 0.05 : 0.0;
+  }, 0.05);
+  EXPECT_TRUE(TerrainAssessor(low, checked).assess(0, 0, 0).traversable);
+  // Under the front-left tyre (wheelbase 0.512, track 0.5708): the tyre climbs it.
+  auto tyre = block_at(0.256, 0.285);
+  const Assessment t = TerrainAssessor(tyre, checked).assess(0, 0, 0);
+  EXPECT_TRUE(t.traversable) << ta_reason_name(t.reason);
+  // Flat ground passes, off by default costs nothing.
+  auto flat = test::heightfield_map(-4, -4, 4, 4, [](double, double) { return 0.0; }, 0.05);
+  EXPECT_TRUE(TerrainAssessor(flat, checked).assess(0.5, 0.5, 1.0).traversable);
+  VehicleModel bad = checked;
+  bad.wheelbase = 2.0;
+  try {
+    TerrainAssessor(flat, bad);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "vehicle.wheelbase");
+  }
+  bad = paper;
+  bad.ground_clearance = -0.1;
+  EXPECT_THROW(TerrainAssessor(flat, bad), InputError);
+}
+
 }  // namespace
 }  // namespace muons

@@ -8,6 +8,7 @@
 
 #include "../planner/test_maps.hpp"
 #include "../support/server_process.hpp"
+#include "capability.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_assessor.hpp"
 #include "picture.hpp"
@@ -69,11 +70,15 @@ TEST(SimWorld, MissionsPassTerrainAssessmentOnTheLidarMap) {
   ASSERT_EQ(world.missions.size(), 12u);
   ASSERT_TRUE(world.map);
   // An independent look at the same map file: both ends of every mission pass TA there.
-  const TerrainAssessor ta(TerrainMap::build(load_point_cloud(world.map_path).points), VehicleModel{});
+  const auto map = TerrainMap::build(load_point_cloud(world.map_path).points);
+  const TerrainAssessor ta(map, VehicleModel{});
+  const TerrainAssessor measured(map, measured_vehicle(cached_capability(dir.file("cache"))));
   for (const Mission& m : world.missions) {
     const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
-    EXPECT_TRUE(ta.assess(m.sx, m.sy, yaw).traversable) << "start of M" << m.index;
-    EXPECT_TRUE(ta.assess(m.gx, m.gy, yaw).traversable) << "goal of M" << m.index;
+    for (const TerrainAssessor* t : {&ta, &measured}) {
+      EXPECT_TRUE(t->assess(m.sx, m.sy, yaw).traversable) << "start of M" << m.index;
+      EXPECT_TRUE(t->assess(m.gx, m.gy, yaw).traversable) << "goal of M" << m.index;
+    }
   }
   // Drawn with the DEM rules alone, some of these positions fail TA on the map: the filter matters.
   MissionOptions dem_only = spec.missions;
@@ -112,7 +117,7 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
     const Eigen::Vector2d d = (b - a).normalized();
     EXPECT_NEAR(r.failure.cross_track, std::abs(d.x() * (p - a).y() - d.y() * (p - a).x()), 1e-6);
     EXPECT_EQ(r.failure.in_corridor, r.failure.cross_track <= VehicleModel{}.width / 2);
-    EXPECT_GE(r.failure.max_cross_track, r.failure.cross_track - 1e-9);
+    EXPECT_GE(r.max_cross_track, r.failure.cross_track - 1e-9);
     explained += trial_json(r, false).find("\"failure\": {") != std::string::npos;
   }
   EXPECT_EQ(explained, failed);

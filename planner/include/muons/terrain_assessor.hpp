@@ -3,9 +3,11 @@
 // A robot-sized patch of points is fitted with a plane, giving roll, pitch and the 3D pose;
 // the patch's per-point roughness, coverage and clearance are checked against the limits.
 // The edge check runs TA along a segment at a spacing well below the footprint.
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "muons/geometry.hpp"
 #include "muons/terrain_map.hpp"
@@ -23,6 +25,7 @@ enum class TaReason {
   Pitch,     // pitch outside (pitch_min, pitch_max)
   Rough,     // a patch point's roughness above roughness_limit
   LevelChange,  // an edge arrives on another level than its end vertex (no drivable surface joins them)
+  Clearance,    // ground under the chassis reaches above its belly (vehicle.ground_clearance > 0)
 };
 const char* ta_reason_name(TaReason reason);
 
@@ -87,6 +90,8 @@ class TerrainAssessor {
   int cover_nx_, cover_ny_;
   int min_points_;
   void forgive(Assessment& a) const;
+  bool body_contact(const std::vector<std::array<double, 5>>& patch, const Eigen::Vector3d& normal,
+                    const Eigen::Vector3d& mean) const;
   std::optional<Eigen::Vector3d> forgiven_centre_;
   double forgiven_radius_ = 0;
   mutable uint64_t evaluations_ = 0;

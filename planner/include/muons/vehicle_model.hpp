@@ -23,6 +23,12 @@ struct VehicleModel {
   // spacing, and at least min_patch_points, and every cell of its coverage grid occupied.
   double min_fill = 0.3;
   int min_patch_points = 8;
+  // Body clearance (not in the paper; 0: not checked). The vehicle rests on the highest
+  // ground under each tyre; terrain under the chassis (between the tyres, and the overhangs
+  // ahead of and behind them) must stay below the plane of those four supports plus this.
+  // The wheel layout is the Husky's: wheelbase, track (centre to centre), tyre radius and width.
+  double ground_clearance = 0;
+  double wheelbase = 0.512, track = 0.5708, tyre_radius = 0.1651, tyre_width = 0.1143;
 
   // Throws InputError naming the field on a bad value.
   void validate() const;
