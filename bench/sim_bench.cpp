@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "../tests/support/server_process.hpp"
+#include "capability.hpp"
 #include "cli_args.hpp"
 #include "missions.hpp"
 #include "trial.hpp"
@@ -29,7 +30,16 @@ std::string fmt(double v, int p = 1) {
 
 int main(int argc, char** argv) {
   try {
-    cli::Args args(argc, argv, {"terrain", "size", "cache-dir", "seeds", "baseline"}, {});
+    cli::Args args(argc, argv, {"terrain", "size", "cache-dir", "seeds", "baseline"}, {"capability"});
+    if (args.flag("capability")) {
+      // What the simulated Husky drives, beside the limits each vehicle profile gives TA.
+      const auto t0 = Clock::now();
+      const VehicleCapability c = measure_capability();
+      const double s = s_since(t0);
+      std::printf("Machine: %s, %u hardware threads; measured in %.1f s.\n\n%s", bench::cpu_model().c_str(),
+                  std::thread::hardware_concurrency(), s, capability_table(c, VehicleModel{}, measured_vehicle(c)).c_str());
+      return 0;
+    }
     if (auto b = args.get("baseline")) {
       // Straight-line success rate per terrain preset over N random missions: what the
       // presets' amplitudes are calibrated against (the paper: 0.75 at D 2.45, 0.5 at 2.6).
@@ -37,11 +47,11 @@ int main(int argc, char** argv) {
       std::printf("| terrain | D | straight-line SR over %d missions | rolled over | stuck | other |\n|---|---:|---:|---:|---:|---:|\n", n);
       for (const std::string& t : terrain_preset_names()) {
         WorldSpec spec = world_preset(t);
-        spec.missions.count = n;
-        spec.missions.seed += 1000;  // not the five named missions
-        const Heightmap h = generate_terrain(spec.terrain);
+        spec.missions.count = n;  // the first five are the named missions, as in a campaign's baseline
+        const World w = make_world(spec, args.get("cache-dir").value_or("muons-sim-cache"));
+        const Heightmap& h = w.terrain;
         int ok = 0, rolled = 0, stuck = 0, other = 0;
-        for (const Mission& m : random_missions(h, spec.missions)) {
+        for (const Mission& m : w.missions) {
           Husky husky(h);
           husky.place(m.sx, m.sy, std::atan2(m.gy - m.sy, m.gx - m.sx));
           const DriveOutcome o = drive_path(husky, h, {{m.sx, m.sy}, {m.gx, m.gy}}).outcome;

@@ -23,11 +23,10 @@ port=$(head -1 "$out/server.port")
 echo "muons-server listening on 127.0.0.1:$port (log: $out/server.log)"
 
 sim=("$build_dir/sim/muons-sim" --terrain T1 --cache-dir "$out/cache")
-"${sim[@]}" map 2> >(grep -v '^.\[1;36mDbg' >&2)
+"${sim[@]}" map
 "${sim[@]}" missions
 status=0
-"${sim[@]}" trial --mission 3 --params PS3 --seed 1 --server "127.0.0.1:$port" --paths --out "$out/trial.json" \
-  > >(grep -v Dbg) 2>&1 || status=$?
-"${sim[@]}" picture --trial "$out/trial.json" --out "$out/T1.png" 2> >(grep -v '^.\[1;36mDbg' >&2)
+"${sim[@]}" trial --mission 3 --params PS3 --seed 1 --server "127.0.0.1:$port" --paths --out "$out/trial.json" || status=$?
+"${sim[@]}" picture --trial "$out/trial.json" --out "$out/T1.png"
 echo "trial record: $out/trial.json; picture: $out/T1.png"
 exit "$status"

@@ -140,9 +140,12 @@ VehicleModel measured_vehicle(const VehicleCapability& c, double margin) {
   // TA's roughness is the largest step in a 0.25 m neighbourhood: the smaller of what the
   // tyres climb from rest (the tracker may stop in front of one) and what the belly clears.
   v.roughness_limit = margin * std::min(c.step_from_rest, c.belly_bump);
-  v.pitch_min = -margin * c.climb_deg * kDeg;
-  v.pitch_max = margin * c.descent_deg * kDeg;
-  v.roll_limit = margin * c.side_slope_deg * kDeg;
+  // Angles were measured on pure slopes of perfect grip; on rough ground roll and pitch come
+  // together with bumps, so no angle limit is looser than the paper's.
+  const VehicleModel paper;
+  v.pitch_min = std::max(paper.pitch_min, -margin * c.climb_deg * kDeg);
+  v.pitch_max = std::min(paper.pitch_max, margin * c.descent_deg * kDeg);
+  v.roll_limit = std::min(paper.roll_limit, margin * c.side_slope_deg * kDeg);
   v.ground_clearance = margin * c.belly_bump;  // the block between the tracks the belly clears
   v.validate();
   return v;

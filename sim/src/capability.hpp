@@ -34,8 +34,9 @@ VehicleCapability measure_capability(const CapabilityOptions& options = {});
 VehicleCapability cached_capability(const std::string& cache_dir);
 
 // The planner's vehicle limits from the measured figures: the footprint and band stay the
-// Husky's; roll, pitch and roughness limits are the measured capability times `margin`
-// (< 1: TA's plane fit smooths the ground, and the tracker drifts off the planned line).
+// Husky's; roughness and ground clearance are the measured step and bump times `margin`
+// (< 1: TA's plane fit smooths the ground, and the tracker drifts off the planned line);
+// roll and pitch are the measured slopes times `margin`, but never looser than the paper's.
 VehicleModel measured_vehicle(const VehicleCapability& c, double margin = 0.8);
 
 // One line per figure, with the paper profile's limit beside it, for docs and benches.

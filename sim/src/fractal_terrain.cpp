@@ -59,8 +59,8 @@ TerrainSpec terrain_preset(const std::string& name) {
   TerrainSpec t;
   t.name = n;
   // A rolling base over the whole spectrum, and rougher patches where the mask is high.
-  // G values: see docs/SIMULATION.md (chosen for the terrain-class mix, to be calibrated
-  // against the straight-line success rates of the paper).
+  // G values: see docs/SIMULATION.md (calibrated against the paper's straight-line success
+  // rates over 100 missions per terrain that pass TA on the lidar map).
   const auto layers = [](double D, double g_base, double g_patch) {
     WmLayer base;
     base.D = D;
@@ -76,13 +76,13 @@ TerrainSpec terrain_preset(const std::string& name) {
   };
   if (n == "T1") {
     t.seed = 101;
-    t.layers = layers(2.45, 3e-3, 4.5e-3);
+    t.layers = layers(2.45, 4.5e-3, 6.75e-3);
   } else if (n == "T2") {
     t.seed = 206;
-    t.layers = layers(2.45, 3e-3, 4.5e-3);
+    t.layers = layers(2.45, 4.5e-3, 6.75e-3);
   } else if (n == "T3") {
     t.seed = 303;
-    t.layers = layers(2.6, 2e-2, 3e-2);
+    t.layers = layers(2.6, 2.34e-2, 3.51e-2);
   } else {
     throw InputError("terrain", "unknown terrain preset '" + name + "' (T1, T2 or T3)");
   }

@@ -49,6 +49,7 @@ trial:
   --straight-line         drive the straight segment instead (the baseline)
   --paper-mode            the planner checks waypoints only
   --goal-tolerance M      plan to the nearest traversable pose within M m when the goal fails TA
+  --vehicle-profile P     paper (default: the paper's limits) or measured (the simulated Husky's)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -95,7 +96,7 @@ int main(int argc, char** argv) {
     }
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard", "goal-tolerance"},
+                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile"},
                 {"straight-line", "paper-mode", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     const std::string cmd = a.positional()[0];
@@ -253,6 +254,9 @@ int main(int argc, char** argv) {
         req.goal_tolerance_m = cli::parse_double("--goal-tolerance", *v);
         if (req.goal_tolerance_m < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
       }
+      const std::string profile = a.get("vehicle-profile").value_or("paper");
+      if (profile == "measured") req.vehicle = measured_vehicle(cached_capability(cache));
+      else if (profile != "paper") throw InputError("--vehicle-profile", "must be paper or measured, got '" + profile + "'");
       PlanningClient client(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
                             a.get("token").value_or(env_token ? env_token : ""));
       const std::string map_id = req.straight_line ? "" : client.ensure_map(world);

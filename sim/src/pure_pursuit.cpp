@@ -15,7 +15,7 @@ PurePursuit::PurePursuit(std::vector<Eigen::Vector2d> path, PursuitParams params
   for (std::size_t i = 1; i < path_.size(); ++i) cumulative_.push_back(cumulative_.back() + (path_[i] - path_[i - 1]).norm());
 }
 
-Eigen::Vector2d PurePursuit::at(double s) const {
+Eigen::Vector2d PurePursuit::point_at(double s) const {
   if (s >= cumulative_.back()) return path_.back();
   const auto it = std::upper_bound(cumulative_.begin(), cumulative_.end(), s);
   const std::size_t i = std::max<std::size_t>(1, it - cumulative_.begin());
@@ -40,7 +40,7 @@ DriveCommand PurePursuit::command(double x, double y, double yaw) {
       segment_ = i;
     }
   }
-  const Eigen::Vector2d target = at(progress_ + p_.lookahead);
+  const Eigen::Vector2d target = point_at(progress_ + p_.lookahead);
   const Eigen::Vector2d d = target - pos;
   const double lx = std::cos(yaw) * d.x() + std::sin(yaw) * d.y();
   const double ly = -std::sin(yaw) * d.x() + std::cos(yaw) * d.y();

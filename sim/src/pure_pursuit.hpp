@@ -24,9 +24,10 @@ class PurePursuit {
   double progress() const { return progress_; }
   double length() const { return cumulative_.back(); }
   const std::vector<Eigen::Vector2d>& path() const { return path_; }
+  // The point at arc length s along the path (clamped to its end).
+  Eigen::Vector2d point_at(double s) const;
 
  private:
-  Eigen::Vector2d at(double s) const;
   std::vector<Eigen::Vector2d> path_;
   std::vector<double> cumulative_;
   PursuitParams p_;

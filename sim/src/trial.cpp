@@ -200,7 +200,10 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   }
   const auto t0 = Clock::now();
   Husky husky(world.terrain);
-  const Eigen::Vector2d d = path[1] - path[0];
+  // Facing the point the tracker steers to first (one look-ahead along the path), not along a
+  // possibly short first segment: a skid-steer vehicle cannot always turn on the spot on rough
+  // ground, and a plan's first few centimetres say little about where it goes.
+  const Eigen::Vector2d d = PurePursuit(path, req.drive.pursuit).point_at(req.drive.pursuit.lookahead) - path[0];
   husky.place(path[0].x(), path[0].y(), std::atan2(d.y(), d.x()));
   const DriveResult dr = drive_path(husky, world.terrain, path, req.drive);
   r.drive_wall_ms = ms_since(t0);

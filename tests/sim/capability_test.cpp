@@ -35,9 +35,11 @@ TEST(Capability, MeasuredProfileIsTheCapabilityWithAMargin) {
   const VehicleCapability& c = measured();
   const VehicleModel v = measured_vehicle(c, 0.8);
   EXPECT_NEAR(v.roughness_limit, 0.8 * std::min(c.step_from_rest, c.belly_bump), 1e-12);
-  EXPECT_NEAR(-v.pitch_min, 0.8 * c.climb_deg * M_PI / 180, 1e-12);
-  EXPECT_NEAR(v.pitch_max, 0.8 * c.descent_deg * M_PI / 180, 1e-12);
-  EXPECT_NEAR(v.roll_limit, 0.8 * c.side_slope_deg * M_PI / 180, 1e-12);
+  EXPECT_NEAR(v.ground_clearance, 0.8 * c.belly_bump, 1e-12);
+  const VehicleModel paper;
+  EXPECT_NEAR(-v.pitch_min, std::min(-paper.pitch_min, 0.8 * c.climb_deg * M_PI / 180), 1e-12);
+  EXPECT_NEAR(v.pitch_max, std::min(paper.pitch_max, 0.8 * c.descent_deg * M_PI / 180), 1e-12);
+  EXPECT_NEAR(v.roll_limit, std::min(paper.roll_limit, 0.8 * c.side_slope_deg * M_PI / 180), 1e-12);
   EXPECT_EQ(v.length, VehicleModel{}.length);  // the footprint stays the Husky's
   const std::string table = capability_table(c, VehicleModel{}, v);
   EXPECT_NE(table.find("largest step, from rest"), std::string::npos);

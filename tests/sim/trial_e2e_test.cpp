@@ -64,7 +64,7 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
 
 TEST(SimWorld, MissionsPassTerrainAssessmentOnTheLidarMap) {
   test::TempDir dir;
-  WorldSpec spec = world_preset("T3", 40, 15);
+  WorldSpec spec = world_preset("T2", 40, 15);
   spec.missions.count = 12;
   const World world = make_world(spec, dir.file("cache"));
   ASSERT_EQ(world.missions.size(), 12u);
@@ -94,11 +94,13 @@ TEST(SimWorld, MissionsPassTerrainAssessmentOnTheLidarMap) {
 TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   test::TempDir dir;
   test::ServerProcess server(dir.file("data"));
-  const World world = make_world(world_preset("T3", 40, 15), dir.file("cache"));
+  WorldSpec spec = world_preset("T2", 40, 15);
+  spec.missions.count = 12;
+  const World world = make_world(spec, dir.file("cache"));
   PlanningClient client(server.address());
   const std::string id = client.ensure_map(world);
   int explained = 0, failed = 0;
-  for (int m = 1; m <= 5; ++m) {
+  for (int m = 1; m <= 12; ++m) {
     TrialRequest straight;
     straight.straight_line = true;
     const TrialRecord r = run_trial(client, world, id, m, straight);
@@ -120,12 +122,13 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
     EXPECT_GE(r.max_cross_track, r.failure.cross_track - 1e-9);
     explained += trial_json(r, false).find("\"failure\": {") != std::string::npos;
   }
+  EXPECT_GT(failed, 0);  // the straight line fails somewhere on this terrain
   EXPECT_EQ(explained, failed);
 }
 
 TEST(SimWorld, SameSeedSameTerrainMapAndMissions) {
   test::TempDir a, b;
-  const WorldSpec spec = world_preset("T3", 24, 10);
+  const WorldSpec spec = world_preset("T2", 30, 10);
   const World w1 = make_world(spec, a.file("cache")), w2 = make_world(spec, b.file("cache"));
   EXPECT_EQ(w1.terrain.z, w2.terrain.z);
   EXPECT_EQ(w1.map_key, w2.map_key);
