@@ -98,21 +98,15 @@ std::string format_metres(double m) {
   return buf;
 }
 
-// The surface under an endpoint: on the level its z names (within the patch band), or the top one.
+// The surface under an endpoint: on the level its z names, or the top one.
 std::optional<double> endpoint_surface(const TerrainAssessor& ta, const PlanEndpoint& ep) {
-  if (!ep.z) return ta.map().surface_z(ep.x, ep.y);
-  const double band = ta.vehicle().patch_band;
-  auto hit = ta.map().caster().surface_below(ep.x, ep.y, *ep.z + band, 2 * band);
-  if (!hit) return std::nullopt;
-  return *hit;
+  return ep.z ? ta.surface_near(ep.x, ep.y, *ep.z) : ta.map().surface_z(ep.x, ep.y);
 }
 
-// The surface height under an assessed pose (its own cast height, not the fitted plane's).
-double surface_at(const TerrainAssessor& ta, const Assessment& a) {
-  const double band = ta.vehicle().patch_band;
-  auto hit = ta.map().caster().surface_below(a.pose.x, a.pose.y, a.pose.z + band, 2 * band);
-  return hit ? *hit : a.pose.z;
-}
+struct Substitute {
+  Assessment assessment;
+  double surface_z;  // the surface under it (the assessment's z is the fitted plane's)
+};
 
 // The surface at (x, y) on the level of (x0, y0, z0): followed outward in small steps, each
 // cast within the climb or drop the vehicle could make over it (as the edge check does), so a
@@ -143,7 +137,7 @@ std::optional<double> follow_level(const TerrainAssessor& ta, double x0, double 
 // nearest first; on a ring the directions closest to the start first) that passes TA with
 // the goal's heading, on the goal's level (its surface, or the requested z, followed
 // outward; with neither, the top surface).
-std::optional<Assessment> nearest_traversable(const TerrainAssessor& ta, const PlanEndpoint& goal,
+std::optional<Substitute> nearest_traversable(const TerrainAssessor& ta, const PlanEndpoint& goal,
                                               std::optional<double> goal_z, double yaw, double tolerance,
                                               const Eigen::Vector3d& start) {
   const double step = std::max({0.1, 2.0 * ta.map().stats().spacing, tolerance / 40});
@@ -160,7 +154,7 @@ std::optional<Assessment> nearest_traversable(const TerrainAssessor& ta, const P
       const std::optional<double> z = level ? follow_level(ta, goal.x, goal.y, *level, x, y) : ta.map().surface_z(x, y);
       if (!z) continue;
       const Assessment a = ta.assess_at(x, y, *z, yaw);
-      if (a.traversable) return a;
+      if (a.traversable) return Substitute{a, *z};
     }
   }
   return std::nullopt;
@@ -240,14 +234,15 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
       res.start_forgiven = true;
       res.message = why + "; allowed (allow_untraversable_start): its footprint is not checked";
     } else if (e == 1 && req.goal_tolerance > 0) {
-      const std::optional<Assessment> sub = nearest_traversable(ta, ep, z, yaw, req.goal_tolerance, ends[0]);
+      const std::optional<Substitute> sub = nearest_traversable(ta, ep, z, yaw, req.goal_tolerance, ends[0]);
       if (!sub) {
         res.message = why + "; no traversable pose on its level within " + format_metres(req.goal_tolerance);
         return finish(PlanOutcome::GoalUntraversable);
       }
-      const double offset = std::hypot(sub->pose.x - ep.x, sub->pose.y - ep.y);
-      ends[e] = {sub->pose.x, sub->pose.y, surface_at(ta, *sub)};
-      res.goal_substitute = sub->pose;
+      const Pose& at = sub->assessment.pose;
+      const double offset = std::hypot(at.x - ep.x, at.y - ep.y);
+      ends[e] = {at.x, at.y, sub->surface_z};
+      res.goal_substitute = at;
       res.message += (res.message.empty() ? "" : "; ") + why + "; planned to the nearest traversable pose, " +
                      format_metres(offset) + " away";
     } else {
@@ -299,11 +294,10 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
 int first_invalid_segment(const TerrainAssessor& ta, const std::vector<Pose>& path, double edge_spacing) {
   // Each waypoint on the surface under it (the pose z is the fitted plane's); every segment
   // must follow the surface from one to the next, arriving on the next one's level.
-  const double band = ta.vehicle().patch_band;
-  const auto surface = [&](const Pose& p) { return ta.map().caster().surface_below(p.x, p.y, p.z + band, 2 * band); };
-  std::optional<float> z = path.empty() ? std::nullopt : surface(path[0]);
+  const auto surface = [&](const Pose& p) { return ta.surface_near(p.x, p.y, p.z); };
+  std::optional<double> z = path.empty() ? std::nullopt : surface(path[0]);
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-    const std::optional<float> next = surface(path[i + 1]);
+    const std::optional<double> next = surface(path[i + 1]);
     if (!z || !next) return static_cast<int>(i);
     Pose a = path[i];
     a.z = *z;

@@ -51,6 +51,12 @@ TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleM
 double TerrainAssessor::cast_height(double z, double distance) const {
   return z + distance * slope_tan_ + vehicle_.patch_band;
 }
+std::optional<double> TerrainAssessor::surface_near(double x, double y, double z) const {
+  const auto hit = map_->caster().surface_below(x, y, z + vehicle_.patch_band, 2 * vehicle_.patch_band);
+  if (!hit) return std::nullopt;
+  return *hit;
+}
+
 double TerrainAssessor::max_drop(double distance) const {
   return distance * slope_tan_ + 2.0 * vehicle_.patch_band;
 }

@@ -77,6 +77,8 @@ class TerrainAssessor {
   // The height a ray should start at to find the surface `distance` m away from a point at
   // height z, given the vehicle can climb no steeper than its pitch limit.
   double cast_height(double z, double distance) const;
+  // The surface under (x, y) within +/- patch_band of height z (the level z names).
+  std::optional<double> surface_near(double x, double y, double z) const;
   double max_drop(double distance) const;
 
   const TerrainMap& map() const { return *map_; }
