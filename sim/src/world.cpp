@@ -1,12 +1,16 @@
 #include "world.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "capability.hpp"
 #include "muons/hash.hpp"
+#include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_assessor.hpp"
 
@@ -61,14 +65,49 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
     }
   }
   w.map = TerrainMap::build(load_point_cloud(w.map_path).points);
-  // Feasible for every profile a study compares: the paper's limits and the measured Husky's.
-  const TerrainAssessor paper(w.map, VehicleModel{}), measured(w.map, measured_vehicle(cached_capability(cache_dir)));
-  w.missions = random_missions(w.terrain, spec.missions, [&](const Mission& m) {
+  // Missions are kept in the cache too (finding a path for each takes a while), keyed by the
+  // map, the mission options and the measured profile they were checked with.
+  const VehicleModel measured_limits = measured_vehicle(cached_capability(cache_dir));
+  std::ostringstream mkey;
+  mkey.precision(17);
+  const MissionOptions& mo = spec.missions;
+  mkey << "missions v2 " << w.map_key << " " << mo.count << " " << mo.distance << " " << mo.margin << " " << mo.clear_radius
+       << " " << mo.seed << " " << mo.classes.low_max << " " << mo.classes.semi_max << " " << mo.classes.baseline << " " << measured_limits.roughness_limit << " "
+       << measured_limits.ground_clearance << " " << measured_limits.roll_limit << " " << measured_limits.pitch_min << " "
+       << measured_limits.pitch_max;
+  std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a64(mkey.str())));
+  const std::string missions_path = cache_dir + "/" + w.map_key + "-missions-" + key + ".txt";
+  if (std::ifstream in(missions_path); in) {
+    Mission m;
+    while (in >> m.index >> m.sx >> m.sy >> m.gx >> m.gy) w.missions.push_back(m);
+    if (static_cast<int>(w.missions.size()) == mo.count) return w;
+    w.missions.clear();  // torn or stale: draw again
+  }
+  if (progress) progress("drawing " + std::to_string(mo.count) + " feasible missions on " + w.map_key + "...");
+  // Feasible as the paper's missions are meant to be: both ends pass TA on the lidar map under
+  // both profiles (the start facing the goal), and a path exists for the measured profile
+  // (stricter than the paper's in every limit), found by PS3 (seed 0) within 5,000 Bi-RRT
+  // iterations: an iteration cap, not a time budget, so the missions are the same everywhere.
+  const TerrainAssessor paper(w.map, VehicleModel{}), measured(w.map, measured_limits);
+  w.missions = random_missions(w.terrain, mo, [&](const Mission& m) {
     const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
     for (const TerrainAssessor* ta : {&paper, &measured})
       if (!ta->assess(m.sx, m.sy, yaw).traversable || !ta->assess(m.gx, m.gy, yaw).traversable) return false;
-    return true;
+    PlanRequest req;
+    req.start = {m.sx, m.sy};
+    req.goal = {m.gx, m.gy};
+    req.params = *find_parameter_set("PS3");
+    req.vehicle = measured_limits;
+    req.options.birrt_max_iterations = 5000;
+    return plan(w.map, req).outcome == PlanOutcome::Success;
   });
+  const std::string tmp = missions_path + ".tmp" + std::to_string(getpid());
+  {
+    std::ofstream out(tmp);
+    out.precision(17);
+    for (const Mission& m : w.missions) out << m.index << " " << m.sx << " " << m.sy << " " << m.gx << " " << m.gy << "\n";
+  }
+  std::filesystem::rename(tmp, missions_path);  // concurrent workers write the same missions
   return w;
 }
 

@@ -9,6 +9,7 @@
 #include "../planner/test_maps.hpp"
 #include "../support/server_process.hpp"
 #include "capability.hpp"
+#include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_assessor.hpp"
 #include "picture.hpp"
@@ -80,6 +81,21 @@ TEST(SimWorld, MissionsPassTerrainAssessmentOnTheLidarMap) {
       EXPECT_TRUE(t->assess(m.gx, m.gy, yaw).traversable) << "goal of M" << m.index;
     }
   }
+  // A path exists for each under the measured profile (another preset than the filter's PS3).
+  int planned = 0;
+  for (const Mission& m : world.missions) {
+    PlanRequest req;
+    req.start = {m.sx, m.sy};
+    req.goal = {m.gx, m.gy};
+    req.params = *find_parameter_set("DoPC");
+    req.vehicle = measured_vehicle(cached_capability(dir.file("cache")));
+    planned += plan(world.map, req).outcome == PlanOutcome::Success;
+  }
+  EXPECT_GE(planned, 10);
+  // The missions are cached beside the map, and read back the same.
+  const World again = make_world(spec, dir.file("cache"));
+  ASSERT_EQ(again.missions.size(), world.missions.size());
+  for (std::size_t i = 0; i < world.missions.size(); ++i) EXPECT_EQ(again.missions[i].gy, world.missions[i].gy);
   // Drawn with the DEM rules alone, some of these positions fail TA on the map: the filter matters.
   MissionOptions dem_only = spec.missions;
   dem_only.count = 30;
