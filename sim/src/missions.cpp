@@ -46,8 +46,8 @@ std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& o
     if (m.gx < lo_x || m.gx > hi_x || m.gy < lo_y || m.gy > hi_y) continue;
     if (!area_is(h, cls, m.sx, m.sy, o.clear_radius, TerrainClass::Low)) continue;
     if (!area_is(h, cls, m.gx, m.gy, o.clear_radius, TerrainClass::Semi)) continue;
-    if (accept && !accept(m)) continue;
     m.index = static_cast<int>(out.size()) + 1;
+    if (accept && !accept(m)) continue;
     out.push_back(m);
   }
   return out;

@@ -24,10 +24,14 @@ struct MissionOptions {
   double clear_radius = 0.5;   // the class must hold within this radius (about the vehicle's half-length)
   uint64_t seed = 1;
   ClassThresholds classes;
+  // make_world: missions 1..this must also have a path (the planned missions); further ones
+  // (a baseline's calibration missions) need only their ends to pass TA.
+  int with_path = 5;
 };
 
 // Throws InputError when the options are bad or the map has no room for them. `accept`, when
-// given, must also hold for a mission to be kept (e.g. both ends pass TA on the lidar map).
+// given, must also hold for a mission to be kept (e.g. both ends pass TA on the lidar map);
+// it sees the mission with the index it would get.
 std::vector<Mission> random_missions(const Heightmap& h, const MissionOptions& options,
                                      const std::function<bool(const Mission&)>& accept = {});
 

@@ -72,7 +72,7 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
   mkey.precision(17);
   const MissionOptions& mo = spec.missions;
   mkey << "missions v2 " << w.map_key << " " << mo.count << " " << mo.distance << " " << mo.margin << " " << mo.clear_radius
-       << " " << mo.seed << " " << mo.classes.low_max << " " << mo.classes.semi_max << " " << mo.classes.baseline << " " << measured_limits.roughness_limit << " "
+       << " " << mo.seed << " " << mo.with_path << " " << mo.classes.low_max << " " << mo.classes.semi_max << " " << mo.classes.baseline << " " << measured_limits.roughness_limit << " "
        << measured_limits.ground_clearance << " " << measured_limits.roll_limit << " " << measured_limits.pitch_min << " "
        << measured_limits.pitch_max;
   std::snprintf(key, sizeof key, "%016llx", static_cast<unsigned long long>(fnv1a64(mkey.str())));
@@ -85,7 +85,8 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
   }
   if (progress) progress("drawing " + std::to_string(mo.count) + " feasible missions on " + w.map_key + "...");
   // Feasible as the paper's missions are meant to be: both ends pass TA on the lidar map under
-  // both profiles (the start facing the goal), and a path exists for the measured profile
+  // both profiles (the start facing the goal), and (missions 1..with_path, the planned ones)
+  // a path exists for the measured profile
   // (stricter than the paper's in every limit), found by PS3 (seed 0) within 5,000 Bi-RRT
   // iterations: an iteration cap, not a time budget, so the missions are the same everywhere.
   const TerrainAssessor paper(w.map, VehicleModel{}), measured(w.map, measured_limits);
@@ -93,6 +94,7 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
     const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
     for (const TerrainAssessor* ta : {&paper, &measured})
       if (!ta->assess(m.sx, m.sy, yaw).traversable || !ta->assess(m.gx, m.gy, yaw).traversable) return false;
+    if (m.index > mo.with_path) return true;
     PlanRequest req;
     req.start = {m.sx, m.sy};
     req.goal = {m.gx, m.gy};

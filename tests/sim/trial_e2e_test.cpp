@@ -67,6 +67,7 @@ TEST(SimWorld, MissionsPassTerrainAssessmentOnTheLidarMap) {
   test::TempDir dir;
   WorldSpec spec = world_preset("T2", 40, 15);
   spec.missions.count = 12;
+  spec.missions.with_path = 12;
   const World world = make_world(spec, dir.file("cache"));
   ASSERT_EQ(world.missions.size(), 12u);
   ASSERT_TRUE(world.map);
