@@ -161,7 +161,8 @@ std::string capability_table(const VehicleCapability& c, const VehicleModel& pap
   };
   row("largest step, from rest", c.step_from_rest, "m", paper.roughness_limit, measured.roughness_limit);
   row("largest step, at 1 m/s", c.step_at_speed, "m", paper.roughness_limit, measured.roughness_limit);
-  row("largest bump between the tracks", c.belly_bump, "m", paper.roughness_limit, measured.roughness_limit);
+  // The bump is what the paper's roughness limit stands for; the measured profile checks it as clearance.
+  row("largest bump between the tracks", c.belly_bump, "m", paper.roughness_limit, measured.ground_clearance);
   row("steepest climb", c.climb_deg, "deg", -paper.pitch_min / kDeg, -measured.pitch_min / kDeg);
   row("steepest descent", c.descent_deg, "deg", paper.pitch_max / kDeg, measured.pitch_max / kDeg);
   row("steepest side slope", c.side_slope_deg, "deg", paper.roll_limit / kDeg, measured.roll_limit / kDeg);
