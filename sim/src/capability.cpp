@@ -2,14 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
 
+#include "cache_file.hpp"
 #include "drive.hpp"
 #include "muons/hash.hpp"
 
@@ -124,14 +123,11 @@ VehicleCapability cached_capability(const std::string& cache_dir) {
     return c;
   c = measure_capability(o);
   std::filesystem::create_directories(cache_dir);
-  const std::string tmp = path + ".tmp" + std::to_string(getpid());
-  {
-    std::ofstream out(tmp);
-    out.precision(17);
-    out << c.step_from_rest << " " << c.step_at_speed << " " << c.belly_bump << " " << c.climb_deg << " " << c.descent_deg
-        << " " << c.side_slope_deg << "\n";
-  }
-  std::filesystem::rename(tmp, path);  // workers racing here write the same numbers
+  std::ostringstream out;
+  out.precision(17);
+  out << c.step_from_rest << " " << c.step_at_speed << " " << c.belly_bump << " " << c.climb_deg << " " << c.descent_deg
+      << " " << c.side_slope_deg << "\n";
+  write_cache_file(path, out.str());
   return c;
 }
 

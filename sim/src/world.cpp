@@ -1,13 +1,12 @@
 #include "world.hpp"
 
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "cache_file.hpp"
 #include "capability.hpp"
 #include "muons/hash.hpp"
 #include "muons/planner.hpp"
@@ -103,13 +102,10 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
     req.options.birrt_max_iterations = 5000;
     return plan(w.map, req).outcome == PlanOutcome::Success;
   });
-  const std::string tmp = missions_path + ".tmp" + std::to_string(getpid());
-  {
-    std::ofstream out(tmp);
-    out.precision(17);
-    for (const Mission& m : w.missions) out << m.index << " " << m.sx << " " << m.sy << " " << m.gx << " " << m.gy << "\n";
-  }
-  std::filesystem::rename(tmp, missions_path);  // concurrent workers write the same missions
+  std::ostringstream out;
+  out.precision(17);
+  for (const Mission& m : w.missions) out << m.index << " " << m.sx << " " << m.sy << " " << m.gx << " " << m.gy << "\n";
+  write_cache_file(missions_path, out.str());
   return w;
 }
 
