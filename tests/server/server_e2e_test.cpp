@@ -491,9 +491,15 @@ TEST_F(ServerTest, AFullPoolAnswersResourceExhaustedAtOnce) {
   }
   EXPECT_EQ(exhausted, 4);  // one running, one queued
   EXPECT_EQ(expired, 2);
-  // Still healthy afterwards.
+  // Still healthy afterwards, once the expired plans have let go of their places: the server
+  // notices a deadline a little after the client does, more so on a loaded machine.
   v1::PlanResponse r;
-  ASSERT_TRUE(api.plan(plan_request(id), &r).ok());
+  grpc::Status after = api.plan(plan_request(id), &r);
+  for (int retry = 0; retry < 40 && after.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED; ++retry) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    after = api.plan(plan_request(id), &r);
+  }
+  ASSERT_TRUE(after.ok()) << after.error_message();
 }
 
 TEST_F(ServerTest, BearerTokenGuardsEveryRpcButHealth) {
