@@ -30,7 +30,7 @@ commands:
   plan MAP --start X,Y[,YAW] --goal X,Y[,YAW] [--start-z Z] [--goal-z Z]
        [--params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min]
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
-       [--goal-tolerance M] [--allow-untraversable-start]
+       [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
   assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
   presets                         the parameter sets
   health [SERVICE]                the standard gRPC health check
@@ -196,6 +196,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   req.set_paper_mode(a.flag("paper-mode"));
   if (auto v = a.get("goal-tolerance")) req.set_goal_tolerance_m(muons::cli::parse_double("--goal-tolerance", *v));
   req.set_allow_untraversable_start(a.flag("allow-untraversable-start"));
+  req.set_partial_extensions(a.flag("partial-extensions"));
   grpc::ClientContext ctx;
   c.prepare(ctx);
   v1::PlanResponse resp;
@@ -286,7 +287,7 @@ int main(int argc, char** argv) {
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
                         "out", "pose", "goal-tolerance"},
-                       {"json", "tls", "drop-non-finite", "paper-mode", "stream", "allow-untraversable-start"}, true);
+                       {"json", "tls", "drop-non-finite", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");
     const std::string cmd = pos[0];

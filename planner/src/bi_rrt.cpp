@@ -1,6 +1,7 @@
 // Phase 1: bidirectional RRT from start and goal. Each tree extends towards a random
 // surface sample by at most r_exp^bi-rrt; the other tree then greedily extends towards the
 // new vertex (RRT-Connect), and the trees join when an edge links them.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -29,16 +30,19 @@ struct Tree {
   }
 };
 
-// Extends `t` from its vertex nearest to `target` by at most r; -1 when blocked.
+// Extends `t` from its vertex nearest to `target` by at most r; -1 when blocked (with
+// partial_extensions: when even its drivable beginning is shorter than r / 4).
 int extend(const PhaseContext& ctx, Tree& t, const Eigen::Vector2d& target, double r) {
   const int q = t.grid.nearest(target.x(), target.y());
   const Eigen::Vector2d from = t.p[q].head<2>();
   const double d = (target - from).norm();
   if (d < 1e-6) return -1;
   const Eigen::Vector2d n = d <= r ? target : Eigen::Vector2d(from + (target - from) * (r / d));
-  auto z = ctx.connect(t.p[q], n, t.forward);
-  if (!z) return -1;
-  return t.add({n.x(), n.y(), *z}, q);
+  if (auto z = ctx.connect(t.p[q], n, t.forward)) return t.add({n.x(), n.y(), *z}, q);
+  const PlanOptions& o = ctx.request.options;
+  if (!o.partial_extensions || !o.check_edges) return -1;
+  auto v = ctx.steer(t.p[q], n, t.forward, std::max(o.edge_spacing, 0.25 * r));
+  return v ? t.add(*v, q) : -1;
 }
 
 }  // namespace

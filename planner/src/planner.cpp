@@ -1,5 +1,6 @@
 #include "muons/planner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -59,6 +60,32 @@ std::optional<double> PhaseContext::connect(const Eigen::Vector3d& q, const Eige
   }
   if (!(forward ? edge_ok(q, v) : edge_ok(v, q))) return std::nullopt;
   return v.z();
+}
+
+std::optional<Eigen::Vector3d> PhaseContext::steer(const Eigen::Vector3d& q, const Eigen::Vector2d& n, bool forward,
+                                                   double min_len) const {
+  const Eigen::Vector2d d = n - q.head<2>();
+  const double len = d.norm();
+  if (len < min_len) return std::nullopt;
+  const double yaw = forward ? std::atan2(d.y(), d.x()) : std::atan2(-d.y(), -d.x());
+  const int steps = std::max(1, static_cast<int>(std::ceil(len / request.options.edge_spacing)));
+  const double step = len / steps;
+  double z = q.z();
+  int last = 0;
+  for (int i = 1; i <= steps; ++i) {
+    const Eigen::Vector2d p = q.head<2>() + d * (static_cast<double>(i) / steps);
+    const double from = ta.cast_height(z, step);
+    auto hit = ta.map().caster().surface_below(p.x(), p.y(), from, from - z + ta.max_drop(step));
+    if (!hit || !ta.assess_at(p.x(), p.y(), *hit, yaw).traversable) break;
+    z = *hit;
+    last = i;
+  }
+  if (last * step < min_len) return std::nullopt;
+  const Eigen::Vector2d p = q.head<2>() + d * (static_cast<double>(last) / steps);
+  const Eigen::Vector3d v(p.x(), p.y(), z);
+  // Driven the other way (goal tree) the surface is followed from v: check it that way too.
+  if (!(forward ? edge_ok(q, v) : edge_ok(v, q))) return std::nullopt;
+  return v;
 }
 
 bool PhaseContext::edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {

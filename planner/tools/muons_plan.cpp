@@ -24,6 +24,7 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --goal-tolerance M    when the goal fails TA, plan to the nearest traversable pose within M m
                         on its level (default 0: none)
   --allow-untraversable-start  plan from a start that fails TA, letting its own footprint pass
+  --partial-extensions  Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
   --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
   --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
   --seed N              random seed; the same seed gives the same path (default 0)
@@ -67,7 +68,8 @@ int main(int argc, char** argv) {
     cli::Args args(argc, argv,
                    {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
                     "time-budget", "edge-spacing", "out", "goal-tolerance"},
-                   {"drop-non-finite", "paper-mode", "json", "list-presets", "allow-untraversable-start"});
+                   {"drop-non-finite", "paper-mode", "json", "list-presets", "allow-untraversable-start",
+                    "partial-extensions"});
     if (args.flag("list-presets")) {
       list_presets();
       return 0;
@@ -96,6 +98,7 @@ int main(int argc, char** argv) {
       if (req.goal_tolerance < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
     }
     req.allow_untraversable_start = args.flag("allow-untraversable-start");
+    req.options.partial_extensions = args.flag("partial-extensions");
     req.params.validate();
     req.options.validate();
 

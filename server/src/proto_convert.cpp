@@ -72,6 +72,7 @@ PlanRequest to_plan_request(const v1::PlanRequest& in) {
     throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");
   r.goal_tolerance = in.goal_tolerance_m();
   r.allow_untraversable_start = in.allow_untraversable_start();
+  r.options.partial_extensions = in.partial_extensions();
   return r;
 }
 

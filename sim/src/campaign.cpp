@@ -155,6 +155,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!(c.goal_tolerance_m() >= 0) || !std::isfinite(c.goal_tolerance_m()))
     throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");
   plan.goal_tolerance_m = c.goal_tolerance_m();
+  plan.partial_extensions = c.partial_extensions();
   if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
     throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
@@ -331,6 +332,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.seed = tr.seed;
     req.time_budget_s = plan.time_budget_s;
     req.goal_tolerance_m = plan.goal_tolerance_m;
+    req.partial_extensions = plan.partial_extensions;
     req.vehicle = vehicle;
     TrialRecord r;
     try {

@@ -32,6 +32,7 @@ struct CampaignPlan {
   std::string name, server;
   double terrain_size = 100, mission_distance = 35, time_budget_s = 0, goal_tolerance_m = 0;
   std::string vehicle_profile = "paper";  // or "measured"
+  bool partial_extensions = false;
   int missions_per_terrain = 5;
   std::vector<std::string> terrains;
   std::vector<CampaignSet> sets;

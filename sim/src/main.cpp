@@ -50,6 +50,7 @@ trial:
   --paper-mode            the planner checks waypoints only
   --goal-tolerance M      plan to the nearest traversable pose within M m when the goal fails TA
   --vehicle-profile P     paper (default: the paper's limits) or measured (the simulated Husky's)
+  --partial-extensions    Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -97,7 +98,7 @@ int main(int argc, char** argv) {
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile"},
-                {"straight-line", "paper-mode", "paths", "json", "quiet", "worker"}, true);
+                {"straight-line", "paper-mode", "partial-extensions", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     const std::string cmd = a.positional()[0];
     const char* env_server = std::getenv("MUONS_SERVER");
@@ -250,6 +251,7 @@ int main(int argc, char** argv) {
       if (auto s = a.get("seed")) req.seed = static_cast<uint64_t>(cli::parse_int("--seed", *s));
       req.straight_line = a.flag("straight-line");
       req.paper_mode = a.flag("paper-mode");
+      req.partial_extensions = a.flag("partial-extensions");
       if (auto v = a.get("goal-tolerance")) {
         req.goal_tolerance_m = cli::parse_double("--goal-tolerance", *v);
         if (req.goal_tolerance_m < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");

@@ -136,6 +136,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_time_budget_s(time_budget_s);
   req.set_paper_mode(request.paper_mode);
   req.set_goal_tolerance_m(request.goal_tolerance_m);
+  req.set_partial_extensions(request.partial_extensions);
   if (request.vehicle) {
     auto* v = req.mutable_vehicle();
     v->set_roll_limit(request.vehicle->roll_limit);

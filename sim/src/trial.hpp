@@ -46,6 +46,7 @@ struct TrialRequest {
   bool paper_mode = false;
   double time_budget_s = 0;
   double goal_tolerance_m = 0;  // the plan request's goal tolerance
+  bool partial_extensions = false;  // the plan request's (Bi-RRT keeps blocked extensions' beginnings)
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
   DriveOptions drive;
 };

@@ -237,9 +237,10 @@ TEST(StartFootprint, UntraversableStartIsRefusedUnlessAllowed) {
   EXPECT_FALSE(res.start_assessment->traversable);
   // Beyond the start's own footprint every waypoint passes TA without forgiveness.
   const double reach = std::hypot(VehicleModel{}.length, VehicleModel{}.width);
-  for (const Pose& w : res.waypoints)
+  for (const Pose& w : res.waypoints) {
     if (std::hypot(w.x - kRockX, w.y - kRockY) > reach + 0.5)
       EXPECT_TRUE(ta.assess(w.x, w.y, w.yaw).traversable) << w.x << ", " << w.y;
+  }
 }
 
 }  // namespace

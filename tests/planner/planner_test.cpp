@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <thread>
@@ -110,6 +111,41 @@ TEST(Planner, ReportsNoPathInBoundedTimeWhenARidgeBlocksTheWay) {
   ASSERT_EQ(res.phases.size(), 1u);
   EXPECT_EQ(res.phases[0].iterations, req.options.birrt_max_iterations);
   EXPECT_LT(s, 30.0);
+}
+
+// A field strewn with rocks (0.4 m, on a jittered 1.7 m lattice): short edges find their way
+// between them, but an edge as long as PS14's 2.83 m step rarely misses them all.
+double rock_field(double x, double y) {
+  constexpr double kLattice = 1.7;
+  double h = 0;
+  const int ci = static_cast<int>(std::floor(x / kLattice)), cj = static_cast<int>(std::floor(y / kLattice));
+  for (int i = ci - 1; i <= ci + 1; ++i)
+    for (int j = cj - 1; j <= cj + 1; ++j) {
+      const uint32_t hsh = static_cast<uint32_t>(i * 73856093) ^ static_cast<uint32_t>(j * 19349663);
+      const double rx = kLattice * (i + (hsh % 1000) / 1000.0), ry = kLattice * (j + ((hsh / 1000) % 1000) / 1000.0);
+      if (std::hypot(x - rx, y - ry) < 0.2) h = 0.4;
+    }
+  if (std::hypot(x + 11, y + 5) < 1.5 || std::hypot(x - 11, y - 5) < 1.5) h = 0;  // the endpoints' ground
+  return h;
+}
+
+TEST(Planner, PartialExtensionsGrowTheTreesThroughClutterInFewerIterations) {
+  static auto map = test::heightfield_map(-14, -8, 14, 8, rock_field);
+  int paper_iterations = 0, partial_iterations = 0;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    PlanRequest req = request(-11, -5, 11, 5, "PS14", seed);  // r_exp^bi-rrt 2.83 m
+    const PlanResult paper = plan(map, req);
+    ASSERT_EQ(paper.outcome, PlanOutcome::Success) << "seed " << seed << ": " << paper.message;
+    paper_iterations += paper.phases[0].iterations;
+    req.options.partial_extensions = true;
+    const PlanResult res = plan(map, req);
+    ASSERT_EQ(res.outcome, PlanOutcome::Success) << "seed " << seed << ": " << res.message;
+    expect_valid(map, res);
+    partial_iterations += res.phases[0].iterations;
+  }
+  // The paper's Bi-RRT needs ~1,700 iterations here; keeping blocked extensions' beginnings
+  // about half as many.
+  EXPECT_LT(partial_iterations, 0.7 * paper_iterations) << partial_iterations << " against " << paper_iterations;
 }
 
 TEST(Planner, SameSeedSamePath) {
