@@ -23,7 +23,8 @@ namespace v1 = muons::v1;
 const char* kUsage = R"(usage: muons-client [options] COMMAND [arguments]
 Talks to a muons-server.
 commands:
-  upload FILE [--name NAME] [--format pcd|ply|xyz] [--frame FRAME] [--drop-non-finite]
+  upload FILE [--name NAME] [--format pcd|ply|xyz|las] [--frame FRAME] [--drop-non-finite]
+       [--ground-only]                 LAS: keep only ground points (class 2)
   maps                            list the stored maps
   get MAP                         one map's record (MAP: id or unique name)
   delete MAP
@@ -94,7 +95,8 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   if (fmt == "pcd") format = v1::MAP_FORMAT_PCD;
   else if (fmt == "ply") format = v1::MAP_FORMAT_PLY;
   else if (fmt == "xyz" || fmt == "raw" || fmt == "bin") format = v1::MAP_FORMAT_XYZ;
-  else throw InputError("--format", "unknown format '" + fmt + "' (pcd, ply or xyz)");
+  else if (fmt == "las" || fmt == "laz") format = v1::MAP_FORMAT_LAS;  // the server explains why LAZ cannot be read
+  else throw InputError("--format", "unknown format '" + fmt + "' (pcd, ply, las or xyz)");
   grpc::ClientContext ctx;
   c.prepare(ctx);
   v1::MapInfo info;
@@ -106,6 +108,7 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   h->set_format(format);
   h->set_frame(a.get("frame").value_or(""));
   h->set_drop_non_finite(a.flag("drop-non-finite"));
+  h->set_ground_only(a.flag("ground-only"));
   bool ok = writer->Write(req);
   std::string buf(1 << 20, '\0');
   std::size_t sent = 0;
@@ -134,8 +137,9 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   else {
     std::printf("stored ");
     print_map(info);
-    std::printf("ingest %.0f ms%s\n", info.ingest_ms(),
-                info.non_finite_removed() ? (", " + std::to_string(info.non_finite_removed()) + " non-finite points removed").c_str() : "");
+    std::printf("ingest %.0f ms%s%s\n", info.ingest_ms(),
+                info.non_finite_removed() ? (", " + std::to_string(info.non_finite_removed()) + " non-finite points removed").c_str() : "",
+                info.not_ground_removed() ? (", " + std::to_string(info.not_ground_removed()) + " points not classified ground left out").c_str() : "");
   }
   return 0;
 }
@@ -287,7 +291,7 @@ int main(int argc, char** argv) {
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
                         "out", "pose", "goal-tolerance"},
-                       {"json", "tls", "drop-non-finite", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
+                       {"json", "tls", "drop-non-finite", "ground-only", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");
     const std::string cmd = pos[0];

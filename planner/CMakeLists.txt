@@ -2,6 +2,7 @@
 # MUONS planner. It knows nothing of gRPC or DART.
 add_library(muons_planner
   src/point_cloud_io.cpp
+  src/las_reader.cpp
   src/column_grid.cpp
   src/surface_caster.cpp
   src/terrain_map.cpp

@@ -39,7 +39,7 @@ def xy(text):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("map", help="point-cloud file (.pcd, .ply or .xyz)")
+    ap.add_argument("map", help="point-cloud file (.pcd, .ply, .las or .xyz)")
     ap.add_argument("--server", default="127.0.0.1:50051")
     ap.add_argument("--start", type=xy, required=True)
     ap.add_argument("--goal", type=xy, required=True)
@@ -51,7 +51,7 @@ def main():
     pb, pb_grpc = load_stubs()
     metadata = [("authorization", "Bearer " + args.token)] if args.token else []
     stub = pb_grpc.PlanningServiceStub(grpc.insecure_channel(args.server))
-    formats = {".pcd": pb.MAP_FORMAT_PCD, ".ply": pb.MAP_FORMAT_PLY, ".xyz": pb.MAP_FORMAT_XYZ}
+    formats = {".pcd": pb.MAP_FORMAT_PCD, ".ply": pb.MAP_FORMAT_PLY, ".xyz": pb.MAP_FORMAT_XYZ, ".las": pb.MAP_FORMAT_LAS}
     ext = os.path.splitext(args.map)[1].lower()
     if ext not in formats:
         sys.exit("unknown map format " + ext)

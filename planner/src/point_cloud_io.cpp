@@ -15,6 +15,7 @@
 #include <sstream>
 #include <sys/stat.h>
 
+#include "las_reader.hpp"
 #include "muons/error.hpp"
 
 namespace muons {
@@ -259,8 +260,9 @@ CloudFormat parse_cloud_format(const std::string& name) {
   if (n == "pcd") return CloudFormat::Pcd;
   if (n == "ply") return CloudFormat::Ply;
   if (n == "xyz" || n == "raw" || n == "bin") return CloudFormat::RawXyz;
+  if (n == "las" || n == "laz") return CloudFormat::Las;  // LAZ: the reader says why it cannot
   if (n == "auto" || n.empty()) return CloudFormat::Auto;
-  throw InputError("format", "unknown point-cloud format '" + name + "' (expected pcd, ply or xyz)");
+  throw InputError("format", "unknown point-cloud format '" + name + "' (expected pcd, ply, las or xyz)");
 }
 
 const char* cloud_format_name(CloudFormat format) {
@@ -268,6 +270,7 @@ const char* cloud_format_name(CloudFormat format) {
     case CloudFormat::Pcd: return "pcd";
     case CloudFormat::Ply: return "ply";
     case CloudFormat::RawXyz: return "xyz";
+    case CloudFormat::Las: return "las";
     case CloudFormat::Auto: break;
   }
   return "auto";
@@ -279,7 +282,8 @@ static CloudFormat resolve_format(const std::string& path, CloudFormat format) {
   if (ext == "pcd") return CloudFormat::Pcd;
   if (ext == "ply") return CloudFormat::Ply;
   if (ext == "xyz" || ext == "raw" || ext == "bin") return CloudFormat::RawXyz;
-  throw InputError(path, "cannot tell the format from the extension '." + ext + "' (use pcd, ply or xyz)");
+  if (ext == "las" || ext == "laz") return CloudFormat::Las;
+  throw InputError(path, "cannot tell the format from the extension '." + ext + "' (use pcd, ply, las or xyz)");
 }
 
 LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options) {
@@ -287,12 +291,21 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
   LoadedCloud out;
   out.report.format = resolve_format(path, options.format);
   out.report.bytes = file_size(path);
+  if (options.ground_only && out.report.format != CloudFormat::Las)
+    throw InputError("ground_only", "needs a LAS file (its points carry a classification); this is " +
+                                        std::string(cloud_format_name(out.report.format)));
   switch (out.report.format) {
     case CloudFormat::Pcd: out.points = load_pcd(path, out.report.bytes); break;
     case CloudFormat::Ply: out.points = load_ply(path, out.report.bytes); break;
+    case CloudFormat::Las: {
+      LasRead las = read_las(path, out.report.bytes, options.ground_only);
+      out.points = std::move(las.points);
+      out.report.not_ground_removed = las.not_ground;
+      break;
+    }
     default: out.points = load_raw(path, out.report.bytes); break;
   }
-  out.report.points_in_file = out.points.size();
+  out.report.points_in_file = out.points.size() + out.report.not_ground_removed;
   if (out.points.empty()) throw InputError(path, "the map is empty: no points");
   const auto finite = [](const Point& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); };
   const std::size_t bad = std::count_if(out.points.begin(), out.points.end(), [&](const Point& p) { return !finite(p); });
@@ -310,6 +323,7 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
 
 void save_point_cloud(const std::string& path, const PointList& points, CloudFormat format) {
   format = resolve_format(path, format);
+  if (format == CloudFormat::Las) throw InputError(path, "muons reads LAS but writes PCD, PLY or xyz");
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

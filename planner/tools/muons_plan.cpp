@@ -16,7 +16,8 @@ namespace {
 const char* kUsage = R"(usage: muons-plan --map FILE --start X,Y[,YAW] --goal X,Y[,YAW] [options]
 Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT, RRT*, LTO).
   --map FILE            point-cloud map (.pcd, .ply, or raw float32 .xyz)
-  --format F            pcd, ply or xyz (default: from the extension)
+  --format F            pcd, ply, las or xyz (default: from the extension)
+  --ground-only         LAS: keep only the points classified ground (class 2)
   --drop-non-finite     remove NaN/inf points (and report them) instead of refusing the map
   --start X,Y[,YAW]     start position (m) and optional heading (rad)
   --goal X,Y[,YAW]      goal position and optional heading
@@ -68,7 +69,7 @@ int main(int argc, char** argv) {
     cli::Args args(argc, argv,
                    {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
                     "time-budget", "edge-spacing", "out", "goal-tolerance"},
-                   {"drop-non-finite", "paper-mode", "json", "list-presets", "allow-untraversable-start",
+                   {"drop-non-finite", "ground-only", "paper-mode", "json", "list-presets", "allow-untraversable-start",
                     "partial-extensions"});
     if (args.flag("list-presets")) {
       list_presets();
@@ -105,6 +106,7 @@ int main(int argc, char** argv) {
     LoadOptions lo;
     if (auto f = args.get("format")) lo.format = parse_cloud_format(*f);
     if (args.flag("drop-non-finite")) lo.non_finite = NonFinitePolicy::Remove;
+    lo.ground_only = args.flag("ground-only");
     const std::string map_path = args.require("map");
     const auto t0 = std::chrono::steady_clock::now();
     LoadedCloud cloud = load_point_cloud(map_path, lo);
@@ -112,6 +114,8 @@ int main(int argc, char** argv) {
     if (cloud.report.non_finite_removed)
       std::fprintf(stderr, "muons-plan: removed %zu non-finite points from %s\n", cloud.report.non_finite_removed,
                    map_path.c_str());
+    if (cloud.report.not_ground_removed)
+      std::fprintf(stderr, "muons-plan: left out %zu points not classified ground\n", cloud.report.not_ground_removed);
     std::fprintf(stderr, "muons-plan: loaded %zu points from %s in %.0f ms; building the map...\n", cloud.points.size(),
                  map_path.c_str(), load_ms);
     auto map = TerrainMap::build(std::move(cloud.points));

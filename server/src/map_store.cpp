@@ -105,6 +105,7 @@ const char* extension_of(CloudFormat f) {
   switch (f) {
     case CloudFormat::Ply: return "ply";
     case CloudFormat::RawXyz: return "xyz";
+    case CloudFormat::Las: return "las";
     default: return "pcd";
   }
 }
@@ -155,6 +156,7 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
     r.ingest_ms = std::stod(kv.at("ingest_ms"));
     r.created_unix_ms = std::stoll(kv.at("created_ms"));
     r.non_finite_removed = std::stoull(kv.at("non_finite_removed"));
+    if (kv.count("not_ground_removed")) r.not_ground_removed = std::stoull(kv.at("not_ground_removed"));  // older maps lack it
     std::istringstream b(kv.at("bounds"));
     char comma;
     b >> r.bounds.min.x() >> comma >> r.bounds.min.y() >> comma >> r.bounds.min.z() >> comma >> r.bounds.max.x() >>
@@ -218,7 +220,10 @@ std::unique_ptr<MapUpload> MapStore::begin_upload(UploadHeader h) {
   for (unsigned char c : h.name)
     if (c < 0x20) throw InputError("header.name", "must not contain control characters");
   if (h.frame.size() > 128) throw InputError("header.frame", "must be at most 128 characters");
-  if (h.format == CloudFormat::Auto) throw InputError("header.format", "must be PCD, PLY or XYZ");
+  if (h.format == CloudFormat::Auto) throw InputError("header.format", "must be PCD, PLY, XYZ or LAS");
+  if (h.ground_only && h.format != CloudFormat::Las)
+    throw InputError("header.ground_only", "needs a LAS upload (its points carry a classification), not " +
+                                               std::string(cloud_format_name(h.format)));
   const std::string id = new_id();
   const std::string path = tmp_ + "/" + id + ".upload." + extension_of(h.format);
   return std::unique_ptr<MapUpload>(new MapUpload(*this, std::move(h), id, path));
@@ -249,6 +254,7 @@ MapRecord MapUpload::commit() {
   LoadOptions lo;
   lo.format = header_.format;
   lo.non_finite = header_.drop_non_finite ? NonFinitePolicy::Remove : NonFinitePolicy::Reject;
+  lo.ground_only = header_.ground_only;
   LoadedCloud cloud;
   try {
     cloud = load_point_cloud(path_, lo);
@@ -267,7 +273,7 @@ MapRecord MapUpload::commit() {
   } catch (const InputError& e) {
     throw InputError("map '" + header_.name + "'", e.what());
   }
-  MapRecord r = store_.store_ingested(header_, id_, points, *map, bytes_, cloud.report.non_finite_removed);
+  MapRecord r = store_.store_ingested(header_, id_, points, *map, bytes_, cloud.report);
   committed_ = true;
   std::lock_guard<std::mutex> lock(store_.mu_);
   store_.add_loaded_locked(id_, map);
@@ -276,7 +282,7 @@ MapRecord MapUpload::commit() {
 }
 
 MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,
-                                   const TerrainMap& map, uint64_t upload_bytes, uint64_t non_finite_removed) {
+                                   const TerrainMap& map, uint64_t upload_bytes, const LoadReport& report) {
   MapRecord r;
   r.id = id;
   r.name = h.name;
@@ -288,7 +294,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   r.upload_bytes = upload_bytes;
   r.ingest_ms = map.stats().total_ms;
   r.created_unix_ms = now_unix_ms();
-  r.non_finite_removed = non_finite_removed;
+  r.non_finite_removed = report.non_finite_removed;
+  r.not_ground_removed = report.not_ground_removed;
 
   std::vector<float> data(points.size() * 3);
   for (std::size_t i = 0; i < points.size(); ++i)
@@ -301,7 +308,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   hdr << "# .PCD v0.7 - muons map\n# muons version 1\n# muons id " << id << "\n# muons name " << encode(h.name)
       << "\n# muons frame " << encode(h.frame) << "\n# muons format " << cloud_format_name(h.format)
       << "\n# muons created_ms " << r.created_unix_ms << "\n# muons upload_bytes " << upload_bytes
-      << "\n# muons non_finite_removed " << non_finite_removed << "\n# muons ingest_ms " << r.ingest_ms
+      << "\n# muons non_finite_removed " << r.non_finite_removed << "\n# muons not_ground_removed "
+      << r.not_ground_removed << "\n# muons ingest_ms " << r.ingest_ms
       << "\n# muons spacing " << r.spacing << "\n# muons bounds " << r.bounds.min.x() << "," << r.bounds.min.y() << ","
       << r.bounds.min.z() << "," << r.bounds.max.x() << "," << r.bounds.max.y() << "," << r.bounds.max.z()
       << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "

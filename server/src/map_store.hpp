@@ -34,6 +34,7 @@ struct MapRecord {
   double ingest_ms = 0;
   int64_t created_unix_ms = 0;
   uint64_t non_finite_removed = 0;
+  uint64_t not_ground_removed = 0;
   bool loaded = false;
 };
 
@@ -47,6 +48,7 @@ struct UploadHeader {
   std::string name, frame;
   CloudFormat format = CloudFormat::Auto;
   bool drop_non_finite = false;
+  bool ground_only = false;  // LAS: class 2 only
 };
 
 class MapStore;
@@ -111,7 +113,7 @@ class MapStore {
   void add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map);
   void evict_locked();
   MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,
-                           const TerrainMap& map, uint64_t upload_bytes, uint64_t non_finite_removed);
+                           const TerrainMap& map, uint64_t upload_bytes, const LoadReport& report);
 
   std::string dir_, tmp_;
   StoreLimits limits_;

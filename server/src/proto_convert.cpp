@@ -81,6 +81,7 @@ CloudFormat to_cloud_format(v1::MapFormat f) {
     case v1::MAP_FORMAT_PCD: return CloudFormat::Pcd;
     case v1::MAP_FORMAT_PLY: return CloudFormat::Ply;
     case v1::MAP_FORMAT_XYZ: return CloudFormat::RawXyz;
+    case v1::MAP_FORMAT_LAS: return CloudFormat::Las;
     default: return CloudFormat::Auto;
   }
 }
@@ -90,6 +91,7 @@ v1::MapFormat to_map_format(CloudFormat f) {
     case CloudFormat::Pcd: return v1::MAP_FORMAT_PCD;
     case CloudFormat::Ply: return v1::MAP_FORMAT_PLY;
     case CloudFormat::RawXyz: return v1::MAP_FORMAT_XYZ;
+    case CloudFormat::Las: return v1::MAP_FORMAT_LAS;
     default: return v1::MAP_FORMAT_UNSPECIFIED;
   }
 }
@@ -180,6 +182,7 @@ void to_proto(const MapRecord& in, v1::MapInfo* out) {
   out->mutable_created()->set_seconds(in.created_unix_ms / 1000);
   out->mutable_created()->set_nanos(static_cast<int32_t>((in.created_unix_ms % 1000) * 1000000));
   out->set_non_finite_removed(in.non_finite_removed);
+  out->set_not_ground_removed(in.not_ground_removed);
   out->set_loaded(in.loaded);
 }
 

@@ -47,6 +47,19 @@ expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0          # untr
 expect_status 1 "${c[@]}" plan field --start -15,0 --goal 19.95,0          # goal over the map's edge
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --goal-tolerance 1.5
 grep -q "goal        substituted (goal was hole)" "$work/out" || fail "goal tolerance summary: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --partial-extensions --json
+grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/out" || fail "plan --partial-extensions: $(cat "$work/out")"
+las=$src/../shared/realmaps/las/4_6_crop.las
+if [ -f "$las" ]; then  # a LAS file written by other software (PDAL's test data)
+  expect_status 0 "${c[@]}" upload "$las" --name crop --ground-only
+  grep -q "points not classified ground left out" "$work/out" || fail "LAS upload summary: $(cat "$work/out")"
+  cp "$las" "$work/crop.laz" && chmod u+w "$work/crop.laz"
+  printf '\x83' | dd of="$work/crop.laz" bs=1 seek=104 conv=notrunc status=none  # LASzip's mark on format 3
+  expect_status 67 "${c[@]}" upload "$work/crop.laz" --name crop-laz
+  grep -q "LAZ (compressed LAS) cannot be read" "$work/err" || fail "LAZ upload: $(cat "$work/err")"
+  expect_status 67 "${c[@]}" upload "$work/t.pcd" --name pcd-ground --ground-only
+  grep -q "header.ground_only" "$work/err" || fail "ground_only on PCD: $(cat "$work/err")"
+fi
 expect_status 0 "${c[@]}" plan field --start -19.9,0 --goal 15,0 --allow-untraversable-start
 grep -q "start       hole, allowed" "$work/out" || fail "allowed start summary: $(cat "$work/out")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --goal-tolerance -1

@@ -14,6 +14,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "muons/point_cloud_io.hpp"
 #include "muons/v1/planning.grpc.pb.h"
+#include "../support/las_writer.hpp"
 #include "../support/server_process.hpp"
 
 namespace muons {
@@ -51,13 +52,19 @@ struct Api {
   }
   grpc::Status upload(const std::string& name, const std::string& bytes, v1::MapFormat format, v1::MapInfo* info,
                       bool drop_non_finite = false, std::size_t chunk = 256 << 10) const {
+    v1::MapHeader h;
+    h.set_name(name);
+    h.set_format(format);
+    h.set_drop_non_finite(drop_non_finite);
+    return upload(h, bytes, info, chunk);
+  }
+  grpc::Status upload(const v1::MapHeader& header, const std::string& bytes, v1::MapInfo* info,
+                      std::size_t chunk = 256 << 10) const {
     grpc::ClientContext ctx;
     prepare(ctx);
     auto w = stub->UploadMap(&ctx, info);
     v1::UploadMapRequest h;
-    h.mutable_header()->set_name(name);
-    h.mutable_header()->set_format(format);
-    h.mutable_header()->set_drop_non_finite(drop_non_finite);
+    *h.mutable_header() = header;
     w->Write(h);
     for (std::size_t off = 0; off < bytes.size(); off += chunk) {
       v1::UploadMapRequest c;
@@ -155,6 +162,65 @@ TEST_F(ServerTest, UploadsEachFormatAndPlansOnIt) {
   v1::PlanResponse by_name;
   ASSERT_TRUE(api.plan(plan_request("field-ply"), &by_name).ok());
   EXPECT_EQ(by_name.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+}
+
+// A flat field (class 2, ground) crossed at x = 0 by a hedge 8 m long and 1.5 m tall (class 5,
+// high vegetation). Keeping ground only, the plan drives straight through where the hedge
+// stood; keeping everything, it goes round the hedge's ends.
+TEST_F(ServerTest, UploadsLasAndPlansOnItsGroundPointsOnly) {
+  PointList pts = synthetic::sample_heightfield(-15, -10, 15, 10, 0.1, [](double, double) { return 0.0; });
+  std::vector<uint8_t> classes(pts.size(), 2);
+  const std::size_t ground = pts.size();
+  for (double x = -0.3; x <= 0.3; x += 0.1)
+    for (double y = -4; y <= 4; y += 0.1)
+      for (double z = 0.1; z <= 1.5; z += 0.1) {
+        pts.emplace_back(x, y, z);
+        classes.push_back(5);
+      }
+  test::write_las(dir.file("hedge.las"), pts, 6, {0, 0, 0}, classes);
+  const std::string bytes = file_bytes(dir.file("hedge.las"));
+  test::ServerProcess server(data());
+  Api api(server);
+  v1::MapHeader h;
+  h.set_name("hedge");
+  h.set_format(v1::MAP_FORMAT_LAS);
+  v1::MapInfo all, ground_only;
+  ASSERT_TRUE(api.upload(h, bytes, &all).ok());
+  EXPECT_EQ(all.point_count(), pts.size());
+  EXPECT_EQ(all.format(), v1::MAP_FORMAT_LAS);
+  h.set_ground_only(true);
+  const grpc::Status st = api.upload(h, bytes, &ground_only);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(ground_only.point_count(), ground);
+  EXPECT_EQ(ground_only.not_ground_removed(), pts.size() - ground);
+  // y where the path crosses x = 0.
+  const auto crossing = [](const v1::PlanResponse& r) {
+    for (int i = 0; i + 1 < r.waypoints_size(); ++i) {
+      const auto &a = r.waypoints(i), &b = r.waypoints(i + 1);
+      if ((a.x() < 0) != (b.x() < 0)) return a.y() + (b.y() - a.y()) * (0 - a.x()) / (b.x() - a.x());
+    }
+    return 1e9;
+  };
+  v1::PlanResponse through, around;
+  ASSERT_TRUE(api.plan(plan_request(ground_only.id()), &through).ok());
+  ASSERT_EQ(through.outcome(), v1::PLAN_OUTCOME_SUCCESS) << through.message();
+  EXPECT_LT(std::abs(crossing(through)), 3.0);
+  ASSERT_TRUE(api.plan(plan_request(all.id()), &around).ok());
+  ASSERT_EQ(around.outcome(), v1::PLAN_OUTCOME_SUCCESS) << around.message();
+  EXPECT_GT(std::abs(crossing(around)), 4.0);
+
+  // LAZ, and ground_only where there is no classification: clear errors naming the problem.
+  std::string laz = bytes;
+  laz[104] = static_cast<char>(laz[104] | 0x80);
+  h.set_name("compressed");
+  grpc::Status bad = api.upload(h, laz, &all);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(bad.error_message().find("LAZ"), std::string::npos) << bad.error_message();
+  h.set_format(v1::MAP_FORMAT_PCD);
+  bad = api.upload(h, encoded(field_points(), CloudFormat::Pcd, dir), &all);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(bad.error_message().find("ground_only"), std::string::npos) << bad.error_message();
+  EXPECT_EQ(api.maps().size(), 2u);
 }
 
 TEST_F(ServerTest, SameSeedSamePathOverTheNetwork) {

@@ -1,6 +1,6 @@
 #pragma once
-// Reading and writing point-cloud map files: PCD and PLY through PCL's readers, and raw
-// little-endian float32 xyz triples. Nothing is dropped silently: non-finite points are
+// Reading and writing point-cloud map files: PCD and PLY through PCL's readers, LAS 1.0-1.4
+// (uncompressed) through our own, and raw little-endian float32 xyz triples. Nothing is dropped silently: non-finite points are
 // an error unless the caller asks for them to be removed, and then they are counted.
 #include <cstddef>
 #include <string>
@@ -9,19 +9,21 @@
 
 namespace muons {
 
-enum class CloudFormat { Auto, Pcd, Ply, RawXyz };
+enum class CloudFormat { Auto, Pcd, Ply, RawXyz, Las };
 
 enum class NonFinitePolicy { Reject, Remove };
 
 struct LoadOptions {
-  CloudFormat format = CloudFormat::Auto;  // Auto: from the file extension (.pcd, .ply, .xyz/.bin/.raw)
+  CloudFormat format = CloudFormat::Auto;  // Auto: from the file extension (.pcd, .ply, .las, .xyz/.bin/.raw)
   NonFinitePolicy non_finite = NonFinitePolicy::Reject;
+  bool ground_only = false;  // LAS: keep only points classified ground (ASPRS class 2); others: an error
 };
 
 struct LoadReport {
   CloudFormat format = CloudFormat::Auto;  // the format actually read
   std::size_t points_in_file = 0;
   std::size_t non_finite_removed = 0;
+  std::size_t not_ground_removed = 0;  // ground_only
   std::size_t bytes = 0;
 };
 
@@ -39,7 +41,7 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
 void save_point_cloud(const std::string& path, const PointList& points,
                       CloudFormat format = CloudFormat::Auto);
 
-// "pcd", "ply", "xyz"/"raw" -> format; throws InputError("format", ...) otherwise.
+// "pcd", "ply", "las", "xyz"/"raw" -> format; throws InputError("format", ...) otherwise.
 CloudFormat parse_cloud_format(const std::string& name);
 const char* cloud_format_name(CloudFormat format);
 

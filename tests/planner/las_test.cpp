@@ -1,0 +1,177 @@
+// The LAS reader against files written by other software (shared/realmaps/las, PDAL's test
+// data) and against files we write ourselves from a known surface.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "../support/las_writer.hpp"
+#include "muons/error.hpp"
+#include "muons/planner.hpp"
+#include "muons/point_cloud_io.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+const std::string kLasDir = std::string(MUONS_REALMAPS_DIR) + "/las/";
+
+#define SKIP_WITHOUT_LAS_DIR() \
+  if (!std::filesystem::exists(kLasDir)) GTEST_SKIP() << "no " << kLasDir
+
+std::vector<char> slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void spit(const std::string& path, const std::vector<char>& bytes) {
+  std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+double header_double(const std::vector<char>& h, std::size_t at) {
+  double v;
+  std::memcpy(&v, h.data() + at, 8);
+  return v;
+}
+
+std::string error_of(const std::string& path, const LoadOptions& o = {}) {
+  try {
+    load_point_cloud(path, o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Las, EveryFileOfOtherSoftwareReadsWithinItsHeadersBounds) {
+  SKIP_WITHOUT_LAS_DIR();
+  const struct {
+    const char* file;
+    std::size_t points;
+  } files[] = {{"perm_1.0_0.las", 1}, {"perm_1.0_1.las", 1}, {"perm_1.1_0.las", 1}, {"perm_1.1_1.las", 1},
+               {"perm_1.2_0.las", 1}, {"perm_1.2_1.las", 1}, {"perm_1.2_2.las", 1}, {"perm_1.2_3.las", 1},
+               {"simple.las", 1065}, {"1.2-with-color.las", 1065}, {"noise-dirty.las", 1065},
+               {"extrabytes.las", 1065}, {"test1_4.las", 1000}, {"autzen_trim.las", 110000},
+               {"autzen_trim_7.las", 110000}, {"4_6_crop.las", 23875}};
+  for (const auto& f : files) {
+    const std::string path = kLasDir + f.file;
+    const LoadedCloud c = load_point_cloud(path);
+    EXPECT_EQ(c.report.format, CloudFormat::Las) << f.file;
+    ASSERT_EQ(c.points.size(), f.points) << f.file;
+    // The header's own extent (max x, min x, max y, min y, max z, min z at byte 179): every
+    // point read with scale and offset applied must lie inside it.
+    const std::vector<char> h = slurp(path);
+    for (int a = 0; a < 3; ++a) {
+      const double hi = header_double(h, 179 + 16 * a), lo = header_double(h, 187 + 16 * a);
+      float min = c.points[0][a], max = c.points[0][a];
+      for (const Point& p : c.points) min = std::min(min, p[a]), max = std::max(max, p[a]);
+      const double slack = 1e-6 * std::max(1.0, std::abs(hi)) + 0.01;  // float32 storage
+      EXPECT_GE(min, lo - slack) << f.file << " axis " << a;
+      EXPECT_LE(max, hi + slack) << f.file << " axis " << a;
+      if (f.points > 1) {
+        EXPECT_NEAR(max - min, hi - lo, 0.02 * (hi - lo) + slack) << f.file << " axis " << a;
+      }
+    }
+  }
+}
+
+TEST(Las, VersionsAndFormatsAgreeOnTheSamePoints) {
+  SKIP_WITHOUT_LAS_DIR();
+  // PDAL's permutations hold one point in every classic version x format.
+  const Point p0 = load_point_cloud(kLasDir + "perm_1.0_0.las").points.at(0);
+  for (const char* f : {"perm_1.0_1.las", "perm_1.1_0.las", "perm_1.1_1.las", "perm_1.2_0.las", "perm_1.2_1.las",
+                        "perm_1.2_2.las", "perm_1.2_3.las"})
+    EXPECT_EQ(load_point_cloud(kLasDir + f).points.at(0), p0) << f;
+  // Autzen as LAS 1.2 format 3 and as LAS 1.4 format 7: the same 110,000 points in order.
+  const PointList a = load_point_cloud(kLasDir + "autzen_trim.las").points;
+  const PointList b = load_point_cloud(kLasDir + "autzen_trim_7.las").points;
+  ASSERT_EQ(a.size(), b.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += (a[i] - b[i]).norm() > 1e-3f;
+  EXPECT_EQ(differ, 0u);
+  // Extra bytes after each record (61-byte records of format 3) do not shift the points.
+  const PointList s = load_point_cloud(kLasDir + "simple.las").points;
+  const PointList e = load_point_cloud(kLasDir + "extrabytes.las").points;
+  ASSERT_EQ(s.size(), e.size());
+  EXPECT_EQ(s.front(), e.front());
+  EXPECT_EQ(s.back(), e.back());
+}
+
+TEST(Las, GroundOnlyKeepsClassTwoAndCountsTheRest) {
+  SKIP_WITHOUT_LAS_DIR();
+  LoadOptions o;
+  o.ground_only = true;
+  const LoadedCloud g = load_point_cloud(kLasDir + "autzen_trim.las", o);
+  EXPECT_GT(g.points.size(), 0u);
+  EXPECT_GT(g.report.not_ground_removed, 0u);
+  EXPECT_EQ(g.points.size() + g.report.not_ground_removed, 110000u);
+  EXPECT_EQ(g.report.points_in_file, 110000u);
+  // ground_only means nothing for formats without a classification.
+  test::TempDir dir;
+  save_point_cloud(dir.file("m.pcd"), PointList{Point(0, 0, 0), Point(1, 0, 0), Point(0, 1, 0)});
+  EXPECT_NE(error_of(dir.file("m.pcd"), o).find("ground_only"), std::string::npos);
+}
+
+TEST(Las, BrokenFilesGetAClearError) {
+  SKIP_WITHOUT_LAS_DIR();
+  EXPECT_NE(error_of(kLasDir + "no-points.las").find("empty"), std::string::npos);
+  EXPECT_NE(error_of(kLasDir + "bad_vlr_count.las").find("variable-length records"), std::string::npos);
+  EXPECT_NE(error_of(kLasDir + "garbage_nVariableLength.las").find("variable-length records"), std::string::npos);
+
+  test::TempDir dir;
+  const std::vector<char> simple = slurp(kLasDir + "simple.las");
+  std::vector<char> cut(simple.begin(), simple.begin() + static_cast<long>(simple.size() / 2));
+  spit(dir.file("cut.las"), cut);
+  EXPECT_NE(error_of(dir.file("cut.las")).find("truncated"), std::string::npos) << error_of(dir.file("cut.las"));
+  std::vector<char> laz = simple;
+  laz[104] = static_cast<char>(laz[104] | 0x80);  // LASzip's compressed-data mark
+  spit(dir.file("c.laz"), laz);
+  EXPECT_NE(error_of(dir.file("c.laz")).find("LAZ"), std::string::npos);
+  std::vector<char> v = simple;
+  v[25] = 9;  // LAS 1.9
+  spit(dir.file("v.las"), v);
+  EXPECT_NE(error_of(dir.file("v.las")).find("version 1.9"), std::string::npos);
+  std::vector<char> f = simple;
+  f[104] = 11;
+  spit(dir.file("f.las"), f);
+  EXPECT_NE(error_of(dir.file("f.las")).find("format 11"), std::string::npos);
+  std::vector<char> r = simple;
+  r[105] = 20;  // format 3 records need 34 bytes
+  r[106] = 0;
+  spit(dir.file("r.las"), r);
+  EXPECT_NE(error_of(dir.file("r.las")).find("record length 20"), std::string::npos);
+  std::vector<char> magic = simple;
+  magic[0] = 'X';
+  spit(dir.file("m.las"), magic);
+  EXPECT_NE(error_of(dir.file("m.las")).find("LASF"), std::string::npos);
+}
+
+// A LAS file of our own (1.2 format 1 and 1.4 format 6) from a known surface: upload
+// the file and plan across it as across the same points in PCD.
+TEST(Las, OurOwnFilesRoundTripAndPlan) {
+  test::TempDir dir;
+  const PointList pts = synthetic::sample_heightfield(-15, -8, 15, 8, 0.1, [](double x, double y) {
+    return 0.5 * std::sin(0.2 * x) + 0.3 * std::cos(0.25 * y);
+  });
+  for (int format : {1, 6}) {
+    const std::string path = dir.file("f" + std::to_string(format) + ".las");
+    test::write_las(path, pts, format, {100.0, -50.0, 10.0});
+    const LoadedCloud c = load_point_cloud(path);
+    ASSERT_EQ(c.points.size(), pts.size());
+    for (std::size_t i = 0; i < pts.size(); i += 997) EXPECT_LT((c.points[i] - pts[i]).norm(), 1e-3f) << i;
+    PlanRequest req;
+    req.start = {-12, 0};
+    req.goal = {12, 0};
+    req.params = *find_parameter_set("PS3");
+    const PlanResult res = plan(TerrainMap::build(PointList(c.points)), req);
+    EXPECT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  }
+}
+
+}  // namespace
+}  // namespace muons
