@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     LoadedCloud cloud = load_point_cloud(pcd);
     const double load_ms = ms_since(t0);
     std::filesystem::remove(pcd);
-    auto map = TerrainMap::build(std::move(cloud.points));
+    auto map = TerrainMap::build(std::move(cloud.points), {}, cloud.origin);
     const MapStats& st = map->stats();
     md << "## Ingest\n\n| points | PCD load | index | normals + roughness | Embree BVH | total ingest |\n"
        << "|---:|---:|---:|---:|---:|---:|\n| " << st.points << " | " << fmt(load_ms, 0) << " ms | " << fmt(st.index_ms, 0)

@@ -98,6 +98,8 @@ LasRead read_las(const std::string& path, std::size_t size, bool ground_only) {
   out.points.reserve(count);
   in.seekg(static_cast<std::streamoff>(data_at));
   constexpr std::size_t kChunk = 65536;
+  constexpr double kLargeCoordinate = 1e4;  // m
+  bool have_origin = false;
   std::vector<char> buf;
   for (uint64_t done = 0; done < count;) {
     const std::size_t n = static_cast<std::size_t>(std::min<uint64_t>(kChunk, count - done));
@@ -109,9 +111,14 @@ LasRead read_las(const std::string& path, std::size_t size, bool ground_only) {
         ++out.not_ground;
         continue;
       }
-      out.points.emplace_back(static_cast<float>(get<int32_t>(buf, r) * scale[0] + offset[0]),
-                              static_cast<float>(get<int32_t>(buf, r + 4) * scale[1] + offset[1]),
-                              static_cast<float>(get<int32_t>(buf, r + 8) * scale[2] + offset[2]));
+      const Eigen::Vector3d p(get<int32_t>(buf, r) * scale[0] + offset[0], get<int32_t>(buf, r + 4) * scale[1] + offset[1],
+                              get<int32_t>(buf, r + 8) * scale[2] + offset[2]);
+      if (!have_origin) {  // float32 has 1 mm steps up to 16 km: large coordinates get a local origin
+        for (int a = 0; a < 2; ++a)
+          if (std::abs(p[a]) > kLargeCoordinate) out.origin[a] = 1000.0 * std::floor(p[a] / 1000.0);
+        have_origin = true;
+      }
+      out.points.emplace_back((p - out.origin).cast<float>());
     }
     done += n;
   }

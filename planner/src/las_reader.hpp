@@ -10,7 +10,8 @@
 namespace muons {
 
 struct LasRead {
-  PointList points;
+  PointList points;                // origin subtracted
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // whole km below the first point, where |x| or |y| > 10 km
   std::size_t points_in_file = 0;  // the header's count (all classes)
   std::size_t not_ground = 0;      // dropped by ground_only
 };

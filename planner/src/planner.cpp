@@ -195,7 +195,10 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
   return plan(std::move(map), req, control);
 }
 
-PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
+namespace {
+
+// Planning in the map's local frame (the points' own coordinates; see TerrainMap::origin).
+PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
   const auto t0 = std::chrono::steady_clock::now();
   req.params.validate();
   req.options.validate();
@@ -316,6 +319,32 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     return finish(stopped_outcome());
   }
   return finish(PlanOutcome::Success);
+}
+
+void shift(Pose& p, const Eigen::Vector3d& by) {
+  p.x += by.x();
+  p.y += by.y();
+  p.z += by.z();
+}
+
+}  // namespace
+
+PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
+  const Eigen::Vector3d origin = map->origin();
+  if (origin.isZero()) return plan_local(std::move(map), req, control);
+  // The request and the result are in the map file's frame; the planner works in the map's.
+  PlanRequest local = req;
+  for (PlanEndpoint* e : {&local.start, &local.goal}) {
+    e->x -= origin.x();
+    e->y -= origin.y();
+    if (e->z) *e->z -= origin.z();
+  }
+  PlanResult res = plan_local(std::move(map), local, control);
+  for (Pose& w : res.waypoints) shift(w, origin);
+  if (res.goal_substitute) shift(*res.goal_substitute, origin);
+  if (res.start_assessment) shift(res.start_assessment->pose, origin);
+  if (res.goal_assessment) shift(res.goal_assessment->pose, origin);
+  return res;
 }
 
 int first_invalid_segment(const TerrainAssessor& ta, const std::vector<Pose>& path, double edge_spacing) {

@@ -300,6 +300,7 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
     case CloudFormat::Las: {
       LasRead las = read_las(path, out.report.bytes, options.ground_only);
       out.points = std::move(las.points);
+      out.origin = las.origin;
       out.report.not_ground_removed = las.not_ground;
       break;
     }

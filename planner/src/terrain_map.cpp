@@ -42,7 +42,11 @@ float estimate_spacing(const PointList& pts, const Bounds& b) {
 
 }  // namespace
 
-std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapOptions& opt) {
+WorldBounds TerrainMap::world_bounds() const {
+  return {bounds().min.cast<double>() + origin_, bounds().max.cast<double>() + origin_};
+}
+
+std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapOptions& opt, const Eigen::Vector3d& origin) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!(opt.roughness_radius > 0)) throw InputError("roughness_radius", "must be > 0");
   if (!(opt.roughness_half_height > 0)) throw InputError("roughness_half_height", "must be > 0");
@@ -58,6 +62,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
 
   auto map = std::shared_ptr<TerrainMap>(new TerrainMap());
+  if (!origin.allFinite()) throw InputError("origin", "must be finite");
+  map->origin_ = origin;
   MapStats& st = map->stats_;
   {
     Bounds b{points[0], points[0]};

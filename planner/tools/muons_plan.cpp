@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "muons-plan: left out %zu points not classified ground\n", cloud.report.not_ground_removed);
     std::fprintf(stderr, "muons-plan: loaded %zu points from %s in %.0f ms; building the map...\n", cloud.points.size(),
                  map_path.c_str(), load_ms);
-    auto map = TerrainMap::build(std::move(cloud.points));
+    auto map = TerrainMap::build(std::move(cloud.points), {}, cloud.origin);
     const MapStats& ms = map->stats();
     std::fprintf(stderr,
                  "muons-plan: map ready in %.0f ms (index %.0f, normals+roughness %.0f, embree %.0f); spacing %.3f m, "

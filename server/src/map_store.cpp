@@ -161,6 +161,11 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
     char comma;
     b >> r.bounds.min.x() >> comma >> r.bounds.min.y() >> comma >> r.bounds.min.z() >> comma >> r.bounds.max.x() >>
         comma >> r.bounds.max.y() >> comma >> r.bounds.max.z();
+    if (kv.count("origin")) {  // older maps have none: their points are the file's own
+      std::istringstream o(kv.at("origin"));
+      o >> r.origin.x() >> comma >> r.origin.y() >> comma >> r.origin.z();
+      if (!o || !r.origin.allFinite()) throw std::runtime_error("bad origin");
+    }
   } catch (const std::exception&) {
     throw std::runtime_error("incomplete muons header");
   }
@@ -269,7 +274,7 @@ MapRecord MapUpload::commit() {
   const PointList points = cloud.points;  // stored in upload order; the map reorders its copy
   std::shared_ptr<const TerrainMap> map;
   try {
-    map = TerrainMap::build(std::move(cloud.points));
+    map = TerrainMap::build(std::move(cloud.points), {}, cloud.origin);
   } catch (const InputError& e) {
     throw InputError("map '" + header_.name + "'", e.what());
   }
@@ -289,7 +294,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   r.frame = h.frame;
   r.format = h.format;
   r.points = points.size();
-  r.bounds = map.bounds();
+  r.bounds = map.world_bounds();
+  r.origin = map.origin();
   r.spacing = map.stats().spacing;
   r.upload_bytes = upload_bytes;
   r.ingest_ms = map.stats().total_ms;
@@ -312,6 +318,7 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
       << r.not_ground_removed << "\n# muons ingest_ms " << r.ingest_ms
       << "\n# muons spacing " << r.spacing << "\n# muons bounds " << r.bounds.min.x() << "," << r.bounds.min.y() << ","
       << r.bounds.min.z() << "," << r.bounds.max.x() << "," << r.bounds.max.y() << "," << r.bounds.max.z()
+      << "\n# muons origin " << r.origin.x() << "," << r.origin.y() << "," << r.origin.z()
       << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
       << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size() << "\nDATA binary\n";
   const std::string header = hdr.str();
@@ -408,11 +415,13 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
   std::shared_future<std::shared_ptr<const TerrainMap>> wait;
   std::promise<std::shared_ptr<const TerrainMap>> promise;
   std::string id;
+  Eigen::Vector3d origin;
   {
     std::lock_guard<std::mutex> lock(mu_);
     id = resolve_locked(key);
     if (id_out) *id_out = id;
     Entry& e = entries_.at(id);
+    origin = e.record.origin;
     e.last_used = ++clock_;
     if (e.map) return e.map;
     if (e.loading.valid()) {
@@ -425,7 +434,7 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
   try {
     std::shared_ptr<const TerrainMap> map;
     try {
-      map = TerrainMap::build(load_point_cloud(map_path(id)).points);
+      map = TerrainMap::build(load_point_cloud(map_path(id)).points, {}, origin);
     } catch (const InputError& e) {  // verified at start, so the disk changed under us
       const std::string aside = dir_ + "/damaged/" + id + ".pcd." + std::to_string(now_unix_ms());
       std::rename(map_path(id).c_str(), aside.c_str());

@@ -28,7 +28,8 @@ struct MapRecord {
   std::string id, name, frame;
   CloudFormat format = CloudFormat::Pcd;
   uint64_t points = 0;
-  Bounds bounds;
+  WorldBounds bounds;             // in the file's coordinates
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // subtracted from the stored points
   double spacing = 0;
   uint64_t upload_bytes = 0;
   double ingest_ms = 0;

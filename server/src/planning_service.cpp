@@ -215,7 +215,13 @@ grpc::Status PlanningService::AssessTerrain(grpc::ServerContext* ctx, const v1::
       if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw()))
         throw InputError(field, "x, y and yaw must be finite numbers");
       if (p.has_z_from() && !std::isfinite(p.z_from())) throw InputError(field + ".z_from", "must be a finite number");
-      const Assessment a = ta.assess(p.x(), p.y(), p.yaw(), p.has_z_from() ? std::optional<double>(p.z_from()) : std::nullopt);
+      // Poses are in the map file's frame, TA in the map's (TerrainMap::origin).
+      const Eigen::Vector3d& o = map->origin();
+      Assessment a = ta.assess(p.x() - o.x(), p.y() - o.y(), p.yaw(),
+                               p.has_z_from() ? std::optional<double>(p.z_from() - o.z()) : std::nullopt);
+      a.pose.x += o.x();
+      a.pose.y += o.y();
+      a.pose.z += o.z();
       passed += a.traversable;
       to_proto(a, response->add_assessments());
     }

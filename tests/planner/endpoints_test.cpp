@@ -238,8 +238,9 @@ TEST(StartFootprint, UntraversableStartIsRefusedUnlessAllowed) {
   // Beyond the start's own footprint every waypoint passes TA without forgiveness.
   const double reach = std::hypot(VehicleModel{}.length, VehicleModel{}.width);
   for (const Pose& w : res.waypoints) {
-    if (std::hypot(w.x - kRockX, w.y - kRockY) > reach + 0.5)
+    if (std::hypot(w.x - kRockX, w.y - kRockY) > reach + 0.5) {
       EXPECT_TRUE(ta.assess(w.x, w.y, w.yaw).traversable) << w.x << ", " << w.y;
+    }
   }
 }
 

@@ -64,13 +64,13 @@ TEST(Las, EveryFileOfOtherSoftwareReadsWithinItsHeadersBounds) {
     EXPECT_EQ(c.report.format, CloudFormat::Las) << f.file;
     ASSERT_EQ(c.points.size(), f.points) << f.file;
     // The header's own extent (max x, min x, max y, min y, max z, min z at byte 179): every
-    // point read with scale and offset applied must lie inside it.
+    // point read with scale and offset applied (and the local origin added back) lies inside it.
     const std::vector<char> h = slurp(path);
     for (int a = 0; a < 3; ++a) {
       const double hi = header_double(h, 179 + 16 * a), lo = header_double(h, 187 + 16 * a);
-      float min = c.points[0][a], max = c.points[0][a];
-      for (const Point& p : c.points) min = std::min(min, p[a]), max = std::max(max, p[a]);
-      const double slack = 1e-6 * std::max(1.0, std::abs(hi)) + 0.01;  // float32 storage
+      double min = 1e300, max = -1e300;
+      for (const Point& p : c.points) min = std::min(min, p[a] + c.origin[a]), max = std::max(max, p[a] + c.origin[a]);
+      const double slack = 0.01;  // float32 storage, millimetres near the local origin
       EXPECT_GE(min, lo - slack) << f.file << " axis " << a;
       EXPECT_LE(max, hi + slack) << f.file << " axis " << a;
       if (f.points > 1) {
@@ -163,13 +163,56 @@ TEST(Las, OurOwnFilesRoundTripAndPlan) {
     test::write_las(path, pts, format, {100.0, -50.0, 10.0});
     const LoadedCloud c = load_point_cloud(path);
     ASSERT_EQ(c.points.size(), pts.size());
-    for (std::size_t i = 0; i < pts.size(); i += 997) EXPECT_LT((c.points[i] - pts[i]).norm(), 1e-3f) << i;
+    EXPECT_TRUE(c.origin.isZero());  // small coordinates need no local origin
+    for (std::size_t i = 0; i < pts.size(); i += 997)
+      EXPECT_LT((c.points[i] - pts[i] - Point(100, -50, 10)).norm(), 1e-3f) << i;
     PlanRequest req;
-    req.start = {-12, 0};
-    req.goal = {12, 0};
+    req.start = {100 - 12, -50};
+    req.goal = {100 + 12, -50};
     req.params = *find_parameter_set("PS3");
     const PlanResult res = plan(TerrainMap::build(PointList(c.points)), req);
     EXPECT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  }
+}
+
+// The same surface in UTM coordinates (x ~ 5e5, y ~ 5e6 m, where float32 steps are 3-50 cm):
+// the map keeps a local origin, plans in the file's coordinates as well as at the origin.
+TEST(Las, UtmCoordinatesPlanAsWellAsLocalOnes) {
+  test::TempDir dir;
+  const PointList pts = synthetic::sample_heightfield(-15, -8, 15, 8, 0.1, [](double x, double y) {
+    return 2.0 * std::exp(-(x * x + y * y) / 8.0);  // a hill to go round
+  });
+  const std::array<double, 3> utm = {512345.0, 5376543.0, 310.0};
+  test::write_las(dir.file("utm.las"), pts, 6, utm);
+  const LoadedCloud c = load_point_cloud(dir.file("utm.las"));
+  EXPECT_EQ(c.origin.x(), 512000.0);
+  EXPECT_EQ(c.origin.y(), 5376000.0);
+  for (std::size_t i = 0; i < pts.size(); i += 991) {  // millimetres, not decimetres
+    const Eigen::Vector3d world = c.points[i].cast<double>() + c.origin;
+    EXPECT_NEAR(world.x(), pts[i].x() + utm[0], 2e-3);
+    EXPECT_NEAR(world.y(), pts[i].y() + utm[1], 2e-3);
+  }
+  const auto utm_map = TerrainMap::build(PointList(c.points), {}, c.origin);
+  EXPECT_NEAR(utm_map->world_bounds().min.x(), utm[0] - 15, 0.05);
+  const auto local_map = TerrainMap::build(PointList(pts));
+  PlanRequest req;
+  req.params = *find_parameter_set("PS3");
+  req.start = {-12, 0};
+  req.goal = {12, 0};
+  const PlanResult local = plan(local_map, req);
+  ASSERT_EQ(local.outcome, PlanOutcome::Success) << local.message;
+  req.start = {utm[0] - 12, utm[1]};
+  req.goal = {utm[0] + 12, utm[1]};
+  const PlanResult world = plan(utm_map, req);
+  ASSERT_EQ(world.outcome, PlanOutcome::Success) << world.message;
+  EXPECT_NEAR(world.path_length, local.path_length, 0.02 * local.path_length);
+  EXPECT_NEAR(world.waypoints.front().x, utm[0] - 12, 1e-6);
+  EXPECT_NEAR(world.waypoints.back().y, utm[1], 1e-6);
+  EXPECT_NEAR(world.waypoints.front().z, utm[2], 0.05);  // the file's heights
+  // Every waypoint is in the file's frame: on the hill's far side of its top, not near 0.
+  for (const Pose& w : world.waypoints) {
+    EXPECT_GT(w.x, utm[0] - 16);
+    EXPECT_LT(std::abs(w.y - utm[1]), 9);
   }
 }
 

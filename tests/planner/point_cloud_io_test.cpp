@@ -125,9 +125,12 @@ TEST(PointCloudIo, NamesTheFileAndTheProblem) {
   write(dir.file("zero.xyz"), "");
   EXPECT_NE(error_of([&] { load_point_cloud(dir.file("zero.xyz")); }).find("empty"), std::string::npos);
 
-  write(dir.file("map.las"), "x");
-  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("map.las")); }).find("cannot tell the format"), std::string::npos);
-  EXPECT_NE(error_of([] { parse_cloud_format("las"); }).find("format: unknown"), std::string::npos);
+  write(dir.file("map.las"), "x");  // LAS by its extension, but not LAS inside
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("map.las")); }).find("not a LAS file"), std::string::npos);
+  write(dir.file("map.e57"), "x");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("map.e57")); }).find("cannot tell the format"), std::string::npos);
+  EXPECT_NE(error_of([] { parse_cloud_format("e57"); }).find("format: unknown"), std::string::npos);
+  EXPECT_THROW(save_point_cloud(dir.file("out.las"), PointList{Point(0, 0, 0)}), InputError);  // read only
 }
 
 TEST(PointCloudIo, NonFinitePointsAreRefusedOrRemovedAndCounted) {

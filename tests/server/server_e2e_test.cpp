@@ -223,6 +223,58 @@ TEST_F(ServerTest, UploadsLasAndPlansOnItsGroundPointsOnly) {
   EXPECT_EQ(api.maps().size(), 2u);
 }
 
+// The field in UTM coordinates (x ~ 5e5, y ~ 5e6 m): bounds, plans and assessments in the
+// file's frame, at the precision of one near 0, also after a restart (the origin is stored).
+TEST_F(ServerTest, UtmLasMapsPlanInTheirOwnCoordinates) {
+  const double ux = 431000.5, uy = 4512000.25;
+  test::write_las(dir.file("utm.las"), field_points(), 1, {ux, uy, 1200.0});
+  const std::string bytes = file_bytes(dir.file("utm.las"));
+  std::string id;
+  v1::PlanResponse near_zero;
+  {
+    test::ServerProcess server(data());
+    Api api(server);
+    v1::MapHeader h;
+    h.set_name("utm");
+    h.set_format(v1::MAP_FORMAT_LAS);
+    v1::MapInfo info;
+    ASSERT_TRUE(api.upload(h, bytes, &info).ok());
+    id = info.id();
+    EXPECT_NEAR(info.bounds().min_x(), ux - 15, 0.01);
+    EXPECT_NEAR(info.bounds().max_y(), uy + 10, 0.01);
+    EXPECT_NEAR(info.bounds().min_z(), 1200, 0.01);
+    EXPECT_NEAR(info.spacing_m(), 0.1, 0.01);
+    ASSERT_TRUE(api.plan(plan_request(upload_field(api)), &near_zero).ok());
+    ASSERT_EQ(near_zero.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+    EXPECT_EQ(WEXITSTATUS(server.stop(SIGTERM)), 0);
+  }
+  test::ServerProcess server(data());
+  Api api(server);
+  v1::PlanRequest req = plan_request(id);
+  req.mutable_start()->set_x(ux - 12);
+  req.mutable_start()->set_y(uy);
+  req.mutable_goal()->set_x(ux + 12);
+  req.mutable_goal()->set_y(uy);
+  v1::PlanResponse resp;
+  ASSERT_TRUE(api.plan(req, &resp).ok());
+  ASSERT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS) << resp.message();
+  EXPECT_NEAR(resp.path_length_m(), near_zero.path_length_m(), 0.02 * near_zero.path_length_m());
+  EXPECT_NEAR(resp.waypoints(0).x(), ux - 12, 1e-6);
+  EXPECT_NEAR(resp.waypoints(0).z(), 1200, 0.05);
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  v1::AssessTerrainRequest areq;
+  areq.set_map(id);
+  auto* p = areq.add_poses();
+  p->set_x(ux - 12);
+  p->set_y(uy + 5);
+  v1::AssessTerrainResponse aresp;
+  ASSERT_TRUE(api.stub->AssessTerrain(&ctx, areq, &aresp).ok());
+  ASSERT_EQ(aresp.assessments_size(), 1);
+  EXPECT_TRUE(aresp.assessments(0).traversable()) << aresp.assessments(0).reason();
+  EXPECT_NEAR(aresp.assessments(0).pose().x(), ux - 12, 1e-6);
+}
+
 TEST_F(ServerTest, SameSeedSamePathOverTheNetwork) {
   test::ServerProcess server(data());
   Api api(server);

@@ -1,6 +1,7 @@
 #pragma once
 // Writes small LAS files for tests: LAS 1.2 (point formats 0-3) or 1.4 (formats 6-8), no
-// VLRs, scale 1 mm, the given offset; point i classified classes[i] (default: all ground, 2).
+// VLRs, scale 1 mm. `points` are relative to the header's `offset` (the file's coordinates are
+// points + offset, e.g. UTM); point i is classified classes[i] (default: all ground, 2).
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -31,7 +32,7 @@ inline void write_las(const std::string& path, const PointList& points, int form
   put(107, static_cast<uint32_t>(v14 ? 0 : points.size()));
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (const Point& p : points)
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], double(p[a])), hi[a] = std::max(hi[a], double(p[a]));
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a] + offset[a]), hi[a] = std::max(hi[a], p[a] + offset[a]);
   for (int a = 0; a < 3; ++a) {
     put(131 + 8 * a, 0.001);
     put(155 + 8 * a, offset[a]);
@@ -42,7 +43,7 @@ inline void write_las(const std::string& path, const PointList& points, int form
   for (std::size_t i = 0; i < points.size(); ++i) {
     const std::size_t r = header + i * record;
     for (int a = 0; a < 3; ++a)
-      put(r + 4 * a, static_cast<int32_t>(std::lround((points[i][a] - offset[a]) / 0.001)));
+      put(r + 4 * a, static_cast<int32_t>(std::lround(points[i][a] / 0.001)));
     b[r + (format <= 5 ? 15 : 16)] = static_cast<char>(i < classes.size() ? classes[i] : 2);
   }
   std::ofstream(path, std::ios::binary).write(b.data(), static_cast<std::streamsize>(b.size()));

@@ -25,6 +25,12 @@ struct Bounds {
   }
 };
 
+// Bounds in the map file's own coordinates (which may be projected, e.g. UTM: doubles).
+struct WorldBounds {
+  Eigen::Vector3d min{0, 0, 0};
+  Eigen::Vector3d max{0, 0, 0};
+};
+
 inline double wrap_angle(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 }  // namespace muons

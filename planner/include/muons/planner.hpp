@@ -111,13 +111,14 @@ struct PlanControl {
   std::function<void(const PlanProgress&)> on_progress;
 };
 
-// Plans on `map`. Throws InputError on a bad request (parameters, vehicle, options, a map
+// Plans on `map`. Request and result are in the map file's coordinates (the map's local
+// ones plus TerrainMap::origin). Throws InputError on a bad request (parameters, vehicle, options, a map
 // too sparse for the footprint); every planning failure is an outcome in the result.
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& request, const PlanControl& control);
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& request,
                 const std::atomic<bool>* cancel = nullptr);
 
-// Checks a path as the planner does: TA at every waypoint (heading of its outgoing edge)
+// Checks a path (in the map's local coordinates, as TerrainAssessor) as the planner does: TA at every waypoint (heading of its outgoing edge)
 // and the edge check on every segment. Returns the index of the first failing segment or
 // waypoint, or -1 when the whole path passes.
 int first_invalid_segment(const TerrainAssessor& ta, const std::vector<Pose>& path,

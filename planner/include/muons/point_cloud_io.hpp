@@ -28,7 +28,11 @@ struct LoadReport {
 };
 
 struct LoadedCloud {
-  PointList points;
+  PointList points;  // float32: `origin` already subtracted
+  // Subtracted from every point so float32 keeps millimetres where the file's coordinates
+  // are large (LAS in projected coordinates, e.g. UTM x ~ 5e5, y ~ 5e6 m); zero otherwise.
+  // Build the map with it (TerrainMap::build) so requests and results stay in the file's frame.
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   LoadReport report;
 };
 

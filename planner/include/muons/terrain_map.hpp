@@ -43,15 +43,20 @@ struct SurfaceSample {
 
 class TerrainMap {
  public:
-  // Throws InputError("points", ...) on too few points or non-finite coordinates.
-  static std::shared_ptr<const TerrainMap> build(PointList points, const MapOptions& options = {});
+  // Throws InputError("points", ...) on too few points or non-finite coordinates. `origin`
+  // is what was subtracted from the points to keep float precision (LoadedCloud::origin):
+  // the map works in these local coordinates and plan() translates requests and results.
+  static std::shared_ptr<const TerrainMap> build(PointList points, const MapOptions& options = {},
+                                                 const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
 
   const ColumnGrid& grid() const { return grid_; }
   const PointList& points() const { return grid_.points(); }
   const std::vector<Point>& normals() const { return normals_; }
   const std::vector<float>& roughness() const { return roughness_; }
   const MapStats& stats() const { return stats_; }
-  const Bounds& bounds() const { return grid_.bounds(); }
+  const Bounds& bounds() const { return grid_.bounds(); }  // local, as every query here
+  const Eigen::Vector3d& origin() const { return origin_; }  // world = local + origin
+  WorldBounds world_bounds() const;
   const SurfaceCaster& caster() const { return *caster_; }
 
   // The surface under (x, y), seen from height z_from (default: above the whole map), so
@@ -71,6 +76,7 @@ class TerrainMap {
   std::vector<float> roughness_;
   std::unique_ptr<SurfaceCaster> caster_;
   MapStats stats_;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace muons
