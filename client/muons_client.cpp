@@ -25,6 +25,7 @@ Talks to a muons-server.
 commands:
   upload FILE [--name NAME] [--format pcd|ply|xyz|las] [--frame FRAME] [--drop-non-finite]
        [--ground-only]                 LAS: keep only ground points (class 2)
+       [--keep-outliers]               keep stray returns (removed and counted by default)
   maps                            list the stored maps
   get MAP                         one map's record (MAP: id or unique name)
   delete MAP
@@ -109,6 +110,7 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   h->set_frame(a.get("frame").value_or(""));
   h->set_drop_non_finite(a.flag("drop-non-finite"));
   h->set_ground_only(a.flag("ground-only"));
+  h->set_keep_outliers(a.flag("keep-outliers"));
   bool ok = writer->Write(req);
   std::string buf(1 << 20, '\0');
   std::size_t sent = 0;
@@ -137,7 +139,8 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   else {
     std::printf("stored ");
     print_map(info);
-    std::printf("ingest %.0f ms%s%s\n", info.ingest_ms(),
+    std::printf("ingest %.0f ms%s%s%s\n", info.ingest_ms(),
+                info.outliers_removed() ? (", " + std::to_string(info.outliers_removed()) + " stray returns removed").c_str() : "",
                 info.non_finite_removed() ? (", " + std::to_string(info.non_finite_removed()) + " non-finite points removed").c_str() : "",
                 info.not_ground_removed() ? (", " + std::to_string(info.not_ground_removed()) + " points not classified ground left out").c_str() : "");
   }
@@ -291,7 +294,7 @@ int main(int argc, char** argv) {
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
                         "out", "pose", "goal-tolerance"},
-                       {"json", "tls", "drop-non-finite", "ground-only", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
+                       {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");
     const std::string cmd = pos[0];

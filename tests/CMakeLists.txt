@@ -8,6 +8,7 @@ add_executable(muons_planner_tests
   planner/planner_test.cpp
   planner/endpoints_test.cpp
   planner/las_test.cpp
+  planner/outliers_test.cpp
 )
 target_link_libraries(muons_planner_tests PRIVATE muons_planner GTest::gtest_main Threads::Threads)
 # Real scanned maps (shared/realmaps beside the checkout); tests that need them skip when absent.

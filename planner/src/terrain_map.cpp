@@ -40,6 +40,28 @@ float estimate_spacing(const PointList& pts, const Bounds& b) {
   return static_cast<float>(std::sqrt(occupied * cell * cell / static_cast<double>(pts.size())));
 }
 
+// The points that are not stray returns. A stray is nearly alone within r in 3D, yet the
+// columns around it hold a surface (three times the neighbours it lacks, at any height):
+// a return above or below the ground, not a point of a sparse part of the map, whose
+// columns are as empty as its neighbourhood.
+PointList without_outliers(const ColumnGrid& grid, float r, int min_neighbours) {
+  const PointList& pts = grid.points();
+  std::vector<uint8_t> stray(pts.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t k = range.begin(); k != range.end(); ++k) {
+      const Point& p = pts[k];
+      if (grid.has_neighbours(p, r, min_neighbours)) continue;  // almost every point: stops early
+      const std::size_t column = grid.count_in_columns(p.x() - r, p.y() - r, p.x() + r, p.y() + r);
+      stray[k] = column >= static_cast<std::size_t>(3 * min_neighbours);
+    }
+  });
+  PointList kept;
+  kept.reserve(pts.size());
+  for (std::size_t k = 0; k < pts.size(); ++k)
+    if (!stray[k]) kept.push_back(pts[k]);
+  return kept;
+}
+
 }  // namespace
 
 WorldBounds TerrainMap::world_bounds() const {
@@ -75,6 +97,11 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   }
   st.roughness_radius = std::max(opt.roughness_radius, opt.density_radius_factor * st.spacing);
   map->grid_ = ColumnGrid(std::move(points), st.roughness_radius);
+  if (opt.remove_outliers) {
+    PointList kept = without_outliers(map->grid_, st.roughness_radius, opt.outlier_min_neighbours);
+    st.outliers_removed = map->grid_.size() - kept.size();
+    if (st.outliers_removed > 0) map->grid_ = ColumnGrid(std::move(kept), st.roughness_radius);
+  }
   st.points = map->grid_.size();
   st.bounds = map->grid_.bounds();
   st.index_ms = ms_since(t0);

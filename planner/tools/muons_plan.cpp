@@ -18,6 +18,7 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --map FILE            point-cloud map (.pcd, .ply, or raw float32 .xyz)
   --format F            pcd, ply, las or xyz (default: from the extension)
   --ground-only         LAS: keep only the points classified ground (class 2)
+  --keep-outliers       keep stray returns (isolated points off the ground; removed by default)
   --drop-non-finite     remove NaN/inf points (and report them) instead of refusing the map
   --start X,Y[,YAW]     start position (m) and optional heading (rad)
   --goal X,Y[,YAW]      goal position and optional heading
@@ -69,7 +70,7 @@ int main(int argc, char** argv) {
     cli::Args args(argc, argv,
                    {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
                     "time-budget", "edge-spacing", "out", "goal-tolerance"},
-                   {"drop-non-finite", "ground-only", "paper-mode", "json", "list-presets", "allow-untraversable-start",
+                   {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
                     "partial-extensions"});
     if (args.flag("list-presets")) {
       list_presets();
@@ -118,8 +119,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "muons-plan: left out %zu points not classified ground\n", cloud.report.not_ground_removed);
     std::fprintf(stderr, "muons-plan: loaded %zu points from %s in %.0f ms; building the map...\n", cloud.points.size(),
                  map_path.c_str(), load_ms);
-    auto map = TerrainMap::build(std::move(cloud.points), {}, cloud.origin);
+    MapOptions mo;
+    mo.remove_outliers = !args.flag("keep-outliers");
+    auto map = TerrainMap::build(std::move(cloud.points), mo, cloud.origin);
     const MapStats& ms = map->stats();
+    if (ms.outliers_removed) std::fprintf(stderr, "muons-plan: removed %zu stray returns\n", ms.outliers_removed);
     std::fprintf(stderr,
                  "muons-plan: map ready in %.0f ms (index %.0f, normals+roughness %.0f, embree %.0f); spacing %.3f m, "
                  "roughness radius %.2f m\n",

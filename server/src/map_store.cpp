@@ -157,6 +157,9 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
     r.created_unix_ms = std::stoll(kv.at("created_ms"));
     r.non_finite_removed = std::stoull(kv.at("non_finite_removed"));
     if (kv.count("not_ground_removed")) r.not_ground_removed = std::stoull(kv.at("not_ground_removed"));  // older maps lack it
+    if (kv.count("outliers_removed")) r.outliers_removed = std::stoull(kv.at("outliers_removed"));
+    // Maps stored before the filter existed were ingested with every point: keep it that way.
+    r.keep_outliers = kv.count("keep_outliers") ? kv.at("keep_outliers") == "1" : true;
     std::istringstream b(kv.at("bounds"));
     char comma;
     b >> r.bounds.min.x() >> comma >> r.bounds.min.y() >> comma >> r.bounds.min.z() >> comma >> r.bounds.max.x() >>
@@ -274,7 +277,9 @@ MapRecord MapUpload::commit() {
   const PointList points = cloud.points;  // stored in upload order; the map reorders its copy
   std::shared_ptr<const TerrainMap> map;
   try {
-    map = TerrainMap::build(std::move(cloud.points), {}, cloud.origin);
+    MapOptions mo;
+    mo.remove_outliers = !header_.keep_outliers;
+    map = TerrainMap::build(std::move(cloud.points), mo, cloud.origin);
   } catch (const InputError& e) {
     throw InputError("map '" + header_.name + "'", e.what());
   }
@@ -302,6 +307,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   r.created_unix_ms = now_unix_ms();
   r.non_finite_removed = report.non_finite_removed;
   r.not_ground_removed = report.not_ground_removed;
+  r.outliers_removed = map.stats().outliers_removed;
+  r.keep_outliers = h.keep_outliers;
 
   std::vector<float> data(points.size() * 3);
   for (std::size_t i = 0; i < points.size(); ++i)
@@ -315,7 +322,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
       << "\n# muons frame " << encode(h.frame) << "\n# muons format " << cloud_format_name(h.format)
       << "\n# muons created_ms " << r.created_unix_ms << "\n# muons upload_bytes " << upload_bytes
       << "\n# muons non_finite_removed " << r.non_finite_removed << "\n# muons not_ground_removed "
-      << r.not_ground_removed << "\n# muons ingest_ms " << r.ingest_ms
+      << r.not_ground_removed << "\n# muons outliers_removed " << r.outliers_removed << "\n# muons keep_outliers "
+      << (r.keep_outliers ? 1 : 0) << "\n# muons ingest_ms " << r.ingest_ms
       << "\n# muons spacing " << r.spacing << "\n# muons bounds " << r.bounds.min.x() << "," << r.bounds.min.y() << ","
       << r.bounds.min.z() << "," << r.bounds.max.x() << "," << r.bounds.max.y() << "," << r.bounds.max.z()
       << "\n# muons origin " << r.origin.x() << "," << r.origin.y() << "," << r.origin.z()
@@ -416,12 +424,14 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
   std::promise<std::shared_ptr<const TerrainMap>> promise;
   std::string id;
   Eigen::Vector3d origin;
+  MapOptions options;
   {
     std::lock_guard<std::mutex> lock(mu_);
     id = resolve_locked(key);
     if (id_out) *id_out = id;
     Entry& e = entries_.at(id);
     origin = e.record.origin;
+    options.remove_outliers = !e.record.keep_outliers;
     e.last_used = ++clock_;
     if (e.map) return e.map;
     if (e.loading.valid()) {
@@ -434,7 +444,7 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
   try {
     std::shared_ptr<const TerrainMap> map;
     try {
-      map = TerrainMap::build(load_point_cloud(map_path(id)).points, {}, origin);
+      map = TerrainMap::build(load_point_cloud(map_path(id)).points, options, origin);
     } catch (const InputError& e) {  // verified at start, so the disk changed under us
       const std::string aside = dir_ + "/damaged/" + id + ".pcd." + std::to_string(now_unix_ms());
       std::rename(map_path(id).c_str(), aside.c_str());

@@ -36,6 +36,8 @@ struct MapRecord {
   int64_t created_unix_ms = 0;
   uint64_t non_finite_removed = 0;
   uint64_t not_ground_removed = 0;
+  uint64_t outliers_removed = 0;
+  bool keep_outliers = false;  // ingest without the stray-return filter (the upload asked)
   bool loaded = false;
 };
 
@@ -50,6 +52,7 @@ struct UploadHeader {
   CloudFormat format = CloudFormat::Auto;
   bool drop_non_finite = false;
   bool ground_only = false;  // LAS: class 2 only
+  bool keep_outliers = false;
 };
 
 class MapStore;

@@ -183,6 +183,7 @@ void to_proto(const MapRecord& in, v1::MapInfo* out) {
   out->mutable_created()->set_nanos(static_cast<int32_t>((in.created_unix_ms % 1000) * 1000000));
   out->set_non_finite_removed(in.non_finite_removed);
   out->set_not_ground_removed(in.not_ground_removed);
+  out->set_outliers_removed(in.outliers_removed);
   out->set_loaded(in.loaded);
 }
 

@@ -13,6 +13,7 @@
 #include "../planner/test_maps.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "muons/point_cloud_io.hpp"
+#include "muons/random.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 #include "../support/las_writer.hpp"
 #include "../support/server_process.hpp"
@@ -273,6 +274,49 @@ TEST_F(ServerTest, UtmLasMapsPlanInTheirOwnCoordinates) {
   ASSERT_EQ(aresp.assessments_size(), 1);
   EXPECT_TRUE(aresp.assessments(0).traversable()) << aresp.assessments(0).reason();
   EXPECT_NEAR(aresp.assessments(0).pose().x(), ux - 12, 1e-6);
+}
+
+// Stray returns over the field: removed and counted by default, kept when the upload asks,
+// and removed again when the stored map is ingested after a restart (same plan as before).
+TEST_F(ServerTest, StrayReturnsAreRemovedAtIngestUnlessKept) {
+  PointList pts = field_points();
+  Rng rng(9);
+  for (int i = 0; i < 300; ++i) {
+    const double x = rng.uniform(-14, 14), y = rng.uniform(-9, 9);
+    pts.emplace_back(x, y, 6.0 * std::exp(-(x * x + y * y) / 18.0) + rng.uniform(0.4, 1.5));
+  }
+  const std::string bytes = encoded(pts, CloudFormat::Pcd, dir);
+  std::string id;
+  v1::PlanResponse before;
+  {
+    test::ServerProcess server(data());
+    Api api(server);
+    v1::MapHeader h;
+    h.set_name("noisy");
+    h.set_format(v1::MAP_FORMAT_PCD);
+    v1::MapInfo clean, kept;
+    ASSERT_TRUE(api.upload(h, bytes, &clean).ok());
+    EXPECT_EQ(clean.outliers_removed(), 300u);
+    EXPECT_EQ(clean.point_count(), pts.size());  // stored as uploaded
+    h.set_keep_outliers(true);
+    ASSERT_TRUE(api.upload(h, bytes, &kept).ok());
+    EXPECT_EQ(kept.outliers_removed(), 0u);
+    id = clean.id();
+    ASSERT_TRUE(api.plan(plan_request(id), &before).ok());
+    ASSERT_EQ(before.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+    EXPECT_EQ(WEXITSTATUS(server.stop(SIGTERM)), 0);
+  }
+  test::ServerProcess server(data());
+  Api api(server);
+  v1::PlanResponse after;
+  ASSERT_TRUE(api.plan(plan_request(id), &after).ok());
+  ASSERT_EQ(after.waypoints_size(), before.waypoints_size());
+  for (int i = 0; i < after.waypoints_size(); ++i) EXPECT_EQ(after.waypoints(i).y(), before.waypoints(i).y());
+  for (const auto& m : api.maps()) {
+    if (m.id() == id) {
+      EXPECT_EQ(m.outliers_removed(), 300u);
+    }
+  }
 }
 
 TEST_F(ServerTest, SameSeedSamePathOverTheNetwork) {

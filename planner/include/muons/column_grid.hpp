@@ -55,6 +55,42 @@ class ColumnGrid {
                     });
   }
 
+  // Whether at least n points other than c itself lie within distance r of c (3D); stops at
+  // the n-th, visiting c's own column first.
+  bool has_neighbours(const Point& c, float r, int n) const {
+    const float r2 = r * r;
+    int found = -1;  // c is among the points
+    const auto visit = [&](int i, int j) {
+      const std::size_t col = static_cast<std::size_t>(j) * nx_ + i;
+      auto [b, e] = z_range(col, c.z() - r, c.z() + r);
+      for (uint32_t k = b; k < e; ++k)
+        if ((points_[k] - c).squaredNorm() <= r2 && ++found >= n) return true;
+      return false;
+    };
+    const int ci = clamp_col(c.x(), bounds_.min.x(), nx_), cj = clamp_col(c.y(), bounds_.min.y(), ny_);
+    if (visit(ci, cj)) return true;
+    const int i0 = clamp_col(c.x() - r, bounds_.min.x(), nx_), i1 = clamp_col(c.x() + r, bounds_.min.x(), nx_);
+    const int j0 = clamp_col(c.y() - r, bounds_.min.y(), ny_), j1 = clamp_col(c.y() + r, bounds_.min.y(), ny_);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i)
+        if ((i != ci || j != cj) && visit(i, j)) return true;
+    return false;
+  }
+
+  // Points in the columns overlapping [x0, x1] x [y0, y1], at any height (whole columns:
+  // an upper bound of the box's count, in O(columns)).
+  std::size_t count_in_columns(float x0, float y0, float x1, float y1) const {
+    if (points_.empty()) return 0;
+    const int i0 = clamp_col(x0, bounds_.min.x(), nx_), i1 = clamp_col(x1, bounds_.min.x(), nx_);
+    const int j0 = clamp_col(y0, bounds_.min.y(), ny_), j1 = clamp_col(y1, bounds_.min.y(), ny_);
+    std::size_t n = 0;
+    for (int j = j0; j <= j1; ++j) {
+      const std::size_t row = static_cast<std::size_t>(j) * nx_;
+      n += start_[row + i1 + 1] - start_[row + i0];
+    }
+    return n;
+  }
+
   // Column index range [begin, end) of column c (for cell-by-cell processing).
   std::size_t column_count() const { return start_.empty() ? 0 : start_.size() - 1; }
   std::pair<uint32_t, uint32_t> column(std::size_t c) const { return {start_[c], start_[c + 1]}; }

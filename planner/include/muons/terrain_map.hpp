@@ -23,6 +23,11 @@ struct MapOptions {
   float density_radius_factor = 2.5f;
   // Embree disc radius = disc_radius_factor x estimated spacing (covers the sampling gaps).
   float disc_radius_factor = 1.0f;
+  // Stray returns (dust, rain, multipath, a bird): a point with fewer than
+  // outlier_min_neighbours others within roughness_radius in 3D, above or below ground that
+  // its columns do hold, is removed before normals, roughness and the ray-cast scene.
+  bool remove_outliers = true;
+  int outlier_min_neighbours = 3;
   std::size_t min_points = 100;
   int threads = 0;  // 0: all cores
 };
@@ -33,6 +38,7 @@ struct MapStats {
   float spacing = 0;           // estimated mean point spacing on the surface (m)
   float roughness_radius = 0;  // the radius actually used (after density adaptation)
   std::size_t isolated_points = 0;  // points with < 3 neighbours: normal up, roughness 0
+  std::size_t outliers_removed = 0;  // stray returns (MapOptions::remove_outliers)
   double index_ms = 0, normals_ms = 0, embree_ms = 0, total_ms = 0;
 };
 
