@@ -26,8 +26,8 @@ struct PhaseContext {
   // n -> q. Returns n's surface height when the edge (or, in paper mode, n alone) passes.
   std::optional<double> connect(const Eigen::Vector3d& q, const Eigen::Vector2d& n, bool forward) const;
   // When the edge q -> n is blocked: walks from q towards n, following the surface, and
-  // returns the last sample before the first one failing TA (the edge to it checked in the
-  // driven direction), or nullopt when that is closer to q than min_len.
+  // returns the sample a vehicle length before the first one failing TA (the edge to it
+  // checked in the driven direction), or nullopt when that is closer to q than min_len.
   std::optional<Eigen::Vector3d> steer(const Eigen::Vector3d& q, const Eigen::Vector2d& n, bool forward,
                                        double min_len) const;
   // Driving a -> b with both heights known.

@@ -70,19 +70,21 @@ std::optional<Eigen::Vector3d> PhaseContext::steer(const Eigen::Vector3d& q, con
   const double yaw = forward ? std::atan2(d.y(), d.x()) : std::atan2(-d.y(), -d.x());
   const int steps = std::max(1, static_cast<int>(std::ceil(len / request.options.edge_spacing)));
   const double step = len / steps;
-  double z = q.z();
-  int last = 0;
+  std::vector<double> z{q.z()};  // surface height of every sample that passed
   for (int i = 1; i <= steps; ++i) {
     const Eigen::Vector2d p = q.head<2>() + d * (static_cast<double>(i) / steps);
-    const double from = ta.cast_height(z, step);
-    auto hit = ta.map().caster().surface_below(p.x(), p.y(), from, from - z + ta.max_drop(step));
+    const double from = ta.cast_height(z.back(), step);
+    auto hit = ta.map().caster().surface_below(p.x(), p.y(), from, from - z.back() + ta.max_drop(step));
     if (!hit || !ta.assess_at(p.x(), p.y(), *hit, yaw).traversable) break;
-    z = *hit;
-    last = i;
+    z.push_back(*hit);
   }
+  // Stop a vehicle length short of the first failing pose: a vertex right against an obstacle
+  // passes TA facing it but rarely any other way, and would attract every later extension.
+  int last = static_cast<int>(z.size()) - 1;
+  if (last < steps) last = std::max(0, last - static_cast<int>(std::ceil(ta.vehicle().length / step - 1e-9)));
   if (last * step < min_len) return std::nullopt;
   const Eigen::Vector2d p = q.head<2>() + d * (static_cast<double>(last) / steps);
-  const Eigen::Vector3d v(p.x(), p.y(), z);
+  const Eigen::Vector3d v(p.x(), p.y(), z[last]);
   // Driven the other way (goal tree) the surface is followed from v: check it that way too.
   if (!(forward ? edge_ok(q, v) : edge_ok(v, q))) return std::nullopt;
   return v;
@@ -113,7 +115,7 @@ std::vector<Pose> to_poses(const TerrainAssessor& ta, const Path3& path, std::op
     else yaw = path.size() > 1 ? yaw_between(path[i - 1], path[i]) : 0.0;
     const Assessment a = ta.assess_at(path[i].x(), path[i].y(), path[i].z(), yaw);
     Pose p = a.pose;
-    if (a.reason == TaReason::Hole || a.reason == TaReason::OffMap) p.z = path[i].z();
+    if (a.reason == TaReason::Hole || a.reason == TaReason::OffMap || a.reason == TaReason::Sparse) p.z = path[i].z();
     out.push_back(p);
   }
   return out;

@@ -30,9 +30,10 @@ struct PlanOptions {
   bool check_edges = true;     // false: the paper's behaviour (TA at waypoints only)
   double edge_spacing = 0.25;  // m between TA samples along an edge
   int birrt_max_iterations = 20000;
-  // Bi-RRT keeps the drivable beginning of a blocked extension (up to its first failing TA
-  // sample, if at least a quarter of r_exp^bi-rrt long) instead of discarding it, so trees
-  // grow into passages narrower than their step. Not the paper's (false): see docs/PLANNER.md.
+  // Bi-RRT keeps the drivable beginning of a blocked extension (up to a vehicle length before
+  // its first failing TA sample, if at least a quarter of r_exp^bi-rrt long) instead of
+  // discarding it, so trees grow into passages narrower than their step. Not the paper's
+  // (false): see docs/PLANNER.md.
   bool partial_extensions = false;
   int rrtstar_max_iterations = 5000;
   int lto_max_iterations = 400;
