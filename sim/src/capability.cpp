@@ -94,6 +94,23 @@ VehicleCapability measure_capability(const CapabilityOptions& o) {
                   const Heightmap h = test_ground(res, [=](double x, double) { return ramp(x, t); });
                   return drive_line(h, hp, -3, 6, 1.0).drive.outcome == DriveOutcome::Success;
                 })) / kDeg;
+  // On rough ground bumps come in series and with slopes. A washboard of blocks 0.3 m long
+  // across the whole path, one every 0.5 m (about the wheelbase: both axles climb at once),
+  // 0.8 m or 1 m, on the flat and then on the ramp: a tyre that drops between two blocks must
+  // climb out of a trench. It passes when all three spacings are driven.
+  const auto washboard = [&](double bump, double tan) {
+    for (double period : {0.5, 0.8, 1.0}) {
+      const Heightmap h = test_ground(res, [=](double x, double) {
+        const bool on_bump = x > 0.2 && x < 2.8 && std::fmod(x, period) < 0.3;
+        return ramp(x, tan) + (on_bump ? bump : 0.0);
+      });
+      if (drive_line(h, hp, -3, 6, 1.0).drive.outcome != DriveOutcome::Success) return false;
+    }
+    return true;
+  };
+  c.washboard = bisect(0, 0.4, o.tolerance, [&](double bump) { return washboard(bump, 0); });
+  const double bumps = 0.8 * c.washboard;  // a washboard it drives on the flat with margin
+  c.rough_climb_deg = std::atan(bisect(0, tan_max, o.tolerance, [&](double t) { return washboard(bumps, t); })) / kDeg;
   c.descent_deg = std::atan(bisect(0, tan_max, o.tolerance, [&](double t) {
                     const Heightmap h = test_ground(res, [=](double x, double) { return ramp(x, t); });
                     return drive_line(h, hp, 6, -3, 1.0).drive.outcome == DriveOutcome::Success;
@@ -111,22 +128,22 @@ VehicleCapability cached_capability(const std::string& cache_dir) {
   const HuskyParams& p = o.husky;
   std::ostringstream key;
   key.precision(17);
-  key << "v1 " << o.resolution << " " << o.tolerance << " " << p.time_step << " " << p.wheel_torque_limit << " "
+  key << "v2 " << o.resolution << " " << o.tolerance << " " << p.time_step << " " << p.wheel_torque_limit << " "
       << p.friction << " " << p.max_speed << " " << p.max_omega << " " << p.max_accel << " " << p.max_alpha << " "
       << p.separation_multiplier;
   char name[64];
   std::snprintf(name, sizeof name, "/husky-capability-%016llx.txt", static_cast<unsigned long long>(fnv1a64(key.str())));
   const std::string path = cache_dir + name;
   VehicleCapability c;
-  if (std::ifstream in(path); in >> c.step_from_rest >> c.step_at_speed >> c.belly_bump >> c.climb_deg >> c.descent_deg >>
-                              c.side_slope_deg)
+  if (std::ifstream in(path); in >> c.step_from_rest >> c.step_at_speed >> c.belly_bump >> c.washboard >> c.climb_deg >>
+                              c.rough_climb_deg >> c.descent_deg >> c.side_slope_deg)
     return c;
   c = measure_capability(o);
   std::filesystem::create_directories(cache_dir);
   std::ostringstream out;
   out.precision(17);
-  out << c.step_from_rest << " " << c.step_at_speed << " " << c.belly_bump << " " << c.climb_deg << " " << c.descent_deg
-      << " " << c.side_slope_deg << "\n";
+  out << c.step_from_rest << " " << c.step_at_speed << " " << c.belly_bump << " " << c.washboard << " " << c.climb_deg
+      << " " << c.rough_climb_deg << " " << c.descent_deg << " " << c.side_slope_deg << "\n";
   write_cache_file(path, out.str());
   return c;
 }
@@ -135,6 +152,8 @@ VehicleModel measured_vehicle(const VehicleCapability& c, double margin) {
   VehicleModel v;  // the Husky's footprint and the paper's band and coverage rules
   // TA's roughness is the largest step in a 0.25 m neighbourhood: the smaller of what the
   // tyres climb from rest (the tracker may stop in front of one) and what the belly clears.
+  // Not the washboard's: 0.8 x 0.103 m leaves T2 without a start smooth enough for a
+  // mission; the washboard and rough-climb figures explain failures instead (SIMULATION.md).
   v.roughness_limit = margin * std::min(c.step_from_rest, c.belly_bump);
   // Angles were measured on pure slopes of perfect grip; on rough ground roll and pitch come
   // together with bumps, so no angle limit is looser than the paper's.
@@ -159,7 +178,11 @@ std::string capability_table(const VehicleCapability& c, const VehicleModel& pap
   row("largest step, at 1 m/s", c.step_at_speed, "m", paper.roughness_limit, measured.roughness_limit);
   // The bump is what the paper's roughness limit stands for; the measured profile checks it as clearance.
   row("largest bump between the tracks", c.belly_bump, "m", paper.roughness_limit, measured.ground_clearance);
+  row("largest washboard bumps (0.3 m long, every 0.5-1 m)", c.washboard, "m", paper.roughness_limit,
+      measured.roughness_limit);
   row("steepest climb", c.climb_deg, "deg", -paper.pitch_min / kDeg, -measured.pitch_min / kDeg);
+  row("steepest climb over washboard bumps 0.8 x as high", c.rough_climb_deg, "deg", -paper.pitch_min / kDeg,
+      -measured.pitch_min / kDeg);
   row("steepest descent", c.descent_deg, "deg", paper.pitch_max / kDeg, measured.pitch_max / kDeg);
   row("steepest side slope", c.side_slope_deg, "deg", paper.roll_limit / kDeg, measured.roll_limit / kDeg);
   return o.str();

@@ -15,7 +15,9 @@ struct VehicleCapability {
   double step_from_rest = 0;   // m: a step across the path, front tyres touching it at the start
   double step_at_speed = 0;    // m: the same step after a 3 m run-up at full speed
   double belly_bump = 0;       // m: a 0.3 x 0.3 m block between the tracks, driven over
+  double washboard = 0;        // m: bumps 0.3 m long across the path, one every 0.5, 0.8 or 1 m
   double climb_deg = 0;        // steepest ramp climbed to its top
+  double rough_climb_deg = 0;  // the same ramp with washboard bumps 0.8 x the washboard figure
   double descent_deg = 0;      // steepest ramp driven down without tipping or losing control
   double side_slope_deg = 0;   // steepest side slope driven across, holding the line within 0.5 m
 };

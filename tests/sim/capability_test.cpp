@@ -1,6 +1,7 @@
 // What the simulated Husky can drive, measured by driving it, and the profile made from it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "../planner/test_maps.hpp"
@@ -27,6 +28,12 @@ TEST(Capability, FiguresAreThoseOfASmallSkidSteerVehicle) {
   EXPECT_GT(c.climb_deg, 25);
   EXPECT_LT(c.climb_deg, 50);
   EXPECT_GT(c.descent_deg, 25);
+  // A series of bumps is harder than one (a tyre between two climbs out of a trench), and a
+  // slope with bumps harder than a smooth one.
+  EXPECT_GT(c.washboard, 0.03);
+  EXPECT_LE(c.washboard, c.step_at_speed + 0.01);
+  EXPECT_GT(c.rough_climb_deg, 10);
+  EXPECT_LE(c.rough_climb_deg, c.climb_deg + 1);
   EXPECT_GT(c.side_slope_deg, 20);
   EXPECT_LT(c.side_slope_deg, 60);
 }
