@@ -4,6 +4,7 @@ add_library(muons_planner
   src/point_cloud_io.cpp
   src/las_reader.cpp
   src/column_grid.cpp
+  src/density_grid.cpp
   src/surface_caster.cpp
   src/terrain_map.cpp
   src/vehicle_model.cpp

@@ -3,6 +3,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -19,7 +20,13 @@ struct SurfaceCaster::Scene {
 };
 
 SurfaceCaster::SurfaceCaster(const PointList& points, float disc_radius)
-    : scene_(std::make_unique<Scene>()), radius_(disc_radius) {
+    : SurfaceCaster(points, std::vector<float>(points.size(), disc_radius)) {
+  radius_ = disc_radius;
+}
+
+SurfaceCaster::SurfaceCaster(const PointList& points, const std::vector<float>& radii)
+    : scene_(std::make_unique<Scene>()), radius_(radii.empty() ? 0.0f : *std::max_element(radii.begin(), radii.end())) {
+  if (radii.size() != points.size()) throw std::invalid_argument("SurfaceCaster: one disc radius per point");
   scene_->device = rtcNewDevice(nullptr);
   if (!scene_->device) throw std::runtime_error("Embree: cannot create a device (error " +
                                                 std::to_string(rtcGetDeviceError(nullptr)) + ")");
@@ -33,7 +40,7 @@ SurfaceCaster::SurfaceCaster(const PointList& points, float disc_radius)
       v[4 * i + 0] = points[i].x();
       v[4 * i + 1] = points[i].y();
       v[4 * i + 2] = points[i].z();
-      v[4 * i + 3] = disc_radius;
+      v[4 * i + 3] = radii[i];
     }
     rtcCommitGeometry(geom);
     rtcAttachGeometry(scene_->scene, geom);

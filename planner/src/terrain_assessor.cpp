@@ -20,6 +20,7 @@ const char* ta_reason_name(TaReason reason) {
     case TaReason::Rough: return "rough";
     case TaReason::LevelChange: return "level_change";
     case TaReason::Clearance: return "clearance";
+    case TaReason::Sparse: return "sparse";
   }
   return "unknown";
 }
@@ -28,24 +29,24 @@ TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleM
     : map_(std::move(map)), vehicle_(vehicle) {
   if (!map_) throw InputError("map", "no map");
   vehicle_.validate();
-  const double s = map_->stats().spacing;
+  // TA needs 2.5 spacings across the vehicle (every line across it holds two points or
+  // more). Where the map is sparser a footprint is not assessed (Sparse); a map too sparse on
+  // 95 % of its area or more is refused, saying how sparse and where.
   const double across = std::min(vehicle_.length, vehicle_.width);
-  if (s > across / 4.0) {
-    char msg[320];
+  max_spacing_ = across / 2.5;
+  const double sparse = map_->sparse_fraction(static_cast<float>(max_spacing_));
+  if (sparse >= 0.95) {
+    const double s = map_->stats().spacing;
+    char msg[400];
     std::snprintf(msg, sizeof msg,
-                  "estimated point spacing %.3f m is too sparse for the %.2f x %.2f m footprint: terrain assessment "
-                  "needs at least 4 points across the vehicle (spacing <= %.3f m), this map gives ~%.1f points per "
-                  "footprint",
-                  s, vehicle_.length, vehicle_.width, across / 4.0, vehicle_.length * vehicle_.width / (s * s));
+                  "point spacing (median %.3f m) is too sparse for the %.2f x %.2f m footprint on %.0f %% of the map: "
+                  "terrain assessment needs 2.5 point spacings across the vehicle (local spacing <= %.3f m), this map "
+                  "gives ~%.1f points per footprint",
+                  s, vehicle_.length, vehicle_.width, 100.0 * sparse, max_spacing_,
+                  vehicle_.length * vehicle_.width / (s * s));
     throw InputError("map", msg);
   }
   slope_tan_ = std::tan(std::min(1.2, std::max({-vehicle_.pitch_min, vehicle_.pitch_max, vehicle_.roll_limit})));
-  // Coverage cells of about two point spacings: an empty one is a hole or the map edge.
-  const double cover_cell = std::max(2.0 * s, 0.15);
-  cover_nx_ = std::clamp(static_cast<int>(vehicle_.length / cover_cell), 1, 8);
-  cover_ny_ = std::clamp(static_cast<int>(vehicle_.width / cover_cell), 1, 8);
-  min_points_ = std::max(vehicle_.min_patch_points,
-                         static_cast<int>(vehicle_.min_fill * vehicle_.length * vehicle_.width / (s * s)));
 }
 
 double TerrainAssessor::cast_height(double z, double distance) const {
@@ -94,6 +95,21 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
   const double band_top = zs + vehicle_.patch_band;
   const PointList& pts = map_->points();
   const std::vector<float>& rough = map_->roughness();
+  // The patch's demands follow the map's local spacing s: coverage cells of about two
+  // spacings (an empty one is a hole or the map edge) and a share of the points the area holds.
+  const double sp = map_->spacing_at(x, y);
+  if (sp > max_spacing_) {
+    a.reason = TaReason::Sparse;
+    forgive(a);
+    return a;
+  }
+  const double cover_cell = std::max(2.0 * sp, 0.15);
+  const int cover_nx = std::clamp(static_cast<int>(vehicle_.length / cover_cell), 1, 8);
+  const int cover_ny = std::clamp(static_cast<int>(vehicle_.width / cover_cell), 1, 8);
+  // A share (min_fill) of the points the footprint holds at this spacing, and at least
+  // min_patch_points (on a DTM's coarse posts under a rover, set it to what a footprint holds).
+  const int min_points = std::max(vehicle_.min_patch_points,
+                                  static_cast<int>(vehicle_.min_fill * vehicle_.length * vehicle_.width / (sp * sp)));
 
   // Patch points in the vehicle frame (u ahead, v left, d from the surface point), kept only
   // for the clearance check.
@@ -123,14 +139,14 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
         sq.noalias() += d * d.transpose();
         max_rough = std::max(max_rough, static_cast<double>(rough[k]));
         if (clearance) patch.push_back({u, v, d.x(), d.y(), d.z()});
-        const int ci = std::min(cover_nx_ - 1, static_cast<int>((u + hl) / vehicle_.length * cover_nx_));
-        const int cj = std::min(cover_ny_ - 1, static_cast<int>((v + hw) / vehicle_.width * cover_ny_));
-        covered |= uint64_t{1} << (cj * cover_nx_ + ci);
+        const int ci = std::min(cover_nx - 1, static_cast<int>((u + hl) / vehicle_.length * cover_nx));
+        const int cj = std::min(cover_ny - 1, static_cast<int>((v + hw) / vehicle_.width * cover_ny));
+        covered |= uint64_t{1} << (cj * cover_nx + ci);
       });
   a.points = n;
   a.roughness = max_rough;
-  const uint64_t all = (cover_nx_ * cover_ny_ == 64) ? ~uint64_t{0} : ((uint64_t{1} << (cover_nx_ * cover_ny_)) - 1);
-  if (n < min_points_ || covered != all) {
+  const uint64_t all = (cover_nx * cover_ny == 64) ? ~uint64_t{0} : ((uint64_t{1} << (cover_nx * cover_ny)) - 1);
+  if (n < min_points || covered != all) {
     a.reason = TaReason::Hole;
     forgive(a);
     return a;

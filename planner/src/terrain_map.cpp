@@ -8,7 +8,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <memory>
+#include <unordered_set>
 
 #include "muons/error.hpp"
 
@@ -19,37 +21,50 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Mean spacing on the surface: sqrt(occupied area / points), with the area counted on a
-// 0.5 m occupancy grid so holes and the map's outline do not count.
-float estimate_spacing(const PointList& pts, const Bounds& b) {
-  double cell = 0.5;
-  double w = b.max.x() - b.min.x(), h = b.max.y() - b.min.y();
-  while ((w / cell + 1) * (h / cell + 1) > 64.0e6) cell *= 2;
-  const std::size_t nx = static_cast<std::size_t>(w / cell) + 1, ny = static_cast<std::size_t>(h / cell) + 1;
-  std::vector<uint8_t> occ(nx * ny, 0);
-  std::size_t occupied = 0;
-  for (const Point& p : pts) {
-    const std::size_t i = std::min(nx - 1, static_cast<std::size_t>((p.x() - b.min.x()) / cell));
-    const std::size_t j = std::min(ny - 1, static_cast<std::size_t>((p.y() - b.min.y()) / cell));
-    uint8_t& o = occ[j * nx + i];
-    if (!o) {
-      o = 1;
-      ++occupied;
-    }
+// At most one point per cube of side `voxel` (the first in the list, so the result is
+// deterministic); the rest are dropped.
+struct Voxel {
+  int64_t i, j, k;
+  bool operator==(const Voxel& o) const { return i == o.i && j == o.j && k == o.k; }
+};
+struct VoxelHash {
+  std::size_t operator()(const Voxel& v) const {
+    return std::hash<int64_t>()(v.i * 73856093 ^ v.j * 19349663 ^ v.k * 83492791);
   }
-  return static_cast<float>(std::sqrt(occupied * cell * cell / static_cast<double>(pts.size())));
+};
+
+PointList thinned(PointList pts, float voxel) {
+  std::unordered_set<Voxel, VoxelHash> seen;
+  seen.reserve(pts.size());
+  std::size_t kept = 0;
+  for (const Point& p : pts) {
+    const auto cell = [&](float v) { return static_cast<int64_t>(std::floor(v / voxel)); };
+    if (seen.insert({cell(p.x()), cell(p.y()), cell(p.z())}).second) pts[kept++] = p;
+  }
+  pts.resize(kept);
+  return pts;
+}
+
+// The median of the local spacing over the points (every 16th: a fair sample).
+float median_spacing(const PointList& pts, const DensityGrid& density) {
+  std::vector<float> s;
+  s.reserve(pts.size() / 16 + 1);
+  for (std::size_t k = 0; k < pts.size(); k += 16) s.push_back(density.spacing_at(pts[k].x(), pts[k].y()));
+  std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+  return s[s.size() / 2];
 }
 
 // The points that are not stray returns. A stray is nearly alone within r in 3D, yet the
 // columns around it hold a surface (three times the neighbours it lacks, at any height):
 // a return above or below the ground, not a point of a sparse part of the map, whose
 // columns are as empty as its neighbourhood.
-PointList without_outliers(const ColumnGrid& grid, float r, int min_neighbours) {
+PointList without_outliers(const ColumnGrid& grid, const std::function<float(const Point&)>& radius, int min_neighbours) {
   const PointList& pts = grid.points();
   std::vector<uint8_t> stray(pts.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t k = range.begin(); k != range.end(); ++k) {
       const Point& p = pts[k];
+      const float r = radius(p);
       if (grid.has_neighbours(p, r, min_neighbours)) continue;  // almost every point: stops early
       const std::size_t column = grid.count_in_columns(p.x() - r, p.y() - r, p.x() + r, p.y() + r);
       stray[k] = column >= static_cast<std::size_t>(3 * min_neighbours);
@@ -73,6 +88,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   if (!(opt.roughness_radius > 0)) throw InputError("roughness_radius", "must be > 0");
   if (!(opt.roughness_half_height > 0)) throw InputError("roughness_half_height", "must be > 0");
   if (!(opt.disc_radius_factor > 0)) throw InputError("disc_radius_factor", "must be > 0");
+  if (!(opt.thin_voxel >= 0) || !std::isfinite(opt.thin_voxel)) throw InputError("thin_voxel", "must be a finite number >= 0");
   if (points.size() < std::max<std::size_t>(opt.min_points, 3))
     throw InputError("points", "too few points: " + std::to_string(points.size()) + " (need at least " +
                                    std::to_string(std::max<std::size_t>(opt.min_points, 3)) + ")");
@@ -87,18 +103,30 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   if (!origin.allFinite()) throw InputError("origin", "must be finite");
   map->origin_ = origin;
   MapStats& st = map->stats_;
+  if (opt.thin_voxel > 0) {
+    const std::size_t before = points.size();
+    points = thinned(std::move(points), opt.thin_voxel);
+    st.thinned = before - points.size();
+  }
   {
     Bounds b{points[0], points[0]};
     for (const Point& p : points) {
       b.min = b.min.cwiseMin(p);
       b.max = b.max.cwiseMax(p);
     }
-    st.spacing = estimate_spacing(points, b);
+    map->density_ = DensityGrid(points, b);
+    st.spacing = median_spacing(points, map->density_);
   }
+  // Neighbourhoods widen where the map is sparse: at least density_radius_factor x the local
+  // spacing. The column grid is sized for the typical (median) one.
   st.roughness_radius = std::max(opt.roughness_radius, opt.density_radius_factor * st.spacing);
+  const DensityGrid& density = map->density_;
+  const auto radius_at = [&](const Point& p) {
+    return std::max(opt.roughness_radius, opt.density_radius_factor * density.spacing_at(p.x(), p.y()));
+  };
   map->grid_ = ColumnGrid(std::move(points), st.roughness_radius);
   if (opt.remove_outliers) {
-    PointList kept = without_outliers(map->grid_, st.roughness_radius, opt.outlier_min_neighbours);
+    PointList kept = without_outliers(map->grid_, radius_at, opt.outlier_min_neighbours);
     st.outliers_removed = map->grid_.size() - kept.size();
     if (st.outliers_removed > 0) map->grid_ = ColumnGrid(std::move(kept), st.roughness_radius);
   }
@@ -114,7 +142,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   map->normals_.assign(pts.size(), Point(0, 0, 1));
   map->roughness_.assign(pts.size(), 0.0f);
   std::atomic<std::size_t> isolated{0};
-  const float r = st.roughness_radius, hh = opt.roughness_half_height;
+  const float hh = opt.roughness_half_height;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, grid.column_count(), 256),
                     [&](const tbb::blocked_range<std::size_t>& range) {
     std::vector<uint32_t> nb;
@@ -124,7 +152,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
       for (uint32_t k = b; k < e; ++k) {
         const Point& p = pts[k];
         nb.clear();
-        grid.for_each_in_cylinder(p, r, hh, [&](uint32_t q) { nb.push_back(q); });
+        grid.for_each_in_cylinder(p, radius_at(p), hh, [&](uint32_t q) { nb.push_back(q); });
         if (nb.size() < 3) {
           ++lonely;
           continue;
@@ -159,7 +187,13 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   st.normals_ms = ms_since(t1);
 
   const auto t2 = std::chrono::steady_clock::now();
-  map->caster_ = std::make_unique<SurfaceCaster>(pts, opt.disc_radius_factor * st.spacing);
+  // Each disc covers the gap to its neighbours at its own local spacing.
+  std::vector<float> radii(pts.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t k = range.begin(); k != range.end(); ++k)
+      radii[k] = opt.disc_radius_factor * density.spacing_at(pts[k].x(), pts[k].y());
+  });
+  map->caster_ = std::make_unique<SurfaceCaster>(pts, radii);
   st.embree_ms = ms_since(t2);
   st.total_ms = ms_since(t0);
   return map;

@@ -54,6 +54,18 @@ struct MeshScene {
 
 }  // namespace
 
+LidarModel tls_scanner() {
+  LidarModel m;
+  m.beams = 900;  // 0.05 deg steps over 45 deg
+  m.vertical_fov_deg = 45;
+  m.elevation_deg = -22.5;  // from 45 deg down to the horizon
+  m.columns = 1200;         // 0.3 deg
+  m.max_range = 30;
+  m.min_range = 1.0;
+  m.mount_height = 1.6;
+  return m;
+}
+
 PointList scan_terrain(const Heightmap& h, const LidarMapOptions& o, LidarMapStats* stats) {
   const LidarModel& L = o.lidar;
   if (L.beams < 1 || L.beams > 1024) throw InputError("lidar.beams", "must be in [1, 1024]");
@@ -66,17 +78,23 @@ PointList scan_terrain(const Heightmap& h, const LidarMapOptions& o, LidarMapSta
   const auto t0 = std::chrono::steady_clock::now();
   MeshScene mesh(h);
 
-  // Sensor positions: lines along x, spaced in y, scans spaced along each line.
+  // Sensor positions: the static stations, or lines along x, spaced in y, scans spaced along each line.
   std::vector<Eigen::Vector3d> sensors;
+  for (std::size_t i = 0; i < o.stations.size(); ++i) {
+    const Eigen::Vector2d& s = o.stations[i];
+    if (!h.contains(s.x(), s.y())) throw InputError("stations[" + std::to_string(i) + "]", "must lie on the terrain");
+    sensors.emplace_back(s.x(), s.y(), h.height(s.x(), s.y()) + L.mount_height);
+  }
   const double x0 = h.x0 + o.sweep.margin, x1 = h.x0 + h.width() - o.sweep.margin;
   const double y0 = h.y0 + o.sweep.margin, y1 = h.y0 + h.depth() - o.sweep.margin;
-  for (double y = y0; y <= y1 + 1e-9; y += o.sweep.line_spacing)
+  for (double y = y0; o.stations.empty() && y <= y1 + 1e-9; y += o.sweep.line_spacing)
     for (double x = x0; x <= x1 + 1e-9; x += o.sweep.scan_spacing)
       sensors.emplace_back(x, y, h.height(x, y) + L.mount_height);
 
   std::vector<Eigen::Vector3f> dirs;  // one revolution, beam-major
   for (int b = 0; b < L.beams; ++b) {
-    const double el = (L.beams == 1 ? 0.0 : (-0.5 + static_cast<double>(b) / (L.beams - 1)) * L.vertical_fov_deg) * M_PI / 180;
+    const double el = (L.elevation_deg + (L.beams == 1 ? 0.0 : (-0.5 + static_cast<double>(b) / (L.beams - 1)) * L.vertical_fov_deg)) *
+                      M_PI / 180;
     for (int c = 0; c < L.columns; ++c) {
       const double az = 2 * M_PI * c / L.columns;
       dirs.emplace_back(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));

@@ -3,8 +3,10 @@
 // sensor (Ouster OS1-64-like by default) pushbroomed along parallel sweep lines, each ray
 // cast with Embree against the terrain's triangle mesh, and the hits voxel-filtered (PCL
 // VoxelGrid) to consistent sampling. Occlusion shadows and range-dependent density are
-// what the sensor gives, not a resampled grid.
+// what the sensor gives, not a resampled grid. Static stations instead (a terrestrial laser
+// scanner on a tripod, unfiltered) give a real TLS scan's 1/r^2 falloff and long shadows.
 #include <cstdint>
+#include <vector>
 
 #include "heightmap.hpp"
 #include "muons/geometry.hpp"
@@ -13,7 +15,8 @@ namespace muons::sim {
 
 struct LidarModel {
   int beams = 64;
-  double vertical_fov_deg = 33.2;  // centred on the horizon (OS1-64 Gen 2)
+  double vertical_fov_deg = 33.2;  // centred on elevation_deg (OS1-64 Gen 2: on the horizon)
+  double elevation_deg = 0;
   int columns = 1024;              // per revolution
   double max_range = 30;           // m; the OS1-64 reaches 120 m, but beyond 30 m its rings are too sparse to map with
   double min_range = 0.5;          // m; closer returns (the vehicle itself) are dropped
@@ -30,7 +33,16 @@ struct LidarMapOptions {
   LidarModel lidar;
   SweepPlan sweep;
   double voxel = 0.1;  // m; 0 disables the filter
+  // Static scanner positions (xy; the sensor stands lidar.mount_height above the ground):
+  // when given, these replace the sweep.
+  std::vector<Eigen::Vector2d> stations;
 };
+
+// A terrestrial laser scanner on a tripod, 1.6 m up: 0.05 deg steps from 45 deg below the
+// horizon to the horizon, 0.3 deg in azimuth, 30 m range (about a million points per
+// station). With voxel 0, density falls with the square of the range as in a real TLS scan:
+// ~0.01 m spacing at 2 m, ~0.15 m at 20 m.
+LidarModel tls_scanner();
 
 struct LidarMapStats {
   std::size_t scans = 0, rays = 0, hits = 0, points = 0;

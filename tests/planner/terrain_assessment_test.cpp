@@ -136,6 +136,7 @@ TEST(TerrainAssessment, RefusesMapsTooSparseForTheFootprint) {
     } catch (const InputError& e) {
       EXPECT_EQ(e.field(), "map");
       EXPECT_NE(std::string(e.what()).find("too sparse"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("% of the map"), std::string::npos) << e.what();
     }
   }
   // A vehicle large enough for the scan's density is accepted, and TA never passes a

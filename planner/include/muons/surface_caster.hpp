@@ -4,6 +4,7 @@
 // discs together form the terrain surface. Thread-safe once built.
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "muons/geometry.hpp"
 
@@ -12,6 +13,7 @@ namespace muons {
 class SurfaceCaster {
  public:
   SurfaceCaster(const PointList& points, float disc_radius);
+  SurfaceCaster(const PointList& points, const std::vector<float>& disc_radii);  // one per point
   ~SurfaceCaster();
   SurfaceCaster(const SurfaceCaster&) = delete;
   SurfaceCaster& operator=(const SurfaceCaster&) = delete;
@@ -20,7 +22,7 @@ class SurfaceCaster {
   // than max_depth below it; nullopt if the ray hits nothing.
   std::optional<float> surface_below(double x, double y, double z_from, double max_depth) const;
 
-  float disc_radius() const { return radius_; }
+  float disc_radius() const { return radius_; }  // the largest
 
  private:
   struct Scene;

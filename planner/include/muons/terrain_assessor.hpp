@@ -26,6 +26,8 @@ enum class TaReason {
   Rough,     // a patch point's roughness above roughness_limit
   LevelChange,  // an edge arrives on another level than its end vertex (no drivable surface joins them)
   Clearance,    // ground under the chassis reaches above its belly (vehicle.ground_clearance > 0)
+  Sparse,       // the map is too sparse here to assess the footprint (local spacing above a
+                // quarter of the vehicle's width): unknown ground, not a hole
 };
 const char* ta_reason_name(TaReason reason);
 
@@ -47,8 +49,9 @@ struct EdgeCheck {
 
 class TerrainAssessor {
  public:
-  // Throws InputError("map", ...) when the map is too sparse for this footprint, and the
-  // vehicle's own InputError on a bad vehicle model.
+  // Throws InputError("map", ...) when 95 % of the map's area or more is too sparse for this
+  // footprint, and the vehicle's own InputError on a bad vehicle model. Sparser parts of an
+  // otherwise usable map assess as TaReason::Sparse.
   TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle);
 
   // TA at (x, y) with the surface found by a ray cast down from z_from (default: from above
@@ -89,8 +92,7 @@ class TerrainAssessor {
   std::shared_ptr<const TerrainMap> map_;
   VehicleModel vehicle_;
   double slope_tan_;
-  int cover_nx_, cover_ny_;
-  int min_points_;
+  double max_spacing_;  // local spacing beyond which a footprint cannot be assessed
   void forgive(Assessment& a) const;
   bool body_contact(const std::vector<std::array<double, 5>>& patch, const Eigen::Vector3d& normal,
                     const Eigen::Vector3d& mean) const;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "muons/column_grid.hpp"
+#include "muons/density_grid.hpp"
 #include "muons/geometry.hpp"
 #include "muons/surface_caster.hpp"
 
@@ -19,14 +20,18 @@ struct MapOptions {
   // of a multi-level map are not.
   float roughness_radius = 0.25f;
   float roughness_half_height = 1.0f;
-  // Sparse maps get a wider neighbourhood: radius >= density_radius_factor x spacing.
+  // Sparse parts get a wider neighbourhood: radius >= density_radius_factor x local spacing.
   float density_radius_factor = 2.5f;
-  // Embree disc radius = disc_radius_factor x estimated spacing (covers the sampling gaps).
+  // Embree disc radius = disc_radius_factor x the point's local spacing (covers the gaps).
   float disc_radius_factor = 1.0f;
   // Stray returns (dust, rain, multipath, a bird): a point with fewer than
   // outlier_min_neighbours others within roughness_radius in 3D, above or below ground that
   // its columns do hold, is removed before normals, roughness and the ray-cast scene.
   bool remove_outliers = true;
+  // Thinning: at most one point per cube of this side (m; 0: none). A terrestrial scan holds
+  // 10^5 points per m^2 next to its tripod, which no footprint needs and which would make
+  // every neighbourhood there enormous; 2 cm keeps far more than TA resolves.
+  float thin_voxel = 0.02f;
   int outlier_min_neighbours = 3;
   std::size_t min_points = 100;
   int threads = 0;  // 0: all cores
@@ -35,10 +40,11 @@ struct MapOptions {
 struct MapStats {
   std::size_t points = 0;
   Bounds bounds;
-  float spacing = 0;           // estimated mean point spacing on the surface (m)
-  float roughness_radius = 0;  // the radius actually used (after density adaptation)
+  float spacing = 0;           // median of the local point spacing over the points (m)
+  float roughness_radius = 0;  // the radius at the median spacing (sparser parts use wider ones)
   std::size_t isolated_points = 0;  // points with < 3 neighbours: normal up, roughness 0
   std::size_t outliers_removed = 0;  // stray returns (MapOptions::remove_outliers)
+  std::size_t thinned = 0;           // points beyond one per thin_voxel cube
   double index_ms = 0, normals_ms = 0, embree_ms = 0, total_ms = 0;
 };
 
@@ -64,6 +70,10 @@ class TerrainMap {
   const Eigen::Vector3d& origin() const { return origin_; }  // world = local + origin
   WorldBounds world_bounds() const;
   const SurfaceCaster& caster() const { return *caster_; }
+  // Local point spacing (m) around (x, y): see DensityGrid.
+  float spacing_at(double x, double y) const { return density_.spacing_at(x, y); }
+  // The share of the map's area (its occupied 0.5 m cells) where the spacing exceeds s.
+  double sparse_fraction(float s) const { return density_.sparse_fraction(s); }
 
   // The surface under (x, y), seen from height z_from (default: above the whole map), so
   // that a query from under a bridge finds the ground, not the deck.
@@ -80,6 +90,7 @@ class TerrainMap {
   ColumnGrid grid_;
   std::vector<Point> normals_;
   std::vector<float> roughness_;
+  DensityGrid density_;
   std::unique_ptr<SurfaceCaster> caster_;
   MapStats stats_;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();

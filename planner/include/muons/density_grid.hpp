@@ -1,0 +1,36 @@
+#pragma once
+// Local point spacing over a map's xy extent. Real scans are dense near the sensor and sparse
+// far from it (a hundredfold in a terrestrial scan), so one global spacing is wrong almost
+// everywhere. Points are counted on a pyramid of grids (base cell, then each level twice as
+// coarse); the spacing at (x, y) is sqrt(cell area / points) on the finest level whose cell
+// holds enough points to be a fair sample, which is exact for a regular grid of posts.
+#include <cstdint>
+#include <vector>
+
+#include "muons/geometry.hpp"
+
+namespace muons {
+
+class DensityGrid {
+ public:
+  DensityGrid() = default;
+  // min_count: points a cell needs before its count is trusted (sampling noise ~ 1/sqrt(n)).
+  DensityGrid(const PointList& points, const Bounds& bounds, float base_cell = 0.5f, int min_count = 16);
+
+  // Spacing (m) at (x, y); where even the coarsest cell is nearly empty, that cell's.
+  float spacing_at(double x, double y) const;
+  // The share of occupied base cells (the map's area) whose spacing exceeds s.
+  double sparse_fraction(float s) const;
+
+ private:
+  struct Level {
+    float cell = 0;
+    int nx = 0, ny = 0;
+    std::vector<uint32_t> count;
+  };
+  std::vector<Level> levels_;
+  float x0_ = 0, y0_ = 0;
+  int min_count_ = 16;
+};
+
+}  // namespace muons

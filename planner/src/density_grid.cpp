@@ -1,0 +1,66 @@
+#include "muons/density_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace muons {
+
+DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_cell, int min_count)
+    : x0_(b.min.x()), y0_(b.min.y()), min_count_(min_count) {
+  const float w = b.max.x() - b.min.x(), h = b.max.y() - b.min.y();
+  // Coarsen until one cell covers the map (or the base grid would be too large to hold).
+  float cell = base_cell;
+  while ((w / cell + 1) * (h / cell + 1) > 16.0e6f) cell *= 2;
+  for (;; cell *= 2) {
+    Level l;
+    l.cell = cell;
+    l.nx = static_cast<int>(w / cell) + 1;
+    l.ny = static_cast<int>(h / cell) + 1;
+    l.count.assign(static_cast<std::size_t>(l.nx) * l.ny, 0);
+    levels_.push_back(std::move(l));
+    if (cell >= std::max(w, h)) break;
+  }
+  Level& base = levels_.front();
+  for (const Point& p : points) {
+    const int i = std::min(base.nx - 1, static_cast<int>((p.x() - x0_) / base.cell));
+    const int j = std::min(base.ny - 1, static_cast<int>((p.y() - y0_) / base.cell));
+    ++base.count[static_cast<std::size_t>(j) * base.nx + i];
+  }
+  for (std::size_t k = 1; k < levels_.size(); ++k) {  // each coarse cell sums its 2 x 2 fine ones
+    const Level& fine = levels_[k - 1];
+    Level& coarse = levels_[k];
+    for (int j = 0; j < fine.ny; ++j)
+      for (int i = 0; i < fine.nx; ++i)
+        coarse.count[static_cast<std::size_t>(std::min(j / 2, coarse.ny - 1)) * coarse.nx + std::min(i / 2, coarse.nx - 1)] +=
+            fine.count[static_cast<std::size_t>(j) * fine.nx + i];
+  }
+}
+
+double DensityGrid::sparse_fraction(float s) const {
+  if (levels_.empty()) return 1;
+  const Level& base = levels_.front();
+  std::size_t occupied = 0, sparse = 0;
+  for (int j = 0; j < base.ny; ++j)
+    for (int i = 0; i < base.nx; ++i) {
+      if (!base.count[static_cast<std::size_t>(j) * base.nx + i]) continue;
+      ++occupied;
+      sparse += spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell) > s;
+    }
+  return occupied ? static_cast<double>(sparse) / occupied : 1.0;
+}
+
+float DensityGrid::spacing_at(double x, double y) const {
+  if (levels_.empty()) return 0;
+  uint32_t n = 0;
+  float cell = 0;
+  for (const Level& l : levels_) {
+    const int i = std::clamp(static_cast<int>((x - x0_) / l.cell), 0, l.nx - 1);
+    const int j = std::clamp(static_cast<int>((y - y0_) / l.cell), 0, l.ny - 1);
+    n = l.count[static_cast<std::size_t>(j) * l.nx + i];
+    cell = l.cell;
+    if (n >= static_cast<uint32_t>(min_count_)) break;
+  }
+  return cell / std::sqrt(static_cast<float>(std::max<uint32_t>(n, 1)));
+}
+
+}  // namespace muons
