@@ -36,6 +36,13 @@ DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_ce
   }
 }
 
+float DensityGrid::min_spacing() const {
+  if (levels_.empty()) return 0;
+  const Level& base = levels_.front();
+  const uint32_t most = *std::max_element(base.count.begin(), base.count.end());
+  return base.cell / std::sqrt(static_cast<float>(std::max<uint32_t>(most, 1)));
+}
+
 double DensityGrid::sparse_fraction(float s) const {
   if (levels_.empty()) return 1;
   const Level& base = levels_.front();

@@ -103,11 +103,6 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   if (!origin.allFinite()) throw InputError("origin", "must be finite");
   map->origin_ = origin;
   MapStats& st = map->stats_;
-  if (opt.thin_voxel > 0) {
-    const std::size_t before = points.size();
-    points = thinned(std::move(points), opt.thin_voxel);
-    st.thinned = before - points.size();
-  }
   {
     Bounds b{points[0], points[0]};
     for (const Point& p : points) {
@@ -115,6 +110,14 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
       b.max = b.max.cwiseMax(p);
     }
     map->density_ = DensityGrid(points, b);
+    // Thinning only where the map is denser than the voxel (a lidar map filtered at 0.1 m
+    // has nothing to thin), then counting again.
+    if (opt.thin_voxel > 0 && map->density_.min_spacing() < 1.5f * opt.thin_voxel) {
+      const std::size_t before = points.size();
+      points = thinned(std::move(points), opt.thin_voxel);
+      st.thinned = before - points.size();
+      map->density_ = DensityGrid(points, b);
+    }
     st.spacing = median_spacing(points, map->density_);
   }
   // Neighbourhoods widen where the map is sparse: at least density_radius_factor x the local

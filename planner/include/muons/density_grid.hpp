@@ -19,6 +19,8 @@ class DensityGrid {
 
   // Spacing (m) at (x, y); where even the coarsest cell is nearly empty, that cell's.
   float spacing_at(double x, double y) const;
+  // The smallest spacing of any cell holding enough points to be trusted (or the base level's).
+  float min_spacing() const;
   // The share of occupied base cells (the map's area) whose spacing exceeds s.
   double sparse_fraction(float s) const;
 
