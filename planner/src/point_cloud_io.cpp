@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -87,6 +88,30 @@ std::size_t to_count(const std::string& path, const std::string& key, const std:
   }
 }
 
+// ASCII point data after a header of header_bytes: every token of the first max_lines
+// non-empty lines must be a number (PCL's readers turn "abc.0158" into a value silently).
+// Returns the number of non-empty lines (all of them, for the header's count).
+std::size_t check_ascii_numbers(const std::string& path, std::size_t header_bytes, std::size_t max_lines) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open file");
+  std::size_t line_no = 0;  // in the file, for the message
+  for (std::size_t i = 0; i < header_bytes; ++i) line_no += in.get() == '\n';
+  std::size_t lines = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (++lines > max_lines) continue;
+    std::istringstream ss(line);
+    for (std::string tok; ss >> tok;) {
+      char* end = nullptr;
+      std::strtod(tok.c_str(), &end);
+      if (end == tok.c_str() || *end != '\0')
+        throw InputError(path, "line " + std::to_string(line_no) + ": '" + tok + "' is not a number");
+    }
+  }
+  return lines;
+}
+
 // Copies x, y, z out of a PCLPointCloud2 (float32 or float64 fields).
 PointList extract_xyz(const std::string& path, const pcl::PCLPointCloud2& cloud) {
   const pcl::PCLPointField* f[3] = {nullptr, nullptr, nullptr};
@@ -155,11 +180,7 @@ PointList load_pcd(const std::string& path, std::size_t size) {
       throw InputError(path, "the header declares " + std::to_string(points) + " points (" + std::to_string(want) +
                                  " bytes) but " + std::to_string(have) + " bytes of point data follow");
   } else if (data == "ascii") {
-    std::ifstream in(path, std::ios::binary);
-    in.seekg(static_cast<std::streamoff>(h.bytes));
-    std::size_t lines = 0;
-    for (std::string line; std::getline(in, line);)
-      if (line.find_first_not_of(" \t\r") != std::string::npos) ++lines;
+    const std::size_t lines = check_ascii_numbers(path, h.bytes, points);
     if (lines != points)
       throw InputError(path, (lines < points ? std::string("truncated: ") : std::string()) + "the header declares " +
                                  std::to_string(points) + " points but " + std::to_string(lines) +
@@ -225,7 +246,9 @@ PointList load_ply(const std::string& path, std::size_t size) {
     if (fixed_size && only_vertex && have > want)
       throw InputError(path, "the header declares " + std::to_string(vertices) + " vertices (" + std::to_string(want) +
                                  " bytes) but " + std::to_string(have) + " bytes of data follow");
-  } else if (format != "ascii") {
+  } else if (format == "ascii") {
+    check_ascii_numbers(path, h.bytes, vertices);  // vertex lines; faces (if any) follow
+  } else {
     throw InputError(path, "unknown PLY format '" + format + "'");
   }
   pcl::PCLPointCloud2 cloud;

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <unordered_set>
@@ -43,6 +44,50 @@ PointList thinned(PointList pts, float voxel) {
   }
   pts.resize(kept);
   return pts;
+}
+
+// Refuses points that span no area (all at one spot or on one line: 5,000 copies of a point
+// are not a map) or an absurd one (a stray point at 1e30 m).
+void check_extent(const PointList& pts, const Bounds& b, double max_extent) {
+  const double w = double(b.max.x()) - b.min.x(), h = double(b.max.y()) - b.min.y();
+  char msg[300];
+  if (w > max_extent || h > max_extent) {
+    std::snprintf(msg, sizeof msg, "the points span %.4g x %.4g m in x and y, more than the %.0f m limit "
+                  "(a stray point far away? wrong units?)", w, h, max_extent);
+    throw InputError("points", msg);
+  }
+  // The narrowest width of the xy cloud, from its covariance (a uniform strip of width d has
+  // a standard deviation of d / sqrt(12) across it).
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const Point& p : pts) mean += p.head<2>().cast<double>();
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const Point& p : pts) {
+    const Eigen::Vector2d d = p.head<2>().cast<double>() - mean;
+    cov += d * d.transpose();
+  }
+  cov /= static_cast<double>(pts.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+  const double narrow = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(0)));
+  const double wide = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(1)));
+  if (narrow < 0.5) {
+    std::snprintf(msg, sizeof msg, "the points lie %s: %.3g x %.3g m across their principal directions, no area a "
+                  "vehicle fits on", wide < 0.5 ? "at one spot" : "on a line", wide, narrow);
+    throw InputError("points", msg);
+  }
+}
+
+// Refuses coordinates whose float32 steps exceed a quarter of the spacing s.
+void check_precision(const Bounds& b, float s) {
+  const double far = std::max({std::abs(b.min.x()), std::abs(b.max.x()), std::abs(b.min.y()), std::abs(b.max.y())});
+  const double ulp = far * std::pow(2.0, -23);
+  if (ulp > s / 4) {
+    char msg[300];
+    std::snprintf(msg, sizeof msg, "coordinates reach %.4g m, where float32 steps are %.3g m, more than a quarter of "
+                  "the %.3g m point spacing: subtract an offset (e.g. %.0f, %.0f) before upload, or upload LAS, whose "
+                  "local origin muons keeps", far, ulp, s, std::floor(b.min.x() / 1000) * 1000, std::floor(b.min.y() / 1000) * 1000);
+    throw InputError("points", msg);
+  }
 }
 
 // The median of the local spacing over the points (every 16th: a fair sample).
@@ -89,6 +134,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   if (!(opt.roughness_half_height > 0)) throw InputError("roughness_half_height", "must be > 0");
   if (!(opt.disc_radius_factor > 0)) throw InputError("disc_radius_factor", "must be > 0");
   if (!(opt.thin_voxel >= 0) || !std::isfinite(opt.thin_voxel)) throw InputError("thin_voxel", "must be a finite number >= 0");
+  if (!(opt.max_extent > 0)) throw InputError("max_extent", "must be > 0");
   if (points.size() < std::max<std::size_t>(opt.min_points, 3))
     throw InputError("points", "too few points: " + std::to_string(points.size()) + " (need at least " +
                                    std::to_string(std::max<std::size_t>(opt.min_points, 3)) + ")");
@@ -109,6 +155,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
       b.min = b.min.cwiseMin(p);
       b.max = b.max.cwiseMax(p);
     }
+    check_extent(points, b, opt.max_extent);
     map->density_ = DensityGrid(points, b);
     // Thinning only where the map is denser than the voxel (a lidar map filtered at 0.1 m
     // has nothing to thin), then counting again.
@@ -119,6 +166,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
       map->density_ = DensityGrid(points, b);
     }
     st.spacing = median_spacing(points, map->density_);
+    check_precision(b, st.spacing);
   }
   // Neighbourhoods widen where the map is sparse: at least density_radius_factor x the local
   // spacing. The column grid is sized for the typical (median) one.

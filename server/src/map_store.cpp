@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <set>
 #include <sstream>
@@ -279,6 +280,7 @@ MapRecord MapUpload::commit() {
   try {
     MapOptions mo;
     mo.remove_outliers = !header_.keep_outliers;
+    mo.max_extent = store_.limits_.max_extent_m;
     map = TerrainMap::build(std::move(cloud.points), mo, cloud.origin);
   } catch (const InputError& e) {
     throw InputError("map '" + header_.name + "'", e.what());
@@ -432,6 +434,7 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
     Entry& e = entries_.at(id);
     origin = e.record.origin;
     options.remove_outliers = !e.record.keep_outliers;
+    options.max_extent = std::numeric_limits<double>::max();  // accepted once: never refused for a lowered limit
     e.last_used = ++clock_;
     if (e.map) return e.map;
     if (e.loading.valid()) {

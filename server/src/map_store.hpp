@@ -45,6 +45,7 @@ struct StoreLimits {
   uint64_t max_upload_bytes = 512ull << 20;
   uint64_t max_points = 20'000'000;
   uint64_t max_loaded_points = 60'000'000;  // ingested maps kept in memory, in points
+  double max_extent_m = 100000;             // widest map in x or y (MapOptions::max_extent)
 };
 
 struct UploadHeader {

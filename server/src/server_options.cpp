@@ -16,6 +16,7 @@ The muons planning service (gRPC): map uploads, MUONS plans and terrain assessme
   --queue N                plans that may wait for a worker (default 4 x workers); beyond: RESOURCE_EXHAUSTED
   --max-upload-bytes N     largest upload accepted (default 536870912)
   --max-points N           most points in one map (default 20000000)
+  --max-map-extent M       widest map in x or y, metres (default 100000); wider uploads are refused
   --max-loaded-points N    points of ingested maps kept in memory (default 60000000); least recently used go first
   --tls-cert FILE --tls-key FILE   serve TLS with this PEM certificate chain and key
   --auth-token-file FILE   require "authorization: Bearer <token>" on every RPC except health
@@ -28,7 +29,7 @@ Every flag can also be set as an environment variable, e.g. MUONS_DATA_DIR=/data
 )";
 
 ServerOptions parse_server_options(int argc, char** argv) {
-  const std::set<std::string> keys = {"listen", "data-dir", "workers", "queue", "max-upload-bytes", "max-points",
+  const std::set<std::string> keys = {"listen", "data-dir", "workers", "queue", "max-upload-bytes", "max-points", "max-map-extent",
                                       "max-loaded-points", "tls-cert", "tls-key", "auth-token-file", "metrics-listen",
                                       "log-format", "log-level", "shutdown-grace", "port-file"};
   cli::Args args(argc, argv, keys, {});
@@ -57,6 +58,7 @@ ServerOptions parse_server_options(int argc, char** argv) {
   if (auto v = get("data-dir")) o.data_dir = *v;
   o.limits.max_upload_bytes = positive("max-upload-bytes", static_cast<long long>(o.limits.max_upload_bytes));
   o.limits.max_points = positive("max-points", static_cast<long long>(o.limits.max_points));
+  o.limits.max_extent_m = static_cast<double>(positive("max-map-extent", static_cast<long long>(o.limits.max_extent_m)));
   o.limits.max_loaded_points = positive("max-loaded-points", static_cast<long long>(o.limits.max_loaded_points));
   if (auto v = get("tls-cert")) o.tls_cert = *v;
   if (auto v = get("tls-key")) o.tls_key = *v;

@@ -112,6 +112,17 @@ TEST(PointCloudIo, NamesTheFileAndTheProblem) {
         "VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
   EXPECT_NE(error_of([&] { load_point_cloud(dir.file("noxyz.pcd")); }).find("no 'x' field"), std::string::npos);
 
+  // PCL's readers turn a malformed number into a value; ours name the line and the token.
+  write(dir.file("word.pcd"), "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+                              "POINTS 2\nDATA ascii\n1 2 3\nabc.0158 5 6\n");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("word.pcd")); }).find("line 11: 'abc.0158' is not a number"),
+            std::string::npos)
+      << error_of([&] { load_point_cloud(dir.file("word.pcd")); });
+  write(dir.file("word.ply"), "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                              "property float z\nend_header\n1 2 3\n4 5 6x\n");
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("word.ply")); }).find("line 9: '6x' is not a number"), std::string::npos)
+      << error_of([&] { load_point_cloud(dir.file("word.ply")); });
+
   write(dir.file("junk.pcd"), "hello world\n");
   EXPECT_NE(error_of([&] { load_point_cloud(dir.file("junk.pcd")); }).find("not a PCD file"), std::string::npos);
 

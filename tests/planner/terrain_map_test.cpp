@@ -51,6 +51,34 @@ TEST(TerrainMap, RefusesTooFewOrNonFinitePoints) {
   EXPECT_THROW(TerrainMap::build(bad), InputError);
 }
 
+std::string error_of(const PointList& pts) {
+  try {
+    TerrainMap::build(PointList(pts));
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "points");
+    return e.what();
+  }
+  return "";
+}
+
+TEST(TerrainMap, RefusesMapsThatMakeNoSense) {
+  EXPECT_NE(error_of(PointList(5000, Point(3, 4, 5))).find("at one spot"), std::string::npos);
+  PointList line;
+  for (int i = 0; i < 5000; ++i) line.emplace_back(0.01f * i, 0.5f * 0.01f * i, 0.0f);
+  EXPECT_NE(error_of(line).find("on a line"), std::string::npos) << error_of(line);
+  PointList field = synthetic::sample_heightfield(-10, -10, 10, 10, 0.1, [](double, double) { return 0.0; });
+  PointList far = field;
+  far.emplace_back(1e30f, 0.0f, 0.0f);
+  EXPECT_NE(error_of(far).find("more than the 100000 m limit"), std::string::npos) << error_of(far);
+  PointList utm = field;  // float32 UTM coordinates: 0.5 m steps at y ~ 5e6
+  for (Point& p : utm) p += Point(512000, 5376000, 0);
+  EXPECT_NE(error_of(utm).find("subtract an offset"), std::string::npos) << error_of(utm);
+  // A strip 2 m wide is a map (a track); so is the field itself.
+  PointList strip = synthetic::sample_heightfield(0, 0, 40, 2, 0.1, [](double, double) { return 0.0; });
+  EXPECT_EQ(error_of(strip), "");
+  EXPECT_EQ(error_of(field), "");
+}
+
 // A flat ground at z = 0 and a 4 m wide deck at z = 3 over it (a bridge).
 std::shared_ptr<const TerrainMap> bridge_map() {
   PointList pts = synthetic::sample_heightfield(-10, -10, 10, 10, 0.1, [](double, double) { return 0.0; });

@@ -502,6 +502,10 @@ TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
   std::string lie = pcd;
   lie.replace(lie.find("POINTS"), 6, "POINTZ");
   PointList big = synthetic::sample_heightfield(0, 0, 40, 40, 0.1, [](double, double) { return 0.0; });
+  PointList far_point(field_points().begin(), field_points().begin() + 5000);
+  far_point.emplace_back(1e30f, 0.0f, 0.0f);
+  const std::string word_pcd = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+                               "POINTS 2\nDATA ascii\n1 2 3\nabc.0158 5 6\n";
   const Case cases[] = {
       {"truncated", upload_error(pcd.substr(0, pcd.size() - 1000), v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "truncated"},
       {"header lies", upload_error(lie, v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "no points line"},
@@ -509,6 +513,11 @@ TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
       {"unknown format", upload_error(pcd, v1::MAP_FORMAT_UNSPECIFIED), grpc::StatusCode::INVALID_ARGUMENT, "header.format"},
       {"empty map", upload_error("", v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "empty"},
       {"odd xyz", upload_error(std::string(1201, 'x'), v1::MAP_FORMAT_XYZ), grpc::StatusCode::INVALID_ARGUMENT, "multiple of 12"},
+      {"one spot", upload_error(encoded(PointList(5000, Point(1, 2, 3)), CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD),
+       grpc::StatusCode::INVALID_ARGUMENT, "at one spot"},
+      {"a point at 1e30 m", upload_error(encoded(far_point, CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD),
+       grpc::StatusCode::INVALID_ARGUMENT, "m limit"},
+      {"not a number", upload_error(word_pcd, v1::MAP_FORMAT_PCD), grpc::StatusCode::INVALID_ARGUMENT, "'abc.0158' is not a number"},
       {"too large", upload_error(encoded(big, CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD), grpc::StatusCode::RESOURCE_EXHAUSTED, "larger than"},
       {"too many points", upload_error(encoded(big, CloudFormat::RawXyz, dir).substr(0, 75000 * 12), v1::MAP_FORMAT_XYZ),
        grpc::StatusCode::RESOURCE_EXHAUSTED, "points"},

@@ -34,6 +34,10 @@ struct MapOptions {
   float thin_voxel = 0.02f;
   int outlier_min_neighbours = 3;
   std::size_t min_points = 100;
+  // Maps that make no sense are refused: wider than this (m) in x or y, or with coordinates
+  // so large that float32 steps exceed a quarter of the point spacing (subtract an offset,
+  // or upload LAS, whose local origin muons keeps).
+  double max_extent = 100000;
   int threads = 0;  // 0: all cores
 };
 
@@ -55,7 +59,8 @@ struct SurfaceSample {
 
 class TerrainMap {
  public:
-  // Throws InputError("points", ...) on too few points or non-finite coordinates. `origin`
+  // Throws InputError("points", ...) on too few points, non-finite coordinates, or points
+  // with no area between them (one spot, one line), an absurd extent or lost precision. `origin`
   // is what was subtracted from the points to keep float precision (LoadedCloud::origin):
   // the map works in these local coordinates and plan() translates requests and results.
   static std::shared_ptr<const TerrainMap> build(PointList points, const MapOptions& options = {},
