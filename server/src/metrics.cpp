@@ -21,6 +21,12 @@ struct Metrics::Impl {
           .Help("Planning time of Plan and PlanStream requests")
           .Register(*registry)
           .Add({}, prometheus::Histogram::BucketBoundaries{0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30});
+  prometheus::Histogram& queue_wait_seconds =
+      prometheus::BuildHistogram()
+          .Name("muons_plan_queue_wait_seconds")
+          .Help("Time plans waited for a worker (in arrival order)")
+          .Register(*registry)
+          .Add({}, prometheus::Histogram::BucketBoundaries{0.001, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10});
   prometheus::Family<prometheus::Gauge>& maps =
       prometheus::BuildGauge().Name("muons_maps").Help("Maps stored on disk and loaded in memory").Register(*registry);
   prometheus::Gauge& maps_stored = maps.Add({{"state", "stored"}});
@@ -46,6 +52,8 @@ void Metrics::observe_plan(const std::string& outcome, double seconds) {
   impl_->plans.Add({{"outcome", outcome}}).Increment();
   impl_->plan_seconds.Observe(seconds);
 }
+
+void Metrics::observe_queue_wait(double seconds) { impl_->queue_wait_seconds.Observe(seconds); }
 
 void Metrics::set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes) {
   impl_->maps_stored.Set(static_cast<double>(stored));

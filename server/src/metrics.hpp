@@ -1,6 +1,6 @@
 #pragma once
 // Prometheus metrics on an HTTP port (prometheus-cpp): requests by method and code, plan
-// latency, plans by outcome, maps stored and loaded, bytes stored.
+// latency and queue wait, plans by outcome, maps stored and loaded, bytes stored.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -14,6 +14,7 @@ class Metrics {
   ~Metrics();
   void count_request(const std::string& method, const std::string& code);
   void observe_plan(const std::string& outcome, double seconds);
+  void observe_queue_wait(double seconds);  // time a plan waited for a worker
   void set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes);
   int port() const;  // 0 when not served
 

@@ -152,6 +152,12 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
             "planning pool full: " + std::to_string(pool_.workers()) + " plans running and " +
                 std::to_string(pool_.queue_capacity()) + " queued; retry later"};
   const auto deadline = rpc_deadline(ctx);
+  if (const auto wait = pool_.expected_wait(); wait && deadline && Clock::now() + *wait > *deadline) {
+    const auto ms = [](auto d) { return std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(d).count()); };
+    return {grpc::StatusCode::DEADLINE_EXCEEDED, "the deadline (in " + ms(*deadline - Clock::now()) +
+                                                     " ms) would pass before a worker is free (about " + ms(*wait) +
+                                                     " ms at recent plan times): not queued"};
+  }
   const auto gone = [&] {
     return shutting_down_.load() || ctx->IsCancelled() || (deadline && Clock::now() >= *deadline);
   };
@@ -160,6 +166,7 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
     if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "cancelled while queued"};
     return {grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed while queued for a worker"};
   }
+  metrics_.observe_queue_wait(ticket->waited_s());
   PlanControl control;
   control.is_cancelled = [&] { return shutting_down_.load() || ctx->IsCancelled(); };
   control.deadline = deadline;

@@ -673,6 +673,38 @@ TEST_F(ServerTest, AFullPoolAnswersResourceExhaustedAtOnce) {
   ASSERT_TRUE(after.ok()) << after.error_message();
 }
 
+// Waiting plans start in arrival order, and one that could not start before its deadline
+// (at recent plan times) is told so at once instead of waiting for it.
+TEST_F(ServerTest, QueuedPlansRunInArrivalOrderAndHopelessDeadlinesAreRefusedAtOnce) {
+  test::ServerProcess server(data(), {"--workers", "1", "--queue", "8"});
+  Api api(server);
+  const std::string id = upload_field(api);
+  v1::PlanRequest slow = slow_request(id);
+  slow.set_time_budget_s(0.3);  // each plan holds the worker 0.3 s
+  v1::PlanResponse warm;
+  ASSERT_TRUE(api.plan(slow, &warm).ok());  // the pool learns how long plans take
+  std::vector<std::future<Clock::time_point>> done;
+  for (int i = 0; i < 5; ++i) {
+    done.push_back(std::async(std::launch::async, [&] {
+      v1::PlanResponse r;
+      EXPECT_TRUE(api.plan(slow, &r, 10).ok());
+      return Clock::now();
+    }));
+    std::this_thread::sleep_for(std::chrono::milliseconds(40));
+  }
+  // The queue is full of 0.3 s plans: a request with 0.2 s to go cannot start in time.
+  const auto t0 = Clock::now();
+  v1::PlanResponse r;
+  const grpc::Status hopeless = api.plan(plan_request(id), &r, 0.2);
+  const double refused_after = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::vector<Clock::time_point> ends;
+  for (auto& f : done) ends.push_back(f.get());
+  for (std::size_t i = 1; i < ends.size(); ++i) EXPECT_LT(ends[i - 1], ends[i]) << "plan " << i << " overtook";
+  EXPECT_EQ(hopeless.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  EXPECT_NE(hopeless.error_message().find("not queued"), std::string::npos) << hopeless.error_message();
+  EXPECT_LT(refused_after, 0.1);
+}
+
 TEST_F(ServerTest, BearerTokenGuardsEveryRpcButHealth) {
   const std::string token_file = dir.file("token");
   std::ofstream(token_file) << "s3cret-token\n";
