@@ -21,7 +21,7 @@ target_compile_definitions(muons-bench-service PRIVATE MUONS_SERVER_BIN="$<TARGE
 add_dependencies(muons-bench-service muons-server)
 if(MUONS_BUILD_TESTS)
   add_test(NAME bench.service_smoke
-           COMMAND muons-bench-service --size 40 --missions 3 --clients 2 --plans-per-client 2)
+           COMMAND muons-bench-service --size 40 --missions 3 --clients 2 --plans-per-client 2 --overload-clients 8 --overload-seconds 1)
 endif()
 
 # MUONS against OMPL on the same terrain assessment. OMPL's config gives variables only.

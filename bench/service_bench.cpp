@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <map>
+#include <mutex>
 #include <thread>
 
 #include "../tests/support/server_process.hpp"
@@ -46,7 +48,9 @@ v1::PlanRequest to_request(const std::string& map, const bench::Mission& m, uint
 
 int main(int argc, char** argv) {
   try {
-    cli::Args args(argc, argv, {"size", "missions", "clients", "plans-per-client"}, {});
+    cli::Args args(argc, argv, {"size", "missions", "clients", "plans-per-client", "overload-clients", "overload-seconds"}, {});
+    const int overload_clients = args.get("overload-clients") ? cli::parse_int("--overload-clients", *args.get("overload-clients")) : 64;
+    const double overload_s = args.get("overload-seconds") ? cli::parse_double("--overload-seconds", *args.get("overload-seconds")) : 30;
     const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100.0;
     const int n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions")) : 50;
     const int per_client = args.get("plans-per-client") ? cli::parse_int("--plans-per-client", *args.get("plans-per-client")) : 20;
@@ -186,6 +190,47 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bench: %d clients done\n", clients);
     }
     server.stop();
+
+    // Overload: many clients sending plans back to back for a while at a server with its
+    // default pool (workers = hardware threads, queue 2 x workers). What comes back, and how
+    // long the accepted plans took against the idle p99 (one client, measured above).
+    if (overload_clients > 0 && overload_s > 0) {
+      test::ServerProcess busy(work + "/data");
+      std::map<std::string, int> codes;
+      std::vector<double> accepted;
+      std::mutex mu;
+      const auto t0 = Clock::now();
+      std::vector<std::thread> threads;
+      for (int c = 0; c < overload_clients; ++c)
+        threads.emplace_back([&, c] {
+          auto s = v1::PlanningService::NewStub(busy.channel());
+          for (int k = 0; ms_since(t0) < overload_s * 1000; ++k) {
+            const std::size_t i = (c * 7919 + k) % missions.size();
+            grpc::ClientContext ctx;
+            v1::PlanResponse resp;
+            const auto t = Clock::now();
+            const grpc::Status st = s->Plan(&ctx, to_request(map_id, missions[i], 1000 + i), &resp);
+            const double ms = ms_since(t);
+            std::lock_guard<std::mutex> lock(mu);
+            ++codes[st.ok() ? "OK" : std::to_string(st.error_code())];
+            if (st.ok()) accepted.push_back(ms);
+            else if (st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED)
+              std::this_thread::sleep_for(std::chrono::milliseconds(5));  // a client backs off a little
+          }
+        });
+      for (auto& t : threads) t.join();
+      const double secs = ms_since(t0) / 1000;
+      const double idle_p99 = bench::percentile(remote, 0.99), p99 = bench::percentile(accepted, 0.99);
+      md << "\n#### Overload: " << overload_clients << " clients for " << fmt(overload_s, 0)
+         << " s, default pool (FIFO, queue 2 x workers)\n\n| status | answers |\n|---|---:|\n";
+      for (const auto& [code, count] : codes)
+        md << "| " << (code == "OK" ? "OK" : code == "8" ? "RESOURCE_EXHAUSTED" : "code " + code) << " | " << count << " |\n";
+      md << "\n| accepted plans/s | accepted p50 | accepted p99 | idle p99 (1 client) | p99 / idle p99 |\n|---:|---:|---:|---:|---:|\n| "
+         << fmt(accepted.size() / secs) << " | " << fmt(bench::percentile(accepted, 0.5)) << " ms | " << fmt(p99)
+         << " ms | " << fmt(idle_p99) << " ms | **" << fmt(p99 / idle_p99, 2) << "** |\n";
+      busy.stop();
+      std::fprintf(stderr, "bench: overload done\n");
+    }
     std::filesystem::remove_all(work);
     std::fputs(md.str().c_str(), stdout);
     return 0;

@@ -13,7 +13,7 @@ The muons planning service (gRPC): map uploads, MUONS plans and terrain assessme
   --listen ADDR            gRPC address (default 127.0.0.1:50051; loopback only unless changed)
   --data-dir DIR           where maps are stored (default ./muons-data)
   --workers N              plans run at once (default: hardware threads)
-  --queue N                plans that may wait for a worker (default 4 x workers); beyond: RESOURCE_EXHAUSTED
+  --queue N                plans that may wait for a worker, in arrival order (default 2 x workers); beyond: RESOURCE_EXHAUSTED
   --max-upload-bytes N     largest upload accepted (default 536870912)
   --max-points N           most points in one map (default 20000000)
   --max-map-extent M       widest map in x or y, metres (default 100000); wider uploads are refused
@@ -49,7 +49,7 @@ ServerOptions parse_server_options(int argc, char** argv) {
   };
   ServerOptions o;
   o.workers = static_cast<int>(positive("workers", std::max(1u, std::thread::hardware_concurrency())));
-  o.queue = 4 * o.workers;
+  o.queue = 2 * o.workers;  // FIFO: an accepted plan waits at most two plan times
   if (auto v = get("queue")) {
     o.queue = static_cast<int>(cli::parse_int("--queue", *v));
     if (o.queue < 0) throw InputError("--queue", "must be >= 0");
