@@ -30,7 +30,8 @@ struct Voxel {
 };
 struct VoxelHash {
   std::size_t operator()(const Voxel& v) const {
-    return std::hash<int64_t>()(v.i * 73856093 ^ v.j * 19349663 ^ v.k * 83492791);
+    const auto u = [](int64_t x) { return static_cast<uint64_t>(x); };  // wraps, never overflows
+    return std::hash<uint64_t>()(u(v.i) * 73856093u ^ u(v.j) * 19349663u ^ u(v.k) * 83492791u);
   }
 };
 
@@ -157,6 +158,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
     }
     check_extent(points, b, opt.max_extent);
     map->density_ = DensityGrid(points, b);
+    check_precision(b, median_spacing(points, map->density_));  // before voxel indices are computed
     // Thinning only where the map is denser than the voxel (a lidar map filtered at 0.1 m
     // has nothing to thin), then counting again.
     if (opt.thin_voxel > 0 && map->density_.min_spacing() < 1.5f * opt.thin_voxel) {
@@ -166,7 +168,6 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
       map->density_ = DensityGrid(points, b);
     }
     st.spacing = median_spacing(points, map->density_);
-    check_precision(b, st.spacing);
   }
   // Neighbourhoods widen where the map is sparse: at least density_radius_factor x the local
   // spacing. The column grid is sized for the typical (median) one.
