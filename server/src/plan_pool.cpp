@@ -14,12 +14,15 @@ std::optional<PlanPool::Ticket> PlanPool::try_enter() {
   return Ticket(this, next_id_++);
 }
 
-std::optional<PlanPool::Clock::duration> PlanPool::expected_wait() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  const int ahead = running_ + static_cast<int>(waiting_.size()) - workers_ + 1;  // plans to finish first
-  if (ahead <= 0 || mean_plan_s_ <= 0) return std::nullopt;
-  // Each of the `workers` frees up every mean plan time; the ahead-th release is ours.
-  const double s = mean_plan_s_ * std::ceil(static_cast<double>(ahead) / workers_);
+std::optional<PlanPool::Clock::duration> PlanPool::Ticket::expected_wait() const {
+  std::lock_guard<std::mutex> lock(pool_->mu_);
+  const auto me = std::find(pool_->waiting_.begin(), pool_->waiting_.end(), id_);
+  if (running_ || me == pool_->waiting_.end() || pool_->mean_plan_s_ <= 0) return std::nullopt;
+  // Plans that must end before a worker is ours: those running and those queued ahead of us,
+  // less the workers (each frees up about every mean plan time).
+  const int ahead = pool_->running_ + static_cast<int>(me - pool_->waiting_.begin()) - pool_->workers_ + 1;
+  if (ahead <= 0) return std::nullopt;
+  const double s = pool_->mean_plan_s_ * static_cast<double>(ahead) / pool_->workers_;
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }
 

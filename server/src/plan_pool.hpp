@@ -22,7 +22,8 @@ class PlanPool {
   // Holds a place in the pool (queued, then running) until destroyed.
   class Ticket {
    public:
-    Ticket(Ticket&& o) noexcept : pool_(o.pool_), id_(o.id_), running_(o.running_), started_(o.started_) {
+    Ticket(Ticket&& o) noexcept
+        : pool_(o.pool_), id_(o.id_), running_(o.running_), queued_(o.queued_), started_(o.started_), waited_(o.waited_) {
       o.pool_ = nullptr;
     }
     ~Ticket();
@@ -30,6 +31,9 @@ class PlanPool {
     bool run_when_ready(const std::function<bool()>& abort);
     // Seconds spent queued (once running).
     double waited_s() const { return waited_; }
+    // How long until this queued ticket's turn comes, at the recent plan times (nullopt: no
+    // estimate yet, or a worker is free for it).
+    std::optional<Clock::duration> expected_wait() const;
 
    private:
     friend class PlanPool;
@@ -43,10 +47,6 @@ class PlanPool {
 
   // A place at the back of the queue, or nullopt when workers and queue are all taken.
   std::optional<Ticket> try_enter();
-
-  // When a request entering now would start, at the recent plan times (nullopt: no estimate
-  // yet, or a worker is free).
-  std::optional<Clock::duration> expected_wait() const;
 
   int workers() const { return workers_; }
   int queue_capacity() const { return queue_; }

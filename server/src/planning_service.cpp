@@ -152,7 +152,7 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
             "planning pool full: " + std::to_string(pool_.workers()) + " plans running and " +
                 std::to_string(pool_.queue_capacity()) + " queued; retry later"};
   const auto deadline = rpc_deadline(ctx);
-  if (const auto wait = pool_.expected_wait(); wait && deadline && Clock::now() + *wait > *deadline) {
+  if (const auto wait = ticket->expected_wait(); wait && deadline && Clock::now() + *wait > *deadline) {
     const auto ms = [](auto d) { return std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(d).count()); };
     return {grpc::StatusCode::DEADLINE_EXCEEDED, "the deadline (in " + ms(*deadline - Clock::now()) +
                                                      " ms) would pass before a worker is free (about " + ms(*wait) +

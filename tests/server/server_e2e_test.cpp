@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -854,6 +855,11 @@ TEST_F(ServerTest, ServesPrometheusMetrics) {
   EXPECT_NE(body.find("muons_requests_total{code=\"OK\",method=\"Plan\"} 1"), std::string::npos) << body;
   EXPECT_NE(body.find("muons_plans_total{outcome=\"success\"} 1"), std::string::npos);
   EXPECT_NE(body.find("muons_plan_duration_seconds_count 1"), std::string::npos);
+  // One plan, which waited for nothing: its queue wait is counted and small.
+  EXPECT_NE(body.find("muons_plan_queue_wait_seconds_count 1"), std::string::npos) << body;
+  const auto sum_at = body.find("muons_plan_queue_wait_seconds_sum ");
+  ASSERT_NE(sum_at, std::string::npos);
+  EXPECT_LT(std::stod(body.substr(sum_at + std::strlen("muons_plan_queue_wait_seconds_sum "))), 1.0);
   EXPECT_NE(body.find("muons_maps{state=\"stored\"} 1"), std::string::npos);
 }
 
