@@ -193,6 +193,10 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
   const PointList& pts = grid.points();
   map->normals_.assign(pts.size(), Point(0, 0, 1));
   map->roughness_.assign(pts.size(), 0.0f);
+  std::vector<float> local(pts.size());  // each point's local spacing, for its neighbourhood and its disc
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t k = range.begin(); k != range.end(); ++k) local[k] = density.spacing_at(pts[k].x(), pts[k].y());
+  });
   std::atomic<std::size_t> isolated{0};
   const float hh = opt.roughness_half_height;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, grid.column_count(), 256),
@@ -204,7 +208,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
       for (uint32_t k = b; k < e; ++k) {
         const Point& p = pts[k];
         nb.clear();
-        grid.for_each_in_cylinder(p, radius_at(p), hh, [&](uint32_t q) { nb.push_back(q); });
+        const float r = std::max(opt.roughness_radius, opt.density_radius_factor * local[k]);
+        grid.for_each_in_cylinder(p, r, hh, [&](uint32_t q) { nb.push_back(q); });
         if (nb.size() < 3) {
           ++lonely;
           continue;
@@ -240,12 +245,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
 
   const auto t2 = std::chrono::steady_clock::now();
   // Each disc covers the gap to its neighbours at its own local spacing.
-  std::vector<float> radii(pts.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t k = range.begin(); k != range.end(); ++k)
-      radii[k] = opt.disc_radius_factor * density.spacing_at(pts[k].x(), pts[k].y());
-  });
-  map->caster_ = std::make_unique<SurfaceCaster>(pts, radii);
+  for (float& s : local) s *= opt.disc_radius_factor;
+  map->caster_ = std::make_unique<SurfaceCaster>(pts, local);
   st.embree_ms = ms_since(t2);
   st.total_ms = ms_since(t0);
   return map;
