@@ -34,6 +34,13 @@ DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_ce
         coarse.count[static_cast<std::size_t>(std::min(j / 2, coarse.ny - 1)) * coarse.nx + std::min(i / 2, coarse.nx - 1)] +=
             fine.count[static_cast<std::size_t>(j) * fine.nx + i];
   }
+  // The map's area as occupied base cells, each with its spacing, sorted: sparse_fraction is
+  // asked by every TerrainAssessor (every plan), so it must not walk the grid.
+  for (int j = 0; j < base.ny; ++j)
+    for (int i = 0; i < base.nx; ++i)
+      if (base.count[static_cast<std::size_t>(j) * base.nx + i])
+        cell_spacing_.push_back(spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell));
+  std::sort(cell_spacing_.begin(), cell_spacing_.end());
 }
 
 float DensityGrid::min_spacing() const {
@@ -44,16 +51,9 @@ float DensityGrid::min_spacing() const {
 }
 
 double DensityGrid::sparse_fraction(float s) const {
-  if (levels_.empty()) return 1;
-  const Level& base = levels_.front();
-  std::size_t occupied = 0, sparse = 0;
-  for (int j = 0; j < base.ny; ++j)
-    for (int i = 0; i < base.nx; ++i) {
-      if (!base.count[static_cast<std::size_t>(j) * base.nx + i]) continue;
-      ++occupied;
-      sparse += spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell) > s;
-    }
-  return occupied ? static_cast<double>(sparse) / occupied : 1.0;
+  if (cell_spacing_.empty()) return 1;
+  const auto denser = std::upper_bound(cell_spacing_.begin(), cell_spacing_.end(), s) - cell_spacing_.begin();
+  return static_cast<double>(cell_spacing_.size() - denser) / cell_spacing_.size();
 }
 
 float DensityGrid::spacing_at(double x, double y) const {

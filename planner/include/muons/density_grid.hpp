@@ -31,6 +31,7 @@ class DensityGrid {
     std::vector<uint32_t> count;
   };
   std::vector<Level> levels_;
+  std::vector<float> cell_spacing_;  // spacing of every occupied base cell, ascending
   float x0_ = 0, y0_ = 0;
   int min_count_ = 16;
 };
