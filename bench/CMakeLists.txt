@@ -30,7 +30,7 @@ add_executable(muons-bench-ompl ompl_bench.cpp)
 target_include_directories(muons-bench-ompl SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(muons-bench-ompl PRIVATE muons_cli muons_bench_common ${OMPL_LIBRARIES})
 if(MUONS_BUILD_TESTS)
-  add_test(NAME bench.ompl_smoke COMMAND muons-bench-ompl --size 40 --missions 2 --budget 0.1 --presets PS3)
+  add_test(NAME bench.ompl_smoke COMMAND muons-bench-ompl --size 40 --missions 2 --budgets 0.05,0.1 --presets PS3)
 endif()
 
 # The simulator: Husky speed and whole-trial wall time; starts its own muons-server.

@@ -2,7 +2,7 @@
 // same terrain assessment. OMPL plans in SE(2); its StateValidityChecker is our TA and its
 // MotionValidator our edge check, so both planners see the same world and their paths meet
 // the same constraints. Reports success rate, planning time, path length and excess, TA
-// evaluations, and time-to-equal-quality both ways.
+// evaluations and time-to-equal-quality both ways, at each of a list of time budgets.
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/ScopedState.h>
@@ -111,9 +111,38 @@ double length3d(const TerrainMap& map, const std::vector<const ob::State*>& stat
   return len;
 }
 
+// Length along the surface: each segment split into equal steps of at most `step` m, every
+// point on the surface followed from the segment's start (as the planner densifies), and
+// the 3D distances added. The same measure for every planner, whatever its waypoint spacing.
+double surface_length(const TerrainAssessor& ta, const std::vector<Pose>& path, double step) {
+  double len = 0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Pose &a = path[i], &b = path[i + 1];
+    const double d = std::hypot(b.x - a.x, b.y - a.y);
+    const int n = std::max(1, static_cast<int>(std::ceil(d / step)));
+    Eigen::Vector3d prev(a.x, a.y, ta.surface_near(a.x, a.y, a.z).value_or(a.z));
+    const Eigen::Vector3d end(b.x, b.y, ta.surface_near(b.x, b.y, b.z).value_or(b.z));
+    for (int k = 1; k <= n; ++k) {
+      const double t = static_cast<double>(k) / n, x = a.x + t * (b.x - a.x), y = a.y + t * (b.y - a.y);
+      std::optional<double> z;
+      if (k < n) {
+        const double from = ta.cast_height(prev.z(), d / n);
+        z = ta.map().caster().surface_below(x, y, from, from - prev.z() + ta.max_drop(d / n));
+      }
+      const Eigen::Vector3d p = k < n && z ? Eigen::Vector3d(x, y, *z) : (k < n ? Eigen::Vector3d(x, y, prev.z()) : end);
+      len += (p - prev).norm();
+      prev = p;
+    }
+  }
+  return len;
+}
+
 struct Run {
   bool solved = false;
-  double pt_ms = NAN, length = NAN;
+  double pt_ms = NAN;
+  double length = NAN;       // along the surface, sampled every metre (the headline measure)
+  double fine_length = NAN;  // along the surface, sampled every 0.1 m
+  double chord_length = NAN; // straight between the waypoints
   uint64_t ta = 0;
   std::vector<std::pair<double, double>> curve;  // (ms, path length) as the planner improved
 };
@@ -155,7 +184,10 @@ Run run_ompl(const std::string& name, const std::shared_ptr<const TerrainMap>& m
   const auto t0 = Clock::now();
   pdef->setIntermediateSolutionCallback(
       [&](const ob::Planner*, const std::vector<const ob::State*>& states, const ob::Cost&) {
-        out.curve.emplace_back(ms_since(t0), length3d(*map, states));
+        std::vector<Pose> poses;
+        for (const ob::State* s : states)
+          if (auto p = surface_pose(*map, s)) poses.push_back(*p);
+        out.curve.emplace_back(ms_since(t0), surface_length(ta, poses, 1.0));
       });
   ob::PlannerPtr planner = make_planner(name, si);
   planner->setProblemDefinition(pdef);
@@ -170,7 +202,9 @@ Run run_ompl(const std::string& name, const std::shared_ptr<const TerrainMap>& m
     out.pt_ms = ms_since(t0);
     out.solved = poses.size() == path->getStateCount() && first_invalid_segment(ta, poses, 0.25) < 0;
     std::vector<const ob::State*> states(path->getStates().begin(), path->getStates().end());
-    out.length = length3d(*map, states);
+    out.chord_length = length3d(*map, states);
+    out.length = surface_length(ta, poses, 1.0);
+    out.fine_length = surface_length(ta, poses, 0.1);
     out.curve.emplace_back(out.pt_ms, out.length);
   } else {
     out.pt_ms = ms_since(t0);
@@ -187,17 +221,24 @@ Run run_muons(const std::string& preset, const std::shared_ptr<const TerrainMap>
   req.params = *find_parameter_set(preset);
   req.seed = seed;
   req.options.time_budget_s = budget_s;
-  const PlanResult res = plan(map, req);
   Run out;
-  out.solved = res.outcome == PlanOutcome::Success;
+  PlanControl control;
+  const TerrainAssessor ta(map, VehicleModel{});
+  control.on_improvement = [&](const PathImprovement& i) {
+    out.curve.emplace_back(i.time_ms, surface_length(ta, i.waypoints, 1.0));
+  };
+  const PlanResult res = plan(map, req, control);
+  // Success, or the budget ended inside a phase with a complete path in hand (as an OMPL
+  // planner's solution at its budget): either way a path the vehicle can take.
+  out.solved = (res.outcome == PlanOutcome::Success || res.outcome == PlanOutcome::TimedOut) &&
+               res.waypoints.size() >= 2 && first_invalid_segment(ta, res.waypoints, 0.25) < 0;
   out.pt_ms = res.time_ms;
-  out.length = out.solved ? res.path_length : NAN;
-  out.ta = res.ta_evaluations;
-  double t = 0;
-  for (const auto& p : res.phases) {  // Bi-RRT, RRT* and LTO each end with a better path
-    t += p.time_ms;
-    if (!p.exit.empty() && p.exit != "stopped" && p.path_length > 0) out.curve.emplace_back(t, p.path_length);
+  if (out.solved) {
+    out.length = surface_length(ta, res.waypoints, 1.0);
+    out.fine_length = surface_length(ta, res.waypoints, 0.1);
+    out.chord_length = res.path_length;
   }
+  out.ta = res.ta_evaluations;
   return out;
 }
 
@@ -216,14 +257,38 @@ std::pair<double, double> wilson(int k, int n) {
   return {c - h, c + h};
 }
 
+// Median excess and SR of every planner at every budget, side by side.
+std::string budget_table(const std::vector<double>& budgets, const std::vector<std::string>& order,
+                         std::map<double, std::map<std::string, std::vector<Run>>>& runs, double distance,
+                         double Run::*measure) {
+  std::ostringstream md;
+  md << "| planner |";
+  for (double b : budgets) md << " " << fmt(b * 1000, 0) << " ms |";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < budgets.size(); ++i) md << "---:|";
+  md << "\n";
+  for (const auto& name : order) {
+    md << "| " << name << " |";
+    for (double b : budgets) {
+      const auto& rs = runs[b][name];
+      std::vector<double> ex;
+      for (const Run& r : rs)
+        if (r.solved) ex.push_back(r.*measure - distance);
+      md << " " << fmt(bench::percentile(ex, 0.5), 2) << " m (" << fmt(static_cast<double>(ex.size()) / rs.size(), 2)
+         << ") |";
+    }
+    md << "\n";
+  }
+  return md.str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    cli::Args args(argc, argv, {"size", "missions", "budget", "presets", "planners", "seed"}, {});
+    cli::Args args(argc, argv, {"size", "missions", "budgets", "presets", "planners", "seed", "curves"}, {});
     const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100.0;
     const int n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions")) : 30;
-    const double budget = args.get("budget") ? cli::parse_double("--budget", *args.get("budget")) : 1.0;
     const uint64_t seed = args.get("seed") ? cli::parse_int("--seed", *args.get("seed")) : 1;
     const auto split = [](const std::string& s) {
       std::vector<std::string> out;
@@ -231,41 +296,58 @@ int main(int argc, char** argv) {
       for (std::string v; std::getline(ss, v, ',');) out.push_back(v);
       return out;
     };
+    std::vector<double> budgets;
+    for (const auto& b : split(args.get("budgets").value_or("0.025,0.05,0.1,0.25,1"))) {
+      budgets.push_back(cli::parse_double("--budgets", b));
+      if (!(budgets.back() > 0)) throw InputError("--budgets", "every budget must be > 0 s");
+    }
+    std::sort(budgets.begin(), budgets.end());
     const auto presets = split(args.get("presets").value_or("PS3,PS13,PS18,DoPC"));
     const auto planners = split(args.get("planners").value_or("RRTConnect,RRTstar,InformedRRTstar,BiTRRT,BITstar"));
     for (const auto& p : presets)
       if (!find_parameter_set(p)) throw InputError("--presets", "unknown parameter set '" + p + "'");
     ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
-    ompl::RNG::setSeed(seed);
 
     synthetic::RoughTerrainOptions opt;
     opt.size = size;
     opt.seed = seed;
     auto map = TerrainMap::build(synthetic::rough_terrain(opt));
     const TerrainAssessor ta(map, VehicleModel{});
-    const auto missions = bench::random_missions(ta, n, 35.0, seed + 13);
+    const double distance = 35.0;
+    const auto missions = bench::random_missions(ta, n, distance, seed + 13);
 
-    std::map<std::string, std::vector<Run>> runs;
+    // runs[budget][planner][mission]
+    std::map<double, std::map<std::string, std::vector<Run>>> runs;
     std::vector<std::string> order;
-    for (const auto& p : presets) {
-      order.push_back("MUONS " + p);
-      for (std::size_t i = 0; i < missions.size(); ++i) runs[order.back()].push_back(run_muons(p, map, missions[i], 1000 + i, budget));
-      std::fprintf(stderr, "bench: %s done\n", order.back().c_str());
+    for (const auto& p : presets) order.push_back("MUONS " + p);
+    for (const auto& p : planners) order.push_back("OMPL " + p);
+    for (double budget : budgets) {
+      ompl::RNG::setSeed(seed);  // every budget sees the same OMPL sequence, as MUONS its seeds
+      for (const auto& p : presets)
+        for (std::size_t i = 0; i < missions.size(); ++i)
+          runs[budget]["MUONS " + p].push_back(run_muons(p, map, missions[i], 1000 + i, budget));
+      for (const auto& p : planners)
+        for (const auto& m : missions) runs[budget]["OMPL " + p].push_back(run_ompl(p, map, m, budget));
+      std::fprintf(stderr, "bench: budget %g s done\n", budget);
     }
-    for (const auto& p : planners) {
-      order.push_back("OMPL " + p);
-      for (const auto& m : missions) runs[order.back()].push_back(run_ompl(p, map, m, budget));
-      std::fprintf(stderr, "bench: %s done\n", order.back().c_str());
-    }
+    const double top = budgets.back();
 
     std::ostringstream md;
     md << "Machine: " << bench::cpu_model() << ", " << std::thread::hardware_concurrency() << " hardware threads; "
        << "terrain: procedural rough terrain " << size << " x " << size << " m at 0.1 m, seed " << seed << "; "
-       << missions.size() << " random 35 m missions; time budget " << budget << " s per plan for every planner.\n\n"
+       << missions.size() << " random " << distance << " m missions; every planner given the same budget per plan.\n\n"
+       << "Median excess over the " << distance << " m straight line (SR in brackets), per time budget; "
+       << "lengths along the surface, sampled every metre:\n\n"
+       << budget_table(budgets, order, runs, distance, &Run::length)
+       << "\nThe same, sampled every 0.1 m:\n\n"
+       << budget_table(budgets, order, runs, distance, &Run::fine_length)
+       << "\nThe same, measured straight between the waypoints (a long edge over a bump counts its chord):\n\n"
+       << budget_table(budgets, order, runs, distance, &Run::chord_length)
+       << "\nAt the largest budget (" << fmt(top, 3) << " s):\n\n"
        << "| planner | SR (95 % CI) | median PT | p95 PT | median length | median excess (IQR) | median TA evals |\n"
        << "|---|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& name : order) {
-      const auto& rs = runs[name];
+      const auto& rs = runs[top][name];
       std::vector<double> pt, len, ex, tae;
       int ok = 0;
       for (const Run& r : rs) {
@@ -274,7 +356,7 @@ int main(int argc, char** argv) {
         if (!r.solved) continue;
         ++ok;
         len.push_back(r.length);
-        ex.push_back(r.length - 35.0);
+        ex.push_back(r.length - distance);
       }
       const auto [lo, hi] = wilson(ok, static_cast<int>(rs.size()));
       md << "| " << name << " | " << fmt(static_cast<double>(ok) / rs.size(), 2) << " (" << fmt(lo, 2) << "–" << fmt(hi, 2)
@@ -283,9 +365,10 @@ int main(int argc, char** argv) {
          << fmt(bench::percentile(ex, 0.75) - bench::percentile(ex, 0.25), 2) << ") | " << fmt(bench::percentile(tae, 0.5), 0)
          << " |\n";
     }
-    // Time to equal quality against MUONS PS3, per mission, both ways.
-    const std::string ref = "MUONS " + presets.front();
-    md << "\nTime to equal quality, per mission, against " << ref << " (median over the missions where it is reached):\n\n"
+    // Time to equal quality against the first MUONS preset, per mission, both ways.
+    const std::string ref = order.front();
+    md << "\nTime to equal quality at " << fmt(top, 3) << " s, per mission, against " << ref
+       << " (median over the missions where it is reached):\n\n"
        << "| planner | reaches " << ref << "'s length | median time to it | " << ref << " reaches its length | median time for "
        << ref << " |\n|---|---:|---:|---:|---:|\n";
     for (const auto& name : order) {
@@ -293,7 +376,7 @@ int main(int argc, char** argv) {
       std::vector<double> to_ref, ref_to;
       int reached = 0, reverse = 0, both = 0;
       for (std::size_t i = 0; i < missions.size(); ++i) {
-        const Run &a = runs[name][i], &r = runs[ref][i];
+        const Run &a = runs[top][name][i], &r = runs[top][ref][i];
         if (!a.solved || !r.solved) continue;
         ++both;
         const double t1 = time_to(a, r.length), t2 = time_to(r, a.length);
@@ -310,6 +393,20 @@ int main(int argc, char** argv) {
          << reverse << " of " << both << " | " << fmt(bench::percentile(ref_to, 0.5)) << " ms |\n";
     }
     std::fputs(md.str().c_str(), stdout);
+    // Excess against budget, one row per (budget, planner, mission), for bench/plot_budgets.py.
+    if (auto path = args.get("curves")) {
+      std::FILE* f = std::fopen(path->c_str(), "w");
+      if (!f) throw InputError("--curves", "cannot write " + *path);
+      std::fprintf(f, "budget_s,planner,mission,solved,pt_ms,length_m,fine_length_m,chord_length_m,excess_m\n");
+      for (double b : budgets)
+        for (const auto& name : order)
+          for (std::size_t i = 0; i < runs[b][name].size(); ++i) {
+            const Run& r = runs[b][name][i];
+            std::fprintf(f, "%g,%s,%zu,%d,%.3f,%.4f,%.4f,%.4f,%.4f\n", b, name.c_str(), i, r.solved ? 1 : 0, r.pt_ms,
+                         r.length, r.fine_length, r.chord_length, r.length - distance);
+          }
+      std::fclose(f);
+    }
     return 0;
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-bench-ompl: error: %s\n", e.what());

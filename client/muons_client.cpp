@@ -33,6 +33,7 @@ commands:
        [--params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min]
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
+       [--good-enough M]               with --stream: stop at the first path no longer than M m
   assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
   presets                         the parameter sets
   health [SERVICE]                the standard gRPC health check
@@ -208,22 +209,45 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   c.prepare(ctx);
   v1::PlanResponse resp;
   grpc::Status st;
+  std::optional<double> good_enough;
+  if (auto v = a.get("good-enough")) {
+    good_enough = muons::cli::parse_double("--good-enough", *v);
+    if (!a.flag("stream")) throw InputError("--good-enough", "needs --stream (it watches the path improve)");
+  }
   if (a.flag("stream")) {
     auto reader = c.stub->PlanStream(&ctx, req);
     v1::PlanEvent ev;
+    bool stopped_early = false;
     while (reader->Read(&ev)) {
-      if (ev.has_progress()) {
+      if (ev.has_improvement()) {
+        const auto& i = ev.improvement();
+        if (c.json) std::cout << to_json(ev);
+        else std::fprintf(stderr, "path    %.2f m at %.1f ms (%s)\n", i.path_length_m(), i.time_ms(), i.phase().c_str());
+        if (good_enough && i.path_length_m() <= *good_enough && !stopped_early) {
+          // Good enough: keep this path and end the call (the server stops planning).
+          stopped_early = true;
+          resp.set_outcome(v1::PLAN_OUTCOME_SUCCESS);
+          char msg[96];
+          std::snprintf(msg, sizeof msg, "stopped by the client at a path of %.2f m (--good-enough)", i.path_length_m());
+          resp.set_message(msg);
+          *resp.mutable_waypoints() = i.waypoints();
+          resp.set_path_length_m(i.path_length_m());
+          resp.set_planning_time_ms(i.time_ms());
+          ctx.TryCancel();
+        }
+      } else if (ev.has_progress()) {
         const auto& p = ev.progress();
         if (c.json) std::cout << to_json(ev);
         else if (p.done())
           std::fprintf(stderr, "%-7s done in %.1f ms (%s)\n", p.phase().c_str(), p.stats().time_ms(), p.stats().exit().c_str());
         else
           std::fprintf(stderr, "%-7s started\n", p.phase().c_str());
-      } else if (ev.has_result()) {
+      } else if (ev.has_result() && !stopped_early) {
         resp = ev.result();
       }
     }
     st = reader->Finish();
+    if (stopped_early) st = grpc::Status::OK;
   } else {
     st = c.stub->Plan(&ctx, req, &resp);
   }
@@ -293,7 +317,7 @@ int main(int argc, char** argv) {
     muons::cli::Args a(argc, argv,
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
-                        "out", "pose", "goal-tolerance"},
+                        "out", "pose", "goal-tolerance", "good-enough"},
                        {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");

@@ -14,6 +14,7 @@ add_library(muons_planner
   src/bi_rrt.cpp
   src/rrt_star.cpp
   src/lto.cpp
+  src/refine.cpp
   src/planner.cpp
   src/plan_json.cpp
   src/synthetic_terrain.cpp

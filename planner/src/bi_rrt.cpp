@@ -48,21 +48,33 @@ int extend(const PhaseContext& ctx, Tree& t, const Eigen::Vector2d& target, doub
 }  // namespace
 
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const uint64_t ta0 = ctx.ta.evaluations();
-  const double r = ctx.request.params.r_exp_birrt;
   const Bounds& b = ctx.ta.map().bounds();
-  const double cell = std::clamp(2.0 * r, 0.5, 5.0);
-  Tree trees[2] = {Tree(true, b, cell), Tree(false, b, cell)};
-  trees[0].add(start, -1);
-  trees[1].add(goal, -1);
   // Samples stay half a footprint inside the map so the patch can be complete.
   const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
+  BiRrtSetup paper;
+  paper.step = ctx.request.params.r_exp_birrt;
+  paper.max_iterations = ctx.request.options.birrt_max_iterations;
+  paper.sample = [&] {  // one expression as before, so the seed's sequence of draws is today's
+    return Eigen::Vector2d(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),
+                           ctx.rng.uniform(b.min.y() + margin, b.max.y() - margin));
+  };
+  return run_bi_rrt(ctx, start, goal, paper);
+}
+
+PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                       const BiRrtSetup& setup) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const uint64_t ta0 = ctx.ta.evaluations();
+  const double r = setup.step;
+  const double cell = std::clamp(2.0 * r, 0.5, 5.0);
+  Tree trees[2] = {Tree(true, ctx.ta.map().bounds(), cell), Tree(false, ctx.ta.map().bounds(), cell)};
+  trees[0].add(start, -1);
+  trees[1].add(goal, -1);
 
   PhaseOutput out;
   out.stats.name = "bi-rrt";
   out.stats.ran = true;
-  const int cap = ctx.request.options.birrt_max_iterations;
+  const int cap = setup.max_iterations;
   int it = 0;
   for (; it < cap; ++it) {
     if (ctx.stop.should_stop()) {
@@ -72,8 +84,7 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
     }
     Tree& a = trees[it % 2];
     Tree& other = trees[1 - it % 2];
-    const Eigen::Vector2d sample(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),
-                                 ctx.rng.uniform(b.min.y() + margin, b.max.y() - margin));
+    const Eigen::Vector2d sample = setup.sample();
     const int ia = extend(ctx, a, sample, r);
     if (ia < 0) continue;
     // Connect: the other tree walks towards the new vertex until it reaches it or is blocked.

@@ -27,32 +27,6 @@ struct Layer {
 
 double heading(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return std::atan2(b.y() - a.y(), b.x() - a.x()); }
 
-// Splits segments longer than `segment` so every stretch of the path has a vertex to move.
-Path3 densify(const PhaseContext& ctx, const Path3& in, double segment) {
-  Path3 out{in.front()};
-  for (std::size_t i = 1; i < in.size(); ++i) {
-    const Eigen::Vector3d &a = in[i - 1], &b = in[i];
-    const double len = (b - a).head<2>().norm();
-    const int n = static_cast<int>(std::ceil(len / segment));
-    Path3 mid;
-    double z = a.z();
-    for (int k = 1; k < n; ++k) {
-      const Eigen::Vector2d xy = a.head<2>() + (b - a).head<2>() * (static_cast<double>(k) / n);
-      const double from = ctx.ta.cast_height(z, len / n);
-      auto hit = ctx.ta.map().caster().surface_below(xy.x(), xy.y(), from, from - z + ctx.ta.max_drop(len / n));
-      if (!hit) {
-        mid.clear();
-        break;
-      }
-      z = *hit;
-      mid.emplace_back(xy.x(), xy.y(), z);
-    }
-    out.insert(out.end(), mid.begin(), mid.end());
-    out.push_back(b);
-  }
-  return out;
-}
-
 }  // namespace
 
 PhaseOutput run_lto(const PhaseContext& ctx, const Path3& initial) {

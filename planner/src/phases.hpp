@@ -1,6 +1,7 @@
 #pragma once
 // The planner's three phases and what they share. Internal to the planner library.
 #include <Eigen/Core>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -14,6 +15,11 @@ namespace muons {
 using Path3 = std::vector<Eigen::Vector3d>;  // surface points, start to goal
 
 double path_length(const Path3& path);
+
+struct PhaseContext;
+// Splits segments longer than `segment` into equal steps, each new point on the surface
+// followed from the segment's start (a segment whose surface is lost stays whole).
+Path3 densify(const PhaseContext& ctx, const Path3& path, double segment);
 
 // What every phase needs: TA, the request, the stop condition and the seeded generator.
 struct PhaseContext {
@@ -42,8 +48,20 @@ struct PhaseOutput {
   PhaseEnd end = PhaseEnd::Done;
 };
 
+// The paper's Bi-RRT: r_exp^bi-rrt steps towards samples drawn uniformly over the map.
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal);
+// Bi-RRT with its own step, iteration cap and sampler (the refinement's informed restarts).
+struct BiRrtSetup {
+  double step = 1;
+  int max_iterations = 1000;
+  std::function<Eigen::Vector2d()> sample;
+};
+PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
+                       const BiRrtSetup& setup);
 PhaseOutput run_rrt_star(const PhaseContext& ctx, const Path3& initial);
 PhaseOutput run_lto(const PhaseContext& ctx, const Path3& initial);
+// Anytime refinement (not the paper's): shortens `initial` until ctx.stop says stop or it
+// converges; calls `improved` with each shorter path. See refine.cpp.
+PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std::function<void(const Path3&)>& improved);
 
 }  // namespace muons

@@ -47,6 +47,31 @@ double path_length(const Path3& path) {
   return len;
 }
 
+Path3 densify(const PhaseContext& ctx, const Path3& in, double segment) {
+  Path3 out{in.front()};
+  for (std::size_t i = 1; i < in.size(); ++i) {
+    const Eigen::Vector3d &a = in[i - 1], &b = in[i];
+    const double len = (b - a).head<2>().norm();
+    const int n = static_cast<int>(std::ceil(len / segment));
+    Path3 mid;
+    double z = a.z();
+    for (int k = 1; k < n; ++k) {
+      const Eigen::Vector2d xy = a.head<2>() + (b - a).head<2>() * (static_cast<double>(k) / n);
+      const double from = ctx.ta.cast_height(z, len / n);
+      auto hit = ctx.ta.map().caster().surface_below(xy.x(), xy.y(), from, from - z + ctx.ta.max_drop(len / n));
+      if (!hit) {
+        mid.clear();
+        break;
+      }
+      z = *hit;
+      mid.emplace_back(xy.x(), xy.y(), z);
+    }
+    out.insert(out.end(), mid.begin(), mid.end());
+    out.push_back(b);
+  }
+  return out;
+}
+
 std::optional<double> PhaseContext::connect(const Eigen::Vector3d& q, const Eigen::Vector2d& n, bool forward) const {
   const double len = (n - q.head<2>()).norm();
   const double from = ta.cast_height(q.z(), len);
@@ -199,6 +224,9 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
 
 namespace {
 
+// Time a refinement leaves before an RPC deadline for the reply to reach the client.
+constexpr auto kReplyMargin = std::chrono::milliseconds(20);
+
 // Planning in the map's local frame (the points' own coordinates; see TerrainMap::origin).
 PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -213,11 +241,11 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
   if (!std::isfinite(req.goal_tolerance) || req.goal_tolerance < 0)
     throw InputError("goal_tolerance", "must be a finite number >= 0 (m)");
   TerrainAssessor ta(std::move(map), req.vehicle);  // validates the vehicle and the map's density
-  std::optional<StopCondition::Clock::time_point> deadline = control.deadline;
+  std::optional<StopCondition::Clock::time_point> deadline = control.deadline, budget_end;
   if (req.options.time_budget_s > 0) {
-    const auto budget = StopCondition::Clock::now() + std::chrono::duration_cast<StopCondition::Clock::duration>(
-                                                          std::chrono::duration<double>(req.options.time_budget_s));
-    deadline = deadline ? std::min(*deadline, budget) : budget;
+    budget_end = StopCondition::Clock::now() + std::chrono::duration_cast<StopCondition::Clock::duration>(
+                                                   std::chrono::duration<double>(req.options.time_budget_s));
+    deadline = deadline ? std::min(*deadline, *budget_end) : *budget_end;
   }
   const StopCondition stop(deadline, control.cancel, control.is_cancelled);
   Rng rng(req.seed);
@@ -287,12 +315,20 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
   const auto starting = [&](const char* phase) {
     if (control.on_progress) control.on_progress(PlanProgress{phase, false, {}});
   };
+  const auto elapsed_ms = [&] {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const auto report = [&](const char* phase, const Path3& path) {
+    if (control.on_improvement)
+      control.on_improvement(PathImprovement{phase, path_length(path), elapsed_ms(), to_poses(ta, path, req.goal.yaw)});
+  };
   const auto record = [&](const PhaseOutput& p) {
     res.phases.push_back(p.stats);
     if (control.on_progress) control.on_progress(PlanProgress{p.stats.name, true, p.stats});
     if (!p.path.empty()) {
       latest = p.path;
       res.path_length = p.stats.path_length;
+      if (p.stats.name != "refine") report(p.stats.name.c_str(), p.path);  // refine reports as it goes
     }
   };
   starting("bi-rrt");
@@ -320,6 +356,22 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
     res.message = "stopped during lto; waypoints hold its best path so far";
     return finish(stopped_outcome());
   }
+  // The paper's three phases are done. With time budget left, refine (edge-checked plans only:
+  // the paper's waypoint-only check would let shortcuts cross anything). An RPC deadline
+  // bounds it, with time left to send the reply.
+  if (budget_end && req.options.check_edges) {
+    auto refine_end = *budget_end;
+    if (control.deadline) refine_end = std::min(refine_end, *control.deadline - kReplyMargin);
+    const StopCondition refine_stop(refine_end, control.cancel, control.is_cancelled);
+    const PhaseContext refine_ctx{ta, req, refine_stop, rng};
+    starting("refine");
+    PhaseOutput refined = run_refine(refine_ctx, lto.path, [&](const Path3& p) { report("refine", p); });
+    record(refined);
+    if (refined.end == PhaseEnd::Stopped) {
+      res.message = "cancelled during refine; waypoints hold its best path so far";
+      return finish(PlanOutcome::Cancelled);
+    }
+  }
   return finish(PlanOutcome::Success);
 }
 
@@ -341,7 +393,14 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     e->y -= origin.y();
     if (e->z) *e->z -= origin.z();
   }
-  PlanResult res = plan_local(std::move(map), local, control);
+  PlanControl shifted = control;
+  if (control.on_improvement)
+    shifted.on_improvement = [&](const PathImprovement& i) {
+      PathImprovement out = i;
+      for (Pose& w : out.waypoints) shift(w, origin);
+      control.on_improvement(out);
+    };
+  PlanResult res = plan_local(std::move(map), local, shifted);
   for (Pose& w : res.waypoints) shift(w, origin);
   if (res.goal_substitute) shift(*res.goal_substitute, origin);
   if (res.start_assessment) shift(res.start_assessment->pose, origin);

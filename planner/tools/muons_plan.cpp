@@ -30,7 +30,8 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
   --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
   --seed N              random seed; the same seed gives the same path (default 0)
-  --time-budget S       deadline in seconds (default: none)
+  --time-budget S       planning time in seconds (default: none): the three phases, then the
+                        anytime refinement shortens the path until the budget ends
   --paper-mode          check waypoints only, not the terrain between them (the paper's behaviour)
   --edge-spacing M      TA spacing along edges (default 0.25)
   --out FILE            write the result as JSON

@@ -140,7 +140,7 @@ grpc::Status PlanningService::DeleteMap(grpc::ServerContext* ctx, const v1::Dele
 }
 
 grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& in, v1::PlanResponse* out,
-                                       const std::function<void(const PlanProgress&)>& progress, Call& call) {
+                                       const PlanControl& listeners, Call& call) {
   call.map = in.map();
   const PlanRequest req = to_plan_request(in);
   std::string map_id;
@@ -167,10 +167,9 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
     return {grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed while queued for a worker"};
   }
   metrics_.observe_queue_wait(ticket->waited_s());
-  PlanControl control;
+  PlanControl control = listeners;
   control.is_cancelled = [&] { return shutting_down_.load() || ctx->IsCancelled(); };
   control.deadline = deadline;
-  control.on_progress = progress;
   const PlanResult res = plan(map, req, control);
   metrics_.observe_plan(plan_outcome_name(res.outcome), res.time_ms / 1000.0);
   to_proto(res, req, map_id, out);
@@ -182,14 +181,15 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
 
 grpc::Status PlanningService::Plan(grpc::ServerContext* ctx, const v1::PlanRequest* request,
                                    v1::PlanResponse* response) {
-  return handle("Plan", ctx, [&](Call& call) { return run_plan(ctx, *request, response, {}, call); });
+  return handle("Plan", ctx, [&](Call& call) { return run_plan(ctx, *request, response, PlanControl{}, call); });
 }
 
 grpc::Status PlanningService::PlanStream(grpc::ServerContext* ctx, const v1::PlanRequest* request,
                                          grpc::ServerWriter<v1::PlanEvent>* writer) {
   return handle("PlanStream", ctx, [&](Call& call) -> grpc::Status {
     v1::PlanEvent result;
-    const auto progress = [&](const PlanProgress& p) {
+    PlanControl listeners;
+    listeners.on_progress = [&](const PlanProgress& p) {
       v1::PlanEvent e;
       auto* pr = e.mutable_progress();
       pr->set_phase(p.phase);
@@ -197,7 +197,12 @@ grpc::Status PlanningService::PlanStream(grpc::ServerContext* ctx, const v1::Pla
       if (p.done) to_proto(p.stats, pr->mutable_stats());
       writer->Write(e);
     };
-    grpc::Status st = run_plan(ctx, *request, result.mutable_result(), progress, call);
+    listeners.on_improvement = [&](const PathImprovement& i) {
+      v1::PlanEvent e;
+      to_proto(i, e.mutable_improvement());
+      writer->Write(e);
+    };
+    grpc::Status st = run_plan(ctx, *request, result.mutable_result(), listeners, call);
     if (st.ok()) writer->Write(result);
     return st;
   });

@@ -45,8 +45,9 @@ class PlanningService final : public v1::PlanningService::Service {
   };
   template <class Body>
   grpc::Status handle(const char* method, grpc::ServerContext* ctx, Body&& body);
+  // `listeners`: the progress and improvement callbacks (PlanStream); the rest is set here.
   grpc::Status run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& request, v1::PlanResponse* response,
-                        const std::function<void(const PlanProgress&)>& progress, Call& call);
+                        const PlanControl& listeners, Call& call);
   void update_map_gauges();
 
   MapStore& store_;

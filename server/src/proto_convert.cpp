@@ -129,6 +129,13 @@ void to_proto(const PhaseStats& in, v1::PhaseStats* out) {
   out->set_exit(in.exit);
 }
 
+void to_proto(const PathImprovement& in, v1::PathImprovement* out) {
+  out->set_phase(in.phase);
+  out->set_path_length_m(in.path_length);
+  out->set_time_ms(in.time_ms);
+  for (const Pose& p : in.waypoints) to_proto(p, out->add_waypoints());
+}
+
 void to_proto(const PlannerParameters& p, v1::PlannerParameters* out) {
   out->set_r_exp_birrt(p.r_exp_birrt);
   out->set_k(p.k);

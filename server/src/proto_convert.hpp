@@ -14,6 +14,7 @@ v1::MapFormat to_map_format(CloudFormat f);
 
 void to_proto(const PlanResult& in, const PlanRequest& request, const std::string& map_id, v1::PlanResponse* out);
 void to_proto(const PhaseStats& in, v1::PhaseStats* out);
+void to_proto(const PathImprovement& in, v1::PathImprovement* out);
 void to_proto(const Pose& in, v1::Pose* out);
 void to_proto(const Assessment& in, v1::TerrainAssessment* out);
 void to_proto(const MapRecord& in, v1::MapInfo* out);

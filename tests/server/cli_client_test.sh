@@ -43,6 +43,14 @@ grep -q "outcome     SUCCESS" "$work/out" || fail "plan summary: $(cat "$work/ou
 grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/plan.json" || fail "plan --out JSON"
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --stream
 grep -q "lto     done" "$work/err" || fail "plan --stream shows no progress"
+# A 3 s budget, but the first path within 31 m is good enough: the client stops there.
+t0=$(date +%s%N)
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --stream --time-budget 3 --good-enough 31
+elapsed_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+grep -q "^path .*(lto)" "$work/err" || fail "plan --stream shows no path improvements: $(cat "$work/err")"
+grep -q "stopped by the client" "$work/out" || fail "--good-enough did not stop early: $(cat "$work/out")"
+[ "$elapsed_ms" -lt 2500 ] || fail "--good-enough took $elapsed_ms ms of a 3 s budget"
+expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --good-enough 31   # needs --stream
 expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0          # untraversable start: an outcome
 expect_status 1 "${c[@]}" plan field --start -15,0 --goal 19.95,0          # goal over the map's edge
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --goal-tolerance 1.5

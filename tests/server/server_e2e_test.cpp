@@ -773,6 +773,38 @@ TEST_F(ServerTest, StreamsProgressPerPhaseThenTheResult) {
   EXPECT_EQ(events, want);
 }
 
+// With a time budget the stream carries the path as it improves: one per phase, then each
+// shorter path the refinement finds; the result is the last of them.
+TEST_F(ServerTest, StreamsEachShorterPathWithinTheTimeBudget) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const std::string id = upload_field(api);
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  v1::PlanRequest req = plan_request(id, "PS3", 4);
+  req.set_time_budget_s(0.4);
+  auto reader = api.stub->PlanStream(&ctx, req);
+  std::vector<v1::PathImprovement> seen;
+  v1::PlanResponse result;
+  v1::PlanEvent ev;
+  while (reader->Read(&ev)) {
+    if (ev.has_improvement()) seen.push_back(ev.improvement());
+    if (ev.has_result()) result = ev.result();
+  }
+  ASSERT_TRUE(reader->Finish().ok());
+  ASSERT_EQ(result.outcome(), v1::PLAN_OUTCOME_SUCCESS) << result.message();
+  ASSERT_EQ(result.phases_size(), 4);
+  EXPECT_EQ(result.phases(3).name(), "refine");
+  EXPECT_LT(result.planning_time_ms(), 450);
+  ASSERT_GE(seen.size(), 3u);
+  EXPECT_EQ(seen[0].phase(), "bi-rrt");
+  EXPECT_EQ(seen[2].phase(), "lto");
+  for (std::size_t k = 3; k < seen.size(); ++k) EXPECT_LT(seen[k].path_length_m(), seen[k - 1].path_length_m());
+  EXPECT_DOUBLE_EQ(seen.back().path_length_m(), result.path_length_m());
+  EXPECT_EQ(seen.back().waypoints_size(), result.waypoints_size());
+  EXPECT_NEAR(seen.back().waypoints(0).x(), -12, 1e-6);
+}
+
 TEST_F(ServerTest, AssessesTerrainAndListsPresets) {
   test::ServerProcess server(data());
   Api api(server);

@@ -42,7 +42,10 @@ struct PlanOptions {
   double w_curvature = 0.5;    // LTO cost: m per rad of heading change
   double w_traversability = 0.5;  // LTO cost: a segment costs length x (1 + w x TA cost of its end),
                                   // TA cost = mean of |roll|, |pitch|, roughness over their limits
-  double time_budget_s = 0;    // 0: no deadline
+  // Planning time (s; 0: none). When the three phases end inside it, the anytime refinement
+  // (not the paper's) shortens the path until it ends; when it ends inside a phase, the plan
+  // is timed_out with the best path so far. See docs/PLANNER.md.
+  double time_budget_s = 0;
 
   void validate() const;
 };
@@ -73,14 +76,15 @@ enum class PlanOutcome {
 const char* plan_outcome_name(PlanOutcome outcome);
 
 struct PhaseStats {
-  std::string name;  // "bi-rrt", "rrt*", "lto"
+  std::string name;  // "bi-rrt", "rrt*", "lto", "refine"
   bool ran = false;
   double time_ms = 0;
   int iterations = 0;
   int vertices = 0;
   double path_length = 0;  // 3D length of the phase's output path (m)
   uint64_t ta_evaluations = 0;
-  std::string exit;  // why the phase stopped: "joined", "n_avg", "iterations", "converged", ...
+  std::string exit;  // why the phase stopped: "joined", "n_avg", "iterations", "converged",
+                     // "budget" (refine: the time budget ended), "stopped"
 };
 
 struct PlanResult {
@@ -103,13 +107,24 @@ struct PlanProgress {
   PhaseStats stats;
 };
 
+// A new current path: what the plan would return if it stopped now. Sent at the end of each
+// phase that yields a path and at every improvement the refinement finds.
+struct PathImprovement {
+  std::string phase;
+  double path_length = 0;  // m, as PlanResult::path_length
+  double time_ms = 0;      // since planning started
+  std::vector<Pose> waypoints;
+};
+
 // How a caller steers a running plan: cancellation (a flag, a callback or both), a deadline
-// on top of the request's time budget, and progress events.
+// on top of the request's time budget (e.g. the RPC's: it bounds the refinement, which ends a
+// little before it, but never starts one), progress events and the path as it improves.
 struct PlanControl {
   const std::atomic<bool>* cancel = nullptr;
   std::function<bool()> is_cancelled;
   std::optional<std::chrono::steady_clock::time_point> deadline;
   std::function<void(const PlanProgress&)> on_progress;
+  std::function<void(const PathImprovement&)> on_improvement;
 };
 
 // Plans on `map`. Request and result are in the map file's coordinates (the map's local

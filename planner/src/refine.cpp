@@ -1,0 +1,240 @@
+// Phase 4, anytime refinement (not the paper's): when the request's time budget outlasts the
+// three phases, the path is shortened until the budget ends or nothing shorter is found.
+// Two moves; every new edge is checked like any other, in the direction it is driven:
+//  - shortcuts: two random points along the path (partial shortcuts, Hauser and
+//    Ng-Thow-Hing 2010), or two of its corners, joined straight when that is shorter and
+//    passes. They pull the path taut along its route;
+//  - informed restarts: a Bi-RRT with long steps that samples only the ellipse in which any
+//    shorter path must lie (Gammell et al. 2014), its path then shortened the same way. It
+//    replaces the best path when shorter: restarts find other routes (round the other side).
+// A path is kept as its corners and returned with points every lto_segment m on the surface
+// between them (as LTO's output), so a long straight edge over a bump costs what driving it
+// does, not its chord. A change is taken when it shortens the path along the surface sampled
+// every edge_spacing m (what the vehicle drives over) without lengthening the path returned.
+// Every random choice comes from the plan's generator and nothing but when to stop depends
+// on the clock: a larger budget runs the same iterations further and never returns a longer
+// path.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "phases.hpp"
+
+namespace muons {
+namespace {
+
+constexpr double kMinGain = 1e-4;        // m: a shortcut must save at least this much
+constexpr double kSnap = 0.05;           // m: a shortcut end this close to a corner is the corner
+constexpr int kRestartsToConverge = 40;  // restarts in a row that find nothing shorter: done
+constexpr int kRestartIterations = 2000;
+
+// Two measures of a path between corners: the length of the path returned (points every
+// lto_segment m) and its length along the surface sampled every edge_spacing m.
+struct Length {
+  double returned = 0, surface = 0;
+  Length operator+(const Length& o) const { return {returned + o.returned, surface + o.surface}; }
+  Length operator-(const Length& o) const { return {returned - o.returned, surface - o.surface}; }
+  bool better_than(const Length& o) const {
+    return surface < o.surface - kMinGain && returned <= o.returned + 1e-9;
+  }
+};
+
+// Corners and the length of each segment between them.
+struct Route {
+  Path3 corners;
+  std::vector<Length> seg;
+  Length length() const {
+    Length l;
+    for (const Length& s : seg) l = l + s;
+    return l;
+  }
+};
+
+class Shortener {
+ public:
+  explicit Shortener(const PhaseContext& ctx) : ctx_(ctx) {}
+
+  Length edge_length(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    const Path3 returned = densify(ctx_, {a, b}, ctx_.request.options.lto_segment);
+    return {path_length(returned), path_length(densify(ctx_, returned, ctx_.request.options.edge_spacing))};
+  }
+  Route route(const Path3& corners) const {
+    Route r{corners, {}};
+    for (std::size_t i = 0; i + 1 < corners.size(); ++i) r.seg.push_back(edge_length(corners[i], corners[i + 1]));
+    return r;
+  }
+
+  // Shortcut attempts until `stall` in a row find nothing, `gains` shortcuts were taken or
+  // the stop condition says stop. Adds the attempts to `attempts`; true when it stalled.
+  bool shorten(Route& r, int stall, int gains, int& attempts) const {
+    for (int fails = 0; !ctx_.stop.should_stop(); ++attempts) {
+      if (fails >= stall || r.corners.size() <= 2) return true;
+      if (!attempt(r)) {
+        ++fails;
+      } else if (--gains == 0) {
+        ++attempts;
+        return false;
+      } else {
+        fails = 0;
+      }
+    }
+    return false;
+  }
+
+ private:
+  const PhaseContext& ctx_;
+
+  // Corners 0..i stay, then `mid`, then corners j + 1 onwards; segment lengths follow.
+  void splice(Route& r, std::size_t i, std::size_t j, const Path3& mid) const {
+    const Path3& p = r.corners;
+    Path3 corners(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(i) + 1);
+    std::vector<Length> seg(r.seg.begin(), r.seg.begin() + static_cast<std::ptrdiff_t>(i));
+    const auto append = [&](const Eigen::Vector3d& v) {
+      if (v == corners.back()) return;
+      seg.push_back(edge_length(corners.back(), v));
+      corners.push_back(v);
+    };
+    for (const auto& v : mid) append(v);
+    append(p[j + 1]);
+    for (std::size_t k = j + 2; k < p.size(); ++k) {
+      seg.push_back(r.seg[k - 1]);
+      corners.push_back(p[k]);
+    }
+    r.corners = std::move(corners);
+    r.seg = std::move(seg);
+  }
+
+  // One shortcut attempt; true when the route got shorter.
+  bool attempt(Route& r) const {
+    const Path3& p = r.corners;
+    const std::size_t m = p.size();
+    std::vector<Length> cum(m);
+    for (std::size_t k = 1; k < m; ++k) cum[k] = cum[k - 1] + r.seg[k - 1];
+    // The chord is no longer than any path between the same two points: a cheap first test.
+    const auto may_shorten = [](double chord, const Length& old) { return chord < old.returned + 1e-9; };
+    if (ctx_.rng.uniform() < 0.3) {  // two corners, every corner between them dropped
+      const std::size_t i = ctx_.rng.index(m - 2), j = i + 2 + ctx_.rng.index(m - i - 2);
+      const Length old = cum[j] - cum[i];
+      if (!may_shorten((p[j] - p[i]).norm(), old)) return false;
+      if (!edge_length(p[i], p[j]).better_than(old) || !ctx_.edge_ok(p[i], p[j])) return false;
+      splice(r, i, j - 1, {});
+      return true;
+    }
+    // Two points along the path, chosen by distance travelled.
+    std::vector<double> at(m);
+    for (std::size_t k = 0; k < m; ++k) at[k] = cum[k].returned;
+    double s1 = ctx_.rng.uniform() * at.back(), s2 = ctx_.rng.uniform() * at.back();
+    if (s1 > s2) std::swap(s1, s2);
+    const auto segment = [&](double s) {
+      const auto it = std::upper_bound(at.begin(), at.end(), s);
+      return std::min<std::size_t>(m - 2, static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - at.begin() - 1)));
+    };
+    const std::size_t i = segment(s1), j = segment(s2);
+    if (i == j) return false;  // one straight segment already
+    const auto point = [&](std::size_t k, double s) -> std::optional<Eigen::Vector3d> {
+      const double len = at[k + 1] - at[k];
+      const double t = len > 0 ? std::clamp((s - at[k]) / len, 0.0, 1.0) : 0.0;
+      const Eigen::Vector3d v = p[k] + t * (p[k + 1] - p[k]);
+      if ((v - p[k]).head<2>().norm() < kSnap) return p[k];
+      if ((v - p[k + 1]).head<2>().norm() < kSnap) return p[k + 1];
+      const std::optional<double> z = ctx_.ta.surface_near(v.x(), v.y(), v.z());
+      if (!z) return std::nullopt;
+      return Eigen::Vector3d(v.x(), v.y(), *z);
+    };
+    const std::optional<Eigen::Vector3d> a = point(i, s1), b = point(j, s2);
+    if (!a || !b) return false;
+    const Length old = cum[j + 1] - cum[i];
+    if (!may_shorten((*a - p[i]).norm() + (*b - *a).norm() + (p[j + 1] - *b).norm(), old)) return false;
+    if (!(edge_length(p[i], *a) + edge_length(*a, *b) + edge_length(*b, p[j + 1])).better_than(old)) return false;
+    // The long new edge first: it is the one most likely to fail.
+    if (!ctx_.edge_ok(*a, *b)) return false;
+    if (*a != p[i] && *a != p[i + 1] && !ctx_.edge_ok(p[i], *a)) return false;
+    if (*b != p[j] && *b != p[j + 1] && !ctx_.edge_ok(*b, p[j + 1])) return false;
+    splice(r, i, j, {*a, *b});
+    return true;
+  }
+};
+
+// A uniform sample of the part of the map where a path shorter than c (from `from` to `to`)
+// can pass: the ellipse with those foci whose points are at most c from both together.
+Eigen::Vector2d informed_sample(const PhaseContext& ctx, const Eigen::Vector2d& from, const Eigen::Vector2d& to,
+                                double c, double margin) {
+  const Bounds& b = ctx.ta.map().bounds();
+  const Eigen::Vector2d centre = 0.5 * (from + to), axis = (to - from).normalized();
+  const double d = (to - from).norm(), major = 0.5 * c, minor = 0.5 * std::sqrt(std::max(0.0, c * c - d * d));
+  Eigen::Vector2d s = centre;
+  for (int tries = 0; tries < 64; ++tries) {
+    const double r = std::sqrt(ctx.rng.uniform()), th = 2 * M_PI * ctx.rng.uniform();
+    const double u = major * r * std::cos(th), v = minor * r * std::sin(th);
+    s = centre + u * axis + v * Eigen::Vector2d(-axis.y(), axis.x());
+    if (s.x() >= b.min.x() + margin && s.x() <= b.max.x() - margin && s.y() >= b.min.y() + margin &&
+        s.y() <= b.max.y() - margin)
+      return s;
+  }
+  return centre;  // the ellipse lies (almost) outside the map: its centre is on the straight line
+}
+
+}  // namespace
+
+PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std::function<void(const Path3&)>& improved) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const uint64_t ta0 = ctx.ta.evaluations();
+  const double segment = ctx.request.options.lto_segment;
+  PhaseOutput out;
+  out.stats.name = "refine";
+  out.stats.ran = true;
+  const Shortener shortener(ctx);
+  const auto stall = [](const Route& r) { return std::max(60, 3 * static_cast<int>(r.corners.size())); };
+
+  // The phases' path first, reported every few shortcuts so a stream sees it improve. It is
+  // already dense: its length as a route is its own.
+  Route best = shortener.route(initial);
+  Length best_len = best.length();
+  int iterations = 0;
+  for (bool stalled = false; !stalled && !ctx.stop.should_stop();) {
+    stalled = shortener.shorten(best, stall(best), 8, iterations);
+    if (best.length().better_than(best_len)) {
+      best_len = best.length();
+      improved(densify(ctx, best.corners, segment));
+    }
+  }
+
+  const Eigen::Vector3d start = initial.front(), goal = initial.back();
+  const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
+  const double straight = (goal - start).norm();
+  out.stats.exit = "converged";
+  // A shorter path is no longer in the xy plane than best_len.returned: the ellipse's size.
+  for (int fruitless = 0; fruitless < kRestartsToConverge && best_len.returned > straight + kMinGain; ++fruitless) {
+    if (ctx.stop.should_stop()) break;
+    BiRrtSetup setup;
+    setup.step = std::max(ctx.request.params.r_exp_birrt, 0.1 * best_len.returned);
+    setup.max_iterations = kRestartIterations;
+    setup.sample = [&] { return informed_sample(ctx, start.head<2>(), goal.head<2>(), best_len.returned, margin); };
+    PhaseOutput restart = run_bi_rrt(ctx, start, goal, setup);
+    iterations += restart.stats.iterations;
+    if (restart.end != PhaseEnd::Done) continue;
+    Route candidate = shortener.route(restart.path);
+    shortener.shorten(candidate, stall(candidate), -1, iterations);
+    if (candidate.length().better_than(best_len)) {
+      best = std::move(candidate);
+      best_len = best.length();
+      fruitless = -1;
+      improved(densify(ctx, best.corners, segment));
+    }
+  }
+  if (ctx.stop.cancelled()) {
+    out.end = PhaseEnd::Stopped;
+    out.stats.exit = "stopped";
+  } else if (ctx.stop.timed_out()) {
+    out.stats.exit = "budget";
+  }
+  out.path = densify(ctx, best.corners, segment);
+  out.stats.iterations = iterations;
+  out.stats.vertices = static_cast<int>(out.path.size());
+  out.stats.path_length = path_length(out.path);
+  out.stats.ta_evaluations = ctx.ta.evaluations() - ta0;
+  out.stats.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace muons

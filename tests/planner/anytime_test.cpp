@@ -1,0 +1,168 @@
+// Anytime refinement: with a time budget the path keeps getting shorter; without one the
+// plan is the paper's three phases, unchanged.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "muons/planner.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+// Flat ground crossed at x = 0 by a 1 m wall 0.5 m thick with one 3 m gap, 6 < y < 9.
+constexpr double kGapLo = 6, kGapHi = 9, kHalfThick = 0.25;
+std::shared_ptr<const TerrainMap> wall_gap_map() {
+  static auto map = test::heightfield_map(-30, -20, 30, 20, [](double x, double y) {
+    return (std::abs(x) < kHalfThick && !(y > kGapLo && y < kGapHi)) ? 1.0 : 0.0;
+  });
+  return map;
+}
+const Eigen::Vector2d kStart(-25, -5), kGoal(25, -5);
+
+// No path is shorter than the one that takes the gap's nearer corner on both faces of the
+// wall as a point would (the vehicle needs more room, so the true optimum is a little longer).
+double lower_bound() {
+  const Eigen::Vector2d in(-kHalfThick, kGapLo), out(kHalfThick, kGapLo);
+  return (in - kStart).norm() + (out - in).norm() + (kGoal - out).norm();
+}
+
+PlanRequest wall_request(uint64_t seed, double budget) {
+  PlanRequest r;
+  r.start = {kStart.x(), kStart.y()};
+  r.goal = {kGoal.x(), kGoal.y()};
+  r.params = *find_parameter_set("PS3");
+  r.seed = seed;
+  r.options.time_budget_s = budget;
+  return r;
+}
+
+TEST(Anytime, OneSecondOnAWallWithAGapComesWithinThreePercentOfTheShortestPath) {
+  auto map = wall_gap_map();
+  const TerrainAssessor ta(map, VehicleModel{});
+  for (uint64_t seed : {1u, 2u, 3u, 4u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const PlanResult paper = plan(map, wall_request(seed, 0));
+    const PlanResult res = plan(map, wall_request(seed, 1.0));
+    ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+    EXPECT_EQ(first_invalid_segment(ta, res.waypoints, 0.25), -1);
+    ASSERT_EQ(res.phases.size(), 4u);
+    EXPECT_EQ(res.phases[3].name, "refine");
+    std::printf("seed %d: paper %.2f m, 1 s %.2f m, bound %.2f m (%.1f %%)\n", static_cast<int>(seed),
+                paper.path_length, res.path_length, lower_bound(), 100 * (res.path_length / lower_bound() - 1));
+    EXPECT_LE(res.path_length, 1.03 * lower_bound());
+    EXPECT_LT(res.time_ms, 1050);
+  }
+}
+
+TEST(Anytime, MoreBudgetNeverGivesALongerPath) {
+  auto map = wall_gap_map();
+  for (uint64_t seed : {5u, 6u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    double previous = plan(map, wall_request(seed, 0)).path_length;
+    for (double budget : {0.1, 0.3, 0.8}) {
+      const PlanResult res = plan(map, wall_request(seed, budget));
+      ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+      EXPECT_LE(res.path_length, previous + 1e-6) << "budget " << budget;
+      previous = res.path_length;
+    }
+  }
+}
+
+// The paper's phases run exactly as without a budget; the refinement only comes after them.
+TEST(Anytime, ABudgetLeavesThePapersPhasesAsTheyWere) {
+  auto map = wall_gap_map();
+  const PlanResult paper = plan(map, wall_request(7, 0));
+  const PlanResult res = plan(map, wall_request(7, 0.3));
+  ASSERT_EQ(paper.phases.size(), 3u);
+  ASSERT_EQ(res.phases.size(), 4u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(res.phases[i].name, paper.phases[i].name);
+    EXPECT_EQ(res.phases[i].iterations, paper.phases[i].iterations);
+    EXPECT_EQ(res.phases[i].vertices, paper.phases[i].vertices);
+    EXPECT_DOUBLE_EQ(res.phases[i].path_length, paper.phases[i].path_length);
+    EXPECT_EQ(res.phases[i].ta_evaluations, paper.phases[i].ta_evaluations);
+  }
+  EXPECT_LT(res.path_length, paper.path_length);
+  EXPECT_EQ(res.phases[3].name, "refine");
+  EXPECT_GT(res.phases[3].iterations, 0);
+}
+
+TEST(Anytime, EachImprovementIsReportedShorterThanTheLastAndTheResultIsTheLast) {
+  auto map = wall_gap_map();
+  std::vector<PathImprovement> seen;
+  PlanControl control;
+  control.on_improvement = [&](const PathImprovement& i) { seen.push_back(i); };
+  const PlanResult res = plan(map, wall_request(8, 0.5), control);
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  ASSERT_GE(seen.size(), 4u);  // bi-rrt, rrt*, lto, and at least one refinement
+  EXPECT_EQ(seen[0].phase, "bi-rrt");
+  EXPECT_EQ(seen[1].phase, "rrt*");
+  EXPECT_EQ(seen[2].phase, "lto");
+  const TerrainAssessor ta(map, VehicleModel{});
+  for (std::size_t k = 3; k < seen.size(); ++k) {
+    EXPECT_EQ(seen[k].phase, "refine");
+    EXPECT_LT(seen[k].path_length, seen[k - 1].path_length);
+    EXPECT_GE(seen[k].time_ms, seen[k - 1].time_ms);
+    EXPECT_EQ(first_invalid_segment(ta, seen[k].waypoints, 0.25), -1) << "improvement " << k;
+  }
+  EXPECT_DOUBLE_EQ(seen.back().path_length, res.path_length);
+  ASSERT_EQ(seen.back().waypoints.size(), res.waypoints.size());
+  EXPECT_DOUBLE_EQ(seen.back().waypoints.back().x, res.waypoints.back().x);
+}
+
+// Improvements, like the result, are in the map file's frame when the map keeps a local origin.
+TEST(Anytime, ImprovementsAreInTheMapFilesFrame) {
+  const Eigen::Vector3d origin(512000, 5376000, 300);
+  auto points = synthetic::sample_heightfield(-30, -20, 30, 20, 0.1, [](double x, double y) {
+    return (std::abs(x) < kHalfThick && !(y > kGapLo && y < kGapHi)) ? 1.0 : 0.0;
+  });
+  auto map = TerrainMap::build(std::move(points), {}, origin);
+  PlanRequest req = wall_request(10, 0.3);
+  req.start = {kStart.x() + origin.x(), kStart.y() + origin.y()};
+  req.goal = {kGoal.x() + origin.x(), kGoal.y() + origin.y()};
+  std::vector<PathImprovement> seen;
+  PlanControl control;
+  control.on_improvement = [&](const PathImprovement& i) { seen.push_back(i); };
+  const PlanResult res = plan(map, req, control);
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  ASSERT_FALSE(seen.empty());
+  for (const auto& i : seen) {
+    EXPECT_NEAR(i.waypoints.front().x, req.start.x, 1e-6);
+    EXPECT_NEAR(i.waypoints.back().y, req.goal.y, 1e-6);
+    EXPECT_NEAR(i.waypoints.front().z, origin.z(), 0.05);
+  }
+}
+
+TEST(Anytime, NoRefinementWithoutABudgetOrInPaperModeAndACancelKeepsTheBestPath) {
+  auto map = wall_gap_map();
+  // A caller's deadline alone (an RPC's) bounds planning but does not start a refinement.
+  PlanControl deadline_only;
+  deadline_only.deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  const PlanResult a = plan(map, wall_request(9, 0), deadline_only);
+  ASSERT_EQ(a.outcome, PlanOutcome::Success);
+  EXPECT_EQ(a.phases.size(), 3u);
+  EXPECT_LT(a.time_ms, 5000);
+  // The paper's waypoint-only check cannot vouch for shortcuts: no refinement.
+  PlanRequest paper = wall_request(9, 0.2);
+  paper.options.check_edges = false;
+  EXPECT_EQ(plan(map, paper).phases.size(), 3u);
+  // Cancelled while refining: the outcome says so and the waypoints are the best path found.
+  std::atomic<bool> cancel{false};
+  PlanControl control;
+  control.cancel = &cancel;
+  control.on_improvement = [&](const PathImprovement& i) {
+    if (i.phase == "refine") cancel = true;
+  };
+  const PlanResult c = plan(map, wall_request(9, 5.0), control);
+  EXPECT_EQ(c.outcome, PlanOutcome::Cancelled);
+  EXPECT_LT(c.time_ms, 2000);
+  ASSERT_GE(c.waypoints.size(), 2u);
+  EXPECT_EQ(first_invalid_segment(TerrainAssessor(map, VehicleModel{}), c.waypoints, 0.25), -1);
+}
+
+}  // namespace
+}  // namespace muons
