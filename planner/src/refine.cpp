@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "phases.hpp"
 
@@ -58,9 +59,22 @@ class Shortener {
     const Path3 returned = densify(ctx_, {a, b}, ctx_.request.options.lto_segment);
     return {path_length(returned), path_length(densify(ctx_, returned, ctx_.request.options.edge_spacing))};
   }
-  Route route(const Path3& corners) const {
+  // The edge a -> b as it will be returned and checked (first_invalid_segment): each piece
+  // between its points every lto_segment m passes the edge check. The pieces' samples are not
+  // the long edge's, so near an obstacle one can fail where the other passed.
+  bool drivable(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    const Path3 pieces = densify(ctx_, {a, b}, ctx_.request.options.lto_segment);
+    for (std::size_t k = 0; k + 1 < pieces.size(); ++k)
+      if (!ctx_.edge_ok(pieces[k], pieces[k + 1])) return false;
+    return true;
+  }
+  // The route through `corners`, or nullopt when one of its edges is not drivable as returned.
+  std::optional<Route> route(const Path3& corners, bool check) const {
     Route r{corners, {}};
-    for (std::size_t i = 0; i + 1 < corners.size(); ++i) r.seg.push_back(edge_length(corners[i], corners[i + 1]));
+    for (std::size_t i = 0; i + 1 < corners.size(); ++i) {
+      if (check && !drivable(corners[i], corners[i + 1])) return std::nullopt;
+      r.seg.push_back(edge_length(corners[i], corners[i + 1]));
+    }
     return r;
   }
 
@@ -116,7 +130,7 @@ class Shortener {
       const std::size_t i = ctx_.rng.index(m - 2), j = i + 2 + ctx_.rng.index(m - i - 2);
       const Length old = cum[j] - cum[i];
       if (!may_shorten((p[j] - p[i]).norm(), old)) return false;
-      if (!edge_length(p[i], p[j]).better_than(old) || !ctx_.edge_ok(p[i], p[j])) return false;
+      if (!edge_length(p[i], p[j]).better_than(old) || !drivable(p[i], p[j])) return false;
       splice(r, i, j - 1, {});
       return true;
     }
@@ -147,9 +161,9 @@ class Shortener {
     if (!may_shorten((*a - p[i]).norm() + (*b - *a).norm() + (p[j + 1] - *b).norm(), old)) return false;
     if (!(edge_length(p[i], *a) + edge_length(*a, *b) + edge_length(*b, p[j + 1])).better_than(old)) return false;
     // The long new edge first: it is the one most likely to fail.
-    if (!ctx_.edge_ok(*a, *b)) return false;
-    if (*a != p[i] && *a != p[i + 1] && !ctx_.edge_ok(p[i], *a)) return false;
-    if (*b != p[j] && *b != p[j + 1] && !ctx_.edge_ok(*b, p[j + 1])) return false;
+    if (!drivable(*a, *b)) return false;
+    if (*a != p[i] && *a != p[i + 1] && !drivable(p[i], *a)) return false;
+    if (*b != p[j] && *b != p[j + 1] && !drivable(*b, p[j + 1])) return false;
     splice(r, i, j, {*a, *b});
     return true;
   }
@@ -188,7 +202,7 @@ PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std:
 
   // The phases' path first, reported every few shortcuts so a stream sees it improve. It is
   // already dense: its length as a route is its own.
-  Route best = shortener.route(initial);
+  Route best = *shortener.route(initial, false);  // LTO's path: every piece already checked
   Length best_len = best.length();
   int iterations = 0;
   for (bool stalled = false; !stalled && !ctx.stop.should_stop();) {
@@ -213,10 +227,11 @@ PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std:
     PhaseOutput restart = run_bi_rrt(ctx, start, goal, setup);
     iterations += restart.stats.iterations;
     if (restart.end != PhaseEnd::Done) continue;
-    Route candidate = shortener.route(restart.path);
-    shortener.shorten(candidate, stall(candidate), -1, iterations);
-    if (candidate.length().better_than(best_len)) {
-      best = std::move(candidate);
+    std::optional<Route> candidate = shortener.route(restart.path, true);
+    if (!candidate) continue;
+    shortener.shorten(*candidate, stall(*candidate), -1, iterations);
+    if (candidate->length().better_than(best_len)) {
+      best = std::move(*candidate);
       best_len = best.length();
       fruitless = -1;
       improved(densify(ctx, best.corners, segment));

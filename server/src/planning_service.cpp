@@ -212,31 +212,13 @@ grpc::Status PlanningService::AssessTerrain(grpc::ServerContext* ctx, const v1::
                                             v1::AssessTerrainResponse* response) {
   return handle("AssessTerrain", ctx, [&](Call& call) -> grpc::Status {
     call.map = request->map();
+    std::string map_id;
     if (request->poses_size() > kMaxPoses)
       throw InputError("poses", std::to_string(request->poses_size()) + " poses, more than " +
                                     std::to_string(kMaxPoses) + " per request");
-    const VehicleModel vehicle = to_vehicle(request->vehicle());
-    std::string map_id;
     auto map = store_.load(request->map(), &map_id);
     call.map = map_id;
-    const TerrainAssessor ta(map, vehicle);
-    int passed = 0;
-    for (int i = 0; i < request->poses_size(); ++i) {
-      const auto& p = request->poses(i);
-      const std::string field = "poses[" + std::to_string(i) + "]";
-      if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw()))
-        throw InputError(field, "x, y and yaw must be finite numbers");
-      if (p.has_z_from() && !std::isfinite(p.z_from())) throw InputError(field + ".z_from", "must be a finite number");
-      // Poses are in the map file's frame, TA in the map's (TerrainMap::origin).
-      const Eigen::Vector3d& o = map->origin();
-      Assessment a = ta.assess(p.x() - o.x(), p.y() - o.y(), p.yaw(),
-                               p.has_z_from() ? std::optional<double>(p.z_from() - o.z()) : std::nullopt);
-      a.pose.x += o.x();
-      a.pose.y += o.y();
-      a.pose.z += o.z();
-      passed += a.traversable;
-      to_proto(a, response->add_assessments());
-    }
+    const int passed = assess_poses(map, *request, response);
     call.outcome = std::to_string(passed) + " of " + std::to_string(request->poses_size()) + " traversable";
     return grpc::Status::OK;
   });

@@ -194,4 +194,27 @@ void to_proto(const MapRecord& in, v1::MapInfo* out) {
   out->set_loaded(in.loaded);
 }
 
+int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessTerrainRequest& in,
+                 v1::AssessTerrainResponse* out) {
+  const TerrainAssessor ta(map, to_vehicle(in.vehicle()));
+  int passed = 0;
+  for (int i = 0; i < in.poses_size(); ++i) {
+    const auto& p = in.poses(i);
+    const std::string field = "poses[" + std::to_string(i) + "]";
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.yaw()))
+      throw InputError(field, "x, y and yaw must be finite numbers");
+    if (p.has_z_from() && !std::isfinite(p.z_from())) throw InputError(field + ".z_from", "must be a finite number");
+    // Poses are in the map file's frame, TA in the map's (TerrainMap::origin).
+    const Eigen::Vector3d& o = map->origin();
+    Assessment a = ta.assess(p.x() - o.x(), p.y() - o.y(), p.yaw(),
+                             p.has_z_from() ? std::optional<double>(p.z_from() - o.z()) : std::nullopt);
+    a.pose.x += o.x();
+    a.pose.y += o.y();
+    a.pose.z += o.z();
+    passed += a.traversable;
+    to_proto(a, out->add_assessments());
+  }
+  return passed;
+}
+
 }  // namespace muons::server

@@ -21,4 +21,9 @@ void to_proto(const MapRecord& in, v1::MapInfo* out);
 void to_proto(const PlannerParameters& in, v1::PlannerParameters* out);
 v1::PlanOutcome to_proto(PlanOutcome outcome);
 
+// AssessTerrain's work on a loaded map: validates every pose (InputError names it), assesses
+// it in the map file's frame and appends the results to `out`. Returns how many passed.
+int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessTerrainRequest& in,
+                 v1::AssessTerrainResponse* out);
+
 }  // namespace muons::server

@@ -114,6 +114,32 @@ TEST(Anytime, EachImprovementIsReportedShorterThanTheLastAndTheResultIsTheLast) 
   EXPECT_DOUBLE_EQ(seen.back().waypoints.back().x, res.waypoints.back().x);
 }
 
+// Shortcuts hug obstacles as closely as TA allows; what is returned must still pass the check
+// piece by piece, as any client would check it (a long edge's samples are not its pieces').
+// The mission is one of the OMPL benchmark's where a refined path once failed that way.
+TEST(Anytime, RefinedPathsOnRoughTerrainPassTheCheckPieceByPiece) {
+  synthetic::RoughTerrainOptions opt;
+  opt.size = 100;
+  opt.seed = 1;
+  const auto map = TerrainMap::build(synthetic::rough_terrain(opt));
+  const TerrainAssessor ta(map, VehicleModel{});
+  PlanRequest req;
+  req.start = {33.096106, -1.939600};
+  req.goal = {-1.897076, -2.630404};
+  req.params = *find_parameter_set("PS3");
+  for (uint64_t seed : {1013u, 1u, 2u}) {
+    req.seed = seed;
+    req.options.time_budget_s = 0;
+    const PlanResult paper = plan(map, req);
+    ASSERT_EQ(paper.outcome, PlanOutcome::Success) << "seed " << seed << ": " << paper.message;
+    req.options.time_budget_s = 0.5;
+    const PlanResult res = plan(map, req);
+    ASSERT_EQ(res.outcome, PlanOutcome::Success) << "seed " << seed << ": " << res.message;
+    EXPECT_EQ(first_invalid_segment(ta, res.waypoints, 0.25), -1) << "seed " << seed;
+    EXPECT_LE(res.path_length, paper.path_length + 1e-6) << "seed " << seed;
+  }
+}
+
 // Improvements, like the result, are in the map file's frame when the map keeps a local origin.
 TEST(Anytime, ImprovementsAreInTheMapFilesFrame) {
   const Eigen::Vector3d origin(512000, 5376000, 300);

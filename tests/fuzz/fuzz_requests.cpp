@@ -1,0 +1,51 @@
+// libFuzzer harness for request conversion: arbitrary bytes as a muons.v1.PlanRequest or
+// AssessTerrainRequest (the first byte picks which), converted and validated as the server
+// does, then planned or assessed on a small fixed map. Every input must give a result or an
+// InputError naming the field: anything else is a finding.
+#include <chrono>
+#include <cstdint>
+
+#include "muons/error.hpp"
+#include "muons/planner.hpp"
+#include "muons/synthetic_terrain.hpp"
+#include "proto_convert.hpp"
+
+namespace {
+
+// 20 x 20 m of gentle ground with a wall across it: endpoints can be on, off or beside it.
+std::shared_ptr<const muons::TerrainMap> fixed_map() {
+  static const auto map = muons::TerrainMap::build(muons::synthetic::sample_heightfield(
+      -10, -10, 10, 10, 0.1, [](double x, double y) { return (std::abs(x) < 0.3 && y < 4 ? 1.0 : 0.0) + 0.02 * y; }));
+  return map;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  if (size == 0) return 0;
+  namespace v1 = muons::v1;
+  try {
+    if (data[0] & 1) {
+      v1::PlanRequest in;
+      if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
+      muons::PlanRequest req = muons::server::to_plan_request(in);
+      // What a request may ask is converted and validated above; the plan itself is held to
+      // a short deadline (as an RPC's would) so each input stays fast.
+      muons::PlanControl control;
+      control.deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(30);
+      req.options.time_budget_s = std::min(req.options.time_budget_s, 0.03);
+      const muons::PlanResult res = muons::plan(fixed_map(), req, control);
+      v1::PlanResponse out;
+      muons::server::to_proto(res, req, "fuzz", &out);
+    } else {
+      v1::AssessTerrainRequest in;
+      if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
+      if (in.poses_size() > 256) return 0;  // the service caps the count; keep inputs fast
+      v1::AssessTerrainResponse out;
+      muons::server::assess_poses(fixed_map(), in, &out);
+    }
+  } catch (const muons::InputError&) {
+    // A clear refusal naming the field.
+  }
+  return 0;
+}
