@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-# C is required: PCL's CMake config probes MPI_C through VTK.
+# C is required: PCL's CMake config (the sim's voxel filter) probes MPI_C through VTK.
 project(muons VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -40,7 +40,6 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
-find_package(PCL 1.10 REQUIRED COMPONENTS common io)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(spdlog REQUIRED)

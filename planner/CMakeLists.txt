@@ -2,6 +2,9 @@
 # MUONS planner. It knows nothing of gRPC or DART.
 add_library(muons_planner
   src/point_cloud_io.cpp
+  src/text_header.cpp
+  src/pcd_reader.cpp
+  src/ply_reader.cpp
   src/las_reader.cpp
   src/column_grid.cpp
   src/density_grid.cpp
@@ -23,10 +26,6 @@ target_include_directories(muons_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(muons_planner PUBLIC Eigen3::Eigen
                                     PRIVATE embree TBB::tbb Threads::Threads)
-# PCL is used by point_cloud_io.cpp alone; keep its headers out of every other unit.
-target_include_directories(muons_planner SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(muons_planner PRIVATE ${PCL_LIBRARIES})
-target_compile_definitions(muons_planner PRIVATE ${PCL_DEFINITIONS})
 
 # Command-line parsing shared by the tools and the benchmarks.
 add_library(muons_cli STATIC tools/cli_args.cpp)

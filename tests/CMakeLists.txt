@@ -15,7 +15,9 @@ add_executable(muons_planner_tests
 target_link_libraries(muons_planner_tests PRIVATE muons_planner GTest::gtest_main Threads::Threads)
 # Real scanned maps (shared/realmaps beside the checkout); tests that need them skip when absent.
 set(MUONS_REALMAPS_DIR "${CMAKE_SOURCE_DIR}/../shared/realmaps" CACHE PATH "Directory of the real scanned test maps")
-target_compile_definitions(muons_planner_tests PRIVATE MUONS_REALMAPS_DIR="${MUONS_REALMAPS_DIR}")
+target_compile_definitions(muons_planner_tests PRIVATE MUONS_REALMAPS_DIR="${MUONS_REALMAPS_DIR}"
+  MUONS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/planner/data"
+  MUONS_FUZZ_REGRESSIONS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions")
 gtest_discover_tests(muons_planner_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The command-line tools, end to end: generate a terrain, plan across it, check the JSON.

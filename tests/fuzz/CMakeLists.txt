@@ -17,4 +17,4 @@ target_link_options(fuzz_requests PRIVATE -fsanitize=fuzzer)
 
 # The seed corpus committed under tests/fuzz/corpus was written by this.
 add_executable(make_seeds make_seeds.cpp)
-target_link_libraries(make_seeds PRIVATE muons_planner)
+target_link_libraries(make_seeds PRIVATE muons_server)

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 
@@ -64,6 +67,82 @@ TEST(PointCloudIo, ReadsAsciiPcdAndPlyWithExtraFields) {
   c = load_point_cloud(dir.file("a.ply"));
   ASSERT_EQ(c.points.size(), 2u);
   EXPECT_EQ(c.points[1], Point(-4, -5, -6));
+}
+
+// Files PCL wrote (tests/planner/data, made with pcl::io 1.13): a binary_compressed PCD of
+// x y z intensity, and a mesh as binary and ASCII PLY with faces after the vertices.
+TEST(PointCloudIo, ReadsWhatPclWritesCompressedPcdAndMeshPly) {
+  const std::string data = MUONS_TEST_DATA_DIR;
+  const auto expected = [](std::size_t k) {  // the cloud PCL was given: 40 x 30 posts
+    const int i = static_cast<int>(k / 30), j = static_cast<int>(k % 30);
+    return Point(0.2f * i, 0.3f * j - 2, 0.01f * i * j);
+  };
+  for (const char* name : {"pcl_binary_compressed.pcd", "pcl_mesh_binary.ply", "pcl_mesh_ascii.ply"}) {
+    SCOPED_TRACE(name);
+    const LoadedCloud c = load_point_cloud(data + "/" + name);
+    ASSERT_EQ(c.points.size(), 1200u);
+    const float tol = std::string(name).find("ascii") != std::string::npos ? 1e-4f : 0.0f;  // printed digits
+    for (std::size_t k = 0; k < c.points.size(); ++k)
+      ASSERT_LE((c.points[k] - expected(k)).cwiseAbs().maxCoeff(), tol) << "point " << k;
+  }
+  // A flipped byte inside the compressed data: refused with the reason, never read past.
+  const std::string bytes = read(data + "/pcl_binary_compressed.pcd");
+  test::TempDir dir;
+  for (std::size_t at : {bytes.size() - 1, bytes.find("DATA binary_compressed\n") + 40}) {
+    std::string bad = bytes;
+    bad[at] = static_cast<char>(bad[at] ^ 0xff);
+    write(dir.file("bad.pcd"), bad);
+    try {
+      const LoadedCloud c = load_point_cloud(dir.file("bad.pcd"));
+      EXPECT_EQ(c.points.size(), 1200u);  // a literal byte changed: still 1200 points
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("binary_compressed"), std::string::npos) << e.what();
+    }
+  }
+  write(dir.file("cut.pcd"), bytes.substr(0, bytes.size() - 100));
+  EXPECT_NE(error_of([&] { load_point_cloud(dir.file("cut.pcd")); }).find("truncated"), std::string::npos);
+}
+
+TEST(PointCloudIo, ReadsBigEndianPlyAsLittleEndian) {
+  test::TempDir dir;
+  for (bool big : {false, true}) {
+    std::string f = std::string("ply\nformat binary_") + (big ? "big" : "little") +
+                    "_endian 1.0\nelement vertex 3\nproperty double x\nproperty float y\nproperty float z\n"
+                    "property list uchar int idx\nend_header\n";
+    for (int k = 0; k < 3; ++k) {
+      const auto put = [&](auto v) {
+        char b[sizeof v];
+        std::memcpy(b, &v, sizeof v);
+        if (big) std::reverse(b, b + sizeof v);
+        f.append(b, sizeof v);
+      };
+      put(1.5 * k);
+      put(-2.0f * k);
+      put(0.25f * k);
+      f.push_back(static_cast<char>(k));  // a list of k ints per vertex
+      for (int m = 0; m < k; ++m) put(int32_t{m});
+    }
+    write(dir.file("v.ply"), f);
+    const LoadedCloud c = load_point_cloud(dir.file("v.ply"));
+    ASSERT_EQ(c.points.size(), 3u) << (big ? "big" : "little");
+    EXPECT_EQ(c.points[2], Point(3.0f, -4.0f, 0.5f)) << (big ? "big" : "little");
+  }
+}
+
+// Inputs the fuzzers found that crashed PCL's readers (tests/fuzz/regressions): each is refused.
+TEST(PointCloudIo, FuzzerFindingsAreRefusedWithAReason) {
+  int seen = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(MUONS_FUZZ_REGRESSIONS_DIR)) {
+    const std::string name = entry.path().filename().string();
+    const std::string format = name.substr(0, name.find('-'));
+    LoadOptions options;
+    options.format = parse_cloud_format(format);
+    SCOPED_TRACE(name);
+    const std::string msg = error_of([&] { load_point_cloud(entry.path().string(), options); });
+    EXPECT_NE(msg.find(entry.path().string()), std::string::npos) << msg;  // names the file
+    ++seen;
+  }
+  EXPECT_GE(seen, 2);
 }
 
 TEST(PointCloudIo, ReadsTheRealScannedMaps) {
