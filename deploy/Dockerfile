@@ -3,7 +3,7 @@
 # the shared libraries the binaries link (found with ldd and dpkg in the build stage).
 FROM docker.io/library/debian:bookworm-slim AS build
 COPY scripts/install-deps.sh /src/scripts/install-deps.sh
-RUN bash /src/scripts/install-deps.sh
+RUN MUONS_DEPS_FUZZ=0 bash /src/scripts/install-deps.sh
 COPY . /src
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DMUONS_BUILD_TESTS=OFF -DMUONS_BUILD_BENCH=OFF \
  && cmake --build /build -j"$(nproc)" --target muons-server muons-client muons-sim \

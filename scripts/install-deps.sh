@@ -19,6 +19,8 @@ packages=(
   # the campaign report
   python3-pandas python3-scipy python3-matplotlib
 )
+# libFuzzer harnesses (scripts/fuzz.sh, run by scripts/test.sh); the container build skips them.
+[ "${MUONS_DEPS_FUZZ:-1}" = 0 ] || packages+=(clang libclang-rt-14-dev)
 
 missing=()
 for p in "${packages[@]}"; do

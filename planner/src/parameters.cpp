@@ -29,6 +29,15 @@ void PlannerParameters::validate() const {
   if (delta_min > delta_max)
     throw InputError("delta_min", "must not exceed delta_max (" + std::to_string(delta_min) + " > " +
                                       std::to_string(delta_max) + ")");
+  // Far beyond the paper's ranges (r_exp < 3 m, k < 0.3, delta < 1 m), and far enough that
+  // nothing planned on any map is lost; beyond, samples leave every map by orders of magnitude.
+  const auto at_most = [](const char* field, double v, double max) {
+    if (v > max) throw InputError(field, "must be at most " + std::to_string(max) + ", got " + std::to_string(v));
+  };
+  at_most("r_exp_birrt", r_exp_birrt, 1000);
+  at_most("k", k, 10);
+  at_most("r_exp_rrtstar", r_exp_rrtstar, 1000);
+  at_most("delta_max", delta_max, 100);
 }
 
 const std::vector<ParameterSet>& parameter_sets() {

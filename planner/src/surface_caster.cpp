@@ -1,6 +1,8 @@
 // Embree is used here alone: one scene of disc points per map, vertical rays against it.
 #include "muons/surface_caster.hpp"
 
+#include <cmath>
+
 #include <embree3/rtcore.h>
 
 #include <algorithm>
@@ -53,6 +55,12 @@ SurfaceCaster::SurfaceCaster(const PointList& points, const std::vector<float>& 
 SurfaceCaster::~SurfaceCaster() = default;
 
 std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_from, double max_depth) const {
+  // Embree asserts (and aborts) on rays it calls invalid: an origin beyond 1.8e18 or not a
+  // number, a NaN length. No map reaches that far; such a ray hits nothing (found by fuzzing
+  // AssessTerrain with x = 1e300).
+  constexpr double kFarthest = 1e17;
+  if (!(std::abs(x) < kFarthest && std::abs(y) < kFarthest && std::abs(z_from) < kFarthest && max_depth >= 0))
+    return std::nullopt;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;

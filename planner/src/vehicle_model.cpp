@@ -9,11 +9,19 @@ namespace {
 void positive(const char* field, double v) {
   if (!std::isfinite(v) || v <= 0) throw InputError(std::string("vehicle.") + field, "must be a finite number > 0, got " + std::to_string(v));
 }
+// Bounds no ground vehicle comes near; beyond them every assessment would scan a whole map
+// (found by fuzzing: a 1e15 m wide footprint).
+void at_most(const char* field, double v, double max) {
+  if (v > max)
+    throw InputError(std::string("vehicle.") + field, "must be at most " + std::to_string(max) + ", got " + std::to_string(v));
+}
 }  // namespace
 
 void VehicleModel::validate() const {
   positive("length", length);
   positive("width", width);
+  at_most("length", length, 50);
+  at_most("width", width, 50);
   positive("roll_limit", roll_limit);
   if (roll_limit >= M_PI / 2) throw InputError("vehicle.roll_limit", "must be below pi/2");
   if (!std::isfinite(pitch_min) || pitch_min >= 0 || pitch_min <= -M_PI / 2)
@@ -22,11 +30,16 @@ void VehicleModel::validate() const {
     throw InputError("vehicle.pitch_max", "must be in (0, pi/2), got " + std::to_string(pitch_max));
   positive("roughness_limit", roughness_limit);
   positive("patch_band", patch_band);
+  at_most("roughness_limit", roughness_limit, 10);
+  at_most("patch_band", patch_band, 10);
   if (!std::isfinite(body_height) || body_height < 0) throw InputError("vehicle.body_height", "must be >= 0");
+  at_most("body_height", body_height, 20);
   if (!std::isfinite(min_fill) || min_fill < 0 || min_fill > 1) throw InputError("vehicle.min_fill", "must be in [0, 1]");
   if (min_patch_points < 3) throw InputError("vehicle.min_patch_points", "must be >= 3 (a plane needs three points)");
+  at_most("min_patch_points", min_patch_points, 1e6);
   if (!std::isfinite(ground_clearance) || ground_clearance < 0)
     throw InputError("vehicle.ground_clearance", "must be a finite number >= 0 (0: not checked)");
+  at_most("ground_clearance", ground_clearance, 10);
   if (ground_clearance > 0) {
     positive("wheelbase", wheelbase);
     positive("track", track);

@@ -17,7 +17,9 @@ VertexGrid::VertexGrid(const Bounds& b, double cell) : cell_(cell), x0_(b.min.x(
 }
 
 int VertexGrid::col(double v, double origin, int n) const {
-  return std::clamp(static_cast<int>(std::floor((v - origin) / cell_)), 0, n - 1);
+  // Clamped as a double first: a far sample must not overflow the int.
+  const double c = std::floor((v - origin) / cell_);
+  return c > 0 ? static_cast<int>(std::min(c, static_cast<double>(n - 1))) : 0;
 }
 
 void VertexGrid::insert(int id, double x, double y) {

@@ -15,11 +15,18 @@ namespace {
 // 20 x 20 m of gentle ground with a wall across it: endpoints can be on, off or beside it.
 std::shared_ptr<const muons::TerrainMap> fixed_map() {
   static const auto map = muons::TerrainMap::build(muons::synthetic::sample_heightfield(
-      -10, -10, 10, 10, 0.1, [](double x, double y) { return (std::abs(x) < 0.3 && y < 4 ? 1.0 : 0.0) + 0.02 * y; }));
+      -10, -10, 10, 10, 0.15, [](double x, double y) { return (std::abs(x) < 0.3 && y < 4 ? 1.0 : 0.0) + 0.02 * y; }));
   return map;
 }
 
 }  // namespace
+
+// The map is built once, before the clock of the first input starts (it takes seconds under
+// the sanitizers).
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  fixed_map();
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size == 0) return 0;

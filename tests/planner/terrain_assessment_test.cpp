@@ -93,6 +93,11 @@ TEST(TerrainAssessment, HolesMapEdgesAndObstaclesAreUntraversable) {
   EXPECT_EQ(ta.assess(7, 0, 0).reason, TaReason::OffMap);
   EXPECT_EQ(ta.assess(-1.7, 0.1, 0, 0.5).reason, TaReason::Obstacle);  // the post inside the footprint
   EXPECT_TRUE(ta.assess(-1.0, 0.1, 0, 0.5).traversable);               // the post just behind it
+  // Far beyond any map (a fuzzer's AssessTerrain pose): off the map, not an Embree abort.
+  for (double far : {1e300, -1e300, 3e18, 1e17})
+    EXPECT_EQ(ta.assess(far, 0, 0).reason, TaReason::OffMap) << far;
+  EXPECT_EQ(ta.assess(0, 0, 0, 1e300).reason, TaReason::Hole);  // a ray from absurdly high: no surface
+  EXPECT_FALSE(map->caster().surface_below(0, 0, 1, std::nan("")));
 }
 
 TEST(TerrainAssessment, EdgeCheckFindsWhatWaypointsMiss) {
@@ -180,6 +185,12 @@ TEST(TerrainAssessment, BadVehicleModelsNameTheField) {
   v = {};
   v.roughness_limit = 0;
   EXPECT_EQ(field_of(v), "vehicle.roughness_limit");
+  v = {};
+  v.width = 1.1e15;  // a fuzzer's footprint: refused, not a scan of the whole map per pose
+  EXPECT_EQ(field_of(v), "vehicle.width");
+  v = {};
+  v.patch_band = 1e9;
+  EXPECT_EQ(field_of(v), "vehicle.patch_band");
   EXPECT_EQ(field_of(VehicleModel{}), "none");
 }
 
