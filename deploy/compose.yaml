@@ -1,10 +1,11 @@
 # muons-server plus a one-shot simulation client that runs the small campaign against it and
 # writes the results and the report to a volume.
 #   podman-compose -f deploy/compose.yaml up   (or docker compose where an engine runs)
-# Build the image first: see deploy/test-image.sh (podman) or `docker build -f deploy/Dockerfile -t muons .`
+# Build the images first: deploy/test-image.sh (podman; it also runs this file), or
+#   docker build -f deploy/Dockerfile --target server -t muons-server . (and --target sim -t muons-sim)
 services:
   server:
-    image: muons
+    image: muons-server
     command: ["--workers", "2", "--queue", "16"]
     environment:
       MUONS_LISTEN: 0.0.0.0:50051
@@ -20,13 +21,16 @@ services:
       timeout: 3s
       retries: 3
   campaign:
-    image: muons
+    image: muons-sim
     depends_on:
       server:
         condition: service_healthy
     entrypoint: ["/bin/sh", "-c"]
     command:
+      # depends_on's health condition is not honoured by every compose implementation
+      # (podman-compose 1.0): wait for the server's gRPC health first.
       - >-
+        until muons-client --server server:50051 --timeout 2 health >/dev/null 2>&1; do sleep 1; done &&
         muons-sim campaign /usr/share/muons/campaigns/small.json --server server:50051 --jobs 2
         --results /reports/small.csv --cache-dir /reports/cache &&
         python3 /usr/local/bin/muons-report /reports/small.csv --out /reports/small-report

@@ -1,6 +1,6 @@
 # A campaign as N shards (an Indexed Job): shard i runs the trials whose index % N == i against
 # the Service and writes its own results file on the shared volume. Merge when all are done:
-#   kubectl run muons-merge --rm -it --image=muons:latest --overrides='...mount muons-results...' -- \
+#   kubectl run muons-merge --rm -it --image=muons-sim:latest --overrides='...mount muons-results...' -- \
 #     sh -c 'muons-sim merge /results/paper-*.csv --out /results/paper.csv && \
 #            python3 /usr/local/bin/muons-report /results/paper.csv --out /results/report'
 apiVersion: batch/v1
@@ -18,7 +18,7 @@ spec:
       securityContext: {runAsUser: 10001, fsGroup: 10001}
       containers:
         - name: campaign
-          image: muons:latest
+          image: muons-sim:latest
           imagePullPolicy: IfNotPresent
           command: ["/bin/sh", "-c"]
           args:

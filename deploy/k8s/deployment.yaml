@@ -21,7 +21,7 @@ spec:
       terminationGracePeriodSeconds: 30
       containers:
         - name: server
-          image: muons:latest
+          image: muons-server:latest
           imagePullPolicy: IfNotPresent
           args: ["--workers", "2", "--queue", "8", "--auth-token-file", "/secrets/token", "--shutdown-grace", "20"]
           env:
