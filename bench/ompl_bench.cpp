@@ -20,6 +20,7 @@
 #include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -184,9 +185,16 @@ Run run_ompl(const std::string& name, const std::shared_ptr<const TerrainMap>& m
   const auto t0 = Clock::now();
   pdef->setIntermediateSolutionCallback(
       [&](const ob::Planner*, const std::vector<const ob::State*>& states, const ob::Cost&) {
+        // RRT* and Informed RRT* report the states between start and goal only, goal first:
+        // put the path in order and add its ends, or its length misses two edges.
         std::vector<Pose> poses;
         for (const ob::State* s : states)
           if (auto p = surface_pose(*map, s)) poses.push_back(*p);
+        if (poses.empty()) return;
+        const auto d = [](const Pose& p, double x, double y) { return std::hypot(p.x - x, p.y - y); };
+        if (d(poses.front(), m.sx, m.sy) > d(poses.back(), m.sx, m.sy)) std::reverse(poses.begin(), poses.end());
+        if (d(poses.front(), m.sx, m.sy) > 1e-6) poses.insert(poses.begin(), *surface_pose(*map, start.get()));
+        if (d(poses.back(), m.gx, m.gy) > 1e-6) poses.push_back(*surface_pose(*map, goal.get()));
         out.curve.emplace_back(ms_since(t0), surface_length(ta, poses, 1.0));
       });
   ob::PlannerPtr planner = make_planner(name, si);

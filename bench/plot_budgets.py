@@ -4,7 +4,8 @@
 Reads the CSV written by `muons-bench-ompl --curves FILE` and writes a PNG:
   bench/plot_budgets.py /tmp/curves.csv docs/figures/ompl_budgets.png
 Excess is the path's length along the surface (sampled every metre) minus the 35 m straight
-line, over the missions each planner solved; the marker size shows its success rate.
+line, over the missions each planner solved; the marker size shows its success rate. Both
+axes are logarithmic.
 """
 import argparse
 import sys
@@ -41,16 +42,17 @@ def main() -> int:
             rows.append((budget * 1000, solved.excess.median() if len(solved) else float("nan"), len(solved) / len(b)))
         x, y, sr = zip(*sorted(rows))
         muons = name.startswith("MUONS")
-        ax.plot(x, y, "-" if muons else "--", linewidth=2.2 if muons else 1.4, label=name)
-        ax.scatter(x, y, s=[10 + 40 * s for s in sr])
+        (line,) = ax.plot(x, y, "-" if muons else "--", linewidth=2.2 if muons else 1.4, label=name)
+        ax.scatter(x, y, s=[10 + 40 * s for s in sr], color=line.get_color())
     ax.set_xscale("log")
+    ax.set_yscale("log")  # RRTConnect's 13 m would flatten everything else
     ax.set_xlabel("time budget per plan (ms)")
     label = {"length_m": "along the surface, every 1 m", "fine_length_m": "along the surface, every 0.1 m",
              "chord_length_m": "straight between waypoints"}[args.measure]
     ax.set_ylabel(f"median excess over 35 m (m; {label})")
     ax.set_title("Path quality against time: MUONS and OMPL, same terrain, same TA")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=2, loc="center right")
     fig.tight_layout()
     fig.savefig(args.png)
     print(f"plot_budgets: wrote {args.png}")

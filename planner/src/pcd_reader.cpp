@@ -61,17 +61,6 @@ void lzf_decompress(const std::string& path, const uint8_t* in, std::size_t in_l
                                " bytes, the header says " + std::to_string(out_len));
 }
 
-double read_value(const uint8_t* p, const Field& f) {
-  if (f.size == 4) {
-    float v;
-    std::memcpy(&v, p, 4);
-    return v;
-  }
-  double v;
-  std::memcpy(&v, p, 8);
-  return v;
-}
-
 }  // namespace
 
 PointList read_pcd(const std::string& path, const std::string& data) {
@@ -138,7 +127,7 @@ PointList read_pcd(const std::string& path, const std::string& data) {
     pts.resize(points);
     for (std::size_t i = 0; i < points; ++i)
       for (int a = 0; a < 3; ++a)
-        pts[i][a] = static_cast<float>(read_value(bytes + i * point_bytes + xyz[a]->offset, *xyz[a]));
+        pts[i][a] = static_cast<float>(io::float_at(bytes + i * point_bytes + xyz[a]->offset, xyz[a]->size));
   } else if (format == "binary_compressed") {
     if (have < 8) throw InputError(path, "truncated: binary_compressed data has no size words");
     uint32_t packed = 0, unpacked = 0;
@@ -162,7 +151,7 @@ PointList read_pcd(const std::string& path, const std::string& data) {
     for (int a = 0; a < 3; ++a) {
       const std::size_t base = xyz[a]->offset * points;
       for (std::size_t i = 0; i < points; ++i)
-        pts[i][a] = static_cast<float>(read_value(raw.data() + base + i * xyz[a]->size, *xyz[a]));
+        pts[i][a] = static_cast<float>(io::float_at(raw.data() + base + i * xyz[a]->size, xyz[a]->size));
     }
   } else if (format == "ascii") {
     io::AsciiLines lines(path, data, h.bytes, h.line_count);

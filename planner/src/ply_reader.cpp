@@ -54,16 +54,7 @@ class Cursor {
     at_ += t.size;
     if (swap_) std::reverse(b, b + t.size);
     switch (t.kind) {
-      case 'f': {
-        if (t.size == 4) {
-          float v;
-          std::memcpy(&v, b, 4);
-          return v;
-        }
-        double v;
-        std::memcpy(&v, b, 8);
-        return v;
-      }
+      case 'f': return io::float_at(b, t.size);
       case 'u': {
         uint64_t v = 0;
         for (std::size_t k = 0; k < t.size; ++k) v |= uint64_t(b[k]) << (8 * k);

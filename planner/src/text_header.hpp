@@ -1,12 +1,26 @@
 #pragma once
 // What the PCD and PLY readers share: the whole file in memory, a text header read line by
-// line up to its last keyword, counts that must be whole numbers, and numbers that must be
-// numbers. Internal to the planner library.
+// line up to its last keyword, counts that must be whole numbers, numbers that must be
+// numbers, and floats from raw bytes. Internal to the planner library.
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
 namespace muons::io {
+
+// A float32 (size 4) or float64 (size 8) in the machine's byte order, from unaligned bytes.
+inline double float_at(const uint8_t* p, std::size_t size) {
+  if (size == 4) {
+    float v;
+    std::memcpy(&v, p, 4);
+    return v;
+  }
+  double v;
+  std::memcpy(&v, p, 8);
+  return v;
+}
 
 // The file's bytes; throws InputError naming the file when it cannot be read.
 std::string read_file(const std::string& path);
