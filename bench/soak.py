@@ -4,11 +4,14 @@
     /usr/bin/python3 bench/soak.py build [--seconds 600] [--clients 6] [--out soak.md]
 
 Starts build/server/muons-server on a free 127.0.0.1 port with a fresh data directory and
-runs `clients` threads that mix uploads, plans, streamed plans with a time budget,
-assessments, map lists, deletes, cancellations, deadlines and bad requests, and restarts the
-server (SIGTERM, then the same data directory) halfway. Reports requests and status codes per
+runs `clients` threads that mix uploads (past 8 maps the oldest goes, so the population is
+steady), plans, streamed plans with a time budget, assessments, map lists, deletes,
+cancellations, deadlines and bad requests, and restarts the server (SIGTERM, then the same
+data directory) halfway. Calls wait for the channel (wait_for_ready), as a fleet client
+would across a restart. Reports requests and status codes per
 operation and the server's RSS over time; exits 1 on a status code no operation should give,
-on a lost map, or when RSS grows more than 10 % between warm-up and the end of a run.
+on a lost map, or (runs of 5 minutes or more) when RSS grows more than 10 % between warm-up
+and the end of a server run.
 """
 import argparse
 import os
@@ -140,40 +143,46 @@ def main():
             op = rng.choices(["upload", "plan", "stream", "assess", "list", "delete", "cancel", "deadline", "bad"],
                              [2, 8, 3, 4, 2, 1, 1, 1, 1])[0]
             try:
-                if op == "upload":
+                if op == "upload":  # a steady population: past 8 maps, the oldest of this client's goes
                     serial += 1
                     new = f"c{idx}-{serial}"
-                    stub.UploadMap(upload_chunks(new, rng.choice(maps)), timeout=60)
+                    stub.UploadMap(upload_chunks(new, rng.choice(maps)), timeout=60, wait_for_ready=True)
                     with lock:
                         stored.add(new)
+                        mine = sorted((n for n in stored if n.startswith(f"c{idx}-")), key=lambda n: int(n.split("-")[1]))
+                        old = mine[0] if len(stored) > 8 and len(mine) > 1 else None
+                        if old:
+                            stored.discard(old)
+                    if old:
+                        stub.DeleteMap(pb.DeleteMapRequest(map=old), timeout=30, wait_for_ready=True)
                 elif op == "plan":
-                    stub.Plan(plan_request(name, rng), timeout=30)
+                    stub.Plan(plan_request(name, rng), timeout=30, wait_for_ready=True)
                 elif op == "stream":
-                    for _ in stub.PlanStream(plan_request(name, rng, 0.2), timeout=30):
+                    for _ in stub.PlanStream(plan_request(name, rng, 0.2), timeout=30, wait_for_ready=True):
                         pass
                 elif op == "assess":
                     poses = [pb.AssessPose(x=rng.uniform(-12, 12), y=rng.uniform(-12, 12), yaw=rng.uniform(-3, 3))
                              for _ in range(20)]
-                    stub.AssessTerrain(pb.AssessTerrainRequest(map=name, poses=poses), timeout=30)
+                    stub.AssessTerrain(pb.AssessTerrainRequest(map=name, poses=poses), timeout=30, wait_for_ready=True)
                 elif op == "list":
-                    stub.ListMaps(pb.ListMapsRequest(), timeout=30)
+                    stub.ListMaps(pb.ListMapsRequest(), timeout=30, wait_for_ready=True)
                 elif op == "delete":
                     with lock:  # keep a few maps to plan on
                         if len(stored) <= 3:
                             continue
                         stored.discard(name)
-                    stub.DeleteMap(pb.DeleteMapRequest(map=name), timeout=30)
+                    stub.DeleteMap(pb.DeleteMapRequest(map=name), timeout=30, wait_for_ready=True)
                 elif op == "cancel":
-                    call = stub.PlanStream(plan_request(name, rng, 3.0), timeout=30)
+                    call = stub.PlanStream(plan_request(name, rng, 3.0), timeout=30, wait_for_ready=True)
                     threading.Timer(0.05, call.cancel).start()
                     for _ in call:
                         pass
                 elif op == "deadline":
-                    stub.Plan(plan_request(name, rng, 3.0), timeout=0.1)
+                    stub.Plan(plan_request(name, rng, 3.0), timeout=0.1, wait_for_ready=True)
                 elif op == "bad":
                     req = plan_request(name, rng)
                     req.goal_tolerance_m = -1
-                    stub.Plan(req, timeout=30)
+                    stub.Plan(req, timeout=30, wait_for_ready=True)
                 record(op, C.OK)
             except grpc.RpcError as e:
                 record(op, e.code(), e.details() or "")
@@ -238,7 +247,8 @@ def main():
         with open(args.out, "w") as f:
             f.write(report)
     shutil.rmtree(work, ignore_errors=True)
-    bad_growth = [g for g in growth if g[3] > 0.10]
+    # Growth is judged on real soaks only: a short smoke run is still loading maps at its end.
+    bad_growth = [g for g in growth if g[3] > 0.10] if args.seconds >= 300 else []
     return 1 if unexpected or lost or bad_growth or code != 0 else 0
 
 
