@@ -10,8 +10,8 @@ cancellations, deadlines and bad requests, and restarts the server (SIGTERM, the
 data directory) halfway. Calls wait for the channel (wait_for_ready), as a fleet client
 would across a restart. Reports requests and status codes per
 operation and the server's RSS over time; exits 1 on a status code no operation should give,
-on a lost map, or (runs of 5 minutes or more) when RSS grows more than 10 % between warm-up
-and the end of a server run.
+on a lost map, or (runs of 5 minutes or more) when the median RSS of the minute after warm-up
+and that of the last minute of a server run differ by more than 10 %.
 """
 import argparse
 import os
@@ -91,6 +91,7 @@ def main():
     ap.add_argument("--clients", type=int, default=6)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", help="also write the report (Markdown) here")
+    ap.add_argument("--rss-csv", help="write the RSS samples (every 2 s) here")
     args = ap.parse_args()
     if args.seconds < 10:
         sys.exit("soak: --seconds must be at least 10")
@@ -222,19 +223,28 @@ def main():
     final_kb = rss_kb(server.proc.pid)
     server.stop()
 
-    warm = 60 if args.seconds >= 300 else args.seconds / 6  # after warm-up: caches and pools filled
+    # RSS after warm-up against RSS at the end of each server run, each the median of a window
+    # (a minute on a real soak), so that a leak's trend shows and the load's swing does not.
+    warm = 60 if args.seconds >= 300 else args.seconds / 6  # caches and pools filled by then
+    window = 60 if args.seconds >= 300 else args.seconds / 6
     growth = []
-    for run, begin in ((1, warm), (2, restart_at + warm)):
-        samples = [kb for t, kb, r in rss if r == run and t >= begin]
-        if len(samples) >= 2:
-            growth.append((run, samples[0], samples[-1], samples[-1] / samples[0] - 1))
+    for run, begin, stop in ((1, warm, restart_at), (2, restart_at + warm, args.seconds)):
+        first = sorted(kb for t, kb, r in rss if r == run and begin <= t < begin + window)
+        last = sorted(kb for t, kb, r in rss if r == run and stop - window <= t < stop)
+        if first and last:
+            a, b = first[len(first) // 2], last[len(last) // 2]
+            growth.append((run, a, b, b / a - 1))
+    if args.rss_csv:
+        with open(args.rss_csv, "w") as f:
+            f.write("seconds,rss_kb,server_run\n" + "".join(f"{t:.1f},{kb},{r}\n" for t, kb, r in rss))
     lines = [f"Soak: {args.seconds:.0f} s, {args.clients} clients on 127.0.0.1, a graceful restart at "
              f"{restart_at:.0f} s (exit {code}); {sum(sum(c.values()) for c in counts.values())} requests.", "",
              "| operation | requests | status codes |", "|---|---:|---|"]
     for op in ALLOWED:
         c = counts.get(op, Counter())
         lines.append(f"| {op} | {sum(c.values())} | " + ", ".join(f"{k} {v}" for k, v in c.most_common()) + " |")
-    lines += ["", "| server run | RSS after warm-up | RSS at the end | growth |", "|---|---:|---:|---:|"]
+    lines += ["", f"| server run | RSS after warm-up (median of {window:.0f} s) | RSS at its end (median of the last "
+              f"{window:.0f} s) | growth |", "|---|---:|---:|---:|"]
     for run, a, b, g in growth:
         lines.append(f"| {run} | {a / 1024:.1f} MB | {b / 1024:.1f} MB | {100 * g:+.1f} % |")
     lines += ["", f"Maps acknowledged and not deleted: {len(stored)}; after the restart all listed: "
