@@ -1,5 +1,6 @@
 #include "muons/column_grid.hpp"
 
+#include <algorithm>
 #include <limits>
 
 namespace muons {
@@ -12,11 +13,14 @@ ColumnGrid::ColumnGrid(PointList points, float cell_size) : cell_(cell_size) {
     hi = hi.cwiseMax(p);
   }
   bounds_ = {lo, hi};
-  // Keep the dense column table bounded (64 M columns) on huge sparse maps.
+  // Keep the dense column table bounded on huge sparse maps: at most 8 columns a point (and
+  // 1 M at least), never 64 M. (A hundred points 100 km apart once made 64 M columns: a
+  // fuzzer's timeout.)
+  const double max_columns = std::min(64.0e6, std::max(double(1 << 20), 8.0 * static_cast<double>(points.size())));
   for (;;) {
     nx_ = static_cast<int>(std::floor((hi.x() - lo.x()) / cell_)) + 1;
     ny_ = static_cast<int>(std::floor((hi.y() - lo.y()) / cell_)) + 1;
-    if (static_cast<double>(nx_) * ny_ <= 64.0e6) break;
+    if (static_cast<double>(nx_) * ny_ <= max_columns) break;
     cell_ *= 2;
   }
   const std::size_t ncol = static_cast<std::size_t>(nx_) * ny_;

@@ -3,12 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 
 #include "muons/error.hpp"
+#include "muons/terrain_map.hpp"
 #include "test_maps.hpp"
 
 namespace muons {
@@ -129,20 +131,28 @@ TEST(PointCloudIo, ReadsBigEndianPlyAsLittleEndian) {
   }
 }
 
-// Inputs the fuzzers found that crashed PCL's readers (tests/fuzz/regressions): each is refused.
-TEST(PointCloudIo, FuzzerFindingsAreRefusedWithAReason) {
+// Inputs the fuzzers found (tests/fuzz/regressions): files that crashed PCL's readers are
+// refused with a reason naming the file; one that took seconds to index (a hundred points
+// spread over kilometres) loads and becomes a map, or is refused, at once.
+TEST(PointCloudIo, FuzzerFindingsAreRefusedWithAReasonOrLoadAtOnce) {
   int seen = 0;
   for (const auto& entry : std::filesystem::directory_iterator(MUONS_FUZZ_REGRESSIONS_DIR)) {
     const std::string name = entry.path().filename().string();
-    const std::string format = name.substr(0, name.find('-'));
     LoadOptions options;
-    options.format = parse_cloud_format(format);
+    options.format = parse_cloud_format(name.substr(0, name.find('-')));
     SCOPED_TRACE(name);
-    const std::string msg = error_of([&] { load_point_cloud(entry.path().string(), options); });
-    EXPECT_NE(msg.find(entry.path().string()), std::string::npos) << msg;  // names the file
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      LoadedCloud c = load_point_cloud(entry.path().string(), options);
+      EXPECT_NE(name.find("timeout"), std::string::npos) << "a crash input should be refused";
+      TerrainMap::build(std::move(c.points), {}, c.origin);
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();  // names the file
+    }
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
     ++seen;
   }
-  EXPECT_GE(seen, 2);
+  EXPECT_GE(seen, 3);
 }
 
 TEST(PointCloudIo, ReadsTheRealScannedMaps) {
