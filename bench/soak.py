@@ -120,7 +120,9 @@ def main():
     def record(op, code, detail=""):
         with lock:
             counts[op][code.name] += 1
-            if code != C.OK and code not in ALLOWED[op] and not (restarting.is_set() and code == C.UNAVAILABLE):
+            # A restart may refuse calls and cancel those in flight past the shutdown grace.
+            during_restart = restarting.is_set() and code in (C.UNAVAILABLE, C.CANCELLED)
+            if code != C.OK and code not in ALLOWED[op] and not during_restart:
                 unexpected.append(f"{op}: {code.name} {detail}"[:300])
 
     def upload_chunks(name, blob):

@@ -1,6 +1,7 @@
 // muons-server: the planning service. See `muons-server --help` and README.md.
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <malloc.h>
 #include <signal.h>
 
 #include <chrono>
@@ -29,6 +30,10 @@ int main(int argc, char** argv) {
     std::cout << kServerUsage;
     return 0;
   }
+  // Two malloc arenas (unless MALLOC_ARENA_MAX says otherwise): with glibc's default of eight
+  // per core, maps built and freed on many gRPC threads left RSS creeping up 14 % in 4 minutes
+  // of the soak; with two it stayed within 1 % and 40 % lower (docs/BENCHMARKS.md).
+  if (!std::getenv("MALLOC_ARENA_MAX")) mallopt(M_ARENA_MAX, 2);
   // Signals are taken by one thread with sigwait; block them everywhere else first.
   sigset_t signals;
   sigemptyset(&signals);
