@@ -13,10 +13,10 @@ ColumnGrid::ColumnGrid(PointList points, float cell_size) : cell_(cell_size) {
     hi = hi.cwiseMax(p);
   }
   bounds_ = {lo, hi};
-  // Keep the dense column table bounded on huge sparse maps: at most 8 columns a point (and
-  // 1 M at least), never 64 M. (A hundred points 100 km apart once made 64 M columns: a
+  // Keep the dense column table bounded on huge sparse maps: at most 8 columns a point (64 k
+  // at least), never 64 M. (A hundred points 100 km apart once made 64 M columns: a
   // fuzzer's timeout.)
-  const double max_columns = std::min(64.0e6, std::max(double(1 << 20), 8.0 * static_cast<double>(points.size())));
+  const double max_columns = std::min(64.0e6, std::max(double(1 << 16), 8.0 * static_cast<double>(points.size())));
   for (;;) {
     nx_ = static_cast<int>(std::floor((hi.x() - lo.x()) / cell_)) + 1;
     ny_ = static_cast<int>(std::floor((hi.y() - lo.y()) / cell_)) + 1;

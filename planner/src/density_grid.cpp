@@ -8,9 +8,9 @@ namespace muons {
 DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_cell, int min_count)
     : x0_(b.min.x()), y0_(b.min.y()), min_count_(min_count) {
   const float w = b.max.x() - b.min.x(), h = b.max.y() - b.min.y();
-  // Coarsen until one cell covers the map. The base grid holds at most 16 cells a point (1 M
+  // Coarsen until one cell covers the map. The base grid holds at most 16 cells a point (64 k
   // at least, 16 M at most): a few points over a huge extent get coarse cells, not gigabytes.
-  const float max_cells = std::min(16.0e6f, std::max(float(1 << 20), 16.0f * static_cast<float>(points.size())));
+  const float max_cells = std::min(16.0e6f, std::max(float(1 << 16), 16.0f * static_cast<float>(points.size())));
   float cell = base_cell;
   while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 2;
   for (;; cell *= 2) {
