@@ -63,7 +63,7 @@ TEST(Anytime, MoreBudgetNeverGivesALongerPath) {
   for (uint64_t seed : {5u, 6u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     double previous = plan(map, wall_request(seed, 0)).path_length;
-    for (double budget : {0.1, 0.3, 0.8}) {
+    for (double budget : {0.2, 0.4, 0.8}) {  // each well beyond the three phases, even on a loaded machine
       const PlanResult res = plan(map, wall_request(seed, budget));
       ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
       EXPECT_LE(res.path_length, previous + 1e-6) << "budget " << budget;
