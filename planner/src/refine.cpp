@@ -55,25 +55,30 @@ class Shortener {
  public:
   explicit Shortener(const PhaseContext& ctx) : ctx_(ctx) {}
 
-  Length edge_length(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
-    const Path3 returned = densify(ctx_, {a, b}, ctx_.request.options.lto_segment);
-    return {path_length(returned), path_length(densify(ctx_, returned, ctx_.request.options.edge_spacing))};
+  // The edge a -> b as it will be returned: its points every lto_segment m, and its length.
+  struct Edge {
+    Path3 pieces;
+    Length length;
+  };
+  Edge measure(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+    Edge e{densify(ctx_, {a, b}, ctx_.request.options.lto_segment), {}};
+    e.length = {path_length(e.pieces), path_length(densify(ctx_, e.pieces, ctx_.request.options.edge_spacing))};
+    return e;
   }
-  // The edge a -> b as it will be returned and checked (first_invalid_segment): each piece
-  // between its points every lto_segment m passes the edge check. The pieces' samples are not
-  // the long edge's, so near an obstacle one can fail where the other passed.
-  bool drivable(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
-    const Path3 pieces = densify(ctx_, {a, b}, ctx_.request.options.lto_segment);
-    for (std::size_t k = 0; k + 1 < pieces.size(); ++k)
-      if (!ctx_.edge_ok(pieces[k], pieces[k + 1])) return false;
+  // Each piece passes the edge check, as first_invalid_segment will check it: the pieces'
+  // samples are not the long edge's, so near an obstacle one can fail where the other passed.
+  bool drivable(const Edge& e) const {
+    for (std::size_t k = 0; k + 1 < e.pieces.size(); ++k)
+      if (!ctx_.edge_ok(e.pieces[k], e.pieces[k + 1])) return false;
     return true;
   }
   // The route through `corners`, or nullopt when one of its edges is not drivable as returned.
   std::optional<Route> route(const Path3& corners, bool check) const {
     Route r{corners, {}};
     for (std::size_t i = 0; i + 1 < corners.size(); ++i) {
-      if (check && !drivable(corners[i], corners[i + 1])) return std::nullopt;
-      r.seg.push_back(edge_length(corners[i], corners[i + 1]));
+      const Edge e = measure(corners[i], corners[i + 1]);
+      if (check && !drivable(e)) return std::nullopt;
+      r.seg.push_back(e.length);
     }
     return r;
   }
@@ -98,18 +103,21 @@ class Shortener {
  private:
   const PhaseContext& ctx_;
 
-  // Corners 0..i stay, then `mid`, then corners j + 1 onwards; segment lengths follow.
-  void splice(Route& r, std::size_t i, std::size_t j, const Path3& mid) const {
+  // Corners 0..i stay, then each of `mid` (a corner and the length of the edge into it),
+  // then corners j + 1 onwards, the edge into j + 1 being `last` long. A corner equal to the
+  // one before it (an edge of no length) is not repeated.
+  void splice(Route& r, std::size_t i, std::size_t j, const std::vector<std::pair<Eigen::Vector3d, Length>>& mid,
+              const Length& last) const {
     const Path3& p = r.corners;
     Path3 corners(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(i) + 1);
     std::vector<Length> seg(r.seg.begin(), r.seg.begin() + static_cast<std::ptrdiff_t>(i));
-    const auto append = [&](const Eigen::Vector3d& v) {
+    const auto append = [&](const Eigen::Vector3d& v, const Length& into) {
       if (v == corners.back()) return;
-      seg.push_back(edge_length(corners.back(), v));
+      seg.push_back(into);
       corners.push_back(v);
     };
-    for (const auto& v : mid) append(v);
-    append(p[j + 1]);
+    for (const auto& [v, into] : mid) append(v, into);
+    append(p[j + 1], last);
     for (std::size_t k = j + 2; k < p.size(); ++k) {
       seg.push_back(r.seg[k - 1]);
       corners.push_back(p[k]);
@@ -130,8 +138,9 @@ class Shortener {
       const std::size_t i = ctx_.rng.index(m - 2), j = i + 2 + ctx_.rng.index(m - i - 2);
       const Length old = cum[j] - cum[i];
       if (!may_shorten((p[j] - p[i]).norm(), old)) return false;
-      if (!edge_length(p[i], p[j]).better_than(old) || !drivable(p[i], p[j])) return false;
-      splice(r, i, j - 1, {});
+      const Edge e = measure(p[i], p[j]);
+      if (!e.length.better_than(old) || !drivable(e)) return false;
+      splice(r, i, j - 1, {}, e.length);
       return true;
     }
     // Two points along the path, chosen by distance travelled.
@@ -159,12 +168,14 @@ class Shortener {
     if (!a || !b) return false;
     const Length old = cum[j + 1] - cum[i];
     if (!may_shorten((*a - p[i]).norm() + (*b - *a).norm() + (p[j + 1] - *b).norm(), old)) return false;
-    if (!(edge_length(p[i], *a) + edge_length(*a, *b) + edge_length(*b, p[j + 1])).better_than(old)) return false;
-    // The long new edge first: it is the one most likely to fail.
-    if (!drivable(*a, *b)) return false;
-    if (*a != p[i] && *a != p[i + 1] && !drivable(p[i], *a)) return false;
-    if (*b != p[j] && *b != p[j + 1] && !drivable(*b, p[j + 1])) return false;
-    splice(r, i, j, {*a, *b});
+    const Edge into_a = measure(p[i], *a), across = measure(*a, *b), out_of_b = measure(*b, p[j + 1]);
+    if (!(into_a.length + across.length + out_of_b.length).better_than(old)) return false;
+    // The long new edge first: it is the one most likely to fail. The others lie along edges
+    // of the path, and need no check where they are whole ones.
+    if (!drivable(across)) return false;
+    if (*a != p[i] && *a != p[i + 1] && !drivable(into_a)) return false;
+    if (*b != p[j] && *b != p[j + 1] && !drivable(out_of_b)) return false;
+    splice(r, i, j, {{*a, into_a.length}, {*b, across.length}}, out_of_b.length);
     return true;
   }
 };
