@@ -294,7 +294,7 @@ std::string budget_table(const std::vector<double>& budgets, const std::vector<s
 
 int main(int argc, char** argv) {
   try {
-    cli::Args args(argc, argv, {"size", "missions", "budgets", "presets", "planners", "seed", "curves"}, {});
+    cli::Args args(argc, argv, {"size", "missions", "budgets", "budget", "presets", "planners", "seed", "curves"}, {});
     const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100.0;
     const int n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions")) : 30;
     const uint64_t seed = args.get("seed") ? cli::parse_int("--seed", *args.get("seed")) : 1;
@@ -304,8 +304,9 @@ int main(int argc, char** argv) {
       for (std::string v; std::getline(ss, v, ',');) out.push_back(v);
       return out;
     };
-    std::vector<double> budgets;
-    for (const auto& b : split(args.get("budgets").value_or("0.025,0.05,0.1,0.25,1"))) {
+    if (args.get("budget") && args.get("budgets")) throw InputError("--budget", "give --budget S or --budgets S1,S2,..., not both");
+    std::vector<double> budgets;  // --budget S (one budget, as before) or a list
+    for (const auto& b : split(args.get("budget").value_or(args.get("budgets").value_or("0.025,0.05,0.1,0.25,1")))) {
       budgets.push_back(cli::parse_double("--budgets", b));
       if (!(budgets.back() > 0)) throw InputError("--budgets", "every budget must be > 0 s");
     }
