@@ -18,7 +18,7 @@ namespace {
 struct Field {
   std::string name;
   char type = 'F';  // I, U or F
-  std::size_t size = 4, count = 1, offset = 0;  // offset: within a point (binary) or token index (ascii)
+  std::size_t size = 4, count = 1, offset = 0;  // offset: bytes within a binary point
 };
 
 // liblzf's format: a control byte below 32 starts a run of that many + 1 literal bytes;
@@ -156,30 +156,34 @@ PointList read_pcd(const std::string& path, const std::string& data) {
   } else if (format == "ascii") {
     io::AsciiLines lines(path, data, h.bytes, h.line_count);
     std::vector<std::string> tok;
-    std::size_t n = 0;
     pts.reserve(std::min(points, have / 2 + 1));  // a value takes two bytes at least
-    // Token index of each field's first value.
-    std::size_t index = 0;
-    for (Field& f : fields) {
-      f.offset = index;
-      index += f.count;
-    }
+    // Which axis each token of a line holds (-1: another field's value).
+    std::vector<int> axis_of;
+    for (const Field& f : fields)
+      for (std::size_t c = 0; c < f.count; ++c) {
+        int axis = -1;
+        for (int a = 0; a < 3; ++a)
+          if (&f == xyz[a]) axis = a;
+        axis_of.push_back(axis);
+      }
     while (lines.next(tok)) {
-      if (n == points)
+      if (pts.size() == points)
         throw InputError(path, "the header declares " + std::to_string(points) + " points but line " +
                                    std::to_string(lines.line()) + " holds one more");
       if (tok.size() != values)
         throw InputError(path, "line " + std::to_string(lines.line()) + ": " + std::to_string(tok.size()) +
                                    " values, the header's fields need " + std::to_string(values));
-      for (const std::string& t : tok) lines.number(t, false);  // every value a number, not only x, y, z
       Point p;
-      for (int a = 0; a < 3; ++a) p[a] = static_cast<float>(lines.number(tok[xyz[a]->offset], xyz[a]->size == 4));
+      for (std::size_t k = 0; k < tok.size(); ++k) {  // every value a number, not only x, y, z
+        const int a = axis_of[k];
+        const double v = lines.number(tok[k], a >= 0 && xyz[a]->size == 4);
+        if (a >= 0) p[a] = static_cast<float>(v);
+      }
       pts.push_back(p);
-      ++n;
     }
-    if (n != points)
+    if (pts.size() != points)
       throw InputError(path, "truncated: the header declares " + std::to_string(points) + " points but " +
-                                 std::to_string(n) + " data lines follow");
+                                 std::to_string(pts.size()) + " data lines follow");
   } else {
     throw InputError(path, "unknown PCD DATA type '" + kv["data"][0] + "'");
   }

@@ -190,20 +190,25 @@ PointList read_ply(const std::string& path, const std::string& data) {
         if (!lines.next(tok)) throw InputError(path, "truncated: the data ends inside element " + e->name);
     pts.reserve(std::min(vertices, data.size() / 2 + 1));
     while (pts.size() < vertices && lines.next(tok)) {
-      for (const std::string& t : tok) lines.number(t, false);  // every value a number
       double v[3] = {0, 0, 0};
-      std::size_t at = 0, done = 0;  // tokens used, properties read
+      std::size_t at = 0, done = 0;  // tokens used, properties read; every token read is a number
       for (; done < vertex.props.size() && at < tok.size(); ++done) {
         const Property& p = vertex.props[done];
         if (p.list) {
-          at += 1 + list_length(path, lines.number(tok[at], false), tok.size() - at - 1,
-                                "line " + std::to_string(lines.line()));
+          const std::size_t n = list_length(path, lines.number(tok[at], false), tok.size() - at - 1,
+                                            "line " + std::to_string(lines.line()));
+          for (std::size_t k = at + 1; k <= at + n; ++k) lines.number(tok[k], false);
+          at += 1 + n;
           continue;
         }
+        int axis = -1;
         for (int a = 0; a < 3; ++a)
-          if (static_cast<int>(done) == xyz[a]) v[a] = lines.number(tok[at], p.value.size == 4);
+          if (static_cast<int>(done) == xyz[a]) axis = a;
+        const double value = lines.number(tok[at], axis >= 0 && p.value.size == 4);
+        if (axis >= 0) v[axis] = value;
         ++at;
       }
+      for (std::size_t k = at; k < tok.size(); ++k) lines.number(tok[k], false);  // surplus: numbers still
       if (done != vertex.props.size() || at != tok.size())
         throw InputError(path, "line " + std::to_string(lines.line()) + ": " + std::to_string(tok.size()) +
                                    " values do not match the vertex's " + std::to_string(vertex.props.size()) +
