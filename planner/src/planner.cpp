@@ -40,6 +40,12 @@ void PlanOptions::validate() const {
     throw InputError("options.w_traversability", "must be >= 0");
   if (!std::isfinite(time_budget_s) || time_budget_s < 0) throw InputError("options.time_budget_s", "must be >= 0");
   validate_refine_time(refine_time_s, "options.refine_time_s");
+  validate_turn_weight(w_turn, "options.w_turn");
+}
+
+void PlanOptions::validate_turn_weight(double w, const std::string& field) {
+  if (!std::isfinite(w) || w < 0 || w > kMaxTurnWeight)
+    throw InputError(field, "must be a finite number in [0, " + std::to_string(static_cast<int>(kMaxTurnWeight)) + "] (m per rad)");
 }
 
 void PlanOptions::validate_refine_time(double seconds, const std::string& field) {

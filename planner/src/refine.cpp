@@ -11,12 +11,17 @@
 // between them (as LTO's output), so a long straight edge over a bump costs what driving it
 // does, not its chord. A change is taken when it shortens the path along the surface sampled
 // every edge_spacing m (what the vehicle drives over) without lengthening the path returned.
+// With a turn cost (w_turn m/rad > 0) a change is taken when it lowers that surface length
+// plus w_turn times the heading changes at the corners, whatever it does to the length: a
+// pure-pursuit tracker cuts every corner and the drives of the paper-scale study failed
+// twice as often near one (docs/SIMULATION.md).
 // Every random choice comes from the plan's generator and nothing but when to stop depends
 // on the clock: a larger budget runs the same iterations further and never returns a longer
-// path.
+// (costlier) path.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <optional>
 
 #include "phases.hpp"
@@ -35,10 +40,21 @@ struct Length {
   double returned = 0, surface = 0;
   Length operator+(const Length& o) const { return {returned + o.returned, surface + o.surface}; }
   Length operator-(const Length& o) const { return {returned - o.returned, surface - o.surface}; }
-  bool better_than(const Length& o) const {
-    return surface < o.surface - kMinGain && returned <= o.returned + 1e-9;
-  }
 };
+
+// The heading change (rad, in the xy plane) at corner k of `p`; 0 at its ends.
+double turn_at(const Path3& p, std::size_t k) {
+  if (k == 0 || k + 1 >= p.size()) return 0;
+  const Eigen::Vector2d u = (p[k] - p[k - 1]).head<2>(), v = (p[k + 1] - p[k]).head<2>();
+  if (u.squaredNorm() < 1e-18 || v.squaredNorm() < 1e-18) return 0;
+  return std::atan2(std::abs(u.x() * v.y() - u.y() * v.x()), u.dot(v));
+}
+// The heading changes at corners from..to - 1 of `p`.
+double turning(const Path3& p, std::size_t from, std::size_t to) {
+  double t = 0;
+  for (std::size_t k = from; k < std::min(to, p.size()); ++k) t += turn_at(p, k);
+  return t;
+}
 
 // Corners and the length of each segment between them.
 struct Route {
@@ -53,7 +69,17 @@ struct Route {
 
 class Shortener {
  public:
-  explicit Shortener(const PhaseContext& ctx) : ctx_(ctx) {}
+  explicit Shortener(const PhaseContext& ctx) : ctx_(ctx), w_turn_(ctx.request.options.w_turn) {}
+
+  // Without a turn cost a route is better when shorter along the surface and not longer as
+  // returned; with one, when cheaper, whatever its length.
+  bool costed() const { return w_turn_ > 0; }
+  double cost(const Route& r) const { return r.length().surface + w_turn_ * turning(r.corners, 1, r.corners.size()); }
+  bool better(const Route& n, const Route& o) const {
+    return costed() ? cost(n) < cost(o) - kMinGain : shorter(n.length(), o.length());
+  }
+  // No route better than `o` is longer than this in the xy plane.
+  double bound(const Route& o) const { return costed() ? cost(o) : o.length().returned; }
 
   // The edge a -> b as it will be returned: its points every lto_segment m, and its length.
   struct Edge {
@@ -102,6 +128,28 @@ class Shortener {
 
  private:
   const PhaseContext& ctx_;
+  const double w_turn_;
+
+  static bool shorter(const Length& n, const Length& o) {
+    return n.surface < o.surface - kMinGain && n.returned <= o.returned + 1e-9;
+  }
+  // Applies `splice_into` to r when that makes r better and the change is drivable: the
+  // change turns `old`, a stretch of r, into `n` (all that is compared without a turn cost).
+  template <typename Splice>
+  bool take(Route& r, const Length& n, const Length& old, Splice&& splice_into,
+            const std::function<bool()>& drivable_change) const {
+    if (!costed()) {
+      if (!shorter(n, old) || !drivable_change()) return false;
+      splice_into(r);
+      return true;
+    }
+    // A turn cost compares whole routes: the turns at the corners next to the change change too.
+    Route candidate = r;
+    splice_into(candidate);
+    if (!(cost(candidate) < cost(r) - kMinGain) || !drivable_change()) return false;
+    r = std::move(candidate);
+    return true;
+  }
 
   // Corners 0..i stay, then each of `mid` (a corner and the length of the edge into it),
   // then corners j + 1 onwards, the edge into j + 1 being `last` long. A corner equal to the
@@ -133,15 +181,19 @@ class Shortener {
     std::vector<Length> cum(m);
     for (std::size_t k = 1; k < m; ++k) cum[k] = cum[k - 1] + r.seg[k - 1];
     // The chord is no longer than any path between the same two points: a cheap first test.
-    const auto may_shorten = [](double chord, const Length& old) { return chord < old.returned + 1e-9; };
+    // With a turn cost the change may also save the turns at corners from..to - 1.
+    const auto may_improve = [&](double chord, const Length& old, std::size_t from, std::size_t to) {
+      if (!costed()) return chord < old.returned + 1e-9;
+      return chord < old.surface + w_turn_ * turning(p, from, to) + 1e-9;
+    };
     if (ctx_.rng.uniform() < 0.3) {  // two corners, every corner between them dropped
       const std::size_t i = ctx_.rng.index(m - 2), j = i + 2 + ctx_.rng.index(m - i - 2);
       const Length old = cum[j] - cum[i];
-      if (!may_shorten((p[j] - p[i]).norm(), old)) return false;
+      if (!may_improve((p[j] - p[i]).norm(), old, i, j + 1)) return false;
       const Edge e = measure(p[i], p[j]);
-      if (!e.length.better_than(old) || !drivable(e)) return false;
-      splice(r, i, j - 1, {}, e.length);
-      return true;
+      return take(
+          r, e.length, old, [&](Route& into) { splice(into, i, j - 1, {}, e.length); },
+          [&] { return drivable(e); });
     }
     // Two points along the path, chosen by distance travelled.
     std::vector<double> at(m);
@@ -167,16 +219,19 @@ class Shortener {
     const std::optional<Eigen::Vector3d> a = point(i, s1), b = point(j, s2);
     if (!a || !b) return false;
     const Length old = cum[j + 1] - cum[i];
-    if (!may_shorten((*a - p[i]).norm() + (*b - *a).norm() + (p[j + 1] - *b).norm(), old)) return false;
+    if (!may_improve((*a - p[i]).norm() + (*b - *a).norm() + (p[j + 1] - *b).norm(), old, i, j + 2)) return false;
     const Edge into_a = measure(p[i], *a), across = measure(*a, *b), out_of_b = measure(*b, p[j + 1]);
-    if (!(into_a.length + across.length + out_of_b.length).better_than(old)) return false;
     // The long new edge first: it is the one most likely to fail. The others lie along edges
     // of the path, and need no check where they are whole ones.
-    if (!drivable(across)) return false;
-    if (*a != p[i] && *a != p[i + 1] && !drivable(into_a)) return false;
-    if (*b != p[j] && *b != p[j + 1] && !drivable(out_of_b)) return false;
-    splice(r, i, j, {{*a, into_a.length}, {*b, across.length}}, out_of_b.length);
-    return true;
+    const auto drivable_change = [&] {
+      if (!drivable(across)) return false;
+      if (*a != p[i] && *a != p[i + 1] && !drivable(into_a)) return false;
+      return !(*b != p[j] && *b != p[j + 1] && !drivable(out_of_b));
+    };
+    return take(
+        r, into_a.length + across.length + out_of_b.length, old,
+        [&](Route& into) { splice(into, i, j, {{*a, into_a.length}, {*b, across.length}}, out_of_b.length); },
+        drivable_change);
   }
 };
 
@@ -214,12 +269,12 @@ PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std:
   // The phases' path first, reported every few shortcuts so a stream sees it improve. It is
   // already dense: its length as a route is its own.
   Route best = *shortener.route(initial, false);  // LTO's path: every piece already checked
-  Length best_len = best.length();
+  Route reported = best;
   int iterations = 0;
   for (bool stalled = false; !stalled && !ctx.stop.should_stop();) {
     stalled = shortener.shorten(best, stall(best), 8, iterations);
-    if (best.length().better_than(best_len)) {
-      best_len = best.length();
+    if (shortener.better(best, reported)) {
+      reported = best;
       improved(densify(ctx, best.corners, segment));
     }
   }
@@ -228,22 +283,23 @@ PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std:
   const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
   const double straight = (goal - start).norm();
   out.stats.exit = "converged";
-  // A shorter path is no longer in the xy plane than best_len.returned: the ellipse's size.
-  for (int fruitless = 0; fruitless < kRestartsToConverge && best_len.returned > straight + kMinGain; ++fruitless) {
+  // A better path is no longer in the xy plane than shortener.bound(best): the ellipse's size.
+  for (int fruitless = 0; fruitless < kRestartsToConverge && shortener.bound(best) > straight + kMinGain;
+       ++fruitless) {
     if (ctx.stop.should_stop()) break;
+    const double size = shortener.bound(best);
     BiRrtSetup setup;
-    setup.step = std::max(ctx.request.params.r_exp_birrt, 0.1 * best_len.returned);
+    setup.step = std::max(ctx.request.params.r_exp_birrt, 0.1 * size);
     setup.max_iterations = kRestartIterations;
-    setup.sample = [&] { return informed_sample(ctx, start.head<2>(), goal.head<2>(), best_len.returned, margin); };
+    setup.sample = [&] { return informed_sample(ctx, start.head<2>(), goal.head<2>(), size, margin); };
     PhaseOutput restart = run_bi_rrt(ctx, start, goal, setup);
     iterations += restart.stats.iterations;
     if (restart.end != PhaseEnd::Done) continue;
     std::optional<Route> candidate = shortener.route(restart.path, true);
     if (!candidate) continue;
     shortener.shorten(*candidate, stall(*candidate), -1, iterations);
-    if (candidate->length().better_than(best_len)) {
+    if (shortener.better(*candidate, best)) {
       best = std::move(*candidate);
-      best_len = best.length();
       fruitless = -1;
       improved(densify(ctx, best.corners, segment));
     }

@@ -165,6 +165,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.tracking_margin_m = c.tracking_margin_m();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();
+  PlanOptions::validate_turn_weight(c.w_turn(), "w_turn");
+  plan.w_turn = c.w_turn();
   if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
     throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
@@ -348,6 +350,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.partial_extensions = plan.partial_extensions;
     req.birrt_max_iterations = plan.birrt_max_iterations;
     req.refine_time_s = plan.refine_time_s;
+    req.w_turn = plan.w_turn;
     req.vehicle = vehicle;
     TrialRecord r;
     try {

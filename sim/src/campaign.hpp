@@ -36,6 +36,7 @@ struct CampaignPlan {
   int birrt_max_iterations = 0;  // 0: the planner's default
   double tracking_margin_m = 0;  // added to the profile's vehicle (0: none)
   double refine_time_s = 0;      // plan requests refine this long after the three phases
+  double w_turn = 0;             // the refinement's turn cost
   int missions_per_terrain = 5;
   std::vector<std::string> terrains;
   std::vector<CampaignSet> sets;

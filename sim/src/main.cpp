@@ -55,6 +55,7 @@ trial:
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --refine-time S         after the three phases, however long they took, refine for at most S s
+  --w-turn W              the refinement's turn cost: W m per rad of heading change (default 0)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -101,7 +102,8 @@ int main(int argc, char** argv) {
     }
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time"},
+                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time",
+                 "w-turn"},
                 {"straight-line", "paper-mode", "partial-extensions", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     const std::string cmd = a.positional()[0];
@@ -259,6 +261,10 @@ int main(int argc, char** argv) {
       if (auto v = a.get("refine-time")) {
         req.refine_time_s = cli::parse_double("--refine-time", *v);
         PlanOptions::validate_refine_time(req.refine_time_s, "--refine-time");
+      }
+      if (auto v = a.get("w-turn")) {
+        req.w_turn = cli::parse_double("--w-turn", *v);
+        PlanOptions::validate_turn_weight(req.w_turn, "--w-turn");
       }
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));

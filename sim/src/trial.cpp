@@ -139,6 +139,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_partial_extensions(request.partial_extensions);
   req.set_birrt_max_iterations(request.birrt_max_iterations);
   req.set_refine_time_s(request.refine_time_s);
+  req.set_w_turn(request.w_turn);
   if (request.vehicle) {
     auto* v = req.mutable_vehicle();
     v->set_roll_limit(request.vehicle->roll_limit);

@@ -49,6 +49,7 @@ struct TrialRequest {
   bool partial_extensions = false;  // the plan request's (Bi-RRT keeps blocked extensions' beginnings)
   int birrt_max_iterations = 0;     // the plan request's (0: the planner's default)
   double refine_time_s = 0;         // the plan request's (refinement after the three phases)
+  double w_turn = 0;                // the plan request's (the refinement's turn cost)
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
   DriveOptions drive;
 };

@@ -2,6 +2,7 @@
 // plan is the paper's three phases, unchanged.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -138,6 +139,74 @@ TEST(Anytime, RefinedPathsOnRoughTerrainPassTheCheckPieceByPiece) {
     ASSERT_EQ(res.outcome, PlanOutcome::Success) << "seed " << seed << ": " << res.message;
     EXPECT_EQ(first_invalid_segment(ta, res.waypoints, 0.25), -1) << "seed " << seed;
     EXPECT_LE(res.path_length, paper.path_length + 1e-6) << "seed " << seed;
+  }
+}
+
+// The heading changes along a path, summed (rad).
+double turning(const std::vector<Pose>& path) {
+  double t = 0;
+  for (std::size_t i = 1; i + 1 < path.size(); ++i) {
+    const double h1 = std::atan2(path[i].y - path[i - 1].y, path[i].x - path[i - 1].x);
+    const double h2 = std::atan2(path[i + 1].y - path[i].y, path[i + 1].x - path[i].x);
+    t += std::abs(std::remainder(h2 - h1, 2 * M_PI));
+  }
+  return t;
+}
+
+// Two 1 m walls, x = -1 and x = 1, from the map's edge to y = 6, with gaps 2 m wide: y in
+// (-6, -4) in the first, (-2, 0) in the second. Through the gaps (an S-bend in the channel
+// between the walls) is the shorter way from (-25, -5) to (25, -5); round the walls' end is
+// about 2 m longer but turns 2 rad less.
+std::shared_ptr<const TerrainMap> s_bend_map() {
+  static auto map = test::heightfield_map(-30, -20, 30, 20, [](double x, double y) {
+    const bool wall1 = std::abs(x + 1) < kHalfThick && y < 6 && !(y > -6 && y < -4);
+    const bool wall2 = std::abs(x - 1) < kHalfThick && y < 6 && !(y > -2 && y < 0);
+    return wall1 || wall2 ? 1.0 : 0.0;
+  });
+  return map;
+}
+
+// A tracker cuts corners: with a turn cost the refinement keeps fewer and gentler turns, for
+// some length. The three phases stay the paper's.
+TEST(Anytime, ATurnCostTakesTheLongerWayThatTurnsLess) {
+  auto map = s_bend_map();
+  const TerrainAssessor ta(map, VehicleModel{});
+  const auto round_the_end = [](const PlanResult& p) {
+    return std::any_of(p.waypoints.begin(), p.waypoints.end(), [](const Pose& q) { return q.y > 6; });
+  };
+  const auto cost = [](const PlanResult& p) { return p.path_length + 4 * turning(p.waypoints); };
+  int through_the_bend = 0;
+  for (uint64_t seed : {1u, 2u, 3u}) {  // the phases alone go through the bend with seeds 1 and 3
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    PlanRequest r = wall_request(seed, 0);
+    r.options.refine_time_s = 1.0;
+    const PlanResult shortest = plan(map, r);
+    r.options.w_turn = 4;
+    const PlanResult smooth = plan(map, r);
+    ASSERT_EQ(shortest.outcome, PlanOutcome::Success) << shortest.message;
+    ASSERT_EQ(smooth.outcome, PlanOutcome::Success) << smooth.message;
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(smooth.phases[i].iterations, shortest.phases[i].iterations);
+    std::printf("seed %d: shortest %.2f m turning %.2f rad; turn cost 4 m/rad: %.2f m turning %.2f rad\n",
+                static_cast<int>(seed), shortest.path_length, turning(shortest.waypoints), smooth.path_length,
+                turning(smooth.waypoints));
+    EXPECT_TRUE(round_the_end(smooth));
+    EXPECT_LT(cost(smooth), cost(shortest) + 0.3);
+    EXPECT_EQ(first_invalid_segment(ta, smooth.waypoints, 0.25), -1);
+    if (round_the_end(shortest)) continue;
+    ++through_the_bend;  // the shorter way: the turn cost gave up length for less turning
+    EXPECT_GT(smooth.path_length, shortest.path_length + 1);
+    EXPECT_LT(turning(smooth.waypoints), turning(shortest.waypoints) - 0.8);
+  }
+  EXPECT_GE(through_the_bend, 1);
+  PlanRequest bad = wall_request(1, 0);
+  for (double w : {-0.5, 101.0, std::nan("")}) {
+    bad.options.w_turn = w;
+    try {
+      plan(map, bad);
+      ADD_FAILURE() << "no error for " << w;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "options.w_turn");
+    }
   }
 }
 

@@ -62,6 +62,10 @@ grep -q "within 1 iterations" "$work/out" || fail "plan --birrt-iterations 1: $(
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-iterations 2000000   # INVALID_ARGUMENT
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2 --json
 grep -q '"name": "refine"' "$work/out" || fail "plan --refine-time: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2 --w-turn 1 --json
+grep -q '"name": "refine"' "$work/out" || fail "plan --w-turn: $(cat "$work/out")"
+expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2 --w-turn -1   # INVALID_ARGUMENT
+grep -q "w_turn" "$work/err" || fail "plan --w-turn -1 names no field: $(cat "$work/err")"
 las=$src/../shared/realmaps/las/4_6_crop.las
 if [ -f "$las" ]; then  # a LAS file written by other software (PDAL's test data)
   expect_status 0 "${c[@]}" upload "$las" --name crop --ground-only

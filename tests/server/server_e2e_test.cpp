@@ -526,6 +526,15 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   EXPECT_LE(refined.path_length_m(), normal.path_length_m() + 1e-6);
   refused([](v1::PlanRequest& r) { r.set_refine_time_s(-1); }, "refine_time_s");
   refused([](v1::PlanRequest& r) { r.set_refine_time_s(4000); }, "refine_time_s");
+  // The refinement's turn cost is accepted (its effect is the planner tests'), a bad one refused.
+  req.set_w_turn(2);
+  v1::PlanResponse costed;
+  ASSERT_TRUE(api.plan(req, &costed).ok());
+  ASSERT_EQ(costed.outcome(), v1::PLAN_OUTCOME_SUCCESS) << costed.message();
+  ASSERT_EQ(costed.phases_size(), 4);
+  EXPECT_EQ(costed.phases(3).name(), "refine");
+  refused([](v1::PlanRequest& r) { r.set_w_turn(-1); }, "w_turn");
+  refused([](v1::PlanRequest& r) { r.set_w_turn(101); }, "w_turn");
   // A tracking margin is part of the vehicle: assessed, and refused when negative.
   req = base;
   req.mutable_vehicle()->set_tracking_margin(0.2);

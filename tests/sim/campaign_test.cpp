@@ -79,12 +79,15 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("birrt_max_iterations": 2000000})"), "birrt_max_iterations");
   EXPECT_EQ(field(ok + R"("refine_time_s": -0.5})"), "refine_time_s");
   EXPECT_EQ(field(ok + R"("tracking_margin_m": -0.1})"), "tracking_margin_m");
+  EXPECT_EQ(field(ok + R"("w_turn": 1000})"), "w_turn");
 }
 
 TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   const CampaignPlan p = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
-    "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true})", "c.json");
+    "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
+    "w_turn": 1})", "c.json");
   EXPECT_EQ(p.birrt_max_iterations, 200000);
+  EXPECT_DOUBLE_EQ(p.w_turn, 1);
   EXPECT_DOUBLE_EQ(p.refine_time_s, 1.5);
   EXPECT_DOUBLE_EQ(p.tracking_margin_m, 0.2);
   EXPECT_TRUE(p.partial_extensions);
@@ -92,6 +95,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.birrt_max_iterations, 0);  // the planner's default
   EXPECT_EQ(paper.refine_time_s, 0);
   EXPECT_EQ(paper.tracking_margin_m, 0);
+  EXPECT_EQ(paper.w_turn, 0);
 }
 
 }  // namespace

@@ -54,11 +54,18 @@ struct PlanOptions {
   // time budget ends first). Unlike a budget it never cuts a phase short.
   double refine_time_s = 0;
   static constexpr double kMaxRefineTimeS = 3600;
+  // Turn cost of the refinement (m per rad of heading change at its corners; 0: none, it
+  // only shortens; not the paper's): a tracker cuts corners, so the refinement trades length
+  // for fewer, gentler turns. See docs/PLANNER.md.
+  double w_turn = 0;
+  static constexpr double kMaxTurnWeight = 100;
 
   void validate() const;
   // InputError naming `field` unless `seconds` is a refinement time in [0, kMaxRefineTimeS]:
   // one check for the options, the service's request and the tools' flags.
   static void validate_refine_time(double seconds, const std::string& field);
+  // InputError naming `field` unless `w` is a turn cost in [0, kMaxTurnWeight] (m/rad).
+  static void validate_turn_weight(double w, const std::string& field);
 };
 
 struct PlanRequest {
