@@ -283,11 +283,12 @@ PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std:
   const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
   const double straight = (goal - start).norm();
   out.stats.exit = "converged";
-  // A better path is no longer in the xy plane than shortener.bound(best): the ellipse's size.
-  for (int fruitless = 0; fruitless < kRestartsToConverge && shortener.bound(best) > straight + kMinGain;
+  // Restarts must beat the path last reported. A better path is no longer in the xy plane
+  // than shortener.bound(reported): the ellipse's size.
+  for (int fruitless = 0; fruitless < kRestartsToConverge && shortener.bound(reported) > straight + kMinGain;
        ++fruitless) {
     if (ctx.stop.should_stop()) break;
-    const double size = shortener.bound(best);
+    const double size = shortener.bound(reported);
     BiRrtSetup setup;
     setup.step = std::max(ctx.request.params.r_exp_birrt, 0.1 * size);
     setup.max_iterations = kRestartIterations;
@@ -298,8 +299,9 @@ PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std:
     std::optional<Route> candidate = shortener.route(restart.path, true);
     if (!candidate) continue;
     shortener.shorten(*candidate, stall(*candidate), -1, iterations);
-    if (shortener.better(*candidate, best)) {
+    if (shortener.better(*candidate, reported)) {
       best = std::move(*candidate);
+      reported = best;
       fruitless = -1;
       improved(densify(ctx, best.corners, segment));
     }
