@@ -226,7 +226,8 @@ class Shortener {
     const auto drivable_change = [&] {
       if (!drivable(across)) return false;
       if (*a != p[i] && *a != p[i + 1] && !drivable(into_a)) return false;
-      return !(*b != p[j] && *b != p[j + 1] && !drivable(out_of_b));
+      if (*b != p[j] && *b != p[j + 1] && !drivable(out_of_b)) return false;
+      return true;
     };
     return take(
         r, into_a.length + across.length + out_of_b.length, old,
