@@ -16,6 +16,8 @@ packages=(
   libdart-dev libdart-collision-ode-dev libdart-external-ikfast-dev zlib1g-dev
   # tests and benchmarks; Debian's Python gRPC for the example client and the reflection test
   libgtest-dev libgmock-dev libbenchmark-dev python3-grpcio python3-grpc-tools python3-protobuf
+  # pgrep, for the test that a killed campaign takes its workers with it
+  procps
   # the campaign report
   python3-pandas python3-scipy python3-matplotlib
 )

@@ -1,6 +1,8 @@
 // muons-sim: the simulation client. Generates terrains and their lidar maps, lists missions,
 // runs trials against a muons-server, and draws pictures.
+#include <signal.h>
 #include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -127,6 +129,12 @@ int main(int argc, char** argv) {
       if (jobs < 1 || jobs > 64) throw InputError("--jobs", "must be in [1, 64]");
       run.progress = !a.flag("quiet");
       run.worker = a.flag("worker");  // set by --jobs for the processes it starts
+      if (run.worker) {
+        // A worker ends with the process that started it (killed or not): otherwise a killed
+        // campaign would go on planning and driving unseen, appending rows to its results.
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (getppid() == 1) return 3;  // that process is already gone
+      }
       if (run.progress)
         std::fprintf(stderr, "muons-sim: campaign %s: %zu trials (%zu parameter sets incl. baseline), shard %d/%d, %d jobs\n",
                      plan.name.c_str(), plan.trials.size(), plan.sets.size(), run.shard, run.shards, jobs);

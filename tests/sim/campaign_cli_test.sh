@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Campaigns end to end against a real muons-server on a free loopback port: a kill -9 in the
 # middle and a resume give exactly the rows of an uninterrupted run; two shards merged give
-# the unsharded rows; --jobs 2 gives them too. Rows are compared on everything but times.
+# the unsharded rows; --jobs 2 gives them too, and its workers end when it is killed. Rows are compared on everything but times.
 # Then the campaign report on the results. Usage: campaign_cli_test.sh BUILD_DIR
 set -uo pipefail
 build=$1
@@ -43,6 +43,15 @@ before=$(tail -n +2 "$work/killed.csv" | wc -l)
 
 "${sim[@]}" --results "$work/jobs.csv" --jobs 2 >/dev/null 2>&1 || fail "--jobs 2"
 [ "$(det "$work/jobs.csv")" = "$(det "$work/full.csv")" ] || fail "--jobs 2 rows differ from the serial run"
+# Killing a --jobs run ends its workers too (they would go on appending rows unseen).
+"${sim[@]}" --results "$work/orphans.csv" --jobs 2 >/dev/null 2>&1 &
+run_pid=$!
+workers() { pgrep -f -- "--results $work/orphans.csv .*--worker" | wc -l; }
+for _ in $(seq 600); do [ "$(workers)" -ge 2 ] && break; sleep 0.05; done
+[ "$(workers)" -ge 2 ] || fail "--jobs 2 started no workers"
+kill -TERM "$run_pid"; wait "$run_pid" 2>/dev/null
+for _ in $(seq 200); do [ "$(workers)" = 0 ] && break; sleep 0.05; done
+[ "$(workers)" = 0 ] || fail "workers outlived their killed campaign: $(workers) still running"
 # The report, end to end, on the uninterrupted run: every section and figure.
 /usr/bin/python3 "$(dirname "$0")/report_test.py" "$work/full.csv" >"$work/report.log" 2>&1 ||
   fail "report: $(tail -20 "$work/report.log")"
