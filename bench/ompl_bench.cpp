@@ -297,7 +297,7 @@ int main(int argc, char** argv) {
     cli::Args args(argc, argv, {"size", "missions", "budgets", "budget", "presets", "planners", "seed", "curves"}, {});
     const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100.0;
     const int n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions")) : 30;
-    const uint64_t seed = args.get("seed") ? cli::parse_int("--seed", *args.get("seed")) : 1;
+    const uint64_t seed = args.get("seed") ? cli::parse_seed("--seed", *args.get("seed")) : 1;
     const auto split = [](const std::string& s) {
       std::vector<std::string> out;
       std::stringstream ss(s);

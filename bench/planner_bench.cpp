@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
                    {"no-paper-mode"});
     const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100.0;
     const double spacing = args.get("spacing") ? cli::parse_double("--spacing", *args.get("spacing")) : 0.1;
-    const uint64_t seed = args.get("seed") ? cli::parse_int("--seed", *args.get("seed")) : 1;
+    const uint64_t seed = args.get("seed") ? cli::parse_seed("--seed", *args.get("seed")) : 1;
     const int missions_n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions")) : 100;
     const double distance = args.get("distance") ? cli::parse_double("--distance", *args.get("distance")) : 35.0;
     const std::size_t index_q = args.get("index-queries") ? cli::parse_int("--index-queries", *args.get("index-queries")) : 100000;

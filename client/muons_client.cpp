@@ -203,7 +203,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   } else {
     req.set_preset(a.get("params").value_or("PS3"));
   }
-  if (auto v = a.get("seed")) req.set_seed(static_cast<uint64_t>(muons::cli::parse_int("--seed", *v)));
+  if (auto v = a.get("seed")) req.set_seed(muons::cli::parse_seed("--seed", *v));
   if (auto v = a.get("time-budget")) req.set_time_budget_s(muons::cli::parse_double("--time-budget", *v));
   req.set_paper_mode(a.flag("paper-mode"));
   if (auto v = a.get("goal-tolerance")) req.set_goal_tolerance_m(muons::cli::parse_double("--goal-tolerance", *v));

@@ -25,6 +25,22 @@ execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--params: unknown parameter set")
   message(FATAL_ERROR "bad --params: status ${rc}, stderr: ${err}")
 endif()
+# Seeds are uint64: a negative one is refused (it used to wrap round to a huge seed unseen),
+# the largest is taken and echoed back.
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --seed -3
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--seed: must be an integer in \\[0, 18446744073709551615\\], got '-3'")
+  message(FATAL_ERROR "negative --seed: status ${rc}, stderr: ${err}")
+endif()
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --seed 18446744073709551615 --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "\"seed\": 18446744073709551615")
+  message(FATAL_ERROR "largest --seed: status ${rc}: ${out}")
+endif()
+execute_process(COMMAND ${TERRAIN} --out ${WORK}/bad.pcd --size 10 --mounds -5 RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--mounds: must be in \\[0, 1000000\\], got -5")
+  message(FATAL_ERROR "negative --mounds: status ${rc}, stderr: ${err}")
+endif()
 # Goal tolerance: a goal whose footprint hangs over the map's edge fails TA (exit 1); with a
 # tolerance the plan ends on the nearest traversable pose and the JSON says why and where.
 execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5

@@ -109,6 +109,16 @@ long long parse_int(const std::string& field, const std::string& text, long long
   return v;
 }
 
+uint64_t parse_seed(const std::string& field, const std::string& text) {
+  const std::string range = "must be an integer in [0, 18446744073709551615], got '" + text + "'";
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) throw InputError(field, range);
+  try {
+    return std::stoull(text);
+  } catch (const std::exception&) {  // out of range
+    throw InputError(field, range);
+  }
+}
+
 std::vector<double> parse_list(const std::string& field, const std::string& text, std::size_t min_count,
                                std::size_t max_count) {
   std::vector<double> out;

@@ -1,6 +1,7 @@
 #pragma once
 // A small command-line parser for the muons tools: --key value options and --flag
 // switches; unknown options and bad numbers are errors that name the option.
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <set>
@@ -31,6 +32,9 @@ double parse_double(const std::string& field, const std::string& text);
 long long parse_int(const std::string& field, const std::string& text);
 // An integer within [lo, hi], or InputError naming the field and the range.
 long long parse_int(const std::string& field, const std::string& text, long long lo, long long hi);
+// A seed: any integer in [0, 2^64 - 1] (requests carry uint64 seeds), or InputError naming
+// the field. Not parse_int: a negative seed would wrap round to a huge one unseen.
+uint64_t parse_seed(const std::string& field, const std::string& text);
 // True when argv asks for --help or -h.
 bool wants_help(int argc, char** argv);
 // A whole file, or InputError(field, "cannot read PATH").

@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
       if (!p) throw InputError("--params", "unknown parameter set '" + params_name + "' (PS1..PS20 or DoPC)");
       req.params = *p;
     }
-    if (auto v = args.get("seed")) req.seed = static_cast<uint64_t>(cli::parse_int("--seed", *v));
+    if (auto v = args.get("seed")) req.seed = cli::parse_seed("--seed", *v);
     if (auto v = args.get("time-budget")) req.options.time_budget_s = cli::parse_double("--time-budget", *v);
     if (auto v = args.get("edge-spacing")) req.options.edge_spacing = cli::parse_double("--edge-spacing", *v);
     req.options.check_edges = !args.flag("paper-mode");

@@ -33,10 +33,10 @@ int main(int argc, char** argv) {
     const std::string out = args.require("out");
     if (auto v = args.get("size")) o.size = cli::parse_double("--size", *v);
     if (auto v = args.get("spacing")) o.spacing = cli::parse_double("--spacing", *v);
-    if (auto v = args.get("seed")) o.seed = static_cast<uint64_t>(cli::parse_int("--seed", *v));
+    if (auto v = args.get("seed")) o.seed = cli::parse_seed("--seed", *v);
     if (auto v = args.get("relief")) o.relief = cli::parse_double("--relief", *v);
-    if (auto v = args.get("mounds")) o.mounds = static_cast<int>(cli::parse_int("--mounds", *v));
-    if (auto v = args.get("rocks")) o.rocks = static_cast<int>(cli::parse_int("--rocks", *v));
+    if (auto v = args.get("mounds")) o.mounds = static_cast<int>(cli::parse_int("--mounds", *v, 0, 1000000));
+    if (auto v = args.get("rocks")) o.rocks = static_cast<int>(cli::parse_int("--rocks", *v, 0, 10000000));
     for (const auto& k : args.all("keep-clear")) {
       auto xyr = cli::parse_list("--keep-clear", k, 2, 3);
       o.keep_clear.push_back({xyr[0], xyr[1], xyr.size() > 2 ? xyr[2] : 3.0});

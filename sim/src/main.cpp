@@ -262,7 +262,7 @@ int main(int argc, char** argv) {
         req.preset = a.get("params").value_or("PS3");
         if (!find_parameter_set(req.preset)) throw InputError("--params", "unknown parameter set '" + req.preset + "'");
       }
-      if (auto s = a.get("seed")) req.seed = static_cast<uint64_t>(cli::parse_int("--seed", *s));
+      if (auto s = a.get("seed")) req.seed = cli::parse_seed("--seed", *s);
       req.straight_line = a.flag("straight-line");
       req.paper_mode = a.flag("paper-mode");
       req.partial_extensions = a.flag("partial-extensions");
