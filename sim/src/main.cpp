@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <thread>
 #include <fstream>
@@ -27,6 +28,10 @@ namespace {
 
 using namespace muons;
 using namespace muons::sim;
+
+// The environment variable through which campaign workers learn the pid of the process that
+// started them.
+constexpr const char* kParentVariable = "MUONS_SIM_CAMPAIGN_PARENT";
 
 const char* kUsage = R"(usage: muons-sim COMMAND [options]
 The simulation client: fractal terrains, lidar maps, missions and Husky trials.
@@ -132,8 +137,10 @@ int main(int argc, char** argv) {
       if (run.worker) {
         // A worker ends with the process that started it (killed or not): otherwise a killed
         // campaign would go on planning and driving unseen, appending rows to its results.
+        // That process names itself in kParentVariable (it may be pid 1, in a container).
         prctl(PR_SET_PDEATHSIG, SIGTERM);
-        if (getppid() == 1) return 3;  // that process is already gone
+        const char* parent = std::getenv(kParentVariable);
+        if (parent && std::to_string(getppid()) != parent) return 3;  // it is already gone
       }
       if (run.progress)
         std::fprintf(stderr, "muons-sim: campaign %s: %zu trials (%zu parameter sets incl. baseline), shard %d/%d, %d jobs\n",
@@ -147,6 +154,7 @@ int main(int argc, char** argv) {
       }
       // N worker processes on sub-shards of this shard (trial k: k % (shards x jobs) == shard + shards x j).
       prepare_campaign(plan, run);
+      setenv(kParentVariable, std::to_string(getpid()).c_str(), 1);
       std::vector<pid_t> workers;
       for (int j = 0; j < jobs; ++j) {
         std::vector<std::string> args = {"/proc/self/exe", "campaign", a.positional()[1], "--results", run.results,

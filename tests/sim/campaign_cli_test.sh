@@ -52,6 +52,13 @@ for _ in $(seq 600); do [ "$(workers)" -ge 2 ] && break; sleep 0.05; done
 kill -TERM "$run_pid"; wait "$run_pid" 2>/dev/null
 for _ in $(seq 200); do [ "$(workers)" = 0 ] && break; sleep 0.05; done
 [ "$(workers)" = 0 ] || fail "workers outlived their killed campaign: $(workers) still running"
+# As a container's pid 1 (as in deploy/k8s/campaign-job.yaml) the workers' parent is pid 1,
+# which is no sign of an orphan: the run must still complete (where pid namespaces are allowed).
+if unshare --pid --fork --mount-proc true 2>/dev/null; then
+  unshare --pid --fork --mount-proc "${sim[@]}" --results "$work/pid1.csv" --jobs 2 >"$work/pid1.log" 2>&1 ||
+    fail "--jobs 2 as pid 1: $(tail -3 "$work/pid1.log")"
+  [ "$(det "$work/pid1.csv")" = "$(det "$work/full.csv")" ] || fail "--jobs 2 as pid 1: rows differ from the serial run"
+fi
 # The report, end to end, on the uninterrupted run: every section and figure.
 /usr/bin/python3 "$(dirname "$0")/report_test.py" "$work/full.csv" >"$work/report.log" 2>&1 ||
   fail "report: $(tail -20 "$work/report.log")"
