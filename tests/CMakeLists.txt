@@ -47,6 +47,8 @@ target_link_libraries(muons_sim_tests PRIVATE muons_sim GTest::gtest_main)
 target_compile_definitions(muons_sim_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
 add_dependencies(muons_sim_tests muons-server)
 gtest_discover_tests(muons_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# Bad options: exit status 2 and the option named, never a silent default.
+add_test(NAME sim.cli_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/cli_input_test.sh ${CMAKE_BINARY_DIR})
 # Campaigns end to end: resume after kill -9, shards merged, parallel workers.
 add_test(NAME sim.campaign_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/campaign_cli_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(sim.campaign_cli PROPERTIES TIMEOUT 600)

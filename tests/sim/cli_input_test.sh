@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# muons-sim refuses bad options with exit status 2 and a message naming the option, and never
+# falls back to a default unseen. Usage: cli_input_test.sh BUILD_DIR
+set -uo pipefail
+sim="$1/sim/muons-sim"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+expect() {  # expect MESSAGE ARGS...: exit status 2 and MESSAGE on stderr
+  local want=$1; shift
+  "$sim" "$@" --cache-dir "$work/cache" >/dev/null 2>"$work/err"
+  local rc=$?
+  [ "$rc" = 2 ] && grep -qF -- "$want" "$work/err" ||
+    { echo "FAIL: muons-sim $*: status $rc, stderr: $(cat "$work/err"), wanted: $want"; exit 1; }
+}
+expect "terrain: unknown terrain preset 'T9'" missions --terrain T9
+expect "--size: must be > 0 (m), got -5" missions --terrain T1 --size -5
+expect "--size: must be > 0 (m), got 0" missions --terrain T1 --size 0
+expect "--distance: must be > 0 (m), got -3" missions --terrain T1 --distance -3
+expect "--distance: must be a finite number, got 'nan'" missions --terrain T1 --distance nan
+expect "--seed: must be an integer in [0, 18446744073709551615], got '-1'" trial --terrain T1 --mission 1 --seed -1 --server 127.0.0.1:1
+expect "--jobs: must be in [1, 64]" campaign "$(dirname "$0")/../../sim/campaigns/small.json" --jobs 0
+echo "1 passed, 0 failed"
