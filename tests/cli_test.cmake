@@ -41,6 +41,14 @@ execute_process(COMMAND ${TERRAIN} --out ${WORK}/bad.pcd --size 10 --mounds -5 R
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--mounds: must be in \\[0, 1000000\\], got -5")
   message(FATAL_ERROR "negative --mounds: status ${rc}, stderr: ${err}")
 endif()
+execute_process(COMMAND ${TERRAIN} --out ${WORK}/bad.pcd --size 10 --relief -2 RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--relief: must be >= 0")
+  message(FATAL_ERROR "negative --relief: status ${rc}, stderr: ${err}")
+endif()
+execute_process(COMMAND ${TERRAIN} --out ${WORK}/bad.pcd --size 10 --keep-clear 1,2,-3 RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--keep-clear: radius must be >= 0")
+  message(FATAL_ERROR "negative --keep-clear radius: status ${rc}, stderr: ${err}")
+endif()
 # Goal tolerance: a goal whose footprint hangs over the map's edge fails TA (exit 1); with a
 # tolerance the plan ends on the nearest traversable pose and the JSON says why and where.
 execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5

@@ -40,7 +40,9 @@ int main(int argc, char** argv) {
     for (const auto& k : args.all("keep-clear")) {
       auto xyr = cli::parse_list("--keep-clear", k, 2, 3);
       o.keep_clear.push_back({xyr[0], xyr[1], xyr.size() > 2 ? xyr[2] : 3.0});
+      if (!(o.keep_clear.back().radius >= 0)) throw InputError("--keep-clear", "radius must be >= 0 (m), got '" + k + "'");
     }
+    if (!(o.relief >= 0)) throw InputError("--relief", "must be >= 0 (m)");
     if (!(o.size > 0) || o.size > 2000) throw InputError("--size", "must be in (0, 2000] m");
     if (!(o.spacing >= 0.01)) throw InputError("--spacing", "must be >= 0.01 m");
     if ((o.size / o.spacing) * (o.size / o.spacing) > 2.0e8) throw InputError("--spacing", "gives more than 200 M points");
