@@ -50,6 +50,13 @@ elapsed_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
 grep -q "^path .*(lto)" "$work/err" || fail "plan --stream shows no path improvements: $(cat "$work/err")"
 grep -q "stopped by the client" "$work/out" || fail "--good-enough did not stop early: $(cat "$work/out")"
 [ "$elapsed_ms" -lt 2500 ] || fail "--good-enough took $elapsed_ms ms of a 3 s budget"
+# Bad client options: status 2 and the option named (not a silent default, not an RPC error).
+expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --stream --good-enough -1
+grep -q -- "--good-enough: must be > 0" "$work/err" || fail "--good-enough -1: $(cat "$work/err")"
+expect_status 2 "${c[@]}" --timeout 0 maps
+grep -q -- "--timeout: must be > 0" "$work/err" || fail "--timeout 0: $(cat "$work/err")"
+expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --seed -1
+grep -q -- "--seed: must be an integer" "$work/err" || fail "--seed -1: $(cat "$work/err")"
 expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --good-enough 31   # needs --stream
 expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0          # untraversable start: an outcome
 expect_status 1 "${c[@]}" plan field --start -15,0 --goal 19.95,0          # goal over the map's edge
