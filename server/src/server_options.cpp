@@ -47,6 +47,17 @@ ServerOptions parse_server_options(int argc, char** argv) {
     if (n <= 0) throw InputError("--" + key, "must be > 0");
     return n;
   };
+  // HOST:PORT (or unix:PATH for gRPC): gRPC and civetweb would take a port past 65535 modulo
+  // 65536 and listen somewhere else unseen.
+  const auto address = [&](const std::string& key, const std::string& value) {
+    if (key == "listen" && value.rfind("unix:", 0) == 0) return value;
+    const auto colon = value.rfind(':');
+    const std::string port = colon == std::string::npos ? value : value.substr(colon + 1);
+    if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoi(port) > 65535)
+      throw InputError("--" + key, "must be HOST:PORT with PORT in [0, 65535], got '" + value + "'");
+    return value;
+  };
   ServerOptions o;
   o.workers = static_cast<int>(positive("workers", std::max(1u, std::thread::hardware_concurrency())));
   o.queue = 2 * o.workers;  // FIFO: an accepted plan waits at most two plan times
@@ -54,7 +65,7 @@ ServerOptions parse_server_options(int argc, char** argv) {
     o.queue = static_cast<int>(cli::parse_int("--queue", *v));
     if (o.queue < 0) throw InputError("--queue", "must be >= 0");
   }
-  if (auto v = get("listen")) o.listen = *v;
+  if (auto v = get("listen")) o.listen = address("listen", *v);
   if (auto v = get("data-dir")) o.data_dir = *v;
   o.limits.max_upload_bytes = positive("max-upload-bytes", static_cast<long long>(o.limits.max_upload_bytes));
   o.limits.max_points = positive("max-points", static_cast<long long>(o.limits.max_points));
@@ -64,7 +75,7 @@ ServerOptions parse_server_options(int argc, char** argv) {
   if (auto v = get("tls-key")) o.tls_key = *v;
   if (o.tls_cert.empty() != o.tls_key.empty()) throw InputError("--tls-cert", "--tls-cert and --tls-key go together");
   if (auto v = get("auth-token-file")) o.auth_token_file = *v;
-  if (auto v = get("metrics-listen")) o.metrics_listen = *v == "off" ? "" : *v;
+  if (auto v = get("metrics-listen")) o.metrics_listen = *v == "off" ? "" : address("metrics-listen", *v);
   if (auto v = get("log-format")) {
     if (*v != "human" && *v != "json") throw InputError("--log-format", "must be human or json");
     o.log_json = *v == "json";

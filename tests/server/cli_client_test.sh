@@ -113,6 +113,14 @@ grep -q "TIMED_OUT" "$work/inflight" || fail "the in-flight plan did not finish 
 for _ in $(seq 200); do kill -0 "$pid" 2>/dev/null || break; sleep 0.05; done
 kill -0 "$pid" 2>/dev/null && fail "server still running after SIGTERM"
 
+# Bad server options: status 2 and the option named. A port past 65535 used to be taken
+# modulo 65536 (99999 listened on 34463).
+for bad in "--listen 127.0.0.1:99999" "--listen 127.0.0.1:" "--metrics-listen 127.0.0.1:notaport"; do
+  # shellcheck disable=SC2086
+  expect_status 2 timeout 20 "$build/server/muons-server" --data-dir "$work/bad" $bad
+  grep -q -- "${bad%% *}: must be HOST:PORT" "$work/err" || fail "muons-server $bad: $(cat "$work/err")"
+done
+
 # TLS with a self-signed certificate, and a bearer token.
 openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost -addext subjectAltName=DNS:localhost \
   -keyout "$work/key.pem" -out "$work/cert.pem" 2>/dev/null || fail "openssl"
