@@ -219,8 +219,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   grpc::Status st;
   std::optional<double> good_enough;
   if (auto v = a.get("good-enough")) {
-    good_enough = muons::cli::parse_double("--good-enough", *v);
-    if (!(*good_enough > 0)) throw InputError("--good-enough", "must be > 0 (m), got " + *v);
+    good_enough = muons::cli::parse_positive("--good-enough", *v, "m");
     if (!a.flag("stream")) throw InputError("--good-enough", "needs --stream (it watches the path improve)");
   }
   if (a.flag("stream")) {
@@ -343,10 +342,7 @@ int main(int argc, char** argv) {
     if (auto t = a.get("token")) c.token = *t;
     else if (auto f = a.get("token-file")) c.token = muons::cli::trim(muons::cli::read_file(*f, "--token-file"));
     else if (const char* env = std::getenv("MUONS_TOKEN")) c.token = env;
-    if (auto t = a.get("timeout")) {
-      c.timeout_s = muons::cli::parse_double("--timeout", *t);
-      if (!(c.timeout_s > 0)) throw InputError("--timeout", "must be > 0 (s), got " + *t);
-    }
+    if (auto t = a.get("timeout")) c.timeout_s = muons::cli::parse_positive("--timeout", *t, "s");
     std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(64 << 20);

@@ -109,6 +109,12 @@ long long parse_int(const std::string& field, const std::string& text, long long
   return v;
 }
 
+double parse_positive(const std::string& field, const std::string& text, const std::string& unit) {
+  const double v = parse_double(field, text);
+  if (!(v > 0)) throw InputError(field, "must be > 0 (" + unit + "), got " + text);
+  return v;
+}
+
 uint64_t parse_seed(const std::string& field, const std::string& text) {
   const std::string range = "must be an integer in [0, 18446744073709551615], got '" + text + "'";
   if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) throw InputError(field, range);

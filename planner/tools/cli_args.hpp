@@ -32,6 +32,8 @@ double parse_double(const std::string& field, const std::string& text);
 long long parse_int(const std::string& field, const std::string& text);
 // An integer within [lo, hi], or InputError naming the field and the range.
 long long parse_int(const std::string& field, const std::string& text, long long lo, long long hi);
+// A finite number > 0, or InputError "must be > 0 (UNIT), got TEXT" naming the field.
+double parse_positive(const std::string& field, const std::string& text, const std::string& unit);
 // A seed: any integer in [0, 2^64 - 1] (requests carry uint64 seeds), or InputError naming
 // the field. Not parse_int: a negative seed would wrap round to a huge one unseen.
 uint64_t parse_seed(const std::string& field, const std::string& text);

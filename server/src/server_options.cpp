@@ -49,7 +49,7 @@ ServerOptions parse_server_options(int argc, char** argv) {
   };
   // HOST:PORT (or unix:PATH for gRPC): gRPC and civetweb would take a port past 65535 modulo
   // 65536 and listen somewhere else unseen.
-  const auto address = [&](const std::string& key, const std::string& value) {
+  const auto address = [](const std::string& key, const std::string& value) {
     if (key == "listen" && value.rfind("unix:", 0) == 0) return value;
     const auto colon = value.rfind(':');
     const std::string port = colon == std::string::npos ? value : value.substr(colon + 1);

@@ -218,11 +218,9 @@ int main(int argc, char** argv) {
       std::printf("%s", capability_table(c, VehicleModel{}, measured_vehicle(c)).c_str());
       return 0;
     }
-    const double size = a.get("size") ? cli::parse_double("--size", *a.get("size")) : 0;
-    const double distance = a.get("distance") ? cli::parse_double("--distance", *a.get("distance")) : 0;
     // 0 stands for the preset's own value below: a given value must be a real one.
-    if (a.get("size") && !(size > 0)) throw InputError("--size", "must be > 0 (m), got " + *a.get("size"));
-    if (a.get("distance") && !(distance > 0)) throw InputError("--distance", "must be > 0 (m), got " + *a.get("distance"));
+    const double size = a.get("size") ? cli::parse_positive("--size", *a.get("size"), "m") : 0;
+    const double distance = a.get("distance") ? cli::parse_positive("--distance", *a.get("distance"), "m") : 0;
     const WorldSpec spec = world_preset(a.get("terrain").value_or("T1"), size, distance);
     const std::string cache = a.get("cache-dir").value_or("muons-sim-cache");
 
