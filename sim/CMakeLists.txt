@@ -8,6 +8,7 @@ add_library(muons_sim STATIC
   src/husky.cpp
   src/pure_pursuit.cpp
   src/drive.cpp
+  src/dry_run.cpp
   src/capability.cpp
   src/world.cpp
   src/trial.cpp

@@ -92,6 +92,25 @@ def load(path):
     return df
 
 
+DRY_RUNS = 2  # per plan: the Husky and its weaker twin (sim/src/dry_run.hpp)
+
+
+def dry_run_summary(df):
+    """Planned trials with dry runs (dry_runs_passed set): how many plans they asked for, how
+    often the first passed, and SR by how many dry runs the driven plan passed — how well a
+    dry run on the map predicts the drive on the ground. None when no trial had dry runs."""
+    if "dry_runs_passed" not in df.columns:
+        return None
+    d = df[df["dry_runs_passed"].notna()]
+    if d.empty:
+        return None
+    by_passed = {int(k): (len(g), float(g["success"].mean())) for k, g in d.groupby("dry_runs_passed")}
+    return {"trials": len(d), "plans": {int(k): int(v) for k, v in d["plans"].value_counts().sort_index().items()},
+            "first_passed": float(((d["driven_plan"] == 1) & (d["dry_runs_passed"] == DRY_RUNS)).mean()),
+            "by_passed": by_passed, "dry_run_ms_median": float(d["dry_run_wall_ms"].median()),
+            "pt_ms_median": float(d["pt_ms"].median())}
+
+
 def fmt(v, p=2):
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "-"
@@ -231,6 +250,22 @@ class Report:
             plt.close(fig)
             self.w("![failure points](failure_points.png)")
             self.w()
+
+    def dry_run_section(self):
+        s = dry_run_summary(self.df)
+        if s is None:
+            return
+        self.w("## Dry runs")
+        self.w()
+        self.w(f"{s['trials']} planned trials dry-ran their plans on a heightmap of the lidar map (the Husky, then a "
+               "weaker twin) before driving them, asking for another plan (the next seed) when one failed. "
+               f"The first plan passed both in {fmt(s['first_passed'], 3)} of them; plans per trial: "
+               + ", ".join(f"{k}: {v}" for k, v in s["plans"].items())
+               + f". Median dry-run time {fmt(s['dry_run_ms_median'], 0)} ms per trial (wall), median PT of all "
+               f"of a trial's plans {fmt(s['pt_ms_median'], 0)} ms.")
+        self.w()
+        self.table(["dry runs the driven plan passed", "trials", "SR"],
+                   [[k, n, fmt(sr, 3)] for k, (n, sr) in sorted(s["by_passed"].items(), reverse=True)])
 
     def stats_section(self):
         self.w("## Excess path length and planning time")
@@ -437,6 +472,7 @@ class Report:
         self.populations()
         self.success_section()
         self.failure_section()
+        self.dry_run_section()
         self.stats_section()
         self.rank_section()
         self.correlation_section()

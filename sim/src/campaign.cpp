@@ -110,7 +110,7 @@ const std::string& results_header() {
       "key,campaign,terrain,mission,set,repetition,seed,r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min,"
       "straight_line,distance_m,plan_outcome,pt_ms,planned_length_m,outcome,failure_reason,tpl_m,excess_m,"
       "drive_time_s,plan_wall_ms,drive_wall_ms,max_cross_track_m,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,"
-      "fail_roughness,fail_cross_track_m,fail_in_corridor\n";
+      "fail_roughness,fail_cross_track_m,fail_in_corridor,plans,driven_plan,dry_runs_passed,dry_run_wall_ms\n";
   return h;
 }
 
@@ -167,6 +167,10 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.refine_time_s = c.refine_time_s();
   PlanOptions::validate_turn_weight(c.w_turn(), "w_turn");
   plan.w_turn = c.w_turn();
+  if (c.dry_run_plans() < 0 || c.dry_run_plans() > TrialRequest::kMaxDryRunPlans)
+    throw InputError("dry_run_plans", "must be in [0, " + std::to_string(TrialRequest::kMaxDryRunPlans) +
+                                          "] (0: no dry runs, the paper's trial)");
+  plan.dry_run_plans = c.dry_run_plans();
   if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
     throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
@@ -351,6 +355,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.birrt_max_iterations = plan.birrt_max_iterations;
     req.refine_time_s = plan.refine_time_s;
     req.w_turn = plan.w_turn;
+    req.dry_run_plans = plan.dry_run_plans;
     req.vehicle = vehicle;
     TrialRecord r;
     try {
@@ -374,7 +379,9 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
           << num(f.roughness) << "," << num(f.cross_track) << "," << (f.in_corridor ? 1 : 0);
     else
       row << ",,,,,,,,";
-    row << "\n";
+    row << "," << r.plans << "," << r.driven_plan << ",";
+    if (r.dry_runs_passed >= 0) row << r.dry_runs_passed;
+    row << "," << num(r.dry_run_wall_ms) << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
     // trial in flight, and a torn row (no newline) is cut when the campaign resumes.

@@ -37,6 +37,7 @@ struct CampaignPlan {
   double tracking_margin_m = 0;  // added to the profile's vehicle (0: none)
   double refine_time_s = 0;      // plan requests refine this long after the three phases
   double w_turn = 0;             // the refinement's turn cost
+  int dry_run_plans = 0;         // dry runs before each drive: up to this many plans (0: none)
   int missions_per_terrain = 5;
   std::vector<std::string> terrains;
   std::vector<CampaignSet> sets;

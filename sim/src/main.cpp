@@ -18,6 +18,7 @@
 #include "campaign.hpp"
 #include "capability.hpp"
 #include "cli_args.hpp"
+#include "dry_run.hpp"
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
 #include "picture.hpp"
@@ -63,6 +64,8 @@ trial:
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --refine-time S         after the three phases, however long they took, refine for at most S s
   --w-turn W              the refinement's turn cost: W m per rad of heading change (default 0)
+  --dry-run-plans N       dry-run each plan on the map (the Husky and a weaker twin) and ask for
+                          up to N plans until one passes (default 0: drive the first plan as it comes)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -110,7 +113,7 @@ int main(int argc, char** argv) {
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time",
-                 "w-turn"},
+                 "w-turn", "dry-run-plans"},
                 {"straight-line", "paper-mode", "partial-extensions", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     const std::string cmd = a.positional()[0];
@@ -283,6 +286,8 @@ int main(int argc, char** argv) {
         req.w_turn = cli::parse_double("--w-turn", *v);
         PlanOptions::validate_turn_weight(req.w_turn, "--w-turn");
       }
+      if (auto v = a.get("dry-run-plans"))
+        req.dry_run_plans = static_cast<int>(cli::parse_int("--dry-run-plans", *v, 0, TrialRequest::kMaxDryRunPlans));
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
       if (auto v = a.get("goal-tolerance")) {
@@ -315,6 +320,9 @@ int main(int argc, char** argv) {
         std::printf("outcome     %s%s%s\n", r.outcome.c_str(), r.failure_reason.empty() ? "" : ": ", r.failure_reason.c_str());
         if (!req.straight_line)
           std::printf("plan        %s in %.1f ms (PT), planned length %.2f m\n", r.plan_outcome.c_str(), r.pt_ms, r.planned_length);
+        if (r.dry_runs_passed >= 0)
+          std::printf("dry runs    plan %d of %d driven, passed %d of %zu dry runs on the map (%.0f ms)\n", r.driven_plan, r.plans,
+                      r.dry_runs_passed, dry_run_vehicles().size(), r.dry_run_wall_ms);
         if (r.outcome != "plan_failed")
           std::printf("drive       TPL %.2f m, excess %.2f m over %.1f m straight, %.1f s simulated in %.0f ms\n", r.tpl,
                       r.excess, r.distance, r.drive_time_s, r.drive_wall_ms);

@@ -14,6 +14,7 @@
 #include "muons/plan_json.hpp"
 #include "muons/terrain_assessor.hpp"
 #include "muons/v1/planning.grpc.pb.h"
+#include "dry_run.hpp"
 
 namespace muons::sim {
 namespace {
@@ -169,6 +170,37 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   return out;
 }
 
+PlanChoice choose_plan(int dry_run_plans, int dry_runs, const std::function<PlanningClient::Plan(int k)>& plan_k,
+                       const std::function<int(const std::vector<Eigen::Vector2d>&)>& dry_run) {
+  PlanChoice c;
+  for (int k = 0; k < std::max(1, dry_run_plans); ++k) {
+    PlanningClient::Plan p = plan_k(k);
+    ++c.plans;
+    c.pt_ms += p.planning_ms;
+    c.wall_ms += p.wall_ms;
+    if (p.outcome != "SUCCESS") {
+      if (!c.first_failed) c.first_failed = std::move(p);
+      continue;
+    }
+    std::vector<Eigen::Vector2d> xy;
+    for (const auto& w : p.waypoints) xy.emplace_back(w.x(), w.y());
+    int passed = dry_runs;
+    if (dry_run_plans > 0) {
+      const auto t0 = Clock::now();
+      passed = dry_run(xy);
+      c.dry_run_wall_ms += ms_since(t0);
+    }
+    if (!c.driven || passed > c.dry_runs_passed) {
+      c.driven = std::move(p);
+      c.driven_plan = k + 1;
+      c.dry_runs_passed = dry_run_plans > 0 ? passed : -1;
+      c.path = std::move(xy);
+    }
+    if (passed >= dry_runs) break;
+  }
+  return c;
+}
+
 TrialRecord run_trial(PlanningClient& client, const World& world, const std::string& map_id, int mission,
                       const TrialRequest& req) {
   if (mission < 1 || mission > static_cast<int>(world.missions.size()))
@@ -189,27 +221,42 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.planned_length = r.distance;
   } else {
     r.preset = req.values ? "custom" : req.preset;
-    const PlanningClient::Plan p = client.plan(map_id, m, req);
+    if (req.dry_run_plans < 0 || req.dry_run_plans > TrialRequest::kMaxDryRunPlans)
+      throw InputError("dry_run_plans", "must be in [0, " + std::to_string(TrialRequest::kMaxDryRunPlans) + "]");
+    if (req.dry_run_plans > 0 && !world.map_ground) throw InputError("dry_run_plans", "the world has no map to dry-run on");
+    const std::vector<HuskyParams> vehicles = dry_run_vehicles();
+    PlanChoice c = choose_plan(
+        req.dry_run_plans, static_cast<int>(vehicles.size()),
+        [&](int k) {
+          TrialRequest attempt = req;
+          attempt.seed = req.seed + static_cast<uint64_t>(k);
+          return client.plan(map_id, m, attempt);
+        },
+        [&](const std::vector<Eigen::Vector2d>& xy) { return dry_run(*world.map_ground, xy, vehicles, req.drive); });
+    r.plans = c.plans;
+    r.driven_plan = c.driven_plan;
+    r.dry_runs_passed = c.dry_runs_passed;
+    r.pt_ms = c.pt_ms;
+    r.plan_wall_ms = c.wall_ms;
+    r.dry_run_wall_ms = c.dry_run_wall_ms;
+    path = std::move(c.path);
+    const bool driven = c.driven.has_value();
+    const PlanningClient::Plan& p = driven ? *c.driven : *c.first_failed;
     r.params = p.params;
     r.plan_outcome = p.outcome;
-    r.pt_ms = p.planning_ms;
-    r.plan_wall_ms = p.wall_ms;
     r.planned_length = p.length;
     r.planned = p.waypoints;
-    if (p.outcome != "SUCCESS") {
+    if (!driven) {
       r.outcome = "plan_failed";
       r.failure_reason = p.outcome + (p.message.empty() ? "" : ": " + p.message);
       return r;
     }
-    for (const auto& w : p.waypoints) path.emplace_back(w.x(), w.y());
   }
   const auto t0 = Clock::now();
   Husky husky(world.terrain);
-  // Facing the point the tracker steers to first (one look-ahead along the path), not along a
-  // possibly short first segment: a skid-steer vehicle cannot always turn on the spot on rough
-  // ground, and a plan's first few centimetres say little about where it goes.
-  const Eigen::Vector2d d = PurePursuit(path, req.drive.pursuit).point_at(req.drive.pursuit.lookahead) - path[0];
-  husky.place(path[0].x(), path[0].y(), std::atan2(d.y(), d.x()));
+  // A skid-steer vehicle cannot always turn on the spot on rough ground, and a plan's first
+  // few centimetres say little about where it goes: start facing where the tracker steers.
+  place_at_start(husky, path, req.drive.pursuit);
   const DriveResult dr = drive_path(husky, world.terrain, path, req.drive);
   r.drive_wall_ms = ms_since(t0);
   r.outcome = drive_outcome_name(dr.outcome);
@@ -241,7 +288,9 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << r.plan_outcome << "\", \"pt_ms\": " << r.pt_ms << ", \"planned_length_m\": " << r.planned_length
     << ", \"outcome\": \"" << r.outcome << "\", \"failure_reason\": \"" << json_escape(r.failure_reason) << "\", \"tpl_m\": " << r.tpl
     << ", \"excess_m\": " << r.excess << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
-    << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track;
+    << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track
+    << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
+    << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms;
   if (r.failure.set) {
     const auto& f = r.failure;
     o << ", \"failure\": {\"x\": " << f.x << ", \"y\": " << f.y << ", \"ta_reason\": \"" << f.ta_reason

@@ -2,6 +2,7 @@
 // One trial as the paper runs it: the map uploaded to muons-server (once), a plan requested
 // for a mission, and the plan driven by the simulated Husky with pure pursuit. The sim talks
 // to the planner only through the service's gRPC API, as fleet software would.
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -51,6 +52,11 @@ struct TrialRequest {
   double refine_time_s = 0;         // the plan request's (refinement after the three phases)
   double w_turn = 0;                // the plan request's (the refinement's turn cost)
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
+  // Dry runs (dry_run.hpp): 0 drives the first plan as it comes (the paper's trial). N >= 1
+  // dry-runs each plan on the map first and asks for up to N plans (seeds seed, seed + 1, ...)
+  // until one passes; if none does, the one that passed most dry runs is driven.
+  int dry_run_plans = 0;
+  static constexpr int kMaxDryRunPlans = 20;
   DriveOptions drive;
 };
 
@@ -62,14 +68,18 @@ struct TrialRecord {
   PlannerParameters params;
   uint64_t seed = 0;
   std::string plan_outcome;  // "SUCCESS", "NO_PATH", ... ("-" for the baseline)
-  double pt_ms = 0;          // planning time reported by the server
+  double pt_ms = 0;          // planning time reported by the server (with dry runs: of all the trial's plans)
   double planned_length = 0;
   std::string outcome;         // success, plan_failed, rolled_over, stuck, timed_out, left_map
   std::string failure_reason;  // empty on success
   double tpl = 0;              // traversed path length (m)
   double excess = 0;           // delta x = TPL - straight-line distance
   double drive_time_s = 0;     // simulated
-  double plan_wall_ms = 0, drive_wall_ms = 0;
+  double plan_wall_ms = 0, drive_wall_ms = 0;  // of all the trial's plans, and of the drive
+  int plans = 0;          // plan requests made (1 without dry runs; 0 for the baseline)
+  int driven_plan = 0;    // which of them was driven (1-based; its seed is seed + driven_plan - 1)
+  int dry_runs_passed = -1;  // dry runs the driven plan passed (-1: none asked for)
+  double dry_run_wall_ms = 0;
   std::vector<Eigen::Vector3d> planned, trajectory;
   double max_cross_track = 0;  // m: the driven trajectory's largest distance from the planned path
   // Why a drive failed, in numbers: where it ended, what TA says of the map there (the
@@ -84,6 +94,20 @@ struct TrialRecord {
     bool in_corridor = false;
   } failure;
 };
+
+// The plan a trial drives. Without dry runs (dry_run_plans 0) the first plan, as the paper's
+// trial. Otherwise plans k = 0, 1, ... up to dry_run_plans are asked for (plan_k(k)) and
+// dry-run (dry_run(path) returns how many of `dry_runs` vehicles drove it) until one passes
+// all; if none does, the first that passed most. Plans that fail are skipped; `driven` is
+// empty only when every plan failed, and `first_failed` then says why.
+struct PlanChoice {
+  std::optional<PlanningClient::Plan> driven, first_failed;
+  std::vector<Eigen::Vector2d> path;  // the driven plan's waypoints in xy
+  int plans = 0, driven_plan = 0, dry_runs_passed = -1;
+  double pt_ms = 0, wall_ms = 0, dry_run_wall_ms = 0;
+};
+PlanChoice choose_plan(int dry_run_plans, int dry_runs, const std::function<PlanningClient::Plan(int k)>& plan_k,
+                       const std::function<int(const std::vector<Eigen::Vector2d>&)>& dry_run);
 
 TrialRecord run_trial(PlanningClient& client, const World& world, const std::string& map_id, int mission,
                       const TrialRequest& request);

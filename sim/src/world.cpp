@@ -8,6 +8,7 @@
 
 #include "cache_file.hpp"
 #include "capability.hpp"
+#include "dry_run.hpp"
 #include "muons/hash.hpp"
 #include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
@@ -64,6 +65,7 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
     }
   }
   w.map = TerrainMap::build(load_point_cloud(w.map_path).points);
+  w.map_ground = std::make_shared<const Heightmap>(map_heightmap(*w.map, w.terrain));
   // Missions are kept in the cache too (finding a path for each takes a while), keyed by the
   // map, the mission options and the measured profile they were checked with.
   const VehicleModel measured_limits = measured_vehicle(cached_capability(cache_dir));

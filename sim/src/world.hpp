@@ -32,6 +32,8 @@ struct World {
   // The lidar map as the planner sees it (ingested here too): missions are drawn so both ends
   // pass TA on it, and failed drives are explained with it.
   std::shared_ptr<const TerrainMap> map;
+  // The lidar map as a heightmap on the terrain's grid, for dry runs of plans (dry_run.hpp).
+  std::shared_ptr<const Heightmap> map_ground;
 };
 
 // Generates the terrain, the map unless it is cached under cache_dir, and the missions: the

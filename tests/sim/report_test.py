@@ -61,6 +61,22 @@ class Statistics(unittest.TestCase):
         self.assertAlmostEqual(mean, 7.0, delta=0.2)
         self.assertLess(ks, 0.02)
 
+    def test_dry_run_summary_by_hand(self):
+        import pandas as pd
+        df = pd.DataFrame({"outcome": ["success", "stuck", "success", "success", "success"],
+                           "plans": [1, 3, 2, 3, 1], "driven_plan": [1, 1, 2, 3, 1],
+                           "dry_runs_passed": [2, 1, 2, 0, 2], "dry_run_wall_ms": [10, 30, 20, 30, 10],
+                           "pt_ms": [1, 3, 2, 3, 1]})
+        df["success"] = df["outcome"] == "success"
+        s = mr.dry_run_summary(df)
+        self.assertEqual(s["trials"], 5)
+        self.assertEqual(s["plans"], {1: 2, 2: 1, 3: 2})
+        self.assertAlmostEqual(s["first_passed"], 2 / 5)
+        self.assertEqual(s["by_passed"], {2: (3, 1.0), 1: (1, 0.0), 0: (1, 1.0)})
+        self.assertEqual(s["dry_run_ms_median"], 20)
+        self.assertIsNone(mr.dry_run_summary(df.assign(dry_runs_passed=float("nan"))))
+        self.assertIsNone(mr.dry_run_summary(df.drop(columns=["dry_runs_passed"])))
+
 
 @unittest.skipIf(RESULTS is None, "no results file given")
 class WholeReport(unittest.TestCase):

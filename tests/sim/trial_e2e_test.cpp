@@ -9,6 +9,7 @@
 #include "../planner/test_maps.hpp"
 #include "../support/server_process.hpp"
 #include "capability.hpp"
+#include "muons/error.hpp"
 #include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_assessor.hpp"
@@ -141,6 +142,43 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   }
   EXPECT_GT(failed, 0);  // the straight line fails somewhere on this terrain
   EXPECT_EQ(explained, failed);
+}
+
+TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
+  test::TempDir dir;
+  test::ServerProcess server(dir.file("data"));
+  const World world = make_world(world_preset("T2", 30, 12), dir.file("cache"));
+  // What the dry runs drive on: the lidar map on the terrain's grid, close to the ground.
+  ASSERT_TRUE(world.map_ground);
+  ASSERT_EQ(world.map_ground->z.size(), world.terrain.z.size());
+  double diff = 0;
+  for (std::size_t k = 0; k < world.terrain.z.size(); ++k) diff += std::abs(world.map_ground->z[k] - world.terrain.z[k]);
+  EXPECT_LT(diff / world.terrain.z.size(), 0.03);
+  EXPECT_NE(world.map_ground->z, world.terrain.z);  // rebuilt from the map, not copied
+  PlanningClient client(server.address());
+  const std::string id = client.ensure_map(world);
+  for (int m = 1; m <= 2; ++m) {
+    TrialRequest paper;
+    paper.seed = 4;
+    TrialRequest checked = paper;
+    checked.dry_run_plans = 1;  // dry-run the one plan, drive it whatever the dry runs say
+    const TrialRecord a = run_trial(client, world, id, m, paper), b = run_trial(client, world, id, m, checked);
+    EXPECT_EQ(a.plans, 1);
+    EXPECT_EQ(a.dry_runs_passed, -1);
+    EXPECT_EQ(a.dry_run_wall_ms, 0);
+    EXPECT_EQ(b.plans, 1);
+    EXPECT_EQ(b.driven_plan, 1);
+    EXPECT_GE(b.dry_runs_passed, 0);
+    EXPECT_LE(b.dry_runs_passed, 2);
+    EXPECT_GT(b.dry_run_wall_ms, 0);
+    ASSERT_EQ(a.planned.size(), b.planned.size()) << "mission " << m;
+    for (std::size_t i = 0; i < a.planned.size(); ++i) EXPECT_EQ(a.planned[i], b.planned[i]);
+    EXPECT_EQ(a.outcome, b.outcome);  // the same plan, the same drive
+    EXPECT_NE(trial_json(b, false).find("\"dry_runs_passed\": "), std::string::npos);
+  }
+  TrialRequest bad;
+  bad.dry_run_plans = 21;
+  EXPECT_THROW(run_trial(client, world, id, 1, bad), InputError);
 }
 
 TEST(SimWorld, SameSeedSameTerrainMapAndMissions) {

@@ -1,0 +1,82 @@
+#include "dry_run.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "muons/error.hpp"
+
+namespace muons::sim {
+
+Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid) {
+  Heightmap h = grid;
+  std::fill(h.z.begin(), h.z.end(), 0.0f);  // only the map's heights count
+  std::vector<double> sum(h.z.size(), 0.0);
+  std::vector<int> count(h.z.size(), 0);
+  const Eigen::Vector3d& o = map.origin();
+  for (const auto& p : map.points()) {
+    const long i = std::lround((p.x() + o.x() - h.x0) / h.resolution), j = std::lround((p.y() + o.y() - h.y0) / h.resolution);
+    if (i < 0 || j < 0 || i >= h.nx || j >= h.ny) continue;
+    sum[j * h.nx + i] += p.z() + o.z();
+    ++count[j * h.nx + i];
+  }
+  std::vector<char> known(h.z.size(), 0);
+  bool any_known = false;
+  for (std::size_t k = 0; k < h.z.size(); ++k)
+    if (count[k]) {
+      h.z[k] = static_cast<float>(sum[k] / count[k]);
+      known[k] = 1;
+      any_known = true;
+    }
+  if (!any_known) throw InputError("map", "has no points over the terrain's grid: nothing to dry-run on");
+  // Holes (shadows behind crests) grow inward from their known rim, one ring per pass.
+  for (bool unknown_left = true; unknown_left;) {
+    unknown_left = false;
+    std::vector<char> next = known;
+    for (int j = 0; j < h.ny; ++j)
+      for (int i = 0; i < h.nx; ++i) {
+        if (known[j * h.nx + i]) continue;
+        double s = 0;
+        int n = 0;
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            const int a = i + di, b = j + dj;
+            if (a < 0 || b < 0 || a >= h.nx || b >= h.ny || !known[b * h.nx + a]) continue;
+            s += h.at(a, b);
+            ++n;
+          }
+        if (n) {
+          h.at(i, j) = static_cast<float>(s / n);
+          next[j * h.nx + i] = 1;
+        } else {
+          unknown_left = true;
+        }
+      }
+    known.swap(next);
+  }
+  return h;
+}
+
+std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal, double weak_friction) {
+  HuskyParams weak = nominal;
+  weak.friction = weak_friction;
+  return {nominal, weak};
+}
+
+void place_at_start(Husky& husky, const std::vector<Eigen::Vector2d>& path, const PursuitParams& pursuit) {
+  const Eigen::Vector2d d = PurePursuit(path, pursuit).point_at(pursuit.lookahead) - path[0];
+  husky.place(path[0].x(), path[0].y(), std::atan2(d.y(), d.x()));
+}
+
+int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
+            const DriveOptions& options) {
+  int passed = 0;
+  for (const HuskyParams& v : vehicles) {
+    Husky husky(ground, v);
+    place_at_start(husky, path, options.pursuit);
+    if (drive_path(husky, ground, path, options).outcome != DriveOutcome::Success) break;
+    ++passed;
+  }
+  return passed;
+}
+
+}  // namespace muons::sim

@@ -1,0 +1,36 @@
+#pragma once
+// Dry runs: a plan driven by the simulated Husky on a heightmap rebuilt from the lidar map —
+// the ground as the robot knows it, not the simulator's truth — before the real drive, as
+// fleet software with a vehicle model would check a plan. A knife-edge spot (a trench before
+// a rise, bumps in series on a climb) passes TA's patch-wise limits but stops or tips the
+// vehicle model; the trial then asks for another plan (docs/SIMULATION.md, "Dry runs").
+#include <Eigen/Core>
+#include <vector>
+
+#include "drive.hpp"
+#include "heightmap.hpp"
+#include "husky.hpp"
+#include "muons/terrain_map.hpp"
+
+namespace muons::sim {
+
+// The lidar map on `grid`'s cells (its extent and resolution; its heights are not read): each
+// cell the mean height of the map points within half a cell, cells without points filled
+// from their neighbours. The sim's terrains have one level, as DART's heightmap does.
+Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid);
+
+// The vehicles a plan must drive in its dry runs: the study's Husky and a weaker twin with
+// less tyre-ground friction (the least known of the model's figures), so that a spot the
+// nominal Husky passes by luck is caught too.
+std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal = {}, double weak_friction = 0.8);
+
+// How many of `vehicles` drive `path` to its goal on `ground`, in order, stopping at the
+// first that fails (so a plan that passes all has dry_run(...) == vehicles.size()).
+int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
+            const DriveOptions& options);
+
+// Places the Husky at the path's start facing the point the tracker steers to first (one
+// look-ahead along the path), not along a possibly short first segment.
+void place_at_start(Husky& husky, const std::vector<Eigen::Vector2d>& path, const PursuitParams& pursuit);
+
+}  // namespace muons::sim

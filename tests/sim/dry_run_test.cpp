@@ -1,0 +1,116 @@
+// Dry runs: the lidar map as a heightmap, the Husky and its weaker twin driving a plan on it,
+// and which plan a trial drives.
+#include "dry_run.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "muons/error.hpp"
+#include "trial.hpp"
+
+namespace muons::sim {
+namespace {
+
+Heightmap grid(double size, float fill) {
+  Heightmap h;
+  h.resolution = 0.1;
+  h.nx = h.ny = static_cast<int>(std::round(size / h.resolution)) + 1;
+  h.x0 = h.y0 = -size / 2;
+  h.z.assign(static_cast<std::size_t>(h.nx) * h.ny, fill);
+  return h;
+}
+
+double plane_z(double x, double y) { return 0.2 * x - 0.1 * y + 3.0; }
+
+TEST(DryRun, MapHeightmapIsTheMapsSurfaceWithHolesFilled) {
+  PointList pts;
+  for (double x = -5; x <= 5; x += 0.05)
+    for (double y = -5; y <= 5; y += 0.05)
+      if (std::hypot(x - 1, y - 1) > 0.6) pts.emplace_back(x, y, plane_z(x, y));  // a shadow at (1, 1)
+  const auto map = TerrainMap::build(pts);
+  const Heightmap h = map_heightmap(*map, grid(10, 99.0f));  // the grid's own heights must not show
+  double worst_seen = 0, worst_hole = 0;
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i) {
+      const double err = std::abs(h.at(i, j) - plane_z(h.x(i), h.y(j)));
+      double& worst = std::hypot(h.x(i) - 1, h.y(j) - 1) > 0.7 ? worst_seen : worst_hole;
+      worst = std::max(worst, err);
+    }
+  EXPECT_LT(worst_seen, 0.02);  // the mean of the points within half a cell
+  EXPECT_LT(worst_hole, 0.15);  // grown in from the rim: no step, no 99 m spike
+  PointList far;
+  for (double x = 100; x < 102; x += 0.05) far.emplace_back(x, 0, 0);
+  EXPECT_THROW(map_heightmap(*TerrainMap::build(far), grid(10, 0)), InputError);
+}
+
+TEST(DryRun, PassesOpenGroundAndStopsAtAWall) {
+  Heightmap h = grid(20, 0);
+  const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
+  const std::vector<HuskyParams> vehicles = dry_run_vehicles();
+  ASSERT_EQ(vehicles.size(), 2u);
+  EXPECT_DOUBLE_EQ(vehicles[0].friction, HuskyParams{}.friction);  // the study's Husky first
+  EXPECT_LT(vehicles[1].friction, vehicles[0].friction);           // then its weaker twin
+  EXPECT_EQ(dry_run(h, path, vehicles, {}), 2);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i)
+      if (h.x(i) > 0) h.at(i, j) = 0.5f;  // a 0.5 m wall across the path
+  EXPECT_EQ(dry_run(h, path, vehicles, {}), 0);
+  // In order, stopping at the first that fails: a Husky without torque never reaches the rest.
+  HuskyParams stalled;
+  stalled.wheel_torque_limit = 0;
+  EXPECT_EQ(dry_run(grid(20, 0), path, {stalled, HuskyParams{}}, {}), 0);
+  EXPECT_EQ(dry_run(grid(20, 0), path, {HuskyParams{}, stalled}, {}), 1);
+}
+
+PlanningClient::Plan plan_of(const std::string& outcome, double x, double ms) {
+  PlanningClient::Plan p;
+  p.outcome = outcome;
+  p.planning_ms = ms;
+  p.wall_ms = ms + 1;
+  if (outcome == "SUCCESS") p.waypoints = {{0, 0, 0}, {x, 1, 0}};
+  return p;
+}
+
+TEST(DryRun, TrialDrivesTheFirstPlanThatPassesOrTheOneThatPassedMost) {
+  int asked = 0, dry = 0;
+  // No dry runs: the paper's trial, one plan, never dry-run.
+  PlanChoice c = choose_plan(0, 2, [&](int k) { ++asked; return plan_of("SUCCESS", k, 10); },
+                             [&](const std::vector<Eigen::Vector2d>&) { ++dry; return 0; });
+  EXPECT_EQ(asked, 1);
+  EXPECT_EQ(dry, 0);
+  EXPECT_EQ(c.plans, 1);
+  EXPECT_EQ(c.driven_plan, 1);
+  EXPECT_EQ(c.dry_runs_passed, -1);
+  ASSERT_TRUE(c.driven);
+  EXPECT_DOUBLE_EQ(c.path.back().x(), 0);
+
+  // The plan's path x says how many dry runs it passes.
+  const auto passes = [](const std::vector<Eigen::Vector2d>& xy) { return static_cast<int>(xy.back().x()) % 10; };
+  const std::vector<int> first_fails{0, 2, 2};
+  c = choose_plan(3, 2, [&](int k) { return plan_of("SUCCESS", first_fails[k], 10); }, passes);
+  EXPECT_EQ(c.plans, 2);  // stops at the first that passes both
+  EXPECT_EQ(c.driven_plan, 2);
+  EXPECT_EQ(c.dry_runs_passed, 2);
+  EXPECT_DOUBLE_EQ(c.pt_ms, 20);
+  EXPECT_DOUBLE_EQ(c.wall_ms, 22);
+
+  const std::vector<int> none_pass{1, 0, 1};
+  c = choose_plan(3, 2, [&](int k) { return plan_of("SUCCESS", none_pass[k], 5); }, passes);
+  EXPECT_EQ(c.plans, 3);
+  EXPECT_EQ(c.driven_plan, 1);  // the first of those that passed most
+  EXPECT_EQ(c.dry_runs_passed, 1);
+  EXPECT_DOUBLE_EQ(c.pt_ms, 15);
+
+  c = choose_plan(3, 2, [&](int k) { return k == 0 ? plan_of("NO_PATH", 0, 7) : plan_of("SUCCESS", 2, 3); }, passes);
+  EXPECT_EQ(c.driven_plan, 2);  // a failed plan is skipped
+  EXPECT_DOUBLE_EQ(c.pt_ms, 10);
+  c = choose_plan(2, 2, [&](int k) { return plan_of(k == 0 ? "NO_PATH" : "TIMED_OUT", 0, 1); }, passes);
+  EXPECT_FALSE(c.driven);
+  ASSERT_TRUE(c.first_failed);
+  EXPECT_EQ(c.first_failed->outcome, "NO_PATH");
+  EXPECT_EQ(c.plans, 2);
+}
+
+}  // namespace
+}  // namespace muons::sim
