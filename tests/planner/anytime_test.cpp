@@ -176,7 +176,9 @@ TEST(Anytime, ATurnCostTakesTheLongerWayThatTurnsLess) {
   };
   const auto cost = [](const PlanResult& p) { return p.path_length + 4 * turning(p.waypoints); };
   int through_the_bend = 0;
-  for (uint64_t seed : {1u, 2u, 3u}) {  // the phases alone go through the bend with seeds 1 and 3
+  // The phases go round the end; the shortening alone, which ends by the clock, finds the
+  // bend for some seeds (seed 1 on an idle 2-core machine; a loaded one can miss it, so five).
+  for (uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     PlanRequest r = wall_request(seed, 0);
     r.options.refine_time_s = 1.0;
