@@ -167,9 +167,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.refine_time_s = c.refine_time_s();
   PlanOptions::validate_turn_weight(c.w_turn(), "w_turn");
   plan.w_turn = c.w_turn();
-  if (c.dry_run_plans() < 0 || c.dry_run_plans() > TrialRequest::kMaxDryRunPlans)
-    throw InputError("dry_run_plans", "must be in [0, " + std::to_string(TrialRequest::kMaxDryRunPlans) +
-                                          "] (0: no dry runs, the paper's trial)");
+  TrialRequest::validate_dry_run_plans(c.dry_run_plans(), "dry_run_plans");
   plan.dry_run_plans = c.dry_run_plans();
   if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")

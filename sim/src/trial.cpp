@@ -170,6 +170,11 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   return out;
 }
 
+void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
+  if (n < 0 || n > kMaxDryRunPlans)
+    throw InputError(field, "must be in [0, " + std::to_string(kMaxDryRunPlans) + "] (0: no dry runs, the paper's trial)");
+}
+
 PlanChoice choose_plan(int dry_run_plans, int dry_runs, const std::function<PlanningClient::Plan(int k)>& plan_k,
                        const std::function<int(const std::vector<Eigen::Vector2d>&)>& dry_run) {
   PlanChoice c;
@@ -221,8 +226,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.planned_length = r.distance;
   } else {
     r.preset = req.values ? "custom" : req.preset;
-    if (req.dry_run_plans < 0 || req.dry_run_plans > TrialRequest::kMaxDryRunPlans)
-      throw InputError("dry_run_plans", "must be in [0, " + std::to_string(TrialRequest::kMaxDryRunPlans) + "]");
+    TrialRequest::validate_dry_run_plans(req.dry_run_plans, "dry_run_plans");
     if (req.dry_run_plans > 0 && !world.map_ground) throw InputError("dry_run_plans", "the world has no map to dry-run on");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles();
     PlanChoice c = choose_plan(

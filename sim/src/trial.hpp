@@ -57,6 +57,8 @@ struct TrialRequest {
   // until one passes; if none does, the one that passed most dry runs is driven.
   int dry_run_plans = 0;
   static constexpr int kMaxDryRunPlans = 20;
+  // InputError naming `field` unless n is in [0, kMaxDryRunPlans].
+  static void validate_dry_run_plans(int n, const std::string& field);
   DriveOptions drive;
 };
 
