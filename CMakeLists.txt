@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-# C is required: PCL's CMake config (the sim's voxel filter) probes MPI_C through VTK.
+# C is required: PCL's CMake config (the benchmarks' kd-tree peer) probes MPI_C through VTK.
 project(muons VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)

@@ -43,13 +43,16 @@ set_tests_properties(server.reflection_only_client server.cli_client PROPERTIES 
 # The simulation client's parts.
 add_executable(muons_sim_tests sim/fractal_terrain_test.cpp sim/missions_test.cpp sim/virtual_lidar_test.cpp
   sim/husky_test.cpp sim/trial_e2e_test.cpp sim/campaign_test.cpp sim/capability_test.cpp sim/tls_test.cpp
-  sim/dry_run_test.cpp)
+  sim/dry_run_test.cpp sim/ground_truth_routes_test.cpp)
 target_link_libraries(muons_sim_tests PRIVATE muons_sim GTest::gtest_main)
 target_compile_definitions(muons_sim_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
 add_dependencies(muons_sim_tests muons-server)
 gtest_discover_tests(muons_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 # Bad options: exit status 2 and the option named, never a silent default.
 add_test(NAME sim.cli_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/cli_input_test.sh ${CMAKE_BINARY_DIR})
+# Maps and missions bit-identical across thread counts, Embree ISAs and libm's FMA paths.
+add_test(NAME sim.map_determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/map_determinism_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(sim.map_determinism PROPERTIES TIMEOUT 600)
 # Campaigns end to end: resume after kill -9, shards merged, parallel workers.
 add_test(NAME sim.campaign_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/campaign_cli_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(sim.campaign_cli PROPERTIES TIMEOUT 600)

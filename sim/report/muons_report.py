@@ -87,7 +87,11 @@ def exponential_fit(x):
 
 def load(path):
     df = pd.read_csv(path)
-    df["mission_id"] = df["terrain"] + "/M" + df["mission"].astype(str)
+    # The world ("T1", or "T1s4" on terrain seed 4) is the key's first part.
+    df["world"] = df["key"].str.split("/").str[0]
+    if "terrain_seed" not in df.columns:  # results made before terrain seeds
+        df["terrain_seed"] = 0
+    df["mission_id"] = df["world"] + "/M" + df["mission"].astype(str)
     df["success"] = df["outcome"] == "success"
     return df
 
@@ -250,6 +254,34 @@ class Report:
             plt.close(fig)
             self.w("![failure points](failure_points.png)")
             self.w()
+
+    def realization_section(self):
+        """Per terrain class and seed: the surface's missions, SR, the straight line's SR and Δx
+        over the reference path, so a class reads as a distribution of surfaces."""
+        if self.all["terrain_seed"].nunique() < 2 and "reference_length_m" not in self.all.columns:
+            return
+        self.w("## Terrain realizations")
+        self.w()
+        self.w("Each terrain class on each of its seeds (0: the preset's own surface). Reference: the ground truth's "
+               "shortest drivable way of each mission; Δx_ref = TPL - its length, over successful MUONS trials.")
+        self.w()
+        rows = []
+        for (t, seed), p in self.df.groupby(["terrain", "terrain_seed"]):
+            b = self.base[(self.base["terrain"] == t) & (self.base["terrain_seed"] == seed)]
+            ok = p[p["success"]]
+            dx = ok["excess_over_reference_m"].median() if "excess_over_reference_m" in ok.columns and len(ok) else math.nan
+            worst = p.groupby("mission_id")["success"].mean()
+            rows.append([t, int(seed), p["mission_id"].nunique(), len(p), fmt(p["success"].mean(), 3),
+                         fmt(b["success"].mean(), 3) if len(b) else "-", fmt(worst.min(), 2) if len(worst) else "-",
+                         fmt(dx)])
+        for t, p in self.df.groupby("terrain"):
+            b = self.base[self.base["terrain"] == t]
+            per_seed = p.groupby("terrain_seed")["success"].mean()
+            rows.append([t, "all", p["mission_id"].nunique(), len(p), fmt(p["success"].mean(), 3) +
+                         (f" (seeds {fmt(per_seed.min(), 3)}-{fmt(per_seed.max(), 3)})" if len(per_seed) > 1 else ""),
+                         fmt(b["success"].mean(), 3) if len(b) else "-", "", ""])
+        self.table(["terrain", "seed", "missions", "MUONS trials", "SR", "straight-line SR", "worst mission SR",
+                    "median Δx_ref (m)"], rows)
 
     def dry_run_section(self):
         s = dry_run_summary(self.df)
@@ -471,6 +503,7 @@ class Report:
         self.w()
         self.populations()
         self.success_section()
+        self.realization_section()
         self.failure_section()
         self.dry_run_section()
         self.stats_section()

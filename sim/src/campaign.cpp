@@ -110,7 +110,8 @@ const std::string& results_header() {
       "key,campaign,terrain,mission,set,repetition,seed,r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min,"
       "straight_line,distance_m,plan_outcome,pt_ms,planned_length_m,outcome,failure_reason,tpl_m,excess_m,"
       "drive_time_s,plan_wall_ms,drive_wall_ms,max_cross_track_m,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,"
-      "fail_roughness,fail_cross_track_m,fail_in_corridor,plans,driven_plan,dry_runs_passed,dry_run_wall_ms\n";
+      "fail_roughness,fail_cross_track_m,fail_in_corridor,plans,driven_plan,dry_runs_passed,dry_run_wall_ms,terrain_seed,"
+      "map_checksum,reference_length_m,excess_over_reference_m\n";
   return h;
 }
 
@@ -173,6 +174,18 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
     throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
   if (c.terrains().empty()) throw InputError("terrains", "name at least one terrain (T1, T2, T3)");
+  if (!c.terrain_seeds().empty()) {
+    plan.terrain_seeds.assign(c.terrain_seeds().begin(), c.terrain_seeds().end());
+    if (std::set<uint64_t>(plan.terrain_seeds.begin(), plan.terrain_seeds.end()).size() != plan.terrain_seeds.size())
+      throw InputError("terrain_seeds", "names a seed twice");
+  }
+  if (!std::isfinite(c.mission_separation_m()) || c.mission_separation_m() < 0)
+    throw InputError("mission_separation_m", "must be a finite number >= 0 (m; 0: a tenth of the terrain's side, at most 10 m)");
+  plan.mission_separation_m = c.mission_separation_m();
+  plan.mission_seed = c.mission_seed();
+  if (!c.split().empty() && c.split() != "train" && c.split() != "test")
+    throw InputError("split", "must be \"train\" or \"test\", got \"" + c.split() + "\"");
+  plan.split = c.split();
   for (const auto& t : c.terrains()) plan.terrains.push_back(terrain_preset(t).name);  // validates
   if (c.missions_per_terrain() < 0 || c.missions_per_terrain() > 10000)
     throw InputError("missions_per_terrain", "must be in [1, 10000]");
@@ -230,6 +243,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (c.straight_line_baseline()) plan.sets.push_back({"straight-line", "", {}, true});
 
   for (const auto& t : plan.terrains)
+    for (uint64_t ts : plan.terrain_seeds)
     for (int m : std::set<int>(all_missions.begin(), all_missions.end()))
       for (int s = 0; s < static_cast<int>(plan.sets.size()); ++s) {
         const bool baseline = s >= planned_sets;
@@ -240,10 +254,11 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
         for (int r = 1; r <= reps; ++r) {
           CampaignTrial tr;
           tr.terrain = t;
+          tr.terrain_seed = ts;
           tr.mission = m;
           tr.set = s;
           tr.repetition = r;
-          tr.key = t + "/M" + std::to_string(m) + "/" + plan.sets[s].name + "/r" + std::to_string(r);
+          tr.key = (ts ? t + "s" + std::to_string(ts) : t) + "/M" + std::to_string(m) + "/" + plan.sets[s].name + "/r" + std::to_string(r);
           tr.seed = mix(fnv1a64(tr.key) ^ c.seed()) >> 1;  // fits an int64 column
           plan.trials.push_back(tr);
         }
@@ -268,12 +283,17 @@ void ensure_results_file(const std::string& path) {
   if (!ok) throw std::runtime_error("cannot write " + path);
 }
 
-// A campaign's world for terrain t: its size, mission length and number of missions.
-WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t) {
-  WorldSpec spec = world_preset(t, plan.terrain_size, plan.mission_distance);
+// A campaign's world for terrain t in realization `seed`: its size, mission length, number
+// and spread of missions.
+WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_t seed) {
+  WorldSpec spec = world_preset(t, plan.terrain_size, plan.mission_distance, seed);
   spec.missions.count = plan.missions_per_terrain;
+  if (plan.mission_separation_m > 0) spec.missions.min_separation = plan.mission_separation_m;
+  if (plan.mission_seed) spec.missions.seed = fnv1a64(std::to_string(plan.mission_seed) + "/" + std::to_string(spec.terrain.seed));
   return spec;
 }
+
+std::string world_label(const std::string& t, uint64_t seed) { return seed ? t + "s" + std::to_string(seed) : t; }
 
 void prepare_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   ensure_results_file(run.results);
@@ -281,8 +301,9 @@ void prepare_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
   PlanningClient client(server, run.token);
   for (const auto& t : plan.terrains)
-    client.ensure_map(make_world(campaign_world(plan, t), run.cache_dir,
-                                 [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
+    for (uint64_t ts : plan.terrain_seeds)
+      client.ensure_map(make_world(campaign_world(plan, t, ts), run.cache_dir,
+                                   [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
 }
 
 CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
@@ -306,9 +327,15 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   if (pfd < 0) throw InputError(paths, "cannot open the paths file for appending");
   // Worlds (terrain, missions, map) once per terrain, before the workers start.
   std::map<std::string, World> worlds;
+  // Only the worlds this shard's trials need.
+  std::set<std::string> needed;
+  for (const CampaignTrial* t : todo) needed.insert(world_label(t->terrain, t->terrain_seed));
   for (const auto& t : plan.terrains)
-    worlds.emplace(t, make_world(campaign_world(plan, t), run.cache_dir,
-                                 [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
+    for (uint64_t ts : plan.terrain_seeds)
+      if (needed.count(world_label(t, ts)))
+        worlds.emplace(world_label(t, ts), make_world(campaign_world(plan, t, ts), run.cache_dir, [](const std::string& l) {
+                         std::fprintf(stderr, "muons-sim: %s\n", l.c_str());
+                       }));
   const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
   std::map<std::string, std::string> map_ids;
   {
@@ -357,7 +384,8 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.vehicle = vehicle;
     TrialRecord r;
     try {
-      r = run_trial(client, worlds.at(tr.terrain), map_ids.at(tr.terrain), tr.mission, req);
+      const std::string label = world_label(tr.terrain, tr.terrain_seed);
+      r = run_trial(client, worlds.at(label), map_ids.at(label), tr.mission, req);
     } catch (...) {
       failure = std::current_exception();  // rows written so far stay; a rerun resumes
       break;
@@ -379,7 +407,10 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
       row << ",,,,,,,,";
     row << "," << r.plans << "," << r.driven_plan << ",";
     if (r.dry_runs_passed >= 0) row << r.dry_runs_passed;
-    row << "," << num(r.dry_run_wall_ms) << "\n";
+    row << "," << num(r.dry_run_wall_ms) << "," << tr.terrain_seed << "," << r.map_checksum << ","
+        << num(r.reference_length, 8) << ",";
+    if (r.outcome != "plan_failed") row << num(r.excess_over_reference, 8);
+    row << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
     // trial in flight, and a torn row (no newline) is cut when the campaign resumes.

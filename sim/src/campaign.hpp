@@ -20,8 +20,9 @@ struct CampaignSet {
 };
 
 struct CampaignTrial {
-  std::string key;  // "T1/M3/PS3/r7": unique, stable
+  std::string key;  // "T1/M3/PS3/r7", "T1s4/M3/PS3/r7" on terrain seed 4: unique, stable
   std::string terrain;
+  uint64_t terrain_seed = 0;
   int mission = 0;
   int set = 0;  // index into CampaignPlan::sets
   int repetition = 0;
@@ -39,7 +40,11 @@ struct CampaignPlan {
   double w_turn = 0;             // the refinement's turn cost
   int dry_run_plans = 0;         // dry runs before each drive: up to this many plans (0: none)
   int missions_per_terrain = 5;
+  double mission_separation_m = 0;  // 0: the world's default (a tenth of the side, at most 10 m)
+  uint64_t mission_seed = 0;     // 0: derived from each terrain's seed
+  std::string split;             // "train", "test" or empty
   std::vector<std::string> terrains;
+  std::vector<uint64_t> terrain_seeds = {0};
   std::vector<CampaignSet> sets;
   std::vector<CampaignTrial> trials;  // in a fixed order
 };

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "muons/error.hpp"
+#include "muons/hash.hpp"
 #include "muons/random.hpp"
 
 namespace muons::sim {
@@ -54,7 +55,11 @@ std::string upper(std::string s) {
 
 std::vector<std::string> terrain_preset_names() { return {"T1", "T2", "T3"}; }
 
-TerrainSpec terrain_preset(const std::string& name) {
+std::string terrain_label(const TerrainSpec& t) {
+  return t.realization == 0 ? t.name : t.name + "s" + std::to_string(t.realization);
+}
+
+TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   const std::string n = upper(name);
   TerrainSpec t;
   t.name = n;
@@ -85,6 +90,10 @@ TerrainSpec terrain_preset(const std::string& name) {
     t.layers = layers(2.6, 2.34e-2, 3.51e-2);
   } else {
     throw InputError("terrain", "unknown terrain preset '" + name + "' (T1, T2 or T3)");
+  }
+  if (terrain_seed != 0) {
+    t.realization = terrain_seed;
+    t.seed = fnv1a64(t.name + "/" + std::to_string(t.seed) + "/" + std::to_string(terrain_seed));  // text: endian-free
   }
   return t;
 }

@@ -28,6 +28,7 @@ struct WmLayer {
 
 struct TerrainSpec {
   std::string name;
+  uint64_t realization = 0;  // the terrain seed a preset was realized with (0: its own surface)
   double size = 100;        // square side (m), centred on the origin
   double resolution = 0.1;  // m per cell
   uint64_t seed = 1;
@@ -38,8 +39,12 @@ struct TerrainSpec {
 };
 
 // The paper's terrains: T1 and T2 share D = 2.45 with different seeds, T3 has D = 2.6.
-// Names are case-insensitive; throws InputError for an unknown name.
-TerrainSpec terrain_preset(const std::string& name);
+// Names are case-insensitive; throws InputError for an unknown name. `terrain_seed` picks a
+// realization of the class: 0 is the preset's own surface, k > 0 another surface with the
+// same layers (its phases and mask drawn from a seed derived from the preset's and k).
+TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed = 0);
+// "T1" for a preset's own surface, "T1s4" for its realization 4: names maps, keys and rows.
+std::string terrain_label(const TerrainSpec& spec);
 std::vector<std::string> terrain_preset_names();
 
 // Throws InputError naming the field on bad values.

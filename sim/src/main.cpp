@@ -6,6 +6,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <tbb/global_control.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -13,6 +15,7 @@
 #include <thread>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "campaign.hpp"
@@ -47,6 +50,13 @@ commands:
   merge IN...     merge shard results files into --out
 options:
   --terrain T1|T2|T3      the terrain (default T1)
+  --terrain-seed K        the terrain's realization: 0 (default) the preset's own surface, K > 0
+                          another surface of the same class
+  --missions N            missions drawn on the terrain (default 5; trial: at least --mission)
+  --separation M          no two starts, and no two goals, closer than M m (default 10)
+  --threads N             worker threads for scans and searches (default: all cores; the
+                          results do not depend on it)
+  --embree-config S       Embree's device configuration, e.g. max_isa=sse2 (maps do not depend on it)
   --size M                terrain side in metres (default 100)
   --distance M            start-goal distance of the missions (default 35)
   --cache-dir DIR         where lidar maps are kept (default ./muons-sim-cache)
@@ -113,9 +123,13 @@ int main(int argc, char** argv) {
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time",
-                 "w-turn", "dry-run-plans"},
+                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config"},
                 {"straight-line", "paper-mode", "partial-extensions", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
+    // The thread count changes how fast, never what: maps, missions and rows are the same.
+    std::optional<tbb::global_control> threads;
+    if (auto v = a.get("threads"))
+      threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(cli::parse_int("--threads", *v, 1, 1024)));
     const std::string cmd = a.positional()[0];
     const char* env_server = std::getenv("MUONS_SERVER");
     const char* env_token = std::getenv("MUONS_TOKEN");
@@ -224,25 +238,40 @@ int main(int argc, char** argv) {
     // 0 stands for the preset's own value below: a given value must be a real one.
     const double size = a.get("size") ? cli::parse_positive("--size", *a.get("size"), "m") : 0;
     const double distance = a.get("distance") ? cli::parse_positive("--distance", *a.get("distance"), "m") : 0;
-    const WorldSpec spec = world_preset(a.get("terrain").value_or("T1"), size, distance);
+    const uint64_t terrain_seed = a.get("terrain-seed") ? cli::parse_seed("--terrain-seed", *a.get("terrain-seed")) : 0;
+    WorldSpec spec = world_preset(a.get("terrain").value_or("T1"), size, distance, terrain_seed);
+    if (auto v = a.get("missions")) spec.missions.count = static_cast<int>(cli::parse_int("--missions", *v, 1, 10000));
+    if (auto v = a.get("separation")) {
+      spec.missions.min_separation = cli::parse_double("--separation", *v);
+      if (!(spec.missions.min_separation >= 0)) throw InputError("--separation", "must be >= 0 (m)");
+    }
+    if (auto v = a.get("embree-config")) spec.lidar.embree_config = *v;
     const std::string cache = a.get("cache-dir").value_or("muons-sim-cache");
 
     if (cmd == "missions") {
-      const World w = make_world(spec, cache, progress);  // missions must pass TA on its lidar map
+      const World w = make_world(spec, cache, progress);
       for (const Mission& m : w.missions)
-        std::printf("M%d  start (%.2f, %.2f)  goal (%.2f, %.2f)  %.1f m\n", m.index, m.sx, m.sy, m.gx, m.gy, m.distance());
+        std::printf("M%d  start (%.2f, %.2f)  goal (%.2f, %.2f)  %.1f m, reference path %.1f m\n", m.index, m.sx, m.sy, m.gx,
+                    m.gy, m.distance(), m.reference_length);
+      const MissionDraw& d = w.draw;
+      std::printf("%s: %zu missions from %ld candidates (refused: %ld goal off the map, %ld wrong class, %ld within %.1f m of "
+                  "another start or goal, %ld not joined on the ground truth); they reach %.0f %% of the map's 10 m blocks "
+                  "with low ground\n",
+                  w.label.c_str(), w.missions.size(), d.candidates, d.off_map, d.class_refused, d.too_close,
+                  spec.missions.min_separation, d.refused, 100 * mission_coverage(w.terrain, w.missions, spec.missions.classes));
       return 0;
     }
-    const World world = make_world(spec, cache, progress);
+    const World world = make_world(spec, cache, progress, cmd != "map");
     if (cmd == "map") {
       const auto cls = classify(world.terrain);
       double f[3] = {0, 0, 0};
       for (TerrainClass c : cls) f[static_cast<int>(c)] += 1.0 / cls.size();
       const auto [lo, hi] = std::minmax_element(world.terrain.z.begin(), world.terrain.z.end());
       std::printf("terrain %s: %.0f x %.0f m at %.2f m, relief %.2f m, classes low %.2f semi %.2f high %.2f, "
-                  "estimated D %.3f\nmap %s\n",
-                  spec.terrain.name.c_str(), world.terrain.width(), world.terrain.depth(), world.terrain.resolution, *hi - *lo,
-                  f[0], f[1], f[2], estimate_fractal_dimension(world.terrain, 0.6, 6.0), world.map_path.c_str());
+                  "estimated D %.3f\nmap %s\nchecksum %s\n",
+                  world.label.c_str(), world.terrain.width(), world.terrain.depth(), world.terrain.resolution, *hi - *lo,
+                  f[0], f[1], f[2], estimate_fractal_dimension(world.terrain, 0.6, 6.0), world.map_path.c_str(),
+                  world.map_checksum.c_str());
       if (auto out = a.get("out")) {
         std::ifstream in(world.map_path, std::ios::binary);
         std::ofstream o(*out, std::ios::binary);

@@ -213,9 +213,12 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   const Mission& m = world.missions[mission - 1];
   TrialRecord r;
   r.terrain = world.spec.terrain.name;
+  r.terrain_seed = world.spec.terrain.realization;
+  r.map_checksum = world.map_checksum;
   r.mission = mission;
   r.sx = m.sx, r.sy = m.sy, r.gx = m.gx, r.gy = m.gy;
   r.distance = m.distance();
+  r.reference_length = m.reference_length;
   r.seed = req.seed;
   std::vector<Eigen::Vector2d> path;
   if (req.straight_line) {
@@ -267,6 +270,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   if (dr.outcome != DriveOutcome::Success) r.failure_reason = r.outcome;
   r.tpl = dr.traversed;
   r.excess = dr.traversed - r.distance;
+  r.excess_over_reference = dr.traversed - r.reference_length;
   r.drive_time_s = dr.time_s;
   r.trajectory = dr.trajectory;
   for (const auto& p : dr.trajectory) r.max_cross_track = std::max(r.max_cross_track, cross_track(path, p.head<2>()));
@@ -284,14 +288,16 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     o << "]";
   };
   const PlannerParameters& p = r.params;
-  o << "{\"terrain\": \"" << r.terrain << "\", \"mission\": " << r.mission << ", \"start\": [" << r.sx << ", " << r.sy
-    << "], \"goal\": [" << r.gx << ", " << r.gy << "], \"distance_m\": " << r.distance << ", \"preset\": \"" << r.preset
+  o << "{\"terrain\": \"" << r.terrain << "\", \"terrain_seed\": " << r.terrain_seed << ", \"map_checksum\": \""
+    << r.map_checksum << "\", \"mission\": " << r.mission << ", \"start\": [" << r.sx << ", " << r.sy << "], \"goal\": ["
+    << r.gx << ", " << r.gy << "], \"distance_m\": " << r.distance << ", \"reference_length_m\": " << r.reference_length
+    << ", \"preset\": \"" << r.preset
     << "\", \"parameters\": {\"r_exp_birrt\": " << p.r_exp_birrt << ", \"k\": " << p.k << ", \"r_exp_rrtstar\": "
     << p.r_exp_rrtstar << ", \"alpha\": " << p.alpha << ", \"n_max_avg\": " << p.n_max_avg << ", \"delta_max\": "
     << p.delta_max << ", \"delta_min\": " << p.delta_min << "}, \"seed\": " << r.seed << ", \"plan_outcome\": \""
     << r.plan_outcome << "\", \"pt_ms\": " << r.pt_ms << ", \"planned_length_m\": " << r.planned_length
     << ", \"outcome\": \"" << r.outcome << "\", \"failure_reason\": \"" << json_escape(r.failure_reason) << "\", \"tpl_m\": " << r.tpl
-    << ", \"excess_m\": " << r.excess << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
+    << ", \"excess_m\": " << r.excess << ", \"excess_over_reference_m\": " << r.excess_over_reference << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
     << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track
     << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
     << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms;

@@ -63,9 +63,12 @@ struct TrialRequest {
 };
 
 struct TrialRecord {
-  std::string terrain;
+  std::string terrain;  // the class: T1, T2, T3
+  uint64_t terrain_seed = 0;  // its realization
+  std::string map_checksum;   // of the lidar map the plan was made on
   int mission = 0;
   double sx = 0, sy = 0, gx = 0, gy = 0, distance = 0;
+  double reference_length = 0;  // the ground truth's shortest drivable way (m)
   std::string preset;  // "straight-line" for the baseline
   PlannerParameters params;
   uint64_t seed = 0;
@@ -76,6 +79,7 @@ struct TrialRecord {
   std::string failure_reason;  // empty on success
   double tpl = 0;              // traversed path length (m)
   double excess = 0;           // delta x = TPL - straight-line distance
+  double excess_over_reference = 0;  // TPL - the reference path's length
   double drive_time_s = 0;     // simulated
   double plan_wall_ms = 0, drive_wall_ms = 0;  // of all the trial's plans, and of the drive
   int plans = 0;          // plan requests made (1 without dry runs; 0 for the baseline)

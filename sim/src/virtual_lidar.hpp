@@ -1,11 +1,12 @@
 #pragma once
 // Point-cloud maps of a terrain as a robot's lidar would make them: a spinning 64-beam
 // sensor (Ouster OS1-64-like by default) pushbroomed along parallel sweep lines, each ray
-// cast with Embree against the terrain's triangle mesh, and the hits voxel-filtered (PCL
-// VoxelGrid) to consistent sampling. Occlusion shadows and range-dependent density are
+// cast against the terrain's triangle mesh (TerrainRayCaster: Embree, then an exact walk, so
+// the map is bit-identical on every machine), and the hits voxel-filtered to consistent sampling. Occlusion shadows and range-dependent density are
 // what the sensor gives, not a resampled grid. Static stations instead (a terrestrial laser
 // scanner on a tripod, unfiltered) give a real TLS scan's 1/r^2 falloff and long shadows.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "heightmap.hpp"
@@ -36,6 +37,9 @@ struct LidarMapOptions {
   // Static scanner positions (xy; the sensor stands lidar.mount_height above the ground):
   // when given, these replace the sweep.
   std::vector<Eigen::Vector2d> stations;
+  // Embree's device configuration (e.g. "threads=1,max_isa=sse2"). The map does not depend on
+  // it (nor on the thread count or the CPU): tests compare maps made with different ones.
+  std::string embree_config;
 };
 
 // A terrestrial laser scanner on a tripod, 1.6 m up: 0.05 deg steps from 45 deg below the
@@ -52,7 +56,8 @@ struct LidarMapStats {
 // Throws InputError naming the field on bad options.
 PointList scan_terrain(const Heightmap& h, const LidarMapOptions& options, LidarMapStats* stats = nullptr);
 
-// Centroid of the points in each occupied voxel of the given size (PCL VoxelGrid).
+// Centroid of the points in each occupied voxel of the given size (as PCL's VoxelGrid), in a
+// fixed order of summation.
 PointList voxel_filter(const PointList& points, double voxel);
 
 }  // namespace muons::sim

@@ -82,6 +82,30 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("w_turn": 1000})"), "w_turn");
   EXPECT_EQ(field(ok + R"("dry_run_plans": -1})"), "dry_run_plans");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 21})"), "dry_run_plans");
+  EXPECT_EQ(field(ok + R"("terrain_seeds": [1, 2, 1]})"), "terrain_seeds");
+  EXPECT_EQ(field(ok + R"("mission_separation_m": -1})"), "mission_separation_m");
+  EXPECT_EQ(field(ok + R"("split": "validation"})"), "split");
+}
+
+TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
+  const CampaignPlan p = parse_campaign(R"({"terrains": ["T1", "T2"], "repetitions": 2, "missions_per_terrain": 3,
+    "parameter_sets": [{"preset": "PS3"}], "terrain_seeds": [4, 9], "mission_separation_m": 7, "split": "test",
+    "straight_line_baseline": true, "seed": 1})", "c.json");
+  EXPECT_EQ(p.split, "test");
+  EXPECT_DOUBLE_EQ(p.mission_separation_m, 7);
+  ASSERT_EQ(p.terrain_seeds, (std::vector<uint64_t>{4, 9}));
+  EXPECT_EQ(p.trials.size(), 2u * 2u * 3u * (2u + 1u));  // terrains x seeds x missions x (reps + baseline)
+  std::set<std::string> keys;
+  for (const auto& t : p.trials) {
+    keys.insert(t.key);
+    EXPECT_EQ(t.key.substr(0, t.key.find('/')), t.terrain + "s" + std::to_string(t.terrain_seed));
+  }
+  EXPECT_EQ(keys.size(), p.trials.size());
+  EXPECT_EQ(p.trials[0].key, "T1s4/M1/PS3/r1");
+  // Without terrain_seeds: the presets' own surfaces, keys as before.
+  const CampaignPlan one = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}]})", "c.json");
+  EXPECT_EQ(one.terrain_seeds, (std::vector<uint64_t>{0}));
+  EXPECT_EQ(one.trials[0].key, "T1/M1/PS3/r1");
 }
 
 TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {

@@ -9,6 +9,7 @@
 #include "../planner/test_maps.hpp"
 #include "../support/server_process.hpp"
 #include "capability.hpp"
+#include "ground_truth_routes.hpp"
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
@@ -64,49 +65,52 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   EXPECT_EQ(bytes_of(dir.file("t.png")).substr(1, 3), "PNG");
 }
 
-TEST(SimWorld, MissionsPassTerrainAssessmentOnTheLidarMap) {
+TEST(SimWorld, MissionsAreJoinedOnTheGroundTruthAndCached) {
   test::TempDir dir;
   WorldSpec spec = world_preset("T2", 40, 15);
   spec.missions.count = 12;
-  spec.missions.with_path = 12;
+  spec.missions.min_separation = 3;
   const World world = make_world(spec, dir.file("cache"));
   ASSERT_EQ(world.missions.size(), 12u);
   ASSERT_TRUE(world.map);
-  // An independent look at the same map file: both ends of every mission pass TA there.
-  const auto map = TerrainMap::build(load_point_cloud(world.map_path).points);
-  const TerrainAssessor ta(map, VehicleModel{});
-  const TerrainAssessor measured(map, measured_vehicle(cached_capability(dir.file("cache"))));
+  EXPECT_EQ(world.map_checksum, map_checksum(load_point_cloud(world.map_path).points));
+  // An independent search on the same terrain and vehicle joins every one, at the same length,
+  // never shorter than the straight line and not absurdly longer.
+  const GroundTruthRoutes routes(world.terrain, measured_vehicle(cached_capability(dir.file("cache"))));
   for (const Mission& m : world.missions) {
-    const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
-    for (const TerrainAssessor* t : {&ta, &measured}) {
-      EXPECT_TRUE(t->assess(m.sx, m.sy, yaw).traversable) << "start of M" << m.index;
-      EXPECT_TRUE(t->assess(m.gx, m.gy, yaw).traversable) << "goal of M" << m.index;
-    }
+    const auto length = routes.shortest_length(m.sx, m.sy, m.gx, m.gy);
+    ASSERT_TRUE(length) << "M" << m.index;
+    EXPECT_DOUBLE_EQ(*length, m.reference_length) << "M" << m.index;
+    EXPECT_GE(m.reference_length, m.distance() - 0.75) << "M" << m.index;  // the ends snap to a 0.5 m lattice
+    EXPECT_LT(m.reference_length, 3 * m.distance()) << "M" << m.index;
   }
-  // A path exists for each under the measured profile (another preset than the filter's PS3).
-  int planned = 0;
-  for (const Mission& m : world.missions) {
-    PlanRequest req;
-    req.start = {m.sx, m.sy};
-    req.goal = {m.gx, m.gy};
-    req.params = *find_parameter_set("DoPC");
-    req.vehicle = measured_vehicle(cached_capability(dir.file("cache")));
-    planned += plan(world.map, req).outcome == PlanOutcome::Success;
-  }
-  EXPECT_GE(planned, 10);
-  // The missions are cached beside the map, and read back the same.
+  EXPECT_EQ(world.draw.candidates,
+            world.draw.off_map + world.draw.class_refused + world.draw.too_close + world.draw.refused + 12);
+  // The missions are cached, and read back the same with the same account of the draw.
   const World again = make_world(spec, dir.file("cache"));
   ASSERT_EQ(again.missions.size(), world.missions.size());
-  for (std::size_t i = 0; i < world.missions.size(); ++i) EXPECT_EQ(again.missions[i].gy, world.missions[i].gy);
-  // Drawn with the DEM rules alone, some of these positions fail TA on the map: the filter matters.
-  MissionOptions dem_only = spec.missions;
-  dem_only.count = 30;
-  int failing = 0;
-  for (const Mission& m : random_missions(world.terrain, dem_only)) {
-    const double yaw = std::atan2(m.gy - m.sy, m.gx - m.sx);
-    failing += !ta.assess(m.sx, m.sy, yaw).traversable || !ta.assess(m.gx, m.gy, yaw).traversable;
+  EXPECT_EQ(again.draw.refused, world.draw.refused);
+  EXPECT_EQ(again.map_checksum, world.map_checksum);
+  for (std::size_t i = 0; i < world.missions.size(); ++i) {
+    EXPECT_EQ(again.missions[i].gy, world.missions[i].gy);
+    EXPECT_EQ(again.missions[i].reference_length, world.missions[i].reference_length);
   }
-  EXPECT_GT(failing, 0);
+  // Another realization of the class is another surface with other missions.
+  WorldSpec other = world_preset("T2", 40, 15, 3);
+  other.missions = spec.missions;
+  other.missions.seed = other.terrain.seed;
+  const World w3 = make_world(other, dir.file("cache"));
+  EXPECT_EQ(w3.label, "T2s3");
+  EXPECT_NE(w3.map_checksum, world.map_checksum);
+  EXPECT_NE(w3.terrain.z[1000], world.terrain.z[1000]);
+  EXPECT_NE(w3.missions[0].sx, world.missions[0].sx);
+  // A damaged cached map is noticed by its checksum and scanned again.
+  {
+    std::fstream f(world.map_path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(-4, std::ios::end);
+    f.write("\x7f\x7f\x7f\x7f", 4);
+  }
+  EXPECT_EQ(make_world(spec, dir.file("cache")).map_checksum, world.map_checksum);
 }
 
 TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
