@@ -240,6 +240,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   for (const auto& s : plan.sets)
     if (!names.insert(s.name).second) throw InputError("parameter_sets", "the name '" + s.name + "' is used twice");
   const int planned_sets = static_cast<int>(plan.sets.size());
+  if (c.sets_per_mission() < 0 || c.sets_per_mission() > planned_sets)
+    throw InputError("sets_per_mission", "must be in [0, " + std::to_string(planned_sets) + "] (the campaign's sets; 0: all)");
+  plan.sets_per_mission = c.sets_per_mission();
   if (c.straight_line_baseline()) plan.sets.push_back({"straight-line", "", {}, true});
 
   for (const auto& t : plan.terrains)
@@ -250,6 +253,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
         if (!std::count(baseline ? baseline_missions.begin() : missions.begin(),
                         baseline ? baseline_missions.end() : missions.end(), m))
           continue;
+        // k of the n sets per mission, in rotation: mission m runs sets (m - 1) k .. (m - 1) k + k - 1 mod n.
+        const int k = plan.sets_per_mission, n = planned_sets;
+        if (!baseline && k > 0 && ((s - (m - 1) * k) % n + n) % n >= k) continue;
         const int reps = baseline ? 1 : c.repetitions();  // the baseline is deterministic
         for (int r = 1; r <= reps; ++r) {
           CampaignTrial tr;

@@ -40,6 +40,7 @@ struct CampaignPlan {
   double w_turn = 0;             // the refinement's turn cost
   int dry_run_plans = 0;         // dry runs before each drive: up to this many plans (0: none)
   int missions_per_terrain = 5;
+  int sets_per_mission = 0;      // 0: every set on every mission
   double mission_separation_m = 0;  // 0: the world's default (a tenth of the side, at most 10 m)
   uint64_t mission_seed = 0;     // 0: derived from each terrain's seed
   std::string split;             // "train", "test" or empty

@@ -65,7 +65,8 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   t.name = n;
   // A rolling base over the whole spectrum, and rougher patches where the mask is high.
   // G values: see docs/SIMULATION.md (calibrated against the paper's straight-line success
-  // rates over 100 missions per terrain that pass TA on the lidar map).
+  // rates over 100 missions per terrain drawn by the earlier generator, whose ends passed TA on
+  // the lidar map; the realizations' baselines are in docs/campaigns/generalization).
   const auto layers = [](double D, double g_base, double g_patch) {
     WmLayer base;
     base.D = D;

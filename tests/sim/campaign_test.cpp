@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
 #include <set>
 
 #include "muons/error.hpp"
@@ -85,6 +86,7 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("terrain_seeds": [1, 2, 1]})"), "terrain_seeds");
   EXPECT_EQ(field(ok + R"("mission_separation_m": -1})"), "mission_separation_m");
   EXPECT_EQ(field(ok + R"("split": "validation"})"), "split");
+  EXPECT_EQ(field(ok + R"("sets_per_mission": 2})"), "sets_per_mission");
 }
 
 TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
@@ -102,6 +104,18 @@ TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
   }
   EXPECT_EQ(keys.size(), p.trials.size());
   EXPECT_EQ(p.trials[0].key, "T1s4/M1/PS3/r1");
+  // Sets in rotation: 2 of 5 sets per mission, each set on 2/5 of the missions, every set used.
+  const CampaignPlan rot = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "missions_per_terrain": 5,
+    "parameter_sets": [{"preset": "PS1"}, {"preset": "PS2"}, {"preset": "PS3"}, {"preset": "PS4"}, {"preset": "PS5"}],
+    "sets_per_mission": 2, "straight_line_baseline": true})", "c.json");
+  EXPECT_EQ(rot.trials.size(), 5u * 2u + 5u);
+  std::map<int, int> per_set, per_mission;
+  for (const auto& t : rot.trials)
+    if (!rot.sets[t.set].straight_line) ++per_set[t.set], ++per_mission[t.mission];
+  for (int s = 0; s < 5; ++s) EXPECT_EQ(per_set[s], 2) << s;
+  for (int m = 1; m <= 5; ++m) EXPECT_EQ(per_mission[m], 2) << m;
+  EXPECT_EQ(rot.trials[0].key, "T1/M1/PS1/r1");
+  EXPECT_EQ(rot.trials[1].key, "T1/M1/PS2/r1");
   // Without terrain_seeds: the presets' own surfaces, keys as before.
   const CampaignPlan one = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}]})", "c.json");
   EXPECT_EQ(one.terrain_seeds, (std::vector<uint64_t>{0}));

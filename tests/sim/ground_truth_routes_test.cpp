@@ -5,18 +5,12 @@
 #include <cmath>
 
 #include "muons/error.hpp"
+#include "test_heightmaps.hpp"
 
 namespace muons::sim {
 namespace {
 
-Heightmap flat(double size, double res = 0.1) {
-  Heightmap h;
-  h.resolution = res;
-  h.nx = h.ny = static_cast<int>(std::round(size / res)) + 1;
-  h.x0 = h.y0 = -size / 2;
-  h.z.assign(static_cast<std::size_t>(h.nx) * h.ny, 0.0f);
-  return h;
-}
+Heightmap flat(double size) { return test::plane(size); }
 
 // A 1 m high wall across x = 0 (|y| beyond gap / 2 when a gap is given).
 Heightmap walled(double gap) {
@@ -53,10 +47,7 @@ TEST(GroundTruthRoutes, AWallIsGoneRoundThroughItsGapOrNotAtAll) {
 TEST(GroundTruthRoutes, PosesObeyTheVehiclesLimits) {
   // A 25 deg ramp along x: driven up or down (pitch inside the limits), not across it when
   // the roll limit is 20 deg; and not up at all when the climbing limit is 20 deg.
-  Heightmap h = flat(20);
-  const double slope = std::tan(25 * M_PI / 180);
-  for (int j = 0; j < h.ny; ++j)
-    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(slope * h.x(i));
+  const Heightmap h = test::plane(20, std::tan(25 * M_PI / 180));
   VehicleModel v;
   v.roll_limit = 20 * M_PI / 180;
   const GroundTruthRoutes r(h, v);

@@ -5,20 +5,12 @@
 
 #include "drive.hpp"
 #include "husky.hpp"
+#include "test_heightmaps.hpp"
 
 namespace muons::sim {
 namespace {
 
-Heightmap plane(double size, double slope_x, double slope_y = 0) {
-  Heightmap h;
-  h.resolution = 0.1;
-  h.nx = h.ny = static_cast<int>(std::round(size / h.resolution)) + 1;
-  h.x0 = h.y0 = -size / 2;
-  h.z.resize(static_cast<std::size_t>(h.nx) * h.ny);
-  for (int j = 0; j < h.ny; ++j)
-    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(slope_x * h.x(i) + slope_y * h.y(j));
-  return h;
-}
+using test::plane;
 
 TEST(Husky, DrivesStraightOnFlatGround) {
   const Heightmap flat = plane(30, 0);

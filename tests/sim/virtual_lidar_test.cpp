@@ -7,18 +7,12 @@
 #include "fractal_terrain.hpp"
 #include "muons/error.hpp"
 #include "muons/terrain_assessor.hpp"
+#include "test_heightmaps.hpp"
 
 namespace muons::sim {
 namespace {
 
-Heightmap flat(double size, double res = 0.1) {
-  Heightmap h;
-  h.resolution = res;
-  h.nx = h.ny = static_cast<int>(std::round(size / res)) + 1;
-  h.x0 = h.y0 = -size / 2;
-  h.z.assign(static_cast<std::size_t>(h.nx) * h.ny, 0.0f);
-  return h;
-}
+Heightmap flat(double size) { return test::plane(size); }
 
 TEST(VirtualLidar, ScansLieOnTheSurfaceAndAreVoxelFiltered) {
   const Heightmap h = generate_terrain([] {
