@@ -318,6 +318,7 @@ int cmd_health(Client& c, const std::string& service) {
 
 int main(int argc, char** argv) {
   try {
+    if (muons::cli::print_version_if_asked(argc, argv, "muons-client")) return 0;
     if (muons::cli::wants_help(argc, argv)) {
       std::cout << kUsage;
       return 0;

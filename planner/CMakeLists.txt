@@ -22,10 +22,33 @@ add_library(muons_planner
   src/plan_json.cpp
   src/synthetic_terrain.cpp
 )
-target_include_directories(muons_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+add_library(muons::planner ALIAS muons_planner)
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/muons/version.hpp @ONLY)
+target_include_directories(muons_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(muons_planner PUBLIC Eigen3::Eigen
                                     PRIVATE embree TBB::tbb Threads::Threads)
+set_target_properties(muons_planner PROPERTIES EXPORT_NAME planner POSITION_INDEPENDENT_CODE ON)
+
+# `cmake --install`: the library, its public headers, a CMake package (find_package(muons
+# CONFIG) -> muons::planner) and a pkg-config file (docs/LIBRARY.md).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS muons_planner EXPORT muonsTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/muons ${CMAKE_CURRENT_BINARY_DIR}/generated/muons DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(muons_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/muons)
+install(EXPORT muonsTargets NAMESPACE muons:: DESTINATION ${muons_cmake_dir})
+configure_package_config_file(cmake/muonsConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/muonsConfig.cmake
+                              INSTALL_DESTINATION ${muons_cmake_dir})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/muonsConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/muonsConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/muonsConfigVersion.cmake
+        DESTINATION ${muons_cmake_dir})
+file(RELATIVE_PATH muons_pc_to_prefix /p/${CMAKE_INSTALL_LIBDIR}/pkgconfig /p)
+configure_file(cmake/muons.pc.in ${CMAKE_CURRENT_BINARY_DIR}/muons.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/muons.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 # Command-line parsing shared by the tools and the benchmarks.
 add_library(muons_cli STATIC tools/cli_args.cpp)

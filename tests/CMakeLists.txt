@@ -59,3 +59,8 @@ set_tests_properties(sim.campaign_cli PROPERTIES TIMEOUT 600)
 # The campaign report: statistics against independent references (the end-to-end part runs
 # on the small results the campaign test leaves behind, when present).
 add_test(NAME sim.report_statistics COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/report_test.py)
+
+# The planner installed and embedded by another project (find_package and pkg-config).
+add_test(NAME library.install_and_embed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/library/install_embed_test.sh
+         ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(library.install_and_embed PROPERTIES TIMEOUT 600)

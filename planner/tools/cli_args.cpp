@@ -1,11 +1,13 @@
 #include "cli_args.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 
 #include "muons/error.hpp"
+#include "muons/version.hpp"
 
 namespace muons::cli {
 
@@ -62,6 +64,15 @@ std::string Args::require(const std::string& key) const {
 bool wants_help(int argc, char** argv) {
   for (int i = 1; i < argc; ++i)
     if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) return true;
+  return false;
+}
+
+bool print_version_if_asked(int argc, char** argv, const char* program) {
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--version")) {
+      std::printf("%s %s\n", program, kVersion);
+      return true;
+    }
   return false;
 }
 

@@ -39,6 +39,8 @@ double parse_positive(const std::string& field, const std::string& text, const s
 uint64_t parse_seed(const std::string& field, const std::string& text);
 // True when argv asks for --help or -h.
 bool wants_help(int argc, char** argv);
+// When argv asks for --version: prints "PROGRAM VERSION" (the muons version) and returns true.
+bool print_version_if_asked(int argc, char** argv, const char* program);
 // A whole file, or InputError(field, "cannot read PATH").
 std::string read_file(const std::string& path, const std::string& field);
 // s without leading and trailing white space.

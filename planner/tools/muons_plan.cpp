@@ -67,6 +67,7 @@ muons::PlanEndpoint endpoint(const muons::cli::Args& args, const std::string& na
 int main(int argc, char** argv) {
   using namespace muons;
   try {
+    if (cli::print_version_if_asked(argc, argv, "muons-plan")) return 0;
     if (cli::wants_help(argc, argv)) {
       std::cout << kUsage;
       return 0;

@@ -24,6 +24,7 @@ Writes a procedural rough terrain (rolling base, steep mounds, rocks) as a point
 int main(int argc, char** argv) {
   using namespace muons;
   try {
+    if (cli::print_version_if_asked(argc, argv, "muons-terrain")) return 0;
     if (cli::wants_help(argc, argv)) {
       std::cout << kUsage;
       return 0;

@@ -17,6 +17,7 @@
 #include "map_store.hpp"
 #include "metrics.hpp"
 #include "muons/error.hpp"
+#include "muons/version.hpp"
 #include "plan_pool.hpp"
 #include "planning_service.hpp"
 #include "reflection_service.hpp"
@@ -26,6 +27,7 @@
 int main(int argc, char** argv) {
   using namespace muons;
   using namespace muons::server;
+  if (cli::print_version_if_asked(argc, argv, "muons-server")) return 0;
   if (cli::wants_help(argc, argv)) {
     std::cout << kServerUsage;
     return 0;
@@ -95,7 +97,7 @@ int main(int argc, char** argv) {
     health->SetServingStatus("", true);
 
     std::ostringstream hello;
-    hello << "listening on " << opt.listen.substr(0, opt.listen.rfind(':')) << ":" << port
+    hello << "muons-server " << kVersion << " listening on " << opt.listen.substr(0, opt.listen.rfind(':')) << ":" << port
           << (opt.tls_cert.empty() ? " (plaintext" : " (TLS") << (token.empty() ? ", no auth)" : ", bearer token)")
           << "; metrics " << (metrics.port() ? "on port " + std::to_string(metrics.port()) : std::string("off"))
           << "; data " << opt.data_dir << " with " << store.stored_count() << " maps; " << opt.workers

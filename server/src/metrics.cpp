@@ -6,6 +6,8 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
+#include "muons/version.hpp"
+
 namespace muons::server {
 
 struct Metrics::Impl {
@@ -33,9 +35,16 @@ struct Metrics::Impl {
   prometheus::Gauge& maps_loaded = maps.Add({{"state", "loaded"}});
   prometheus::Gauge& bytes_stored =
       prometheus::BuildGauge().Name("muons_map_bytes_stored").Help("Bytes of map files on disk").Register(*registry).Add({});
+  // The Prometheus convention for a version: a gauge of 1 with the version as a label.
+  prometheus::Gauge& build_info = prometheus::BuildGauge()
+                                      .Name("muons_build_info")
+                                      .Help("The muons version this server runs")
+                                      .Register(*registry)
+                                      .Add({{"version", kVersion}});
 };
 
 Metrics::Metrics(const std::string& listen) : impl_(std::make_unique<Impl>()) {
+  impl_->build_info.Set(1);
   if (!listen.empty()) {
     impl_->exposer = std::make_unique<prometheus::Exposer>(listen);
     impl_->exposer->RegisterCollectable(impl_->registry);

@@ -116,6 +116,7 @@ std::vector<Eigen::Vector3d> read_path(const std::string& json, const std::strin
 
 int main(int argc, char** argv) {
   try {
+    if (cli::print_version_if_asked(argc, argv, "muons-sim")) return 0;
     if (cli::wants_help(argc, argv)) {
       std::cout << kUsage;
       return 0;

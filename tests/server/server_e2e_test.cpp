@@ -16,6 +16,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "muons/point_cloud_io.hpp"
 #include "muons/random.hpp"
+#include "muons/version.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 #include "../support/las_writer.hpp"
 #include "../support/server_process.hpp"
@@ -955,6 +956,7 @@ TEST_F(ServerTest, ServesPrometheusMetrics) {
   ASSERT_NE(sum_at, std::string::npos);
   EXPECT_LT(std::stod(body.substr(sum_at + std::strlen("muons_plan_queue_wait_seconds_sum "))), 1.0);
   EXPECT_NE(body.find("muons_maps{state=\"stored\"} 1"), std::string::npos);
+  EXPECT_NE(body.find("muons_build_info{version=\"" + std::string(kVersion) + "\"} 1"), std::string::npos);
 }
 
 }  // namespace
