@@ -186,6 +186,13 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!c.split().empty() && c.split() != "train" && c.split() != "test")
     throw InputError("split", "must be \"train\" or \"test\", got \"" + c.split() + "\"");
   plan.split = c.split();
+  for (double g : c.terrain_g_scales())
+    if (!(g > 0 && g <= 10)) throw InputError("terrain_g_scales", "each must be a number in (0, 10]");
+  plan.terrain_g_scales.assign(c.terrain_g_scales().begin(), c.terrain_g_scales().end());
+  for (const auto& t : c.terrains())
+    if (plan.terrain_g_scales.size() > 1 && plan.terrain_g_scales.size() != terrain_preset(t).layers.size())
+      throw InputError("terrain_g_scales", "gives " + std::to_string(plan.terrain_g_scales.size()) + " scales for the " +
+                                               std::to_string(terrain_preset(t).layers.size()) + " layers of " + t);
   for (const auto& t : c.terrains()) plan.terrains.push_back(terrain_preset(t).name);  // validates
   if (c.missions_per_terrain() < 0 || c.missions_per_terrain() > 10000)
     throw InputError("missions_per_terrain", "must be in [1, 10000]");
@@ -295,11 +302,22 @@ WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_
   WorldSpec spec = world_preset(t, plan.terrain_size, plan.mission_distance, seed);
   spec.missions.count = plan.missions_per_terrain;
   if (plan.mission_separation_m > 0) spec.missions.min_separation = plan.mission_separation_m;
+  const std::vector<double>& g = plan.terrain_g_scales;
+  if (g.size() > 1 && g.size() != spec.terrain.layers.size())
+    throw InputError("terrain_g_scales", "gives " + std::to_string(g.size()) + " scales for " +
+                                             std::to_string(spec.terrain.layers.size()) + " layers of " + t);
+  for (std::size_t i = 0; i < spec.terrain.layers.size() && !g.empty(); ++i) spec.terrain.layers[i].G *= g[g.size() > 1 ? i : 0];
   if (plan.mission_seed) spec.missions.seed = fnv1a64(std::to_string(plan.mission_seed) + "/" + std::to_string(spec.terrain.seed));
   return spec;
 }
 
 std::string world_label(const std::string& t, uint64_t seed) { return seed ? t + "s" + std::to_string(seed) : t; }
+
+// A campaign that only drives straight lines plans nothing: its worlds need no lidar map.
+WorldParts campaign_parts(const CampaignPlan& plan) {
+  const bool plans = std::any_of(plan.sets.begin(), plan.sets.end(), [](const CampaignSet& s) { return !s.straight_line; });
+  return {plans, true};
+}
 
 void prepare_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   ensure_results_file(run.results);
@@ -307,9 +325,12 @@ void prepare_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
   PlanningClient client(server, run.token);
   for (const auto& t : plan.terrains)
-    for (uint64_t ts : plan.terrain_seeds)
-      client.ensure_map(make_world(campaign_world(plan, t, ts), run.cache_dir,
-                                   [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); }));
+    for (uint64_t ts : plan.terrain_seeds) {
+      const World w = make_world(campaign_world(plan, t, ts), run.cache_dir,
+                                 [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); },
+                                 campaign_parts(plan));
+      if (w.map) client.ensure_map(w);
+    }
 }
 
 CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
@@ -339,14 +360,16 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   for (const auto& t : plan.terrains)
     for (uint64_t ts : plan.terrain_seeds)
       if (needed.count(world_label(t, ts)))
-        worlds.emplace(world_label(t, ts), make_world(campaign_world(plan, t, ts), run.cache_dir, [](const std::string& l) {
-                         std::fprintf(stderr, "muons-sim: %s\n", l.c_str());
-                       }));
+        worlds.emplace(world_label(t, ts), make_world(
+                                               campaign_world(plan, t, ts), run.cache_dir,
+                                               [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); },
+                                               campaign_parts(plan)));
   const std::string server = run.server.empty() ? (plan.server.empty() ? "127.0.0.1:50051" : plan.server) : run.server;
   std::map<std::string, std::string> map_ids;
   {
     PlanningClient client(server, run.token);
-    for (auto& [t, w] : worlds) map_ids[t] = client.ensure_map(w);
+    for (auto& [t, w] : worlds)
+      if (w.map) map_ids[t] = client.ensure_map(w);
   }
 
   std::optional<VehicleModel> vehicle;  // unset: the planner's defaults, the paper's limits
@@ -391,7 +414,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     TrialRecord r;
     try {
       const std::string label = world_label(tr.terrain, tr.terrain_seed);
-      r = run_trial(client, worlds.at(label), map_ids.at(label), tr.mission, req);
+      r = run_trial(client, worlds.at(label), set.straight_line ? "" : map_ids.at(label), tr.mission, req);
     } catch (...) {
       failure = std::current_exception();  // rows written so far stay; a rerun resumes
       break;

@@ -44,6 +44,7 @@ struct CampaignPlan {
   double mission_separation_m = 0;  // 0: the world's default (a tenth of the side, at most 10 m)
   uint64_t mission_seed = 0;     // 0: derived from each terrain's seed
   std::string split;             // "train", "test" or empty
+  std::vector<double> terrain_g_scales;  // multiply the layers' G: one for all, or one per layer (calibration)
   std::vector<std::string> terrains;
   std::vector<uint64_t> terrain_seeds = {0};
   std::vector<CampaignSet> sets;

@@ -262,7 +262,7 @@ int main(int argc, char** argv) {
                   spec.missions.min_separation, d.refused, 100 * mission_coverage(w.terrain, w.missions, spec.missions.classes));
       return 0;
     }
-    const World world = make_world(spec, cache, progress, cmd != "map");
+    const World world = make_world(spec, cache, progress, {true, cmd != "map"});
     if (cmd == "map") {
       const auto cls = classify(world.terrain);
       double f[3] = {0, 0, 0};

@@ -45,6 +45,11 @@ std::string hex(uint64_t v) {
   return b;
 }
 
+// The lidar map (scanned, or read from the cache and checked), and the missions (drawn, or
+// read from the cache).
+void make_map(World& w, const std::string& cache_dir, void (*progress)(const std::string&));
+void draw_world_missions(World& w, const std::string& cache_dir, void (*progress)(const std::string&));
+
 }  // namespace
 
 std::string map_checksum(const PointList& points) {
@@ -74,13 +79,22 @@ WorldSpec world_preset(const std::string& terrain, double size, double distance,
 }
 
 World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*progress)(const std::string&),
-                 bool draw_missions) {
+                 WorldParts parts) {
   World w;
   w.spec = spec;
   w.label = terrain_label(spec.terrain);
   w.terrain = generate_terrain(spec.terrain);
   w.map_key = (spec.terrain.name.empty() ? std::string("terrain") : w.label) + "-" + hex(fnv1a64(describe(spec)));
   std::filesystem::create_directories(cache_dir);
+  if (parts.map) make_map(w, cache_dir, progress);
+  if (parts.missions) draw_world_missions(w, cache_dir, progress);
+  return w;
+}
+
+namespace {
+
+void make_map(World& w, const std::string& cache_dir, void (*progress)(const std::string&)) {
+  const WorldSpec& spec = w.spec;
   w.map_path = cache_dir + "/" + w.map_key + ".pcd";
   const std::string sum_path = w.map_path + ".checksum";
   PointList points;
@@ -111,8 +125,10 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
   if (progress) progress("map " + w.map_key + " checksum " + w.map_checksum);
   w.map = TerrainMap::build(std::move(points));
   w.map_ground = std::make_shared<const Heightmap>(map_heightmap(*w.map, w.terrain));
-  if (!draw_missions) return w;
+}
 
+void draw_world_missions(World& w, const std::string& cache_dir, void (*progress)(const std::string&)) {
+  const WorldSpec& spec = w.spec;
   // Missions depend on the terrain (the ground truth), the options and the vehicle that must
   // be able to drive them; not on the map or the planner. Kept in the cache: the ground-truth
   // search takes a few seconds per terrain.
@@ -136,7 +152,7 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
     }
     if (static_cast<int>(d.missions.size()) == mo.count) {
       w.missions = std::move(d.missions);
-      return w;
+      return;
     }
     w.draw = {};  // torn or stale: draw again
   }
@@ -165,7 +181,8 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
   for (const Mission& m : w.missions)
     out << m.index << " " << m.sx << " " << m.sy << " " << m.gx << " " << m.gy << " " << m.reference_length << "\n";
   write_cache_file(missions_path, out.str());
-  return w;
 }
+
+}  // namespace
 
 }  // namespace muons::sim

@@ -48,8 +48,13 @@ struct World {
 // FNV-1a 64 over the points' float bits (little-endian), as 16 hex digits.
 std::string map_checksum(const PointList& points);
 
-// With draw_missions false the world has no missions (the map alone: `muons-sim map`).
+// What a world is made with: the map alone (`muons-sim map`) or the missions alone (a
+// straight-line baseline plans nothing, so it needs no map: map_path, map and map_ground stay
+// empty).
+struct WorldParts {
+  bool map = true, missions = true;
+};
 World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*progress)(const std::string&) = nullptr,
-                 bool draw_missions = true);
+                 WorldParts parts = {});
 
 }  // namespace muons::sim

@@ -59,6 +59,25 @@ if unshare --pid --fork --mount-proc true 2>/dev/null; then
     fail "--jobs 2 as pid 1: $(tail -3 "$work/pid1.log")"
   [ "$(det "$work/pid1.csv")" = "$(det "$work/full.csv")" ] || fail "--jobs 2 as pid 1: rows differ from the serial run"
 fi
+# Rows carry the map's checksum (one per terrain), the terrain seed and the reference path.
+/usr/bin/python3 - "$work/full.csv" <<'PY' || fail "rows' checksum, seed or reference path"
+import csv, re, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+planned = {r["map_checksum"] for r in rows if r["straight_line"] == "0"}
+assert len(planned) == 1 and re.fullmatch(r"[0-9a-f]{16}", planned.pop()), "one map, one checksum"
+assert all(r["terrain_seed"] == "0" for r in rows)
+assert all(float(r["reference_length_m"]) >= float(r["distance_m"]) - 0.75 for r in rows), "reference shorter than the line"
+PY
+# A campaign of straight lines only, on two terrain seeds, needs no map and no server.
+cat >"$work/b.json" <<JSON
+{"name": "b", "terrains": ["T2"], "terrain_seeds": [0, 4], "missions_per_terrain": 2, "terrain_size": 30,
+ "mission_distance": 12, "straight_line_baseline": true, "repetitions": 1}
+JSON
+"$build/sim/muons-sim" campaign "$work/b.json" --server 127.0.0.1:1 --cache-dir "$work/cache" --results "$work/b.csv" --quiet \
+  >"$work/b.log" 2>&1 || fail "baseline-only campaign: $(tail -3 "$work/b.log")"
+[ "$(tail -n +2 "$work/b.csv" | cut -d, -f1 | sort | tr '\n' ' ')" = "T2/M1/straight-line/r1 T2/M2/straight-line/r1 T2s4/M1/straight-line/r1 T2s4/M2/straight-line/r1 " ] ||
+  fail "baseline-only rows: $(tail -n +2 "$work/b.csv" | cut -d, -f1 | tr '\n' ' ')"
+! grep -q "scanning" "$work/b.log" || fail "a baseline-only campaign scanned a map"
 # The report, end to end, on the uninterrupted run: every section and figure.
 /usr/bin/python3 "$(dirname "$0")/report_test.py" "$work/full.csv" >"$work/report.log" 2>&1 ||
   fail "report: $(tail -20 "$work/report.log")"

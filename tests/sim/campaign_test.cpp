@@ -87,6 +87,8 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("mission_separation_m": -1})"), "mission_separation_m");
   EXPECT_EQ(field(ok + R"("split": "validation"})"), "split");
   EXPECT_EQ(field(ok + R"("sets_per_mission": 2})"), "sets_per_mission");
+  EXPECT_EQ(field(ok + R"("terrain_g_scales": [-1]})"), "terrain_g_scales");
+  EXPECT_EQ(field(ok + R"("terrain_g_scales": [1, 1, 1]})"), "terrain_g_scales");  // the presets have two layers
 }
 
 TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
