@@ -83,6 +83,31 @@ Assessment TerrainAssessor::assess(double x, double y, double yaw, std::optional
 }
 
 Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw) const {
+  Assessment a = assess_footprint(x, y, zs, yaw);
+  if (!a.traversable || a.forgiven || vehicle_.drift_margin <= 0) return a;
+  // The vehicle drifted to either side: on the surface there (the level of this pose), it must pass too.
+  const double d = vehicle_.drift_margin, lx = -std::sin(yaw) * d, ly = std::cos(yaw) * d;
+  for (const double side : {1.0, -1.0}) {
+    const double xs = x + side * lx, ys = y + side * ly;
+    const auto z = surface_near(xs, ys, zs);
+    Assessment b;
+    if (z) {
+      b = assess_footprint(xs, ys, *z, yaw);
+    } else {
+      ++evaluations_;
+      b.reason = map_->bounds().contains_xy(xs, ys) ? TaReason::Hole : TaReason::OffMap;
+    }
+    if (b.traversable) continue;
+    a.traversable = false;
+    a.reason = b.reason;
+    a.beside = true;
+    forgive(a);
+    return a;
+  }
+  return a;
+}
+
+Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, double yaw) const {
   ++evaluations_;
   Assessment a;
   a.pose.x = x;

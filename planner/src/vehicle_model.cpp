@@ -43,6 +43,9 @@ void VehicleModel::validate() const {
   if (!std::isfinite(tracking_margin) || tracking_margin < 0)
     throw InputError("vehicle.tracking_margin", "must be a finite number >= 0 (0: none)");
   at_most("tracking_margin", tracking_margin, 10);
+  if (!std::isfinite(drift_margin) || drift_margin < 0)
+    throw InputError("vehicle.drift_margin", "must be a finite number >= 0 (0: none)");
+  at_most("drift_margin", drift_margin, 10);
   if (ground_clearance > 0) {
     positive("wheelbase", wheelbase);
     positive("track", track);

@@ -34,6 +34,7 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in) {
   if (in.has_tyre_radius()) v.tyre_radius = in.tyre_radius();
   if (in.has_tyre_width()) v.tyre_width = in.tyre_width();
   if (in.has_tracking_margin()) v.tracking_margin = in.tracking_margin();
+  if (in.has_drift_margin()) v.drift_margin = in.drift_margin();
   v.validate();
   return v;
 }

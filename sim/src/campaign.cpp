@@ -164,6 +164,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!std::isfinite(c.tracking_margin_m()) || c.tracking_margin_m() < 0 || c.tracking_margin_m() > 10)
     throw InputError("tracking_margin_m", "must be a finite number in [0, 10] (m)");
   plan.tracking_margin_m = c.tracking_margin_m();
+  if (!std::isfinite(c.drift_margin_m()) || c.drift_margin_m() < 0 || c.drift_margin_m() > 10)
+    throw InputError("drift_margin_m", "must be a finite number in [0, 10] (m)");
+  plan.drift_margin_m = c.drift_margin_m();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();
   PlanOptions::validate_turn_weight(c.w_turn(), "w_turn");
@@ -374,9 +377,10 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
 
   std::optional<VehicleModel> vehicle;  // unset: the planner's defaults, the paper's limits
   if (plan.vehicle_profile == "measured") vehicle = measured_vehicle(cached_capability(run.cache_dir));
-  if (plan.tracking_margin_m > 0) {
+  if (plan.tracking_margin_m > 0 || plan.drift_margin_m > 0) {
     if (!vehicle) vehicle = VehicleModel{};
     vehicle->tracking_margin = plan.tracking_margin_m;
+    vehicle->drift_margin = plan.drift_margin_m;
   }
 
   std::size_t finished = 0, ok = 0;

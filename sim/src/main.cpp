@@ -72,6 +72,7 @@ trial:
   --partial-extensions    Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
+  --drift-margin M        the vehicle displaced M m to either side of each pose must pass TA too
   --refine-time S         after the three phases, however long they took, refine for at most S s
   --w-turn W              the refinement's turn cost: W m per rad of heading change (default 0)
   --dry-run-plans N       dry-run each plan on the map (the Husky and a weaker twin) and ask for
@@ -124,7 +125,7 @@ int main(int argc, char** argv) {
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time",
-                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config"},
+                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin"},
                 {"straight-line", "paper-mode", "partial-extensions", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
@@ -331,6 +332,11 @@ int main(int argc, char** argv) {
         if (!req.vehicle) req.vehicle = VehicleModel{};
         req.vehicle->tracking_margin = cli::parse_double("--tracking-margin", *v);
         if (!(req.vehicle->tracking_margin >= 0)) throw InputError("--tracking-margin", "must be >= 0 (m)");
+      }
+      if (auto v = a.get("drift-margin")) {
+        if (!req.vehicle) req.vehicle = VehicleModel{};
+        req.vehicle->drift_margin = cli::parse_double("--drift-margin", *v);
+        if (!(req.vehicle->drift_margin >= 0)) throw InputError("--drift-margin", "must be >= 0 (m)");
       }
       PlanningClient client(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
                             a.get("token").value_or(env_token ? env_token : ""));

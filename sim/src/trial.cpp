@@ -151,6 +151,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     v->set_width(request.vehicle->width);
     if (request.vehicle->ground_clearance > 0) v->set_ground_clearance(request.vehicle->ground_clearance);
     if (request.vehicle->tracking_margin > 0) v->set_tracking_margin(request.vehicle->tracking_margin);
+    if (request.vehicle->drift_margin > 0) v->set_drift_margin(request.vehicle->drift_margin);
   }
   grpc::ClientContext ctx;
   impl_->prepare(ctx, time_budget_s > 0 ? time_budget_s + 60 : 3600);

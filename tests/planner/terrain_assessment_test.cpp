@@ -272,5 +272,37 @@ TEST(TerrainAssessment, TrackingMarginChecksTheGroundBesideTheFootprint) {
   }
 }
 
+TEST(TerrainAssessment, DriftMarginKeepsPosesAwayFromADrop) {
+  // A 1 m drop at y = 0.6 m: the footprint (0.34 m each side) on the line y = 0 and the 0.25 m
+  // reach of its points' roughness stay on the level, but the vehicle drifted 0.4 m left would
+  // hang over the edge.
+  auto map = test::heightfield_map(-4, -4, 4, 4, [](double, double y) { return y > 0.6 ? -1.0 : 0.0; }, 0.05);
+  VehicleModel plain, drifting;
+  drifting.drift_margin = 0.4;
+  const TerrainAssessor p(map, plain), d(map, drifting);
+  const Assessment on_line = p.assess(0, 0, 0.0);
+  ASSERT_TRUE(on_line.traversable) << ta_reason_name(on_line.reason);
+  EXPECT_FALSE(on_line.beside);
+  const Assessment drifted = d.assess(0, 0, 0.0);
+  EXPECT_FALSE(drifted.traversable);
+  EXPECT_TRUE(drifted.beside);
+  EXPECT_NE(drifted.reason, TaReason::Traversable);
+  EXPECT_NEAR(drifted.pose.roll, on_line.pose.roll, 1e-12);  // the pose is the footprint's own
+  EXPECT_NEAR(drifted.pose.z, on_line.pose.z, 1e-12);
+  // Facing along y the drift is along x, on level ground; away from the bank nothing changes.
+  EXPECT_TRUE(d.assess(0, -0.2, M_PI / 2).traversable);
+  EXPECT_TRUE(d.assess(0, -1.5, 0.0).traversable);
+  // Both sides count: with the bank on the right (facing -x) the same pose fails too.
+  EXPECT_FALSE(d.assess(0, 0, M_PI).traversable);
+  VehicleModel bad;
+  bad.drift_margin = -0.1;
+  try {
+    TerrainAssessor(map, bad);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "vehicle.drift_margin");
+  }
+}
+
 }  // namespace
 }  // namespace muons

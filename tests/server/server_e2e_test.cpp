@@ -543,6 +543,13 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   ASSERT_TRUE(api.plan(req, &tracked).ok());
   EXPECT_EQ(tracked.outcome(), v1::PLAN_OUTCOME_SUCCESS) << tracked.message();
   refused([](v1::PlanRequest& r) { r.mutable_vehicle()->set_tracking_margin(-0.2); }, "vehicle.tracking_margin");
+  // So is a drift margin.
+  req = base;
+  req.mutable_vehicle()->set_drift_margin(0.3);
+  v1::PlanResponse drifting;
+  ASSERT_TRUE(api.plan(req, &drifting).ok());
+  EXPECT_EQ(drifting.outcome(), v1::PLAN_OUTCOME_SUCCESS) << drifting.message();
+  refused([](v1::PlanRequest& r) { r.mutable_vehicle()->set_drift_margin(-0.3); }, "vehicle.drift_margin");
 }
 
 TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {

@@ -88,6 +88,7 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("split": "validation"})"), "split");
   EXPECT_EQ(field(ok + R"("sets_per_mission": 2})"), "sets_per_mission");
   EXPECT_EQ(field(ok + R"("terrain_g_scales": [-1]})"), "terrain_g_scales");
+  EXPECT_EQ(field(ok + R"("drift_margin_m": -0.1})"), "drift_margin_m");
   EXPECT_EQ(field(ok + R"("terrain_g_scales": [1, 1, 1]})"), "terrain_g_scales");  // the presets have two layers
 }
 

@@ -38,6 +38,7 @@ struct Assessment {
   double roughness = 0;   // largest per-point roughness in the patch (and its tracking margin)
   int points = 0;         // points in the patch
   bool forgiven = false;  // failed TA (reason says why) but lies in the forgiven start footprint
+  bool beside = false;    // failed at the pose displaced by the vehicle's drift_margin (reason: why there)
 };
 
 struct EdgeCheck {
@@ -94,6 +95,7 @@ class TerrainAssessor {
   double slope_tan_;
   double max_spacing_;  // local spacing beyond which a footprint cannot be assessed
   void forgive(Assessment& a) const;
+  Assessment assess_footprint(double x, double y, double surface_z, double yaw) const;
   bool body_contact(const std::vector<std::array<double, 5>>& patch, const Eigen::Vector3d& normal,
                     const Eigen::Vector3d& mean) const;
   std::optional<Eigen::Vector3d> forgiven_centre_;

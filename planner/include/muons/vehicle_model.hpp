@@ -34,6 +34,11 @@ struct VehicleModel {
   // obstacle checks too: the corridor the vehicle may really drive. Roll, pitch, coverage and
   // clearance stay the footprint's own.
   double tracking_margin = 0;
+  // Drift margin (not in the paper; 0: none). The vehicle displaced this far to either side
+  // of the pose, as a tracker's drift and corner cutting carry it, must pass TA too (its own
+  // plane, roll, pitch, roughness, obstacles, coverage): a path may not run along a drop
+  // closer than this. Costs two more footprint assessments per pose.
+  double drift_margin = 0;
 
   // Throws InputError naming the field on a bad value.
   void validate() const;
