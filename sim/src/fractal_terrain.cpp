@@ -64,9 +64,9 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   TerrainSpec t;
   t.name = n;
   // A rolling base over the whole spectrum, and rougher patches where the mask is high.
-  // G values: see docs/SIMULATION.md (calibrated against the paper's straight-line success
-  // rates over 100 missions per terrain drawn by the earlier generator, whose ends passed TA on
-  // the lidar map; the realizations' baselines are in docs/campaigns/generalization).
+  // G values: calibrated against the paper's straight-line success rates on joined missions
+  // over train seeds 0-9 (docs/campaigns/generalization/calibration; the first calibration,
+  // on one surface and missions whose ends passed TA on the map, is in docs/SIMULATION.md).
   const auto layers = [](double D, double g_base, double g_patch) {
     WmLayer base;
     base.D = D;
@@ -82,10 +82,10 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   };
   if (n == "T1") {
     t.seed = 101;
-    t.layers = layers(2.45, 5.4e-3, 8.1e-3);  // 1.2 x T2's: this instance is smoother (SIMULATION.md)
+    t.layers = layers(2.45, 5.4e-3, 8.1e-3);
   } else if (n == "T2") {
     t.seed = 206;
-    t.layers = layers(2.45, 4.5e-3, 6.75e-3);
+    t.layers = layers(2.45, 5.4e-3, 8.1e-3);  // T1's: one class over ten surfaces each (generalization/calibration)
   } else if (n == "T3") {
     t.seed = 303;
     t.layers = layers(2.6, 2.34e-2, 3.51e-2);

@@ -96,6 +96,25 @@ GroundTruthRoutes::GroundTruthRoutes(const Heightmap& h, const VehicleModel& veh
           move_ok_[s] = ok;
         }
   });
+  // Union-find over moves and turns, in state order (the same labels everywhere).
+  component_.resize(states);
+  for (std::size_t s = 0; s < states; ++s) component_[s] = static_cast<uint32_t>(s);
+  const auto find = [&](uint32_t s) {
+    while (component_[s] != s) s = component_[s] = component_[component_[s]];
+    return s;
+  };
+  const auto join = [&](uint32_t a, uint32_t b) {
+    a = find(a), b = find(b);
+    if (a != b) component_[std::max(a, b)] = std::min(a, b);
+  };
+  for (uint32_t s = 0; s < states; ++s) {
+    if (!pose_ok_[s]) continue;
+    const int n = static_cast<int>(s / kHeadings), k = static_cast<int>(s % kHeadings);
+    if (move_ok_[s]) join(s, static_cast<uint32_t>(n + moves_[k].dj * nx_ + moves_[k].di) * kHeadings + k);
+    const uint32_t next = static_cast<uint32_t>(n) * kHeadings + (k + 1) % kHeadings;
+    if (pose_ok_[next]) join(s, next);
+  }
+  for (uint32_t s = 0; s < states; ++s) component_[s] = find(s);
 }
 
 bool GroundTruthRoutes::pose_drivable(double x, double y, double yaw) const {
@@ -155,6 +174,13 @@ std::optional<double> GroundTruthRoutes::shortest_length(double sx, double sy, d
   const double links = std::hypot(sx - node_x(start), sy - node_y(start)) + std::hypot(gx - node_x(goal), gy - node_y(goal));
   if (start == goal) return links;
   const auto heuristic = [&](int n) { return std::hypot(node_x(n) - node_x(goal), node_y(n) - node_y(goal)); };
+  bool same_component = false;
+  for (int a = 0; a < kHeadings && !same_component; ++a)
+    for (int b = 0; b < kHeadings && !same_component; ++b) {
+      const uint32_t sa = static_cast<uint32_t>(start) * kHeadings + a, sb = static_cast<uint32_t>(goal) * kHeadings + b;
+      same_component = pose_ok_[sa] && pose_ok_[sb] && component_[sa] == component_[sb];
+    }
+  if (!same_component) return std::nullopt;
   // A* over (node, heading); cost = length + turn_cost per turn step; the length is kept beside it.
   const std::size_t states = pose_ok_.size();
   std::vector<double> cost(states, std::numeric_limits<double>::infinity()), length(states, 0);

@@ -54,6 +54,9 @@ class GroundTruthRoutes {
   std::vector<Move> moves_;       // one per heading
   int nx_ = 0, ny_ = 0;           // lattice nodes
   std::vector<uint8_t> pose_ok_, move_ok_;  // per state (node * 16 + heading)
+  // Weakly connected components of the drivable states: a goal outside the start's component
+  // is refused at once (most refused candidates), without searching the start's whole reach.
+  std::vector<uint32_t> component_;
 };
 
 }  // namespace muons::sim

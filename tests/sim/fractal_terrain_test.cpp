@@ -40,7 +40,7 @@ TEST(FractalTerrain, SameSeedSameTerrainOtherSeedOtherTerrain) {
   EXPECT_GT(diff / a.z.size(), 0.1);
 }
 
-TEST(FractalTerrain, T3IsRougherThanT1AndT2AndT1SteeperThanT2) {
+TEST(FractalTerrain, T3HasTheLargerDimensionAndT1AndT2AreOneClass) {
   struct Stats {
     double high, D;
   };
@@ -56,9 +56,11 @@ TEST(FractalTerrain, T3IsRougherThanT1AndT2AndT1SteeperThanT2) {
   // T3's spectrum puts more relief into short wavelengths: a larger D than T1's and T2's.
   EXPECT_GT(t3.D, t1.D + 0.03);
   EXPECT_GT(t3.D, t2.D + 0.03);
-  // T1 has 1.2 x T2's amplitude (its instance drives straight more easily; SIMULATION.md).
-  EXPECT_GT(t1.high, t2.high);
-  EXPECT_NEAR(t1.D, t2.D, 0.05);  // same D, different features
+  // T1 and T2 are one class (D 2.45, the same amplitudes), two surfaces of it: their shares of
+  // steep ground agree within a few per cent, their features differ.
+  EXPECT_NEAR(t1.high, t2.high, 0.03);
+  EXPECT_NEAR(t1.D, t2.D, 0.05);
+  EXPECT_NE(generate_terrain(terrain_preset("T1")).z, generate_terrain(terrain_preset("T2")).z);
 }
 
 TEST(FractalTerrain, ClassesFollowTheGradient) {
