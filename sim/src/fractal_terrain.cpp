@@ -88,7 +88,7 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
     t.layers = layers(2.45, 5.4e-3, 8.1e-3);  // T1's: one class over ten surfaces each (generalization/calibration)
   } else if (n == "T3") {
     t.seed = 303;
-    t.layers = layers(2.6, 2.34e-2, 3.51e-2);
+    t.layers = layers(2.6, 2.34e-2, 4.563e-2);  // rough patches 1.3 x the first calibration's (generalization/calibration)
   } else {
     throw InputError("terrain", "unknown terrain preset '" + name + "' (T1, T2 or T3)");
   }

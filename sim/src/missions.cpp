@@ -53,7 +53,7 @@ MissionDraw random_missions(const Heightmap& h, const MissionOptions& o, const s
     return false;
   };
   // Tries are bounded so that a count the terrain cannot hold ends with an error, not a hang.
-  const long max_candidates = 200000 + 2000L * o.count;
+  const long max_candidates = 1000000 + 2000L * o.count;
   while (static_cast<int>(out.size()) < o.count) {
     if (d.candidates >= max_candidates) {
       char msg[400];
