@@ -41,3 +41,10 @@ add_executable(muons-bench-sim sim_bench.cpp)
 target_link_libraries(muons-bench-sim PRIVATE muons_sim muons_cli muons_bench_common)
 target_compile_definitions(muons-bench-sim PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
 add_dependencies(muons-bench-sim muons-server)
+
+# What bit-identical lidar maps cost: the exact cast against Embree alone, on the same rays.
+add_executable(muons-bench-lidar lidar_bench.cpp)
+target_link_libraries(muons-bench-lidar PRIVATE muons_sim muons_cli muons_bench_common embree)
+if(MUONS_BUILD_TESTS)
+  add_test(NAME bench.lidar_smoke COMMAND muons-bench-lidar --terrain T2 --scans 1)
+endif()
