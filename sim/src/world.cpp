@@ -12,6 +12,7 @@
 #include "capability.hpp"
 #include "dry_run.hpp"
 #include "ground_truth_routes.hpp"
+#include "muons/error.hpp"
 #include "muons/hash.hpp"
 #include "muons/point_cloud_io.hpp"
 
@@ -99,11 +100,15 @@ void make_map(World& w, const std::string& cache_dir, void (*progress)(const std
   const std::string sum_path = w.map_path + ".checksum";
   PointList points;
   if (std::filesystem::exists(w.map_path)) {
-    points = load_point_cloud(w.map_path).points;
-    w.map_checksum = map_checksum(points);
-    std::ifstream in(sum_path);
     std::string stored;
-    if (!(in >> stored) || stored != w.map_checksum) {  // a damaged cache entry: scan again
+    try {
+      points = load_point_cloud(w.map_path).points;
+      w.map_checksum = map_checksum(points);
+      std::ifstream in(sum_path);
+      in >> stored;
+    } catch (const InputError&) {  // unreadable: as damaged
+    }
+    if (stored.empty() || stored != w.map_checksum) {  // a damaged cache entry: scan again
       if (progress) progress("cached map " + w.map_path + " does not match its checksum; scanning it again");
       points.clear();
     }

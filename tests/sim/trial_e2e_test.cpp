@@ -111,6 +111,8 @@ TEST(SimWorld, MissionsAreJoinedOnTheGroundTruthAndCached) {
     f.write("\x7f\x7f\x7f\x7f", 4);
   }
   EXPECT_EQ(make_world(spec, dir.file("cache")).map_checksum, world.map_checksum);
+  std::filesystem::resize_file(world.map_path, 100);  // torn: unreadable
+  EXPECT_EQ(make_world(spec, dir.file("cache")).map_checksum, world.map_checksum);
 }
 
 TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
