@@ -62,7 +62,7 @@ options:
   --cache-dir DIR         where lidar maps are kept (default ./muons-sim-cache)
   --out FILE              map: copy the map PCD there; trial: write the JSON record; picture: the PNG
 trial:
-  --mission N             1..5
+  --mission N             1..the missions drawn
   --params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min
   --seed N                planner seed (default 0)
   --straight-line         drive the straight segment instead (the baseline)
@@ -243,6 +243,9 @@ int main(int argc, char** argv) {
     const uint64_t terrain_seed = a.get("terrain-seed") ? cli::parse_seed("--terrain-seed", *a.get("terrain-seed")) : 0;
     WorldSpec spec = world_preset(a.get("terrain").value_or("T1"), size, distance, terrain_seed);
     if (auto v = a.get("missions")) spec.missions.count = static_cast<int>(cli::parse_int("--missions", *v, 1, 10000));
+    // A trial of mission N draws at least N (the first N of any larger draw are the same).
+    if (auto m = a.get("mission"); m && cmd == "trial" && !a.get("missions"))
+      spec.missions.count = std::max(spec.missions.count, static_cast<int>(cli::parse_int("--mission", *m, 1, 10000)));
     if (auto v = a.get("separation")) {
       spec.missions.min_separation = cli::parse_double("--separation", *v);
       if (!(spec.missions.min_separation >= 0)) throw InputError("--separation", "must be >= 0 (m)");
@@ -263,40 +266,11 @@ int main(int argc, char** argv) {
                   spec.missions.min_separation, d.refused, 100 * mission_coverage(w.terrain, w.missions, spec.missions.classes));
       return 0;
     }
-    const World world = make_world(spec, cache, progress, {true, cmd != "map"});
-    if (cmd == "map") {
-      const auto cls = classify(world.terrain);
-      double f[3] = {0, 0, 0};
-      for (TerrainClass c : cls) f[static_cast<int>(c)] += 1.0 / cls.size();
-      const auto [lo, hi] = std::minmax_element(world.terrain.z.begin(), world.terrain.z.end());
-      std::printf("terrain %s: %.0f x %.0f m at %.2f m, relief %.2f m, classes low %.2f semi %.2f high %.2f, "
-                  "estimated D %.3f\nmap %s\nchecksum %s\n",
-                  world.label.c_str(), world.terrain.width(), world.terrain.depth(), world.terrain.resolution, *hi - *lo,
-                  f[0], f[1], f[2], estimate_fractal_dimension(world.terrain, 0.6, 6.0), world.map_path.c_str(),
-                  world.map_checksum.c_str());
-      if (auto out = a.get("out")) {
-        std::ifstream in(world.map_path, std::ios::binary);
-        std::ofstream o(*out, std::ios::binary);
-        o << in.rdbuf();
-        if (!o) throw InputError("--out", "cannot write " + *out);
-      }
-      return 0;
-    }
-    if (cmd == "picture") {
-      Overlay overlay;
-      if (auto t = a.get("trial")) {
-        const std::string json = cli::read_file(*t, "--trial");
-        overlay.planned = read_path(json, "planned");
-        overlay.driven = read_path(json, "trajectory");
-      }
-      const std::string out = a.require("out");
-      write_terrain_png(out, world.terrain, world.missions, overlay);
-      progress("wrote " + out);
-      return 0;
-    }
+    // A trial's options are checked before its world is made (a scan takes a while).
+    TrialRequest req;
+    int mission = 0;
     if (cmd == "trial") {
-      TrialRequest req;
-      const int mission = static_cast<int>(cli::parse_int("--mission", a.require("mission")));
+      mission = static_cast<int>(cli::parse_int("--mission", a.require("mission")));
       if (auto v = a.get("param-values")) {
         const auto p = cli::parse_list("--param-values", *v, 7, 7);
         req.values = PlannerParameters{p[0], p[1], p[2], p[3], p[4], p[5], p[6]};
@@ -338,6 +312,39 @@ int main(int argc, char** argv) {
         req.vehicle->drift_margin = cli::parse_double("--drift-margin", *v);
         if (!(req.vehicle->drift_margin >= 0)) throw InputError("--drift-margin", "must be >= 0 (m)");
       }
+    }
+    const World world = make_world(spec, cache, progress, {true, cmd != "map"});
+    if (cmd == "map") {
+      const auto cls = classify(world.terrain);
+      double f[3] = {0, 0, 0};
+      for (TerrainClass c : cls) f[static_cast<int>(c)] += 1.0 / cls.size();
+      const auto [lo, hi] = std::minmax_element(world.terrain.z.begin(), world.terrain.z.end());
+      std::printf("terrain %s: %.0f x %.0f m at %.2f m, relief %.2f m, classes low %.2f semi %.2f high %.2f, "
+                  "estimated D %.3f\nmap %s\nchecksum %s\n",
+                  world.label.c_str(), world.terrain.width(), world.terrain.depth(), world.terrain.resolution, *hi - *lo,
+                  f[0], f[1], f[2], estimate_fractal_dimension(world.terrain, 0.6, 6.0), world.map_path.c_str(),
+                  world.map_checksum.c_str());
+      if (auto out = a.get("out")) {
+        std::ifstream in(world.map_path, std::ios::binary);
+        std::ofstream o(*out, std::ios::binary);
+        o << in.rdbuf();
+        if (!o) throw InputError("--out", "cannot write " + *out);
+      }
+      return 0;
+    }
+    if (cmd == "picture") {
+      Overlay overlay;
+      if (auto t = a.get("trial")) {
+        const std::string json = cli::read_file(*t, "--trial");
+        overlay.planned = read_path(json, "planned");
+        overlay.driven = read_path(json, "trajectory");
+      }
+      const std::string out = a.require("out");
+      write_terrain_png(out, world.terrain, world.missions, overlay);
+      progress("wrote " + out);
+      return 0;
+    }
+    if (cmd == "trial") {
       PlanningClient client(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
                             a.get("token").value_or(env_token ? env_token : ""));
       const std::string map_id = req.straight_line ? "" : client.ensure_map(world);

@@ -13,7 +13,7 @@ server_pid=$!
 for _ in $(seq 500); do [ -s "$work/port" ] && break; sleep 0.02; done
 port=$(head -1 "$work/port") || fail "no server"
 cat >"$work/c.json" <<JSON
-{"name": "cli", "terrains": ["T2"], "missions": [1, 2], "terrain_size": 30, "mission_distance": 12,
+{"name": "cli", "terrains": ["T2"], "terrain_seeds": [1], "missions": [1, 2], "terrain_size": 30, "mission_distance": 12,
  "parameter_sets": [{"preset": "PS3"}, {"preset": "PS14"}], "repetitions": 2, "straight_line_baseline": true, "seed": 3}
 JSON
 sim=("$build/sim/muons-sim" campaign "$work/c.json" --server "127.0.0.1:$port" --cache-dir "$work/cache" --quiet)
@@ -65,7 +65,7 @@ import csv, re, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 planned = {r["map_checksum"] for r in rows if r["straight_line"] == "0"}
 assert len(planned) == 1 and re.fullmatch(r"[0-9a-f]{16}", planned.pop()), "one map, one checksum"
-assert all(r["terrain_seed"] == "0" for r in rows)
+assert all(r["terrain_seed"] == "1" for r in rows)
 assert all(float(r["reference_length_m"]) >= float(r["distance_m"]) - 0.75 for r in rows), "reference shorter than the line"
 PY
 # A campaign of straight lines only, on two terrain seeds, needs no map and no server.

@@ -7,7 +7,7 @@ set -uo pipefail
 sim="$1/sim/muons-sim"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-args=(--terrain T2 --terrain-seed 5 --size 30 --distance 12 --missions 4 --separation 3 --cache-dir "$work/cache")
+args=(--terrain T2 --terrain-seed 1 --size 30 --distance 12 --missions 4 --separation 3 --cache-dir "$work/cache")
 run() {  # run NAME [ENV=VALUE] -- ARGS...: the map's checksum and the missions, into $work/NAME
   local name=$1; shift
   local env=()

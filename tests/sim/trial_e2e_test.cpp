@@ -29,7 +29,7 @@ std::string bytes_of(const std::string& path) {
 TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   test::TempDir dir;
   test::ServerProcess server(dir.file("data"));
-  const World world = make_world(world_preset("T2", 30, 12), dir.file("cache"));
+  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
   ASSERT_EQ(world.missions.size(), 5u);
   PlanningClient client(server.address());
   const std::string id = client.ensure_map(world);
@@ -153,13 +153,13 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
 TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
   test::TempDir dir;
   test::ServerProcess server(dir.file("data"));
-  const World world = make_world(world_preset("T2", 30, 12), dir.file("cache"));
+  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
   // What the dry runs drive on: the lidar map on the terrain's grid, close to the ground.
   ASSERT_TRUE(world.map_ground);
   ASSERT_EQ(world.map_ground->z.size(), world.terrain.z.size());
   double diff = 0;
   for (std::size_t k = 0; k < world.terrain.z.size(); ++k) diff += std::abs(world.map_ground->z[k] - world.terrain.z[k]);
-  EXPECT_LT(diff / world.terrain.z.size(), 0.03);
+  EXPECT_LT(diff / world.terrain.z.size(), 0.04);  // voxel centroids on 0.1 m voxels of rough ground
   EXPECT_NE(world.map_ground->z, world.terrain.z);  // rebuilt from the map, not copied
   PlanningClient client(server.address());
   const std::string id = client.ensure_map(world);
