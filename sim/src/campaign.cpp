@@ -167,6 +167,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!std::isfinite(c.drift_margin_m()) || c.drift_margin_m() < 0 || c.drift_margin_m() > 10)
     throw InputError("drift_margin_m", "must be a finite number in [0, 10] (m)");
   plan.drift_margin_m = c.drift_margin_m();
+  plan.allow_untraversable_start = c.allow_untraversable_start();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();
   PlanOptions::validate_turn_weight(c.w_turn(), "w_turn");
@@ -413,6 +414,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.birrt_max_iterations = plan.birrt_max_iterations;
     req.refine_time_s = plan.refine_time_s;
     req.w_turn = plan.w_turn;
+    req.allow_untraversable_start = plan.allow_untraversable_start;
     req.dry_run_plans = plan.dry_run_plans;
     req.vehicle = vehicle;
     TrialRecord r;

@@ -37,6 +37,7 @@ struct CampaignPlan {
   int birrt_max_iterations = 0;  // 0: the planner's default
   double tracking_margin_m = 0;  // added to the profile's vehicle (0: none)
   double drift_margin_m = 0;     // likewise
+  bool allow_untraversable_start = false;  // plan requests' (the vehicle stands at the start)
   double refine_time_s = 0;      // plan requests refine this long after the three phases
   double w_turn = 0;             // the refinement's turn cost
   int dry_run_plans = 0;         // dry runs before each drive: up to this many plans (0: none)

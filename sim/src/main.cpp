@@ -70,6 +70,7 @@ trial:
   --goal-tolerance M      plan to the nearest traversable pose within M m when the goal fails TA
   --vehicle-profile P     paper (default: the paper's limits) or measured (the simulated Husky's)
   --partial-extensions    Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
+  --allow-untraversable-start  the vehicle's own footprint at the start passes whatever TA says (not the paper's)
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --drift-margin M        the vehicle displaced M m to either side of each pose must pass TA too
@@ -126,7 +127,7 @@ int main(int argc, char** argv) {
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time",
                  "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin"},
-                {"straight-line", "paper-mode", "partial-extensions", "paths", "json", "quiet", "worker"}, true);
+                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
     std::optional<tbb::global_control> threads;
@@ -283,6 +284,7 @@ int main(int argc, char** argv) {
       req.straight_line = a.flag("straight-line");
       req.paper_mode = a.flag("paper-mode");
       req.partial_extensions = a.flag("partial-extensions");
+      req.allow_untraversable_start = a.flag("allow-untraversable-start");
       if (auto v = a.get("refine-time")) {
         req.refine_time_s = cli::parse_double("--refine-time", *v);
         PlanOptions::validate_refine_time(req.refine_time_s, "--refine-time");

@@ -51,6 +51,7 @@ struct TrialRequest {
   int birrt_max_iterations = 0;     // the plan request's (0: the planner's default)
   double refine_time_s = 0;         // the plan request's (refinement after the three phases)
   double w_turn = 0;                // the plan request's (the refinement's turn cost)
+  bool allow_untraversable_start = false;  // the plan request's (the vehicle stands at the start)
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
   // Dry runs (dry_run.hpp): 0 drives the first plan as it comes (the paper's trial). N >= 1
   // dry-runs each plan on the map first and asks for up to N plans (seeds seed, seed + 1, ...)

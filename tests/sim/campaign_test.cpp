@@ -128,8 +128,10 @@ TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
 TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   const CampaignPlan p = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
-    "w_turn": 1, "dry_run_plans": 3})", "c.json");
+    "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3})", "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
+  EXPECT_TRUE(p.allow_untraversable_start);
+  EXPECT_DOUBLE_EQ(p.drift_margin_m, 0.3);
   EXPECT_EQ(p.birrt_max_iterations, 200000);
   EXPECT_DOUBLE_EQ(p.w_turn, 1);
   EXPECT_DOUBLE_EQ(p.refine_time_s, 1.5);
@@ -141,6 +143,8 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.tracking_margin_m, 0);
   EXPECT_EQ(paper.w_turn, 0);
   EXPECT_EQ(paper.dry_run_plans, 0);  // the paper's trial: the first plan driven as it comes
+  EXPECT_FALSE(paper.allow_untraversable_start);
+  EXPECT_EQ(paper.drift_margin_m, 0);
 }
 
 }  // namespace
