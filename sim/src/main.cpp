@@ -360,8 +360,8 @@ int main(int argc, char** argv) {
       if (a.flag("json")) {
         std::cout << json;
       } else {
-        std::printf("trial       %s M%d, %s, seed %llu\n", r.terrain.c_str(), r.mission, r.preset.c_str(),
-                    static_cast<unsigned long long>(r.seed));
+        std::printf("trial       %s M%d, %s, seed %llu (map %s)\n", world.label.c_str(), r.mission, r.preset.c_str(),
+                    static_cast<unsigned long long>(r.seed), r.map_checksum.c_str());
         std::printf("outcome     %s%s%s\n", r.outcome.c_str(), r.failure_reason.empty() ? "" : ": ", r.failure_reason.c_str());
         if (!req.straight_line)
           std::printf("plan        %s in %.1f ms (PT), planned length %.2f m\n", r.plan_outcome.c_str(), r.pt_ms, r.planned_length);
@@ -369,8 +369,9 @@ int main(int argc, char** argv) {
           std::printf("dry runs    plan %d of %d driven, passed %d of %zu dry runs on the map (%.0f ms)\n", r.driven_plan, r.plans,
                       r.dry_runs_passed, dry_run_vehicles().size(), r.dry_run_wall_ms);
         if (r.outcome != "plan_failed")
-          std::printf("drive       TPL %.2f m, excess %.2f m over %.1f m straight, %.1f s simulated in %.0f ms\n", r.tpl,
-                      r.excess, r.distance, r.drive_time_s, r.drive_wall_ms);
+          std::printf("drive       TPL %.2f m, excess %.2f m over %.1f m straight and %.2f m over the %.1f m reference path, "
+                      "%.1f s simulated in %.0f ms\n",
+                      r.tpl, r.excess, r.distance, r.excess_over_reference, r.reference_length, r.drive_time_s, r.drive_wall_ms);
       }
       return r.outcome == "success" ? 0 : 1;
     }
