@@ -168,6 +168,14 @@ double GroundTruthRoutes::drivable_share() const {
 std::optional<double> GroundTruthRoutes::shortest_length(double sx, double sy, double gx, double gy) const {
   const int start = node(sx, sy), goal = node(gx, gy);
   if (start < 0 || goal < 0) return std::nullopt;
+  // The vehicle stands at the exact start and must be able to stop at the exact goal, in some
+  // heading; the lattice only joins the nodes nearest them.
+  const auto drivable_somehow = [&](double x, double y) {
+    for (int k = 0; k < kHeadings; ++k)
+      if (pose_drivable(x, y, moves_[k].yaw)) return true;
+    return false;
+  };
+  if (!drivable_somehow(sx, sy) || !drivable_somehow(gx, gy)) return std::nullopt;
   const double L = options_.lattice;
   const auto node_x = [&](int n) { return h_.x0 + (n % nx_) * L; };
   const auto node_y = [&](int n) { return h_.y0 + (n / nx_) * L; };

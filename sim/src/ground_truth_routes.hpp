@@ -35,7 +35,8 @@ class GroundTruthRoutes {
 
   // Length of the shortest drivable way from (sx, sy) to (gx, gy), from the lattice node
   // nearest the start in any heading to the node nearest the goal in any heading, plus the
-  // two short links to the exact ends; none when the terrain does not join them.
+  // two short links to the exact ends; none when the terrain does not join them or the
+  // vehicle cannot stand at the exact start or goal in any of the 16 headings.
   std::optional<double> shortest_length(double sx, double sy, double gx, double gy) const;
 
   // Share of the lattice's poses that are drivable (a terrain statistic).

@@ -67,6 +67,17 @@ TEST(GroundTruthRoutes, PosesObeyTheVehiclesLimits) {
   EXPECT_FALSE(s.pose_drivable(0, 0, 0));
   EXPECT_TRUE(s.pose_drivable(-3, 0, 0));
   EXPECT_FALSE(s.pose_drivable(-9.9, 0, 0));
+  // A mission may not start or end where the vehicle cannot stand, though the lattice node
+  // nearest that place is clear: with the step at x = 0.7 m (rough from 0.45 m on), the node
+  // x = 0 is clear facing along y (half-width 0.34 m), x = 0.24 m is not in any heading.
+  Heightmap step2 = flat(20);
+  for (int j = 0; j < step2.ny; ++j)
+    for (int i = 0; i < step2.nx; ++i) step2.at(i, j) = step2.x(i) > 0.7 ? 0.3f : 0.0f;
+  const GroundTruthRoutes s2(step2, VehicleModel{});
+  EXPECT_TRUE(s2.pose_drivable(0, 1, M_PI / 2));
+  EXPECT_TRUE(s2.shortest_length(-8, 1, -0.2, 1));
+  EXPECT_FALSE(s2.shortest_length(-8, 1, 0.24, 1));
+  EXPECT_FALSE(s2.shortest_length(0.24, 1, -8, 1));
 }
 
 TEST(GroundTruthRoutes, BadOptionsNameTheField) {
