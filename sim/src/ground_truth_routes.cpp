@@ -22,6 +22,7 @@ constexpr int kHeadings = 16;
 std::vector<float> dem_roughness(const Heightmap& h, double radius) {
   std::vector<float> out(h.z.size(), 0.0f);
   const int r = static_cast<int>(std::floor(radius / h.resolution + 1e-9));
+  const double r2 = (radius / h.resolution) * (radius / h.resolution) + 1e-9;  // in cells², the whole disc
   tbb::parallel_for(tbb::blocked_range<int>(0, h.ny), [&](const tbb::blocked_range<int>& rows) {
     std::vector<Eigen::Vector3d> nb;
     for (int j = rows.begin(); j != rows.end(); ++j)
@@ -32,7 +33,7 @@ std::vector<float> dem_roughness(const Heightmap& h, double radius) {
         for (int dj = -r; dj <= r; ++dj)
           for (int di = -r; di <= r; ++di) {
             const int a = i + di, b = j + dj;
-            if (a < 0 || b < 0 || a >= h.nx || b >= h.ny || di * di + dj * dj > r * r) continue;
+            if (a < 0 || b < 0 || a >= h.nx || b >= h.ny || di * di + dj * dj > r2) continue;
             const Eigen::Vector3d q(di * h.resolution, dj * h.resolution, h.at(a, b));
             nb.push_back(q);
             const Eigen::Vector3d row(1, q.x(), q.y());

@@ -142,7 +142,7 @@ void draw_world_missions(World& w, const std::string& cache_dir, void (*progress
   std::ostringstream mkey;
   mkey.precision(17);
   const MissionOptions& mo = spec.missions;
-  mkey << "missions v4 " << describe_terrain(spec.terrain) << " " << mo.count << " " << mo.distance << " " << mo.margin << " "
+  mkey << "missions v5 " << describe_terrain(spec.terrain) << " " << mo.count << " " << mo.distance << " " << mo.margin << " "
        << mo.clear_radius << " " << mo.min_separation << " " << mo.seed << " " << mo.classes.low_max << " "
        << mo.classes.semi_max << " " << mo.classes.baseline << " truth " << truth.lattice << " " << truth.roughness_radius
        << " " << truth.turn_cost << " vehicle " << vehicle.length << " " << vehicle.width << " " << vehicle.roughness_limit
