@@ -70,12 +70,12 @@ assert all(float(r["reference_length_m"]) >= float(r["distance_m"]) - 0.75 for r
 PY
 # A campaign of straight lines only, on two terrain seeds, needs no map and no server.
 cat >"$work/b.json" <<JSON
-{"name": "b", "terrains": ["T2"], "terrain_seeds": [0, 4], "missions_per_terrain": 2, "terrain_size": 30,
+{"name": "b", "terrains": ["T2"], "terrain_seeds": [1, 3], "missions_per_terrain": 2, "terrain_size": 30,
  "mission_distance": 12, "straight_line_baseline": true, "repetitions": 1}
 JSON
 "$build/sim/muons-sim" campaign "$work/b.json" --server 127.0.0.1:1 --cache-dir "$work/cache" --results "$work/b.csv" --quiet \
   >"$work/b.log" 2>&1 || fail "baseline-only campaign: $(tail -3 "$work/b.log")"
-[ "$(tail -n +2 "$work/b.csv" | cut -d, -f1 | sort | tr '\n' ' ')" = "T2/M1/straight-line/r1 T2/M2/straight-line/r1 T2s4/M1/straight-line/r1 T2s4/M2/straight-line/r1 " ] ||
+[ "$(tail -n +2 "$work/b.csv" | cut -d, -f1 | sort | tr '\n' ' ')" = "T2s1/M1/straight-line/r1 T2s1/M2/straight-line/r1 T2s3/M1/straight-line/r1 T2s3/M2/straight-line/r1 " ] ||
   fail "baseline-only rows: $(tail -n +2 "$work/b.csv" | cut -d, -f1 | tr '\n' ' ')"
 ! grep -q "scanning" "$work/b.log" || fail "a baseline-only campaign scanned a map"
 # The report, end to end, on the uninterrupted run: every section and figure.

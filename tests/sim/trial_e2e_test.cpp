@@ -67,7 +67,7 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
 
 TEST(SimWorld, MissionsAreJoinedOnTheGroundTruthAndCached) {
   test::TempDir dir;
-  WorldSpec spec = world_preset("T2", 40, 15);
+  WorldSpec spec = world_preset("T2", 40, 15, 1);
   spec.missions.count = 12;
   spec.missions.min_separation = 3;
   const World world = make_world(spec, dir.file("cache"));
@@ -118,7 +118,8 @@ TEST(SimWorld, MissionsAreJoinedOnTheGroundTruthAndCached) {
 TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   test::TempDir dir;
   test::ServerProcess server(dir.file("data"));
-  WorldSpec spec = world_preset("T2", 40, 15);
+  WorldSpec spec = world_preset("T2", 40, 15, 1);
+  spec.missions.min_separation = 3;
   spec.missions.count = 12;
   const World world = make_world(spec, dir.file("cache"));
   PlanningClient client(server.address());
@@ -189,7 +190,7 @@ TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
 
 TEST(SimWorld, SameSeedSameTerrainMapAndMissions) {
   test::TempDir a, b;
-  const WorldSpec spec = world_preset("T2", 30, 10);
+  const WorldSpec spec = world_preset("T2", 30, 10, 1);
   const World w1 = make_world(spec, a.file("cache")), w2 = make_world(spec, b.file("cache"));
   EXPECT_EQ(w1.terrain.z, w2.terrain.z);
   EXPECT_EQ(w1.map_key, w2.map_key);
@@ -198,7 +199,7 @@ TEST(SimWorld, SameSeedSameTerrainMapAndMissions) {
   for (std::size_t i = 0; i < w1.missions.size(); ++i) EXPECT_EQ(w1.missions[i].gx, w2.missions[i].gx);
   WorldSpec other = spec;
   other.terrain.seed += 1;
-  EXPECT_NE(make_world(other, a.file("cache")).map_key, w1.map_key);
+  EXPECT_NE(make_world(other, a.file("cache"), nullptr, {true, false}).map_key, w1.map_key);
 }
 
 }  // namespace
