@@ -135,14 +135,16 @@ void make_map(World& w, const std::string& cache_dir, void (*progress)(const std
 void draw_world_missions(World& w, const std::string& cache_dir, void (*progress)(const std::string&)) {
   const WorldSpec& spec = w.spec;
   // Missions depend on the terrain (the ground truth), the options and the vehicle that must
-  // be able to drive them; not on the map or the planner. Kept in the cache: the ground-truth
+  // be able to drive them — the measured capability itself (margin 1), not the planner's
+  // stricter profile: a mission the Husky can drive and the planner cannot is the planner's
+  // failure — and not on the map or the planner. Kept in the cache: the ground-truth
   // search takes a few seconds per terrain.
-  const VehicleModel vehicle = measured_vehicle(cached_capability(cache_dir));
+  const VehicleModel vehicle = measured_vehicle(cached_capability(cache_dir), 1.0);
   const GroundTruthOptions truth;
   std::ostringstream mkey;
   mkey.precision(17);
   const MissionOptions& mo = spec.missions;
-  mkey << "missions v5 " << describe_terrain(spec.terrain) << " " << mo.count << " " << mo.distance << " " << mo.margin << " "
+  mkey << "missions v6 " << describe_terrain(spec.terrain) << " " << mo.count << " " << mo.distance << " " << mo.margin << " "
        << mo.clear_radius << " " << mo.min_separation << " " << mo.seed << " " << mo.classes.low_max << " "
        << mo.classes.semi_max << " " << mo.classes.baseline << " truth " << truth.lattice << " " << truth.roughness_radius
        << " " << truth.turn_cost << " vehicle " << vehicle.length << " " << vehicle.width << " " << vehicle.roughness_limit

@@ -76,7 +76,7 @@ TEST(SimWorld, MissionsAreJoinedOnTheGroundTruthAndCached) {
   EXPECT_EQ(world.map_checksum, map_checksum(load_point_cloud(world.map_path).points));
   // An independent search on the same terrain and vehicle joins every one, at the same length,
   // never shorter than the straight line and not absurdly longer.
-  const GroundTruthRoutes routes(world.terrain, measured_vehicle(cached_capability(dir.file("cache"))));
+  const GroundTruthRoutes routes(world.terrain, measured_vehicle(cached_capability(dir.file("cache")), 1.0));
   for (const Mission& m : world.missions) {
     const auto length = routes.shortest_length(m.sx, m.sy, m.gx, m.gy);
     ASSERT_TRUE(length) << "M" << m.index;
