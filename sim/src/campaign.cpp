@@ -275,7 +275,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
           tr.mission = m;
           tr.set = s;
           tr.repetition = r;
-          tr.key = (ts ? t + "s" + std::to_string(ts) : t) + "/M" + std::to_string(m) + "/" + plan.sets[s].name + "/r" + std::to_string(r);
+          tr.key = terrain_label(t, ts) + "/M" + std::to_string(m) + "/" + plan.sets[s].name + "/r" + std::to_string(r);
           tr.seed = mix(fnv1a64(tr.key) ^ c.seed()) >> 1;  // fits an int64 column
           plan.trials.push_back(tr);
         }
@@ -306,16 +306,11 @@ WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_
   WorldSpec spec = world_preset(t, plan.terrain_size, plan.mission_distance, seed);
   spec.missions.count = plan.missions_per_terrain;
   if (plan.mission_separation_m > 0) spec.missions.min_separation = plan.mission_separation_m;
-  const std::vector<double>& g = plan.terrain_g_scales;
-  if (g.size() > 1 && g.size() != spec.terrain.layers.size())
-    throw InputError("terrain_g_scales", "gives " + std::to_string(g.size()) + " scales for " +
-                                             std::to_string(spec.terrain.layers.size()) + " layers of " + t);
+  const std::vector<double>& g = plan.terrain_g_scales;  // one, or one per layer (parse_campaign checked)
   for (std::size_t i = 0; i < spec.terrain.layers.size() && !g.empty(); ++i) spec.terrain.layers[i].G *= g[g.size() > 1 ? i : 0];
   if (plan.mission_seed) spec.missions.seed = fnv1a64(std::to_string(plan.mission_seed) + "/" + std::to_string(spec.terrain.seed));
   return spec;
 }
-
-std::string world_label(const std::string& t, uint64_t seed) { return seed ? t + "s" + std::to_string(seed) : t; }
 
 // A campaign that only drives straight lines plans nothing: its worlds need no lidar map.
 WorldParts campaign_parts(const CampaignPlan& plan) {
@@ -360,11 +355,11 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   std::map<std::string, World> worlds;
   // Only the worlds this shard's trials need.
   std::set<std::string> needed;
-  for (const CampaignTrial* t : todo) needed.insert(world_label(t->terrain, t->terrain_seed));
+  for (const CampaignTrial* t : todo) needed.insert(terrain_label(t->terrain, t->terrain_seed));
   for (const auto& t : plan.terrains)
     for (uint64_t ts : plan.terrain_seeds)
-      if (needed.count(world_label(t, ts)))
-        worlds.emplace(world_label(t, ts), make_world(
+      if (needed.count(terrain_label(t, ts)))
+        worlds.emplace(terrain_label(t, ts), make_world(
                                                campaign_world(plan, t, ts), run.cache_dir,
                                                [](const std::string& l) { std::fprintf(stderr, "muons-sim: %s\n", l.c_str()); },
                                                campaign_parts(plan)));
@@ -419,7 +414,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.vehicle = vehicle;
     TrialRecord r;
     try {
-      const std::string label = world_label(tr.terrain, tr.terrain_seed);
+      const std::string label = terrain_label(tr.terrain, tr.terrain_seed);
       r = run_trial(client, worlds.at(label), set.straight_line ? "" : map_ids.at(label), tr.mission, req);
     } catch (...) {
       failure = std::current_exception();  // rows written so far stay; a rerun resumes

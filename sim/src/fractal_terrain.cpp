@@ -55,9 +55,10 @@ std::string upper(std::string s) {
 
 std::vector<std::string> terrain_preset_names() { return {"T1", "T2", "T3"}; }
 
-std::string terrain_label(const TerrainSpec& t) {
-  return t.realization == 0 ? t.name : t.name + "s" + std::to_string(t.realization);
+std::string terrain_label(const std::string& name, uint64_t terrain_seed) {
+  return terrain_seed == 0 ? name : name + "s" + std::to_string(terrain_seed);
 }
+std::string terrain_label(const TerrainSpec& t) { return terrain_label(t.name, t.realization); }
 
 TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   const std::string n = upper(name);

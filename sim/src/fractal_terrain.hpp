@@ -44,6 +44,7 @@ struct TerrainSpec {
 // same layers (its phases and mask drawn from a seed derived from the preset's and k).
 TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed = 0);
 // "T1" for a preset's own surface, "T1s4" for its realization 4: names maps, keys and rows.
+std::string terrain_label(const std::string& name, uint64_t terrain_seed);
 std::string terrain_label(const TerrainSpec& spec);
 std::vector<std::string> terrain_preset_names();
 
