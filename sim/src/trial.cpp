@@ -167,6 +167,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   for (const auto& w : resp.waypoints()) out.waypoints.emplace_back(w.x(), w.y(), w.z());
   out.planning_ms = resp.planning_time_ms();
   out.length = resp.path_length_m();
+  out.start_forgiven = resp.start_forgiven();
   const auto& p = resp.parameters();
   out.params = {p.r_exp_birrt(), p.k(), p.r_exp_rrtstar(), p.alpha(), p.n_max_avg(), p.delta_max(), p.delta_min()};
   return out;
@@ -253,6 +254,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     const PlanningClient::Plan& p = driven ? *c.driven : *c.first_failed;
     r.params = p.params;
     r.plan_outcome = p.outcome;
+    r.start_forgiven = p.start_forgiven;
     r.planned_length = p.length;
     r.planned = p.waypoints;
     if (!driven) {
@@ -302,7 +304,7 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << ", \"excess_m\": " << r.excess << ", \"excess_over_reference_m\": " << r.excess_over_reference << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
     << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track
     << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
-    << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms;
+    << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms << ", \"start_forgiven\": " << (r.start_forgiven ? "true" : "false");
   if (r.failure.set) {
     const auto& f = r.failure;
     o << ", \"failure\": {\"x\": " << f.x << ", \"y\": " << f.y << ", \"ta_reason\": \"" << f.ta_reason

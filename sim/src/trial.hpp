@@ -29,6 +29,7 @@ class PlanningClient {
     std::vector<Eigen::Vector3d> waypoints;
     double planning_ms = 0, length = 0, wall_ms = 0;
     PlannerParameters params;
+    bool start_forgiven = false;  // the start failed TA and allow_untraversable_start let it pass
   };
   // Plans mission m as `request` says (preset or values, seed, budget, mode, tolerance).
   // Throws std::runtime_error with the status on an RPC error.
@@ -87,6 +88,9 @@ struct TrialRecord {
   int driven_plan = 0;    // which of them was driven (1-based; its seed is seed + driven_plan - 1)
   int dry_runs_passed = -1;  // dry runs the driven plan passed (-1: none asked for)
   double dry_run_wall_ms = 0;
+  // The start failed TA on the map and the plan left it anyway (allow_untraversable_start):
+  // without that option the trial would have ended START_UNTRAVERSABLE.
+  bool start_forgiven = false;
   std::vector<Eigen::Vector3d> planned, trajectory;
   double max_cross_track = 0;  // m: the driven trajectory's largest distance from the planned path
   // Why a drive failed, in numbers: where it ended, what TA says of the map there (the

@@ -65,6 +65,41 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   EXPECT_EQ(bytes_of(dir.file("t.png")).substr(1, 3), "PNG");
 }
 
+TEST(SimTrial, ARowSaysWhenTheStartFailedTaAndThePlanLeftItAnyway) {
+  test::TempDir dir;
+  test::ServerProcess server(dir.file("data"));
+  World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
+  PlanningClient client(server.address());
+  const std::string id = client.ensure_map(world);
+  // A start on the map's edge: its footprint hangs over it, so TA refuses it (a hole).
+  Mission edge = world.missions[0];
+  edge.sx = world.map->bounds().min.x() + world.map->origin().x() + 0.1;
+  edge.gx = edge.sx + 6;
+  world.missions.push_back(edge);
+  const int m = static_cast<int>(world.missions.size());
+  TrialRequest req;
+  req.preset = "PS3";
+  req.seed = 1;
+  const TrialRecord refused = run_trial(client, world, id, m, req);
+  EXPECT_EQ(refused.plan_outcome, "START_UNTRAVERSABLE");
+  EXPECT_FALSE(refused.start_forgiven);
+  req.allow_untraversable_start = true;
+  const TrialRecord left = run_trial(client, world, id, m, req);
+  EXPECT_NE(left.plan_outcome, "START_UNTRAVERSABLE");
+  EXPECT_TRUE(left.start_forgiven) << left.plan_outcome << " " << left.failure_reason;
+  EXPECT_NE(trial_json(left, false).find("\"start_forgiven\": true"), std::string::npos);
+  // A start TA accepts is not forgiven: the option changes nothing there.
+  req.allow_untraversable_start = false;
+  int accepted = 1;
+  while (accepted < m && run_trial(client, world, id, accepted, req).plan_outcome == "START_UNTRAVERSABLE") ++accepted;
+  ASSERT_LT(accepted, m);
+  const TrialRecord plain = run_trial(client, world, id, accepted, req);
+  req.allow_untraversable_start = true;
+  const TrialRecord same = run_trial(client, world, id, accepted, req);
+  EXPECT_FALSE(same.start_forgiven);
+  EXPECT_EQ(same.planned, plain.planned);
+}
+
 TEST(SimWorld, MissionsAreJoinedOnTheGroundTruthAndCached) {
   test::TempDir dir;
   WorldSpec spec = world_preset("T2", 40, 15, 1);
