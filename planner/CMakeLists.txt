@@ -12,12 +12,20 @@ add_library(muons_planner
   src/terrain_map.cpp
   src/vehicle_model.cpp
   src/terrain_assessor.cpp
+  src/criteria/coverage.cpp
+  src/criteria/obstacle.cpp
+  src/criteria/roll.cpp
+  src/criteria/pitch.cpp
+  src/criteria/roughness.cpp
+  src/criteria/clearance.cpp
+  src/criteria/standard.cpp
   src/parameters.cpp
   src/vertex_grid.cpp
   src/bi_rrt.cpp
   src/rrt_star.cpp
   src/lto.cpp
   src/refine.cpp
+  src/endpoints.cpp
   src/planner.cpp
   src/plan_json.cpp
   src/synthetic_terrain.cpp

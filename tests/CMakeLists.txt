@@ -11,6 +11,7 @@ add_executable(muons_planner_tests
   planner/outliers_test.cpp
   planner/density_test.cpp
   planner/anytime_test.cpp
+  planner/ta_criteria_test.cpp
 )
 target_link_libraries(muons_planner_tests PRIVATE muons_planner GTest::gtest_main Threads::Threads)
 # Real scanned maps (shared/realmaps beside the checkout); tests that need them skip when absent.

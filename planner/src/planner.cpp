@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "muons/error.hpp"
+#include "endpoints.hpp"
 #include "phases.hpp"
 
 namespace muons {
@@ -105,16 +106,12 @@ std::optional<Eigen::Vector3d> PhaseContext::steer(const Eigen::Vector3d& q, con
   const double len = d.norm();
   if (len < min_len) return std::nullopt;
   const double yaw = forward ? std::atan2(d.y(), d.x()) : std::atan2(-d.y(), -d.x());
-  const int steps = std::max(1, static_cast<int>(std::ceil(len / request.options.edge_spacing)));
-  const double step = len / steps;
   std::vector<double> z{q.z()};  // surface height of every sample that passed
-  for (int i = 1; i <= steps; ++i) {
-    const Eigen::Vector2d p = q.head<2>() + d * (static_cast<double>(i) / steps);
-    const double from = ta.cast_height(z.back(), step);
-    auto hit = ta.map().caster().surface_below(p.x(), p.y(), from, from - z.back() + ta.max_drop(step));
-    if (!hit || !ta.assess_at(p.x(), p.y(), *hit, yaw).traversable) break;
-    z.push_back(*hit);
-  }
+  const TerrainAssessor::Walk walk = ta.walk_edge(Pose{q.x(), q.y(), q.z(), 0, 0, yaw}, n.x(), n.y(),
+                                                  request.options.edge_spacing, yaw, 1,
+                                                  [&](int, double h) { z.push_back(h); });
+  const int steps = walk.steps;
+  const double step = len / steps;
   // Stop a vehicle length short of the first failing pose: a vertex right against an obstacle
   // passes TA facing it but rarely any other way, and would attract every later extension.
   int last = static_cast<int>(z.size()) - 1;
@@ -158,74 +155,6 @@ std::vector<Pose> to_poses(const TerrainAssessor& ta, const Path3& path, std::op
   return out;
 }
 
-std::string format_metres(double m) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f m", m);
-  return buf;
-}
-
-// The surface under an endpoint: on the level its z names, or the top one.
-std::optional<double> endpoint_surface(const TerrainAssessor& ta, const PlanEndpoint& ep) {
-  return ep.z ? ta.surface_near(ep.x, ep.y, *ep.z) : ta.map().surface_z(ep.x, ep.y);
-}
-
-struct Substitute {
-  Assessment assessment;
-  double surface_z;  // the surface under it (the assessment's z is the fitted plane's)
-};
-
-// The surface at (x, y) on the level of (x0, y0, z0): followed outward in small steps, each
-// cast within the climb or drop the vehicle could make over it (as the edge check does), so a
-// deck's edge does not lead down to the ground below. Gaps (a hole in the scan) are crossed
-// at the last height found; nullopt when (x, y) itself has no surface on that level.
-std::optional<double> follow_level(const TerrainAssessor& ta, double x0, double y0, double z0, double x, double y) {
-  const double len = std::hypot(x - x0, y - y0);
-  const int n = std::max(1, static_cast<int>(std::ceil(len / 0.1)));
-  double z = z0;
-  int since = 1;  // steps since the surface was last found
-  std::optional<float> hit;
-  for (int i = 1; i <= n; ++i) {
-    const double t = static_cast<double>(i) / n, d = since * len / n;
-    const double from = ta.cast_height(z, d);
-    hit = ta.map().caster().surface_below(x0 + t * (x - x0), y0 + t * (y - y0), from, from - z + ta.max_drop(d));
-    if (hit) {
-      z = *hit;
-      since = 1;
-    } else {
-      ++since;
-    }
-  }
-  if (!hit) return std::nullopt;
-  return z;
-}
-
-// Goal tolerance: the nearest pose within `tolerance` of the goal (rings `step` apart,
-// nearest first; on a ring the directions closest to the start first) that passes TA with
-// the goal's heading, on the goal's level (its surface, or the requested z, followed
-// outward; with neither, the top surface).
-std::optional<Substitute> nearest_traversable(const TerrainAssessor& ta, const PlanEndpoint& goal,
-                                              std::optional<double> goal_z, double yaw, double tolerance,
-                                              const Eigen::Vector3d& start) {
-  const double step = std::max({0.1, 2.0 * ta.map().stats().spacing, tolerance / 40});
-  const std::optional<double> level = goal_z ? goal_z : goal.z;
-  const double toward = std::atan2(start.y() - goal.y, start.x() - goal.x);
-  for (double r = step; r <= tolerance + 1e-9; r += step) {
-    const int n = std::max(8, static_cast<int>(std::ceil(2 * M_PI * r / step)));
-    for (int k = 0; k < n; ++k) {
-      // 0, +1, -1, +2, -2, ... steps around the ring from the direction of the start.
-      const int m = (k + 1) / 2 * (k % 2 ? 1 : -1);
-      const double th = toward + 2 * M_PI * m / n;
-      const double x = goal.x + r * std::cos(th), y = goal.y + r * std::sin(th);
-      if (!ta.map().bounds().contains_xy(x, y)) continue;
-      const std::optional<double> z = level ? follow_level(ta, goal.x, goal.y, *level, x, y) : ta.map().surface_z(x, y);
-      if (!z) continue;
-      const Assessment a = ta.assess_at(x, y, *z, yaw);
-      if (a.traversable) return Substitute{a, *z};
-    }
-  }
-  return std::nullopt;
-}
-
 }  // namespace
 
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const std::atomic<bool>* cancel) {
@@ -244,15 +173,9 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
   const auto t0 = std::chrono::steady_clock::now();
   req.params.validate();
   req.options.validate();
-  for (const auto* e : {&req.start, &req.goal}) {
-    const char* which = e == &req.start ? "start" : "goal";
-    if (!std::isfinite(e->x) || !std::isfinite(e->y)) throw InputError(which, "x and y must be finite numbers");
-    if (e->z && !std::isfinite(*e->z)) throw InputError(std::string(which) + ".z", "must be a finite number");
-    if (e->yaw && !std::isfinite(*e->yaw)) throw InputError(std::string(which) + ".yaw", "must be a finite number");
-  }
-  if (!std::isfinite(req.goal_tolerance) || req.goal_tolerance < 0)
-    throw InputError("goal_tolerance", "must be a finite number >= 0 (m)");
-  TerrainAssessor ta(std::move(map), req.vehicle);  // validates the vehicle and the map's density
+  validate_endpoints(req);
+  // Validates the vehicle and the map's density.
+  TerrainAssessor ta(std::move(map), req.vehicle, req.criteria ? *req.criteria : standard_ta_criteria());
   std::optional<StopCondition::Clock::time_point> deadline = control.deadline, budget_end;
   if (req.options.time_budget_s > 0) {
     budget_end = StopCondition::Clock::now() + std::chrono::duration_cast<StopCondition::Clock::duration>(
@@ -273,55 +196,8 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
     return res;
   };
 
-  // The endpoints: on the surface (the requested level, or the top one), traversable; a goal
-  // that fails TA may give way to the nearest pose within goal_tolerance that passes, and a
-  // start that fails may be forgiven (the vehicle is already there).
-  const double straight_yaw = std::atan2(req.goal.y - req.start.y, req.goal.x - req.start.x);
   Eigen::Vector3d ends[2];
-  for (int e = 0; e < 2; ++e) {
-    const PlanEndpoint& ep = e == 0 ? req.start : req.goal;
-    const std::string which = e == 0 ? "start" : "goal";
-    if (!ta.map().bounds().contains_xy(ep.x, ep.y)) {
-      res.message = which + " is outside the map's extent";
-      return finish(e == 0 ? PlanOutcome::StartOffMap : PlanOutcome::GoalOffMap);
-    }
-    const std::optional<double> z = endpoint_surface(ta, ep);
-    const double yaw = ep.yaw.value_or(straight_yaw);
-    Assessment a;
-    if (z) {
-      a = ta.assess_at(ep.x, ep.y, *z, yaw);
-    } else {
-      a.reason = TaReason::Hole;
-      a.pose = Pose{ep.x, ep.y, ep.z.value_or(0), 0, 0, yaw};
-    }
-    (e == 0 ? res.start_assessment : res.goal_assessment) = a;
-    const std::string why = which + " is untraversable: " + ta_reason_name(a.reason) + (z ? "" : " (no surface under it)");
-    if (a.traversable) {
-      ends[e] = {ep.x, ep.y, *z};
-    } else if (e == 0 && req.allow_untraversable_start && z) {
-      // The vehicle stands there: poses whose footprint overlaps the start's (centres within
-      // one footprint diagonal) pass; anything beyond is checked.
-      ta.forgive_footprint({ep.x, ep.y, *z}, std::hypot(req.vehicle.length, req.vehicle.width));
-      ends[e] = {ep.x, ep.y, *z};
-      res.start_forgiven = true;
-      res.message = why + "; allowed (allow_untraversable_start): its footprint is not checked";
-    } else if (e == 1 && req.goal_tolerance > 0) {
-      const std::optional<Substitute> sub = nearest_traversable(ta, ep, z, yaw, req.goal_tolerance, ends[0]);
-      if (!sub) {
-        res.message = why + "; no traversable pose on its level within " + format_metres(req.goal_tolerance);
-        return finish(PlanOutcome::GoalUntraversable);
-      }
-      const Pose& at = sub->assessment.pose;
-      const double offset = std::hypot(at.x - ep.x, at.y - ep.y);
-      ends[e] = {at.x, at.y, sub->surface_z};
-      res.goal_substitute = at;
-      res.message += (res.message.empty() ? "" : "; ") + why + "; planned to the nearest traversable pose, " +
-                     format_metres(offset) + " away";
-    } else {
-      res.message = why;
-      return finish(e == 0 ? PlanOutcome::StartUntraversable : PlanOutcome::GoalUntraversable);
-    }
-  }
+  if (const std::optional<PlanOutcome> refused = resolve_endpoints(ta, req, res, ends)) return finish(*refused);
 
   const auto stopped_outcome = [&] { return stop.cancelled() ? PlanOutcome::Cancelled : PlanOutcome::TimedOut; };
   const auto starting = [&](const char* phase) {

@@ -9,26 +9,14 @@
 
 namespace muons {
 
-const char* ta_reason_name(TaReason reason) {
-  switch (reason) {
-    case TaReason::Traversable: return "traversable";
-    case TaReason::OffMap: return "off_map";
-    case TaReason::Hole: return "hole";
-    case TaReason::Obstacle: return "obstacle";
-    case TaReason::Roll: return "roll";
-    case TaReason::Pitch: return "pitch";
-    case TaReason::Rough: return "rough";
-    case TaReason::LevelChange: return "level_change";
-    case TaReason::Clearance: return "clearance";
-    case TaReason::Sparse: return "sparse";
-  }
-  return "unknown";
-}
-
-TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle)
+TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle, const TaCriteria& criteria)
     : map_(std::move(map)), vehicle_(vehicle) {
   if (!map_) throw InputError("map", "no map");
   vehicle_.validate();
+  for (std::size_t i = 0; i < criteria.size(); ++i) {
+    if (!criteria[i]) throw InputError("criteria[" + std::to_string(i) + "]", "is null");
+    (criteria[i]->stage() == TaCriterion::Stage::Patch ? patch_criteria_ : pose_criteria_).push_back(criteria[i]);
+  }
   // TA needs 2.5 spacings across the vehicle (every line across it holds two points or
   // more). Where the map is sparser a footprint is not assessed (Sparse); a map too sparse on
   // 95 % of its area or more is refused, saying how sparse and where.
@@ -121,30 +109,19 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   const double band_top = zs + vehicle_.patch_band;
   const PointList& pts = map_->points();
   const std::vector<float>& rough = map_->roughness();
-  // The patch's demands follow the map's local spacing s: coverage cells of about two
-  // spacings (an empty one is a hole or the map edge) and a share of the points the area holds.
+  // The criteria's demands follow the map's local spacing; where it is too sparse for this
+  // footprint the ground is unknown, not judged.
   const double sp = map_->spacing_at(x, y);
   if (sp > max_spacing_) {
     a.reason = TaReason::Sparse;
     forgive(a);
     return a;
   }
-  const double cover_cell = std::max(2.0 * sp, 0.15);
-  const int cover_nx = std::clamp(static_cast<int>(vehicle_.length / cover_cell), 1, 8);
-  const int cover_ny = std::clamp(static_cast<int>(vehicle_.width / cover_cell), 1, 8);
-  // A share (min_fill) of the points the footprint holds at this spacing, and at least
-  // min_patch_points (on a DTM's coarse posts under a rover, set it to what a footprint holds).
-  const int min_points = std::max(vehicle_.min_patch_points,
-                                  static_cast<int>(vehicle_.min_fill * vehicle_.length * vehicle_.width / (sp * sp)));
-
-  // Patch points in the vehicle frame (u ahead, v left, d from the surface point), kept only
-  // for the clearance check.
-  thread_local std::vector<std::array<double, 5>> patch;
-  const bool clearance = vehicle_.ground_clearance > 0;
-  patch.clear();
-  uint64_t covered = 0;  // bit per coverage cell (at most 8 x 8)
-  int n = 0, above = 0;
-  double max_rough = 0, max_rough_beside = 0;
+  // The footprint's points in the vehicle frame, and what the corridor beside it adds.
+  thread_local std::vector<FootprintPoint> under;
+  under.clear();
+  int above = 0;
+  double max_rough = 0;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
   map_->grid().for_each_in_box(
@@ -159,84 +136,50 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
           ++above;
           return;
         }
-        if (std::abs(v) > hw) {  // beside the footprint, in the tracking corridor: its steps only
-          max_rough_beside = std::max(max_rough_beside, static_cast<double>(rough[k]));
-          return;
-        }
+        max_rough = std::max(max_rough, static_cast<double>(rough[k]));
+        if (std::abs(v) > hw) return;  // beside the footprint, in the tracking corridor: its steps only
         const Eigen::Vector3d d(dx, dy, p.z() - zs);
-        ++n;
         sum += d;
         sq.noalias() += d * d.transpose();
-        max_rough = std::max(max_rough, static_cast<double>(rough[k]));
-        if (clearance) patch.push_back({u, v, d.x(), d.y(), d.z()});
-        const int ci = std::min(cover_nx - 1, static_cast<int>((u + hl) / vehicle_.length * cover_nx));
-        const int cj = std::min(cover_ny - 1, static_cast<int>((v + hw) / vehicle_.width * cover_ny));
-        covered |= uint64_t{1} << (cj * cover_nx + ci);
+        under.push_back({u, v, d, rough[k]});
       });
+  const int n = static_cast<int>(under.size());
   a.points = n;
-  a.roughness = std::max(max_rough, max_rough_beside);
-  const uint64_t all = (cover_nx * cover_ny == 64) ? ~uint64_t{0} : ((uint64_t{1} << (cover_nx * cover_ny)) - 1);
-  if (n < min_points || covered != all) {
-    a.reason = TaReason::Hole;
+  a.roughness = max_rough;
+  Footprint f{vehicle_, x, y, zs, yaw, sp, under, above, max_rough, nullptr};
+  const auto first_failing = [&](const TaCriteria& list) -> const TaCriterion* {
+    for (const auto& criterion : list)
+      if (criterion->fails(f)) return criterion.get();
+    return nullptr;
+  };
+  const TaCriterion* failed = n < 3 ? nullptr : first_failing(patch_criteria_);
+  if (n < 3 || failed) {  // a plane needs three points
+    a.reason = failed ? failed->reason() : TaReason::Hole;
     forgive(a);
     return a;
   }
-  const Eigen::Vector3d mean = sum / n;
-  const Eigen::Matrix3d cov = sq / n - mean * mean.transpose();
+  PlaneFit fit;
+  fit.mean = sum / n;
+  const Eigen::Matrix3d cov = sq / n - fit.mean * fit.mean.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
   es.computeDirect(cov);
-  Eigen::Vector3d normal = es.eigenvectors().col(0);
-  if (normal.z() < 0) normal = -normal;
+  fit.normal = es.eigenvectors().col(0);
+  if (fit.normal.z() < 0) fit.normal = -fit.normal;
   // Body-frame normal: R = Rz(yaw) Ry(pitch) Rx(roll) maps e_z to the normal, so
   // Rz(-yaw) n = (cos r sin p, -sin r, cos r cos p).
-  const double bx = c * normal.x() + s * normal.y(), by = -s * normal.x() + c * normal.y(), bz = normal.z();
-  a.pose.pitch = std::atan2(bx, bz);
-  a.pose.roll = std::atan2(-by, std::hypot(bx, bz));
-  a.pose.z = zs + mean.z() + (normal.x() * mean.x() + normal.y() * mean.y()) / std::max(1e-9, normal.z());
-  if (above > 0) a.reason = TaReason::Obstacle;
-  else if (std::abs(a.pose.roll) >= vehicle_.roll_limit) a.reason = TaReason::Roll;
-  else if (a.pose.pitch <= vehicle_.pitch_min || a.pose.pitch >= vehicle_.pitch_max) a.reason = TaReason::Pitch;
-  else if (a.roughness > vehicle_.roughness_limit) a.reason = TaReason::Rough;
-  else if (clearance && body_contact(patch, normal, mean)) a.reason = TaReason::Clearance;
-  else a.reason = TaReason::Traversable;
-  a.traversable = a.reason == TaReason::Traversable;
+  const Eigen::Vector3d& nv = fit.normal;
+  const double bx = c * nv.x() + s * nv.y(), by = -s * nv.x() + c * nv.y(), bz = nv.z();
+  fit.pitch = std::atan2(bx, bz);
+  fit.roll = std::atan2(-by, std::hypot(bx, bz));
+  a.pose.pitch = fit.pitch;
+  a.pose.roll = fit.roll;
+  a.pose.z = zs + fit.mean.z() + (nv.x() * fit.mean.x() + nv.y() * fit.mean.y()) / std::max(1e-9, nv.z());
+  f.fit = &fit;
+  failed = first_failing(pose_criteria_);
+  a.reason = failed ? failed->reason() : TaReason::Traversable;
+  a.traversable = !failed;
   forgive(a);
   return a;
-}
-
-bool TerrainAssessor::body_contact(const std::vector<std::array<double, 5>>& patch, const Eigen::Vector3d& normal,
-                                   const Eigen::Vector3d& mean) const {
-  const VehicleModel& v = vehicle_;
-  const double wu = v.wheelbase / 2, wv = v.track / 2, r = v.tyre_radius, hw = v.tyre_width / 2;
-  // Heights above the fitted plane; each tyre rests on the highest point under it.
-  double support[4] = {0, 0, 0, 0};  // front-left, front-right, rear-left, rear-right
-  bool touched[4] = {false, false, false, false};
-  const auto height = [&](const std::array<double, 5>& p) {
-    return normal.dot(Eigen::Vector3d(p[2], p[3], p[4]) - mean);
-  };
-  const auto tyre = [&](double u, double vv) {  // index of the tyre whose contact region holds (u, v), or -1
-    const int front = std::abs(u - wu) <= r ? 0 : (std::abs(u + wu) <= r ? 2 : -1);
-    const int side = std::abs(vv - wv) <= hw ? 0 : (std::abs(vv + wv) <= hw ? 1 : -1);
-    return front < 0 || side < 0 ? -1 : front + side;
-  };
-  for (const auto& p : patch) {
-    const int t = tyre(p[0], p[1]);
-    if (t < 0) continue;
-    const double h = height(p);
-    support[t] = touched[t] ? std::max(support[t], h) : h;
-    touched[t] = true;
-  }
-  // The chassis plane through the four supports (least squares: mean, front-rear and left-right slopes).
-  const double c0 = (support[0] + support[1] + support[2] + support[3]) / 4;
-  const double cu = ((support[0] + support[1]) - (support[2] + support[3])) / (2 * v.wheelbase);
-  const double cv = ((support[0] + support[2]) - (support[1] + support[3])) / (2 * v.track);
-  for (const auto& p : patch) {
-    const double u = p[0], vv = p[1];
-    // Under the chassis (as wide as the track, as long as the footprint), not under a tyre.
-    const bool under = std::abs(vv) <= wv && tyre(u, vv) < 0;
-    if (under && height(p) > c0 + cu * u + cv * vv + v.ground_clearance) return true;
-  }
-  return false;
 }
 
 void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double radius) {
@@ -251,59 +194,63 @@ void TerrainAssessor::forgive(Assessment& a) const {
     a.traversable = a.forgiven = true;
 }
 
+TerrainAssessor::Walk TerrainAssessor::walk_edge(const Pose& a, double bx, double by, double spacing, double yaw,
+                                                 int first, const std::function<void(int, double)>& passed) const {
+  Walk w;
+  const double len = std::hypot(bx - a.x, by - a.y);
+  w.steps = std::max(1, static_cast<int>(std::ceil(len / spacing)));
+  const double step = len / w.steps;
+  double z = a.z;
+  w.end_z = z;
+  for (int i = first; i <= w.steps; ++i) {
+    const double t = static_cast<double>(i) / w.steps;
+    const double x = i == w.steps ? bx : a.x + t * (bx - a.x), y = i == w.steps ? by : a.y + t * (by - a.y);
+    const double d = i == 0 ? 0.0 : step;  // how far from the height cast from
+    const double from = cast_height(z, d);
+    const auto hit = map_->caster().surface_below(x, y, from, from - z + max_drop(d));
+    if (!hit) {
+      w.missed = true;
+      w.failure = Assessment{};
+      w.failure->reason = map_->bounds().contains_xy(x, y) ? TaReason::Hole : TaReason::OffMap;
+      w.failure->pose.x = x;
+      w.failure->pose.y = y;
+      w.failure->pose.yaw = yaw;
+      return w;
+    }
+    const Assessment s = assess_at(x, y, *hit, yaw);
+    if (!s.traversable) {
+      w.failure = s;
+      return w;
+    }
+    z = w.end_z = *hit;
+    if (passed) passed(i, z);
+  }
+  return w;
+}
+
 EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, double spacing, bool check_between,
                                       std::optional<double> end_z) const {
   EdgeCheck out;
   const double len = std::hypot(bx - a.x, by - a.y);
   const double yaw = len > 1e-9 ? std::atan2(by - a.y, bx - a.x) : a.yaw;
-  // TA at (x, y) on the surface found below the previous sample's height; returns that
-  // surface height, or nullopt (and records the failure) when the sample fails.
-  const auto sample = [&](double x, double y, double z_prev, double step) -> std::optional<double> {
+  // Without checks between, b alone: one step the whole length.
+  const Walk w = walk_edge(a, bx, by, check_between ? spacing : std::max(len, 1e-300), yaw, check_between ? 0 : 1,
+                           [&](int, double) { ++out.samples; });
+  if (w.failure) {
     ++out.samples;
-    const double from = cast_height(z_prev, step);
-    auto hit = map_->caster().surface_below(x, y, from, from - z_prev + max_drop(step));
-    if (!hit) {
-      ++evaluations_;
-      out.ok = false;
-      out.failure = Assessment{};
-      out.failure.reason = map_->bounds().contains_xy(x, y) ? TaReason::Hole : TaReason::OffMap;
-      out.failure.pose.x = x;
-      out.failure.pose.y = y;
-      out.failure.pose.yaw = yaw;
-      return std::nullopt;
-    }
-    Assessment t = assess_at(x, y, *hit, yaw);
-    if (!t.traversable) {
-      out.ok = false;
-      out.failure = t;
-      return std::nullopt;
-    }
-    return static_cast<double>(*hit);
-  };
-  // The surface followed reached b on another level than b's own (e.g. under a deck).
-  const auto arrived = [&](double z) {
-    out.end_z = z;
-    if (end_z && !same_level(z, *end_z)) {
-      out.ok = false;
-      out.failure = Assessment{};
-      out.failure.reason = TaReason::LevelChange;
-      out.failure.pose = Pose{bx, by, z, 0, 0, yaw};
-    }
-  };
-  if (!check_between) {
-    if (auto hit = sample(bx, by, a.z, len)) arrived(*hit);
+    if (w.missed) ++evaluations_;  // a sample without surface is a hole verdict
+    out.ok = false;
+    out.failure = *w.failure;
     return out;
   }
-  const int n = std::max(1, static_cast<int>(std::ceil(len / spacing)));
-  const double step = len / n;
-  double z = a.z;
-  for (int i = 0; i <= n; ++i) {
-    const double t = static_cast<double>(i) / n;
-    auto hit = sample(a.x + t * (bx - a.x), a.y + t * (by - a.y), z, i == 0 ? 0.0 : step);
-    if (!hit) return out;
-    z = *hit;
+  // The surface followed reached b on another level than b's own (e.g. under a deck).
+  out.end_z = w.end_z;
+  if (end_z && !same_level(w.end_z, *end_z)) {
+    out.ok = false;
+    out.failure = Assessment{};
+    out.failure.reason = TaReason::LevelChange;
+    out.failure.pose = Pose{bx, by, w.end_z, 0, 0, yaw};
   }
-  arrived(z);
   return out;
 }
 

@@ -79,6 +79,9 @@ struct PlanRequest {
   double goal_tolerance = 0;
   // When the start fails TA (but has a surface): let poses within its footprint pass.
   bool allow_untraversable_start = false;
+  // What TA checks, in order (in-process callers; null: standard_ta_criteria()). A list with
+  // a criterion of the caller's own plans around what it refuses.
+  std::shared_ptr<const TaCriteria> criteria;
 };
 
 enum class PlanOutcome {

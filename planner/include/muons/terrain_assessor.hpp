@@ -1,35 +1,21 @@
 #pragma once
 // Terrain assessment (TA): is the vehicle safe at pose (x, y, yaw) on this map, and why not?
 // A robot-sized patch of points is fitted with a plane, giving roll, pitch and the 3D pose;
-// the patch's per-point roughness, coverage and clearance are checked against the limits.
+// a list of criteria (ta_criterion.hpp: coverage, obstacle, roll, pitch, roughness,
+// clearance) judges the patch and the pose against the vehicle's limits.
 // The edge check runs TA along a segment at a spacing well below the footprint.
-#include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
 
 #include "muons/geometry.hpp"
+#include "muons/ta_criterion.hpp"
 #include "muons/terrain_map.hpp"
 #include "muons/vehicle_model.hpp"
 
 namespace muons {
-
-enum class TaReason {
-  Traversable,
-  OffMap,    // outside the map's extent
-  Hole,      // no surface under the pose, too few points in the patch, or an empty part of
-             // it (a hole, the map's edge, a drop-off)
-  Obstacle,  // points above the patch within the vehicle's height
-  Roll,      // roll outside (-roll_limit, roll_limit)
-  Pitch,     // pitch outside (pitch_min, pitch_max)
-  Rough,     // a patch point's roughness above roughness_limit
-  LevelChange,  // an edge arrives on another level than its end vertex (no drivable surface joins them)
-  Clearance,    // ground under the chassis reaches above its belly (vehicle.ground_clearance > 0)
-  Sparse,       // the map is too sparse here to assess the footprint (local spacing above a
-                // quarter of the vehicle's width): unknown ground, not a hole
-};
-const char* ta_reason_name(TaReason reason);
 
 struct Assessment {
   bool traversable = false;
@@ -53,7 +39,9 @@ class TerrainAssessor {
   // Throws InputError("map", ...) when 95 % of the map's area or more is too sparse for this
   // footprint, and the vehicle's own InputError on a bad vehicle model. Sparser parts of an
   // otherwise usable map assess as TaReason::Sparse.
-  TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle);
+  // `criteria` (null entries refused): what TA checks, in order; the standard ones by default.
+  TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle,
+                  const TaCriteria& criteria = standard_ta_criteria());
 
   // TA at (x, y) with the surface found by a ray cast down from z_from (default: from above
   // the map; pass a height to pick a level of a multi-level map).
@@ -67,6 +55,21 @@ class TerrainAssessor {
   // (same_level): an edge cannot change level except along surface it drives.
   EdgeCheck check_edge(const Pose& a, double bx, double by, double spacing, bool check_between = true,
                        std::optional<double> end_z = {}) const;
+
+  // The walk under both the edge check and the planner's steering: samples i = first..n,
+  // n = max(1, ceil(length / spacing)), at i/n of the way from a to (bx, by) (the last
+  // exactly there), each on the surface found below the previous sample's height (a's before
+  // the first) and assessed with heading `yaw`. It stops at the first sample with no surface
+  // or failing TA (failure set; end_z the last passing height); `passed` gets each passing
+  // sample's index and surface height.
+  struct Walk {
+    int steps = 0;            // n
+    bool missed = false;      // the walk stopped where no surface was found
+    std::optional<Assessment> failure;
+    double end_z = 0;
+  };
+  Walk walk_edge(const Pose& a, double bx, double by, double spacing, double yaw, int first,
+                 const std::function<void(int i, double z)>& passed = {}) const;
 
   // Two surface heights at one xy belong to the same level: they differ by less than a step
   // the tyres climb (roughness_limit). Casts of one level from different heights agree exactly.
@@ -96,8 +99,7 @@ class TerrainAssessor {
   double max_spacing_;  // local spacing beyond which a footprint cannot be assessed
   void forgive(Assessment& a) const;
   Assessment assess_footprint(double x, double y, double surface_z, double yaw) const;
-  bool body_contact(const std::vector<std::array<double, 5>>& patch, const Eigen::Vector3d& normal,
-                    const Eigen::Vector3d& mean) const;
+  TaCriteria patch_criteria_, pose_criteria_;  // before and after the plane fit, each in order
   std::optional<Eigen::Vector3d> forgiven_centre_;
   double forgiven_radius_ = 0;
   mutable uint64_t evaluations_ = 0;

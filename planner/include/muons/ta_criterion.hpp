@@ -1,0 +1,98 @@
+#pragma once
+// A terrain-assessment criterion: one reason a vehicle may not stand at a pose. The assessor
+// gathers the footprint's points and fits the plane once; each criterion in its list judges
+// that one footprint, in order, and the first that fails names the verdict. A new criterion
+// is a small type (its reason, its stage, its test) in one file, added to the list.
+#include <Eigen/Core>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include "muons/vehicle_model.hpp"
+
+namespace muons {
+
+// Why TA refused a pose (or Traversable). A name, so a criterion can bring its own; the
+// built-in ones are the constants below. The name must outlive the program (a literal).
+class TaReason {
+ public:
+  constexpr explicit TaReason(const char* name) : name_(name) {}
+  const char* name() const { return name_; }
+  friend bool operator==(TaReason a, TaReason b) { return std::strcmp(a.name_, b.name_) == 0; }
+  friend bool operator!=(TaReason a, TaReason b) { return !(a == b); }
+  friend bool operator<(TaReason a, TaReason b) { return std::strcmp(a.name_, b.name_) < 0; }
+
+  static const TaReason Traversable;
+  static const TaReason OffMap;       // outside the map's extent
+  static const TaReason Hole;         // no surface under the pose, too few points in the patch, or
+                                      // an empty part of it (a hole, the map's edge, a drop-off)
+  static const TaReason Obstacle;     // points above the patch within the vehicle's height
+  static const TaReason Roll;         // roll outside (-roll_limit, roll_limit)
+  static const TaReason Pitch;        // pitch outside (pitch_min, pitch_max)
+  static const TaReason Rough;        // a patch point's roughness above roughness_limit
+  static const TaReason LevelChange;  // an edge arrives on another level than its end vertex
+  static const TaReason Clearance;    // ground under the chassis reaches above its belly
+  static const TaReason Sparse;       // the map is too sparse here to assess the footprint
+                                      // (local spacing above a quarter of the vehicle's width)
+
+ private:
+  const char* name_;
+};
+inline constexpr TaReason TaReason::Traversable{"traversable"};
+inline constexpr TaReason TaReason::OffMap{"off_map"};
+inline constexpr TaReason TaReason::Hole{"hole"};
+inline constexpr TaReason TaReason::Obstacle{"obstacle"};
+inline constexpr TaReason TaReason::Roll{"roll"};
+inline constexpr TaReason TaReason::Pitch{"pitch"};
+inline constexpr TaReason TaReason::Rough{"rough"};
+inline constexpr TaReason TaReason::LevelChange{"level_change"};
+inline constexpr TaReason TaReason::Clearance{"clearance"};
+inline constexpr TaReason TaReason::Sparse{"sparse"};
+
+inline const char* ta_reason_name(TaReason reason) { return reason.name(); }
+
+// One map point under the footprint, in the vehicle's frame.
+struct FootprintPoint {
+  double u, v;        // m ahead of and left of the pose
+  Eigen::Vector3d d;  // from the surface point under the pose (map axes)
+  float roughness;    // the map's per-point roughness
+};
+
+// The plane fitted to the footprint's points.
+struct PlaneFit {
+  Eigen::Vector3d normal;  // unit, upwards
+  Eigen::Vector3d mean;    // of the points, from the surface point
+  double roll = 0, pitch = 0;
+};
+
+// What the assessor found at one pose, for the criteria to judge.
+struct Footprint {
+  const VehicleModel& vehicle;
+  double x, y, surface_z, yaw;
+  double spacing;                             // the map's local point spacing here
+  const std::vector<FootprintPoint>& points;  // under the footprint, within the patch band
+  int above = 0;          // points above the band, within the body's height, in the tracking corridor
+  double roughness = 0;   // largest roughness under the footprint and in its tracking corridor
+  const PlaneFit* fit = nullptr;  // null for Patch-stage criteria
+};
+
+class TaCriterion {
+ public:
+  // Patch: judged before the plane fit (can the patch carry one?). Pose: the vehicle
+  // standing on the fitted plane.
+  enum class Stage { Patch, Pose };
+  virtual ~TaCriterion() = default;
+  virtual TaReason reason() const = 0;
+  virtual Stage stage() const { return Stage::Pose; }
+  // True when the vehicle may not stand here. Called from many threads at once.
+  virtual bool fails(const Footprint& f) const = 0;
+};
+
+// The order TA checks criteria in (within each stage); the first failure names the verdict.
+using TaCriteria = std::vector<std::shared_ptr<const TaCriterion>>;
+
+// The built-in criteria, in the paper's order: coverage (hole), obstacle, roll, pitch,
+// roughness, clearance (the last only when the vehicle sets ground_clearance).
+const TaCriteria& standard_ta_criteria();
+
+}  // namespace muons

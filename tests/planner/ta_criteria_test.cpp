@@ -1,0 +1,95 @@
+// TA's criteria are a list: a caller's own criterion is one small type and one line that
+// adds it, and TA and the planner then refuse what it refuses.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "muons/error.hpp"
+#include "muons/planner.hpp"
+#include "muons/terrain_assessor.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+// A maximum step height: the ground under the footprint may rise no more than `limit` m
+// above its lowest point, measured along the fitted plane's normal.
+class MaxStep final : public TaCriterion {
+ public:
+  explicit MaxStep(double limit) : limit_(limit) {}
+  TaReason reason() const override { return TaReason{"step"}; }
+  bool fails(const Footprint& f) const override {
+    double lo = 1e300, hi = -1e300;
+    for (const FootprintPoint& p : f.points) {
+      const double h = f.fit->normal.dot(p.d - f.fit->mean);
+      lo = std::min(lo, h);
+      hi = std::max(hi, h);
+    }
+    return hi - lo > limit_;
+  }
+
+ private:
+  double limit_;
+};
+
+// Flat ground with an 8 cm kerb, 0.3 m wide, across x = 2 for |y| < 1.5: too low for the
+// standard criteria (roughness limit 0.19 m) to mind.
+std::shared_ptr<const TerrainMap> kerb_map() {
+  return test::heightfield_map(-6, -6, 6, 6, [](double x, double y) {
+    return std::abs(x - 2) < 0.15 && std::abs(y) < 1.5 ? 0.08 : 0.0;
+  });
+}
+
+TaCriteria with_max_step(double limit) {
+  TaCriteria criteria = standard_ta_criteria();
+  criteria.push_back(std::make_shared<MaxStep>(limit));  // the one registration line
+  return criteria;
+}
+
+TEST(TaCriteria, ACallersCriterionRefusesWhatTheStandardOnesPass) {
+  const auto map = kerb_map();
+  const TerrainAssessor standard(map, VehicleModel{}), strict(map, VehicleModel{}, with_max_step(0.05));
+  const Assessment on_kerb = standard.assess(2, 0, 0), refused = strict.assess(2, 0, 0);
+  EXPECT_TRUE(on_kerb.traversable) << ta_reason_name(on_kerb.reason);
+  EXPECT_FALSE(refused.traversable);
+  EXPECT_STREQ(ta_reason_name(refused.reason), "step");
+  EXPECT_NEAR(refused.pose.pitch, on_kerb.pose.pitch, 1e-12);  // judged on the same fit
+  // Off the kerb, and on it for a looser limit, the extra criterion passes.
+  EXPECT_TRUE(strict.assess(-2, 0, 0).traversable);
+  EXPECT_TRUE(TerrainAssessor(map, VehicleModel{}, with_max_step(0.12)).assess(2, 0, 0).traversable);
+  // The standard reasons keep their order ahead of it: a pose off the map's edge is a hole.
+  EXPECT_EQ(strict.assess(5.9, 0, 0).reason, TaReason::Hole);
+}
+
+TEST(TaCriteria, ThePlannerGoesAroundWhatACallersCriterionRefuses) {
+  const auto map = kerb_map();
+  PlanRequest req;
+  req.start = {-4, 0};
+  req.goal = {4, 0};
+  req.params = *find_parameter_set("PS3");
+  req.seed = 3;
+  const PlanResult straight = plan(map, req);
+  ASSERT_EQ(straight.outcome, PlanOutcome::Success) << straight.message;
+  const TerrainAssessor strict(map, req.vehicle, with_max_step(0.05));
+  EXPECT_GE(first_invalid_segment(strict, straight.waypoints, req.options.edge_spacing), 0);  // it crosses the kerb
+
+  req.criteria = std::make_shared<TaCriteria>(with_max_step(0.05));
+  const PlanResult around = plan(map, req);
+  ASSERT_EQ(around.outcome, PlanOutcome::Success) << around.message;
+  EXPECT_EQ(first_invalid_segment(strict, around.waypoints, req.options.edge_spacing), -1);
+  EXPECT_GT(around.path_length, straight.path_length + 0.5);
+}
+
+TEST(TaCriteria, ANullCriterionIsRefusedNamingItsPlace) {
+  TaCriteria criteria = standard_ta_criteria();
+  criteria.insert(criteria.begin() + 1, nullptr);
+  try {
+    TerrainAssessor ta(kerb_map(), VehicleModel{}, criteria);
+    FAIL() << "accepted a null criterion";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "criteria[1]");
+  }
+}
+
+}  // namespace
+}  // namespace muons
