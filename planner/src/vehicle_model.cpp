@@ -46,6 +46,11 @@ void VehicleModel::validate() const {
   if (!std::isfinite(drift_margin) || drift_margin < 0)
     throw InputError("vehicle.drift_margin", "must be a finite number >= 0 (0: none)");
   at_most("drift_margin", drift_margin, 10);
+  if (!std::isfinite(rough_climb_base) || rough_climb_base < 0 || rough_climb_base >= M_PI / 2)
+    throw InputError("vehicle.rough_climb_base", "must be in [0, pi/2) (rad; 0: off), got " + std::to_string(rough_climb_base));
+  if (!std::isfinite(rough_climb_loss) || rough_climb_loss < 0)
+    throw InputError("vehicle.rough_climb_loss", "must be a finite number >= 0 (rad per m of roughness)");
+  at_most("rough_climb_loss", rough_climb_loss, 1000);
   if (ground_clearance > 0) {
     positive("wheelbase", wheelbase);
     positive("track", track);

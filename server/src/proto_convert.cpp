@@ -35,6 +35,8 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in) {
   if (in.has_tyre_width()) v.tyre_width = in.tyre_width();
   if (in.has_tracking_margin()) v.tracking_margin = in.tracking_margin();
   if (in.has_drift_margin()) v.drift_margin = in.drift_margin();
+  if (in.has_rough_climb_base()) v.rough_climb_base = in.rough_climb_base();
+  if (in.has_rough_climb_loss()) v.rough_climb_loss = in.rough_climb_loss();
   v.validate();
   return v;
 }

@@ -177,6 +177,14 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
     throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
+  if (c.measured_margin() != 0) {
+    if (!std::isfinite(c.measured_margin()) || c.measured_margin() < 0 || c.measured_margin() > 1)
+      throw InputError("measured_margin", "must be in (0, 1] (0: the default 0.8)");
+    if (plan.vehicle_profile != "measured") throw InputError("measured_margin", "needs vehicle_profile \"measured\"");
+    plan.measured_margin = c.measured_margin();
+  }
+  if (c.rough_climb() && plan.vehicle_profile != "measured") throw InputError("rough_climb", "needs vehicle_profile \"measured\"");
+  plan.rough_climb = c.rough_climb();
   if (c.terrains().empty()) throw InputError("terrains", "name at least one terrain (T1, T2, T3)");
   if (!c.terrain_seeds().empty()) {
     plan.terrain_seeds.assign(c.terrain_seeds().begin(), c.terrain_seeds().end());
@@ -372,7 +380,8 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   }
 
   std::optional<VehicleModel> vehicle;  // unset: the planner's defaults, the paper's limits
-  if (plan.vehicle_profile == "measured") vehicle = measured_vehicle(cached_capability(run.cache_dir));
+  if (plan.vehicle_profile == "measured")
+    vehicle = measured_vehicle(cached_capability(run.cache_dir), plan.measured_margin, plan.rough_climb);
   if (plan.tracking_margin_m > 0 || plan.drift_margin_m > 0) {
     if (!vehicle) vehicle = VehicleModel{};
     vehicle->tracking_margin = plan.tracking_margin_m;

@@ -33,6 +33,8 @@ struct CampaignPlan {
   std::string name, server;
   double terrain_size = 100, mission_distance = 35, time_budget_s = 0, goal_tolerance_m = 0;
   std::string vehicle_profile = "paper";  // or "measured"
+  double measured_margin = 0.8;  // the measured profile's margin on the measured figures
+  bool rough_climb = false;      // the measured profile with TA's rough-climb criterion
   bool partial_extensions = false;
   int birrt_max_iterations = 0;  // 0: the planner's default
   double tracking_margin_m = 0;  // added to the profile's vehicle (0: none)

@@ -148,7 +148,7 @@ VehicleCapability cached_capability(const std::string& cache_dir) {
   return c;
 }
 
-VehicleModel measured_vehicle(const VehicleCapability& c, double margin) {
+VehicleModel measured_vehicle(const VehicleCapability& c, double margin, bool rough_climb) {
   VehicleModel v;  // the Husky's footprint and the paper's band and coverage rules
   // TA's roughness is the largest step in a 0.25 m neighbourhood: the smaller of what the
   // tyres climb from rest (the tracker may stop in front of one) and what the belly clears.
@@ -162,6 +162,11 @@ VehicleModel measured_vehicle(const VehicleCapability& c, double margin) {
   v.pitch_max = std::min(paper.pitch_max, margin * c.descent_deg * kDeg);
   v.roll_limit = std::min(paper.roll_limit, margin * c.side_slope_deg * kDeg);
   v.ground_clearance = margin * c.belly_bump;  // the block between the tracks the belly clears
+  if (rough_climb && c.climb_deg > c.rough_climb_deg && c.washboard > 0) {
+    // The washboard ramp's bumps were 0.8 x the washboard figure high (measure_capability).
+    v.rough_climb_base = margin * c.climb_deg * kDeg;
+    v.rough_climb_loss = margin * (c.climb_deg - c.rough_climb_deg) * kDeg / (0.8 * c.washboard);
+  }
   v.validate();
   return v;
 }

@@ -39,7 +39,9 @@ VehicleCapability cached_capability(const std::string& cache_dir);
 // Husky's; roughness and ground clearance are the measured step and bump times `margin`
 // (< 1: TA's plane fit smooths the ground, and the tracker drifts off the planned line);
 // roll and pitch are the measured slopes times `margin`, but never looser than the paper's.
-VehicleModel measured_vehicle(const VehicleCapability& c, double margin = 0.8);
+// With rough_climb, TA's rough-climb criterion too: the steepest climb falls linearly with
+// roughness, from the smooth ramp's at 0 through the washboard ramp's at its bumps (x margin).
+VehicleModel measured_vehicle(const VehicleCapability& c, double margin = 0.8, bool rough_climb = false);
 
 // One line per figure, with the paper profile's limit beside it, for docs and benches.
 std::string capability_table(const VehicleCapability& c, const VehicleModel& paper, const VehicleModel& measured);

@@ -69,6 +69,9 @@ trial:
   --paper-mode            the planner checks waypoints only
   --goal-tolerance M      plan to the nearest traversable pose within M m when the goal fails TA
   --vehicle-profile P     paper (default: the paper's limits) or measured (the simulated Husky's)
+  --measured-margin F     the measured profile's margin on the Husky's figures (default 0.8)
+  --rough-climb           the measured profile with TA's rough-climb criterion (climbs get
+                          shallower with roughness, as the Husky's washboard ramp measures it)
   --partial-extensions    Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
   --allow-untraversable-start  the vehicle's own footprint at the start passes whatever TA says (not the paper's)
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
@@ -126,8 +129,9 @@ int main(int argc, char** argv) {
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time",
-                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin"},
-                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker"}, true);
+                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin"},
+                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
+                 "rough-climb"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
     std::optional<tbb::global_control> threads;
@@ -302,8 +306,15 @@ int main(int argc, char** argv) {
         if (req.goal_tolerance_m < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
       }
       const std::string profile = a.get("vehicle-profile").value_or("paper");
-      if (profile == "measured") req.vehicle = measured_vehicle(cached_capability(cache));
-      else if (profile != "paper") throw InputError("--vehicle-profile", "must be paper or measured, got '" + profile + "'");
+      if (profile != "paper" && profile != "measured")
+        throw InputError("--vehicle-profile", "must be paper or measured, got '" + profile + "'");
+      if (profile != "measured" && (a.get("measured-margin") || a.flag("rough-climb")))
+        throw InputError(a.flag("rough-climb") ? "--rough-climb" : "--measured-margin", "needs --vehicle-profile measured");
+      if (profile == "measured") {
+        const double margin = a.get("measured-margin") ? cli::parse_double("--measured-margin", *a.get("measured-margin")) : 0.8;
+        if (!(margin > 0 && margin <= 1)) throw InputError("--measured-margin", "must be in (0, 1]");
+        req.vehicle = measured_vehicle(cached_capability(cache), margin, a.flag("rough-climb"));
+      }
       if (auto v = a.get("tracking-margin")) {
         if (!req.vehicle) req.vehicle = VehicleModel{};
         req.vehicle->tracking_margin = cli::parse_double("--tracking-margin", *v);

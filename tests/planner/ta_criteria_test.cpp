@@ -80,6 +80,40 @@ TEST(TaCriteria, ThePlannerGoesAroundWhatACallersCriterionRefuses) {
   EXPECT_GT(around.path_length, straight.path_length + 0.5);
 }
 
+// A ramp with 8 cm bumps across it every 0.5 m, and a smooth one, both `deg` steep along x.
+std::shared_ptr<const TerrainMap> ramp(double deg, bool bumps) {
+  const double slope = std::tan(deg * M_PI / 180);
+  return test::heightfield_map(-4, -4, 4, 4, [=](double x, double) {
+    const double phase = x / 0.5 - std::floor(x / 0.5);
+    return slope * x + (bumps && phase < 0.3 ? 0.08 : 0.0);
+  });
+}
+
+TEST(TaCriteria, RoughClimbMakesTheSteepestClimbFallWithRoughness) {
+  VehicleModel v;
+  v.rough_climb_base = 0.7;  // rad on smooth ground
+  v.rough_climb_loss = 4.0;  // rad per m: about 0.38 rad over 8 cm bumps
+  const TerrainAssessor bumpy(ramp(25, true), v), smooth(ramp(25, false), v), gentle(ramp(15, true), v);
+  const Assessment up = bumpy.assess(0.1, 0, 0.0);
+  EXPECT_STREQ(ta_reason_name(up.reason), "rough_climb") << up.roughness;
+  EXPECT_GT(up.roughness, 0.05);
+  EXPECT_LT(up.pose.pitch, -0.38);
+  EXPECT_GT(up.pose.pitch, v.pitch_min);  // the pitch limit alone passes it
+  EXPECT_TRUE(bumpy.assess(0.1, 0, M_PI).traversable);  // driven down it is no climb
+  EXPECT_TRUE(smooth.assess(0.1, 0, 0.0).traversable);  // smooth: 0.7 rad allowed
+  EXPECT_TRUE(gentle.assess(0.1, 0, 0.0).traversable);  // 15 deg over the same bumps
+  EXPECT_TRUE(TerrainAssessor(ramp(25, true), VehicleModel{}).assess(0.1, 0, 0.0).traversable);  // off by default
+
+  VehicleModel bad = v;
+  bad.rough_climb_loss = -1;
+  try {
+    bad.validate();
+    FAIL() << "accepted a negative loss";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "vehicle.rough_climb_loss");
+  }
+}
+
 TEST(TaCriteria, ANullCriterionIsRefusedNamingItsPlace) {
   TaCriteria criteria = standard_ta_criteria();
   criteria.insert(criteria.begin() + 1, nullptr);

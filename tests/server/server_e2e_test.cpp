@@ -550,6 +550,18 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   ASSERT_TRUE(api.plan(req, &drifting).ok());
   EXPECT_EQ(drifting.outcome(), v1::PLAN_OUTCOME_SUCCESS) << drifting.message();
   refused([](v1::PlanRequest& r) { r.mutable_vehicle()->set_drift_margin(-0.3); }, "vehicle.drift_margin");
+  // And the rough-climb criterion's figures: accepted, and refused naming the field.
+  req = base;
+  req.mutable_vehicle()->set_rough_climb_base(0.7);
+  req.mutable_vehicle()->set_rough_climb_loss(2);
+  v1::PlanResponse climbing;
+  ASSERT_TRUE(api.plan(req, &climbing).ok());
+  EXPECT_EQ(climbing.outcome(), v1::PLAN_OUTCOME_SUCCESS) << climbing.message();
+  refused([](v1::PlanRequest& r) { r.mutable_vehicle()->set_rough_climb_base(2); }, "vehicle.rough_climb_base");
+  refused([](v1::PlanRequest& r) {
+    r.mutable_vehicle()->set_rough_climb_base(0.5);
+    r.mutable_vehicle()->set_rough_climb_loss(-1);
+  }, "vehicle.rough_climb_loss");
 }
 
 TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
@@ -894,6 +906,23 @@ TEST_F(ServerTest, AssessesTerrainAndListsPresets) {
   ASSERT_EQ(resp.assessments_size(), 2);
   EXPECT_TRUE(resp.assessments(0).traversable());
   EXPECT_EQ(resp.assessments(1).reason(), "roll");
+  // The vehicle's rough-climb figures reach TA: allowed no climb steeper than 0.1 rad, the
+  // hill's 17 deg flank at x = -7 is refused facing up it and passes facing down.
+  grpc::ClientContext rctx;
+  api.prepare(rctx);
+  v1::AssessTerrainRequest climb;
+  climb.set_map(id);
+  climb.mutable_vehicle()->set_rough_climb_base(0.1);
+  for (const double yaw : {0.0, M_PI}) {
+    auto* p = climb.add_poses();
+    p->set_x(-7);
+    p->set_yaw(yaw);
+  }
+  v1::AssessTerrainResponse climbed;
+  ASSERT_TRUE(api.stub->AssessTerrain(&rctx, climb, &climbed).ok());
+  ASSERT_EQ(climbed.assessments_size(), 2);
+  EXPECT_EQ(climbed.assessments(0).reason(), "rough_climb");
+  EXPECT_TRUE(climbed.assessments(1).traversable()) << climbed.assessments(1).reason();
   grpc::ClientContext pctx;
   api.prepare(pctx);
   v1::ListParameterSetsResponse sets;

@@ -147,5 +147,26 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.drift_margin_m, 0);
 }
 
+TEST(Campaign, TheMeasuredProfilesMarginAndRoughClimbAreReadAndNeedThatProfile) {
+  const std::string base = R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}])";
+  const CampaignPlan p = parse_campaign(base + R"(, "vehicle_profile": "measured", "measured_margin": 0.9, "rough_climb": true})", "c.json");
+  EXPECT_DOUBLE_EQ(p.measured_margin, 0.9);
+  EXPECT_TRUE(p.rough_climb);
+  const CampaignPlan d = parse_campaign(base + R"(, "vehicle_profile": "measured"})", "c.json");
+  EXPECT_DOUBLE_EQ(d.measured_margin, 0.8);
+  EXPECT_FALSE(d.rough_climb);
+  const auto field_of = [&](const std::string& extra) {
+    try {
+      parse_campaign(base + extra + "}", "c.json");
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(field_of(R"(, "rough_climb": true)"), "rough_climb");  // the paper's profile has no such figure
+  EXPECT_EQ(field_of(R"(, "measured_margin": 0.9)"), "measured_margin");
+  EXPECT_EQ(field_of(R"(, "vehicle_profile": "measured", "measured_margin": 1.5)"), "measured_margin");
+}
+
 }  // namespace
 }  // namespace muons::sim

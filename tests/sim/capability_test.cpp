@@ -48,6 +48,13 @@ TEST(Capability, MeasuredProfileIsTheCapabilityWithAMargin) {
   EXPECT_NEAR(v.pitch_max, std::min(paper.pitch_max, 0.8 * c.descent_deg * M_PI / 180), 1e-12);
   EXPECT_NEAR(v.roll_limit, std::min(paper.roll_limit, 0.8 * c.side_slope_deg * M_PI / 180), 1e-12);
   EXPECT_EQ(v.length, VehicleModel{}.length);  // the footprint stays the Husky's
+  EXPECT_EQ(v.rough_climb_base, 0);  // the rough-climb criterion only when asked for
+  // With it, the steepest climb is the smooth ramp's on smooth ground and the washboard
+  // ramp's over its bumps (0.8 x the washboard figure), each x the margin.
+  const VehicleModel r = measured_vehicle(c, 0.8, true);
+  EXPECT_NEAR(r.rough_climb_base, 0.8 * c.climb_deg * M_PI / 180, 1e-12);
+  EXPECT_NEAR(r.rough_climb_base - r.rough_climb_loss * 0.8 * c.washboard, 0.8 * c.rough_climb_deg * M_PI / 180, 1e-12);
+  EXPECT_NO_THROW(r.validate());
   const std::string table = capability_table(c, VehicleModel{}, v);
   EXPECT_NE(table.find("largest step, from rest"), std::string::npos);
   EXPECT_NE(table.find("0.190 m"), std::string::npos);  // the paper's roughness limit beside it

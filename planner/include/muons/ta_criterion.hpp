@@ -92,7 +92,7 @@ class TaCriterion {
 using TaCriteria = std::vector<std::shared_ptr<const TaCriterion>>;
 
 // The built-in criteria, in the paper's order: coverage (hole), obstacle, roll, pitch,
-// roughness, clearance (the last only when the vehicle sets ground_clearance).
+// roughness; then clearance and rough_climb, each only when the vehicle sets it.
 const TaCriteria& standard_ta_criteria();
 
 }  // namespace muons

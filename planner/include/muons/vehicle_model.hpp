@@ -39,6 +39,12 @@ struct VehicleModel {
   // plane, roll, pitch, roughness, obstacles, coverage): a path may not run along a drop
   // closer than this. Costs two more footprint assessments per pose.
   double drift_margin = 0;
+  // Climbing on rough ground (not in the paper; rough_climb_base 0: off). Bumps take a
+  // climbing vehicle's grip: besides pitch_min, the steepest climb allowed is rough_climb_base
+  // minus rough_climb_loss per metre of the footprint's roughness (rad; TA says
+  // "rough_climb"). The simulated Husky climbs 45.1 deg on a smooth ramp, 29.2 with 8 cm bumps.
+  double rough_climb_base = 0;  // rad
+  double rough_climb_loss = 0;  // rad per m of roughness
 
   // Throws InputError naming the field on a bad value.
   void validate() const;
