@@ -164,15 +164,27 @@ class Report:
         self.w("SR = successes / trials; FR = 1 - SR. A trial fails when planning fails or the Husky rolls over, "
                "gets stuck, times out or leaves the map.")
         self.w()
-        rows = []
-        for t in sorted(self.all["terrain"].unique()):
-            p = self.df[self.df["terrain"] == t]
-            b = self.base[self.base["terrain"] == t]
-            rows.append([t, len(p), fmt(p["success"].mean(), 3), fmt(1 - p["success"].mean(), 3), len(b),
-                         fmt(b["success"].mean(), 3) if len(b) else "-"])
-        rows.append(["all", len(self.df), fmt(self.df["success"].mean(), 3), fmt(1 - self.df["success"].mean(), 3),
-                     len(self.base), fmt(self.base["success"].mean(), 3) if len(self.base) else "-"])
-        self.table(["terrain", "MUONS trials", "SR", "FR", "straight-line trials", "straight-line SR"], rows)
+        # Rows that say whether the start failed TA and the plan left it anyway
+        # (allow_untraversable_start): without that option such a trial ends start_untraversable.
+        forgiven = "start_forgiven" in self.df.columns and self.df["start_forgiven"].fillna(0).astype(bool).any()
+        if forgiven:
+            self.w("Starts forgiven: the start failed TA on the map and the plan left it anyway "
+                   "(allow_untraversable_start); SR without that option counts those trials as failures.")
+            self.w()
+
+        def row(name, p, b):
+            r = [name, len(p), fmt(p["success"].mean(), 3), fmt(1 - p["success"].mean(), 3), len(b),
+                 fmt(b["success"].mean(), 3) if len(b) else "-"]
+            if forgiven:
+                f = p["start_forgiven"].fillna(0).astype(bool)
+                r += [fmt(f.mean(), 3), fmt((p["success"] & ~f).mean(), 3)]
+            return r
+
+        rows = [row(t, self.df[self.df["terrain"] == t], self.base[self.base["terrain"] == t])
+                for t in sorted(self.all["terrain"].unique())]
+        rows.append(row("all", self.df, self.base))
+        self.table(["terrain", "MUONS trials", "SR", "FR", "straight-line trials", "straight-line SR"] +
+                   (["starts forgiven", "SR without forgiving them"] if forgiven else []), rows)
         for key, label in (("mission_id", "mission"), ("set", "parameter set")):
             g = self.df.groupby(key)
             rows = []

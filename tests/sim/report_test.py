@@ -95,6 +95,24 @@ class WholeReport(unittest.TestCase):
         finally:
             shutil.rmtree(out, ignore_errors=True)
 
+    def test_forgiven_starts_count_as_failures_without_the_option(self):
+        out = tempfile.mkdtemp(prefix="muons-report-")
+        try:
+            df = mr.load(RESULTS)
+            planned = df[df["straight_line"] == 0]
+            ok = planned[planned["success"]].index[:3]
+            df["start_forgiven"] = 0
+            df.loc[ok, "start_forgiven"] = 1
+            mr.Report(df, out, {}).write()
+            text = open(os.path.join(out, "report.md")).read()
+            self.assertIn("SR without forgiving them", text)
+            line = [l for l in text.splitlines() if l.startswith("| all |")][0].split("|")
+            n = len(planned)
+            self.assertEqual(line[7].strip(), f"{3 / n:.3f}")
+            self.assertEqual(line[8].strip(), f"{(planned['success'].sum() - 3) / n:.3f}")
+        finally:
+            shutil.rmtree(out, ignore_errors=True)
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)
