@@ -171,6 +171,17 @@ void print_plan(const v1::PlanResponse& r) {
     std::printf("goal        substituted (goal was %s): (%.2f, %.2f, %.2f)\n", r.goal_assessment().reason().c_str(),
                 r.goal_substitute().x(), r.goal_substitute().y(), r.goal_substitute().z());
   if (r.start_forgiven()) std::printf("start       %s, allowed\n", r.start_assessment().reason().c_str());
+  if (r.has_nearest_passing())
+    std::printf("passes at   (%.2f, %.2f, %.2f): the nearest pose on the endpoint's level that passes TA\n",
+                r.nearest_passing().x(), r.nearest_passing().y(), r.nearest_passing().z());
+  if (r.has_frontier()) {  // one line: where the search stopped and what blocked it
+    const auto& f = r.frontier();
+    std::printf("frontier    start tree %.2f m from the goal at (%.2f, %.2f), trees %.2f m apart, blocked by",
+                f.distance_to_goal_m(), f.nearest_to_goal().x(), f.nearest_to_goal().y(), f.gap_m());
+    for (int i = 0; i < f.blocked_by_size() && i < 4; ++i)
+      std::printf("%s %s %lld", i ? "," : "", f.blocked_by(i).reason().c_str(), static_cast<long long>(f.blocked_by(i).count()));
+    std::printf("%s\n", f.blocked_by_size() ? "" : " nothing");
+  }
   if (r.waypoints_size() > 0) {
     const auto &s = r.waypoints(0), &g = r.waypoints(r.waypoints_size() - 1);
     const double straight = std::hypot(g.x() - s.x(), g.y() - s.y());

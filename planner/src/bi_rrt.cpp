@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "phases.hpp"
 #include "vertex_grid.hpp"
@@ -43,6 +44,29 @@ int extend(const PhaseContext& ctx, Tree& t, const Eigen::Vector2d& target, doub
   if (!o.partial_extensions || !o.check_edges) return -1;
   auto v = ctx.steer(t.p[q], n, t.forward, std::max(o.edge_spacing, 0.25 * r));
   return v ? t.add(*v, q) : -1;
+}
+
+// How near the trees came: each to the other end, and to each other (the smaller tree's
+// vertices looked up in the larger one's grid).
+SearchFrontier frontier(const Tree& from_start, const Tree& from_goal, const Eigen::Vector3d& start,
+                        const Eigen::Vector3d& goal) {
+  SearchFrontier f;
+  const auto pose = [](const Eigen::Vector3d& p) { return Pose{p.x(), p.y(), p.z(), 0, 0, 0}; };
+  const Eigen::Vector3d& g = from_start.p[from_start.grid.nearest(goal.x(), goal.y())];
+  const Eigen::Vector3d& s = from_goal.p[from_goal.grid.nearest(start.x(), start.y())];
+  f.nearest_to_goal = pose(g);
+  f.distance_to_goal = (g - goal).head<2>().norm();
+  f.nearest_to_start = pose(s);
+  f.distance_to_start = (s - start).head<2>().norm();
+  const bool start_smaller = from_start.p.size() <= from_goal.p.size();
+  const Tree& small = start_smaller ? from_start : from_goal;
+  const Tree& large = start_smaller ? from_goal : from_start;
+  f.gap = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& v : small.p)
+    f.gap = std::min(f.gap, (large.p[large.grid.nearest(v.x(), v.y())] - v).head<2>().norm());
+  f.start_tree_vertices = static_cast<int>(from_start.p.size());
+  f.goal_tree_vertices = static_cast<int>(from_goal.p.size());
+  return f;
 }
 
 }  // namespace
@@ -120,6 +144,7 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
     out.end = PhaseEnd::Failed;
     out.stats.exit = "iterations";
   }
+  if (out.path.empty()) out.frontier = frontier(trees[0], trees[1], start, goal);
   out.stats.iterations = it;
   out.stats.vertices = static_cast<int>(trees[0].p.size() + trees[1].p.size());
   out.stats.path_length = path_length(out.path);

@@ -78,6 +78,23 @@ std::optional<Substitute> nearest_traversable(const TerrainAssessor& ta, const P
   return std::nullopt;
 }
 
+// An endpoint that fails: the nearest pose within PlanResult::kNearestPassingRadius that
+// passes, into the result and its message, so a caller knows where to ask instead.
+void say_nearest_passing(const TerrainAssessor& ta, const PlanEndpoint& ep, std::optional<double> z, double yaw,
+                         const Eigen::Vector3d& toward, PlanResult& res) {
+  const std::optional<Substitute> near = nearest_traversable(ta, ep, z, yaw, PlanResult::kNearestPassingRadius, toward);
+  if (!near) {
+    res.message += "; no pose on its level within " + format_metres(PlanResult::kNearestPassingRadius) + " passes";
+    return;
+  }
+  const Pose& at = near->assessment.pose;
+  res.nearest_passing = at;
+  char buf[120];
+  std::snprintf(buf, sizeof buf, "; the nearest pose that passes is %.2f m away, at (%.2f, %.2f)",
+                std::hypot(at.x - ep.x, at.y - ep.y), at.x, at.y);
+  res.message += buf;
+}
+
 }  // namespace
 
 void validate_endpoints(const PlanRequest& req) {
@@ -128,6 +145,7 @@ std::optional<PlanOutcome> resolve_endpoints(TerrainAssessor& ta, const PlanRequ
       const std::optional<Substitute> sub = nearest_traversable(ta, ep, z, yaw, req.goal_tolerance, ends[0]);
       if (!sub) {
         res.message = why + "; no traversable pose on its level within " + format_metres(req.goal_tolerance);
+        if (req.goal_tolerance < PlanResult::kNearestPassingRadius) say_nearest_passing(ta, ep, z, yaw, ends[0], res);
         return PlanOutcome::GoalUntraversable;
       }
       const Pose& at = sub->assessment.pose;
@@ -138,6 +156,8 @@ std::optional<PlanOutcome> resolve_endpoints(TerrainAssessor& ta, const PlanRequ
                      format_metres(offset) + " away";
     } else {
       res.message = why;
+      const PlanEndpoint& other = e == 0 ? req.goal : req.start;
+      say_nearest_passing(ta, ep, z, yaw, {other.x, other.y, 0}, res);
       return e == 0 ? PlanOutcome::StartUntraversable : PlanOutcome::GoalUntraversable;
     }
   }

@@ -2,6 +2,7 @@
 // The planner's three phases and what they share. Internal to the planner library.
 #include <Eigen/Core>
 #include <functional>
+#include <map>
 #include <optional>
 #include <vector>
 
@@ -27,6 +28,8 @@ struct PhaseContext {
   const PlanRequest& request;
   const StopCondition& stop;
   Rng& rng;
+  // When set, every edge check that fails counts its TA reason here (the search frontier).
+  std::map<TaReason, long>* blocked = nullptr;
 
   // Driving between an existing vertex q and a new xy: forward drives q -> n, otherwise
   // n -> q. Returns n's surface height when the edge (or, in paper mode, n alone) passes.
@@ -46,6 +49,7 @@ struct PhaseOutput {
   Path3 path;
   PhaseStats stats;
   PhaseEnd end = PhaseEnd::Done;
+  std::optional<SearchFrontier> frontier;  // Bi-RRT without a path: where its trees stopped
 };
 
 // The paper's Bi-RRT: r_exp^bi-rrt steps towards samples drawn uniformly over the map.

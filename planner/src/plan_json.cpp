@@ -78,6 +78,18 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
   assessment("start_assessment", r.start_assessment);
   assessment("goal_assessment", r.goal_assessment);
   if (r.goal_substitute) o << ",\n  \"goal_substitute\": " << pose_json(*r.goal_substitute);
+  if (r.nearest_passing) o << ",\n  \"nearest_passing\": " << pose_json(*r.nearest_passing);
+  if (r.frontier) {
+    const SearchFrontier& f = *r.frontier;
+    o << ",\n  \"frontier\": {\"nearest_to_goal\": " << pose_json(f.nearest_to_goal)
+      << ", \"distance_to_goal_m\": " << num(f.distance_to_goal) << ", \"nearest_to_start\": " << pose_json(f.nearest_to_start)
+      << ", \"distance_to_start_m\": " << num(f.distance_to_start) << ", \"gap_m\": " << num(f.gap)
+      << ", \"start_tree_vertices\": " << f.start_tree_vertices << ", \"goal_tree_vertices\": " << f.goal_tree_vertices
+      << ", \"blocked_by\": {";
+    for (std::size_t i = 0; i < f.blocked_by.size(); ++i)
+      o << (i ? ", " : "") << quote(f.blocked_by[i].first) << ": " << f.blocked_by[i].second;
+    o << "}}";
+  }
   o << "\n}\n";
   return o.str();
 }

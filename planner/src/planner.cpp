@@ -89,11 +89,18 @@ std::optional<double> PhaseContext::connect(const Eigen::Vector3d& q, const Eige
   const double len = (n - q.head<2>()).norm();
   const double from = ta.cast_height(q.z(), len);
   auto hit = ta.map().caster().surface_below(n.x(), n.y(), from, from - q.z() + ta.max_drop(len));
-  if (!hit) return std::nullopt;
+  if (!hit) {
+    if (blocked) ++(*blocked)[TaReason::Hole];
+    return std::nullopt;
+  }
   const Eigen::Vector3d v(n.x(), n.y(), *hit);
   if (!request.options.check_edges) {  // the paper's behaviour: the new vertex alone, heading as driven
     const double yaw = forward ? std::atan2(n.y() - q.y(), n.x() - q.x()) : std::atan2(q.y() - n.y(), q.x() - n.x());
-    if (!ta.assess_at(n.x(), n.y(), v.z(), yaw).traversable) return std::nullopt;
+    const Assessment a = ta.assess_at(n.x(), n.y(), v.z(), yaw);
+    if (!a.traversable) {
+      if (blocked) ++(*blocked)[a.reason];
+      return std::nullopt;
+    }
     return v.z();
   }
   if (!(forward ? edge_ok(q, v) : edge_ok(v, q))) return std::nullopt;
@@ -129,7 +136,9 @@ bool PhaseContext::edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b) c
   if ((b - a).head<2>().norm() < 1e-9) return ta.same_level(a.z(), b.z());
   // Both modes follow the surface from a and must arrive on b's level; the paper's mode
   // assesses only b, ours every edge_spacing m.
-  return ta.check_edge(Pose{a.x(), a.y(), a.z(), 0, 0, 0}, b.x(), b.y(), o.edge_spacing, o.check_edges, b.z()).ok;
+  const EdgeCheck e = ta.check_edge(Pose{a.x(), a.y(), a.z(), 0, 0, 0}, b.x(), b.y(), o.edge_spacing, o.check_edges, b.z());
+  if (!e.ok && blocked) ++(*blocked)[e.failure.reason];
+  return e.ok;
 }
 
 namespace {
@@ -152,6 +161,17 @@ std::vector<Pose> to_poses(const TerrainAssessor& ta, const Path3& path, std::op
     if (a.reason == TaReason::Hole || a.reason == TaReason::OffMap || a.reason == TaReason::Sparse) p.z = path[i].z();
     out.push_back(p);
   }
+  return out;
+}
+
+// "; the start's tree came within 4.20 m of the goal, ...; blocked by rough 812, hole 311"
+std::string frontier_summary(const SearchFrontier& f) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "; the start's tree came within %.2f m of the goal (at %.2f, %.2f), the trees within %.2f m of each other",
+                f.distance_to_goal, f.nearest_to_goal.x, f.nearest_to_goal.y, f.gap);
+  std::string out = buf;
+  for (std::size_t i = 0; i < f.blocked_by.size() && i < 4; ++i)
+    out += (i ? ", " : "; blocked by ") + f.blocked_by[i].first + " " + std::to_string(f.blocked_by[i].second);
   return out;
 }
 
@@ -220,14 +240,24 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
     }
   };
   starting("bi-rrt");
-  PhaseOutput bi = run_bi_rrt(ctx, ends[0], ends[1]);
+  std::map<TaReason, long> blocked;
+  PhaseContext search = ctx;
+  search.blocked = &blocked;
+  PhaseOutput bi = run_bi_rrt(search, ends[0], ends[1]);
   record(bi);
+  if (bi.frontier) {
+    for (const auto& [reason, n] : blocked) bi.frontier->blocked_by.emplace_back(reason.name(), n);
+    std::stable_sort(bi.frontier->blocked_by.begin(), bi.frontier->blocked_by.end(),
+                     [](const auto& a, const auto& b) { return a.second > b.second; });
+    res.frontier = bi.frontier;
+  }
   if (bi.end == PhaseEnd::Stopped) {
-    res.message = "stopped during bi-rrt";
+    res.message = "stopped during bi-rrt" + frontier_summary(*res.frontier);
     return finish(stopped_outcome());
   }
   if (bi.end == PhaseEnd::Failed) {
-    res.message = "bi-rrt found no path within " + std::to_string(req.options.birrt_max_iterations) + " iterations";
+    res.message = "bi-rrt found no path within " + std::to_string(req.options.birrt_max_iterations) + " iterations" +
+                  frontier_summary(*res.frontier);
     return finish(PlanOutcome::NoPath);
   }
   starting("rrt*");
@@ -297,6 +327,11 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
   PlanResult res = plan_local(std::move(map), local, shifted);
   for (Pose& w : res.waypoints) shift(w, origin);
   if (res.goal_substitute) shift(*res.goal_substitute, origin);
+  if (res.nearest_passing) shift(*res.nearest_passing, origin);
+  if (res.frontier) {
+    shift(res.frontier->nearest_to_goal, origin);
+    shift(res.frontier->nearest_to_start, origin);
+  }
   if (res.start_assessment) shift(res.start_assessment->pose, origin);
   if (res.goal_assessment) shift(res.goal_assessment->pose, origin);
   return res;

@@ -172,6 +172,23 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
   if (in.goal_assessment) to_proto(*in.goal_assessment, out->mutable_goal_assessment());
   if (in.goal_substitute) to_proto(*in.goal_substitute, out->mutable_goal_substitute());
   out->set_start_forgiven(in.start_forgiven);
+  if (in.nearest_passing) to_proto(*in.nearest_passing, out->mutable_nearest_passing());
+  if (in.frontier) {
+    const SearchFrontier& f = *in.frontier;
+    auto* o = out->mutable_frontier();
+    to_proto(f.nearest_to_goal, o->mutable_nearest_to_goal());
+    o->set_distance_to_goal_m(f.distance_to_goal);
+    to_proto(f.nearest_to_start, o->mutable_nearest_to_start());
+    o->set_distance_to_start_m(f.distance_to_start);
+    o->set_gap_m(f.gap);
+    o->set_start_tree_vertices(f.start_tree_vertices);
+    o->set_goal_tree_vertices(f.goal_tree_vertices);
+    for (const auto& [reason, n] : f.blocked_by) {
+      auto* r = o->add_blocked_by();
+      r->set_reason(reason);
+      r->set_count(n);
+    }
+  }
 }
 
 void to_proto(const Assessment& in, v1::TerrainAssessment* out) {

@@ -111,6 +111,26 @@ TEST(Planner, ReportsNoPathInBoundedTimeWhenARidgeBlocksTheWay) {
   ASSERT_EQ(res.phases.size(), 1u);
   EXPECT_EQ(res.phases[0].iterations, req.options.birrt_max_iterations);
   EXPECT_LT(s, 30.0);
+  // Why: the start's tree stopped at the wall (x = -0.25 is its face; a footprint reaches
+  // half a vehicle length from its centre), the goal's tree on the other side, and the wall
+  // is what blocked them most often.
+  ASSERT_TRUE(res.frontier);
+  const SearchFrontier& f = *res.frontier;
+  EXPECT_LT(f.nearest_to_goal.x, -0.25);
+  EXPECT_GT(f.nearest_to_goal.x, -2.0);
+  EXPECT_NEAR(f.distance_to_goal, std::hypot(8 - f.nearest_to_goal.x, f.nearest_to_goal.y), 1e-9);
+  EXPECT_GT(f.nearest_to_start.x, 0.25);
+  EXPECT_LT(f.nearest_to_start.x, 2.0);
+  EXPECT_GT(f.gap, 0.5);  // the wall and a footprint's half-length either side of it
+  EXPECT_LT(f.gap, 4.0);
+  EXPECT_GT(f.start_tree_vertices, 10);
+  EXPECT_GT(f.goal_tree_vertices, 10);
+  ASSERT_FALSE(f.blocked_by.empty());
+  EXPECT_EQ(f.blocked_by[0].first, "obstacle") << res.message;
+  for (std::size_t i = 1; i < f.blocked_by.size(); ++i) EXPECT_LE(f.blocked_by[i].second, f.blocked_by[i - 1].second);
+  EXPECT_NE(res.message.find("blocked by obstacle"), std::string::npos) << res.message;
+  // A plan that finds its path says nothing of a frontier.
+  EXPECT_FALSE(plan(wall_map(2.0, 4.5), request(-8, -3, 8, -3)).frontier);
 }
 
 // A field strewn with rocks (0.4 m, on a jittered 1.7 m lattice): short edges find their way
@@ -234,6 +254,15 @@ TEST(Planner, UntraversableOrOffMapEndpointsAreOutcomes) {
   EXPECT_NE(r.message.find("pitch"), std::string::npos) << r.message;
   ASSERT_TRUE(r.start_assessment);
   EXPECT_EQ(r.start_assessment->reason, TaReason::Pitch);
+  // The nearest pose on the start's level that passes, with the start's heading: down the
+  // flank, where it is gentler, within 3 m; said in the message too.
+  ASSERT_TRUE(r.nearest_passing) << r.message;
+  const double moved = std::hypot(r.nearest_passing->x - 3, r.nearest_passing->y);
+  EXPECT_GT(moved, 0.05);
+  EXPECT_LE(moved, PlanResult::kNearestPassingRadius + 1e-9);
+  const TerrainAssessor ta(map, VehicleModel{});
+  EXPECT_TRUE(ta.assess(r.nearest_passing->x, r.nearest_passing->y, 0.0).traversable);
+  EXPECT_NE(r.message.find("the nearest pose that passes is"), std::string::npos) << r.message;
   EXPECT_EQ(plan(map, request(-15, 0, 0, 3)).outcome, PlanOutcome::GoalUntraversable);
   EXPECT_EQ(plan(map, request(-30, 0, 15, 0)).outcome, PlanOutcome::StartOffMap);
   EXPECT_EQ(plan(map, request(-15, 0, 15, 40)).outcome, PlanOutcome::GoalOffMap);

@@ -59,6 +59,7 @@ expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --seed -1
 grep -q -- "--seed: must be an integer" "$work/err" || fail "--seed -1: $(cat "$work/err")"
 expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --good-enough 31   # needs --stream
 expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0          # untraversable start: an outcome
+grep -q "^passes at   (" "$work/out" || fail "untraversable start without the nearest passing pose: $(cat "$work/out")"
 expect_status 1 "${c[@]}" plan field --start -15,0 --goal 19.95,0          # goal over the map's edge
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --goal-tolerance 1.5
 grep -q "goal        substituted (goal was hole)" "$work/out" || fail "goal tolerance summary: $(cat "$work/out")"
@@ -66,6 +67,7 @@ expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --partial-extensi
 grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/out" || fail "plan --partial-extensions: $(cat "$work/out")"
 expect_status 1 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-iterations 1   # too few: no_path
 grep -q "within 1 iterations" "$work/out" || fail "plan --birrt-iterations 1: $(cat "$work/out")"
+grep -q "^frontier    start tree .* m from the goal at" "$work/out" || fail "no_path without its frontier line: $(cat "$work/out")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-iterations 2000000   # INVALID_ARGUMENT
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2 --json
 grep -q '"name": "refine"' "$work/out" || fail "plan --refine-time: $(cat "$work/out")"

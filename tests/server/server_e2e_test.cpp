@@ -509,6 +509,15 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   ASSERT_TRUE(api.plan(req, &capped).ok());
   EXPECT_EQ(capped.outcome(), v1::PLAN_OUTCOME_NO_PATH);
   EXPECT_NE(capped.message().find("within 1 iterations"), std::string::npos) << capped.message();
+  // It says where the search stopped: each tree's vertex nearest the other end, in the map's frame.
+  ASSERT_TRUE(capped.has_frontier());
+  const auto& f = capped.frontier();
+  EXPECT_NEAR(f.distance_to_goal_m(),
+              std::hypot(f.nearest_to_goal().x() - req.goal().x(), f.nearest_to_goal().y() - req.goal().y()), 1e-6);
+  EXPECT_GE(f.start_tree_vertices(), 1);
+  EXPECT_GE(f.goal_tree_vertices(), 1);
+  EXPECT_GT(f.gap_m(), 0);
+  EXPECT_FALSE(normal.has_frontier());
   req.set_birrt_max_iterations(200000);
   v1::PlanResponse roomy;
   ASSERT_TRUE(api.plan(req, &roomy).ok());

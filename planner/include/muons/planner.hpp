@@ -108,6 +108,19 @@ struct PhaseStats {
                      // "budget" (refine: the time budget ended), "stopped"
 };
 
+// Where a search that found no path stopped (NoPath, or TimedOut/Cancelled during Bi-RRT):
+// how near each tree came to the other end, how near the trees came to each other, and the
+// TA reasons that blocked their steps, most frequent first.
+struct SearchFrontier {
+  Pose nearest_to_goal;          // the start tree's vertex nearest the goal (xy)
+  double distance_to_goal = 0;   // m, in xy
+  Pose nearest_to_start;         // the goal tree's vertex nearest the start
+  double distance_to_start = 0;
+  double gap = 0;                // m: the least xy distance between a vertex of each tree
+  int start_tree_vertices = 0, goal_tree_vertices = 0;
+  std::vector<std::pair<std::string, long>> blocked_by;  // TA reason, steps it blocked
+};
+
 struct PlanResult {
   PlanOutcome outcome = PlanOutcome::NoPath;
   std::string message;              // human-readable detail (e.g. the TA reason at the start)
@@ -119,6 +132,11 @@ struct PlanResult {
   std::optional<Assessment> start_assessment, goal_assessment;  // the requested endpoints' own TA
   std::optional<Pose> goal_substitute;  // where the path ends when the goal failed TA (goal_tolerance)
   bool start_forgiven = false;          // the start failed TA and allow_untraversable_start let it pass
+  std::optional<SearchFrontier> frontier;  // when Bi-RRT ended without a path
+  // When an endpoint fails TA (and no tolerance or forgiveness lets the plan go on): the
+  // nearest pose on its level within kNearestPassingRadius that passes, if any.
+  std::optional<Pose> nearest_passing;
+  static constexpr double kNearestPassingRadius = 3.0;  // m
 };
 
 // A phase starting (done = false) or ending (done = true, stats filled in).
