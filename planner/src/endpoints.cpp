@@ -78,6 +78,20 @@ std::optional<Substitute> nearest_traversable(const TerrainAssessor& ta, const P
   return std::nullopt;
 }
 
+// The surface point nearest (x, y) within `radius` (rings 5 cm apart; on the endpoint's
+// level when it names one, else the top surface), for a start in a hole of the scan.
+std::optional<Eigen::Vector3d> surface_within(const TerrainAssessor& ta, const PlanEndpoint& ep, double radius) {
+  for (double r = 0.05; r <= radius + 1e-9; r += 0.05) {
+    const int n = std::max(8, static_cast<int>(std::ceil(2 * M_PI * r / 0.05)));
+    for (int k = 0; k < n; ++k) {
+      const double x = ep.x + r * std::cos(2 * M_PI * k / n), y = ep.y + r * std::sin(2 * M_PI * k / n);
+      const std::optional<double> z = ep.z ? ta.surface_near(x, y, *ep.z) : ta.map().surface_z(x, y);
+      if (z) return Eigen::Vector3d(x, y, *z);
+    }
+  }
+  return std::nullopt;
+}
+
 // An endpoint that fails: the nearest pose within PlanResult::kNearestPassingRadius that
 // passes, into the result and its message, so a caller knows where to ask instead.
 void say_nearest_passing(const TerrainAssessor& ta, const PlanEndpoint& ep, std::optional<double> z, double yaw,
@@ -114,6 +128,8 @@ std::optional<PlanOutcome> resolve_endpoints(TerrainAssessor& ta, const PlanRequ
   // that fails TA may give way to the nearest pose within goal_tolerance that passes, and a
   // start that fails may be forgiven (the vehicle is already there).
   const double straight_yaw = std::atan2(req.goal.y - req.start.y, req.goal.x - req.start.x);
+  const double forgive_radius = std::hypot(req.vehicle.length, req.vehicle.width);
+  std::optional<Eigen::Vector3d> z_near;  // a start with no surface under it: the nearest one
   for (int e = 0; e < 2; ++e) {
     const PlanEndpoint& ep = e == 0 ? req.start : req.goal;
     const std::string which = e == 0 ? "start" : "goal";
@@ -134,13 +150,16 @@ std::optional<PlanOutcome> resolve_endpoints(TerrainAssessor& ta, const PlanRequ
     const std::string why = which + " is untraversable: " + ta_reason_name(a.reason) + (z ? "" : " (no surface under it)");
     if (a.traversable) {
       ends[e] = {ep.x, ep.y, *z};
-    } else if (e == 0 && req.allow_untraversable_start && z) {
+    } else if (e == 0 && req.allow_untraversable_start && (z || (z_near = surface_within(ta, ep, forgive_radius / 2)))) {
       // The vehicle stands there: poses whose footprint overlaps the start's (centres within
-      // one footprint diagonal) pass; anything beyond is checked.
-      ta.forgive_footprint({ep.x, ep.y, *z}, std::hypot(req.vehicle.length, req.vehicle.width));
-      ends[e] = {ep.x, ep.y, *z};
+      // one footprint diagonal) pass; anything beyond is checked. With no surface right under
+      // it (the lidar's blind spot) the path begins at the nearest surface under its footprint.
+      const Eigen::Vector3d at = z ? Eigen::Vector3d(ep.x, ep.y, *z) : *z_near;
+      ta.forgive_footprint({ep.x, ep.y, at.z()}, forgive_radius);
+      ends[e] = at;
       res.start_forgiven = true;
       res.message = why + "; allowed (allow_untraversable_start): its footprint is not checked";
+      if (!z) res.message += ", the path begins at the nearest surface, " + format_metres(std::hypot(at.x() - ep.x, at.y() - ep.y)) + " away";
     } else if (e == 1 && req.goal_tolerance > 0) {
       const std::optional<Substitute> sub = nearest_traversable(ta, ep, z, yaw, req.goal_tolerance, ends[0]);
       if (!sub) {

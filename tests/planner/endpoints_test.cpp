@@ -2,6 +2,7 @@
 // generator's geometry (which levels exist at each xy), not against TA itself.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -242,6 +243,28 @@ TEST(StartFootprint, UntraversableStartIsRefusedUnlessAllowed) {
       EXPECT_TRUE(ta.assess(w.x, w.y, w.yaw).traversable) << w.x << ", " << w.y;
     }
   }
+}
+
+TEST(StartFootprint, AStartOverAHoleInTheScanBeginsAtTheNearestSurface) {
+  // Flat ground with no points within 0.2 m of the start: the lidar's blind spot under the robot.
+  PointList pts = synthetic::sample_heightfield(-12, -6, 12, 6, 0.1, [](double, double) { return 0.0; });
+  pts.erase(std::remove_if(pts.begin(), pts.end(), [](const Point& p) { return std::hypot(p.x() + 8, p.y()) < 0.2; }),
+            pts.end());
+  const auto map = TerrainMap::build(std::move(pts));
+  PlanRequest req = request({-8, 0}, {8, 0}, "PS3", 7);
+  const PlanResult refused = plan(map, req);
+  EXPECT_EQ(refused.outcome, PlanOutcome::StartUntraversable);
+  ASSERT_TRUE(refused.start_assessment);
+  EXPECT_EQ(refused.start_assessment->reason, TaReason::Hole);
+  req.allow_untraversable_start = true;
+  const PlanResult res = plan(map, req);
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  EXPECT_TRUE(res.start_forgiven);
+  EXPECT_NE(res.message.find("the path begins at the nearest surface"), std::string::npos) << res.message;
+  const double first = std::hypot(res.waypoints.front().x + 8, res.waypoints.front().y);
+  EXPECT_GT(first, 0.1);  // outside the hole,
+  EXPECT_LT(first, 0.35);  // at its edge
+  EXPECT_NEAR(res.waypoints.back().x, 8, 1e-9);
 }
 
 }  // namespace
