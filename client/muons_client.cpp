@@ -26,6 +26,8 @@ Talks to a muons-server.
 commands:
   upload FILE [--name NAME] [--format pcd|ply|xyz|las] [--frame FRAME] [--drop-non-finite]
        [--ground-only]                 LAS: keep only ground points (class 2)
+       [--units m|ft|us-ft]            the coordinates' unit when the file declares none or the
+                                       wrong one (default: the file's; none: metres)
        [--keep-outliers]               keep stray returns (removed and counted by default)
   maps                            list the stored maps
   get MAP                         one map's record (MAP: id or unique name)
@@ -88,6 +90,7 @@ void print_map(const v1::MapInfo& m) {
               static_cast<unsigned long long>(m.point_count()), m.spacing_m(), b.max_x() - b.min_x(),
               b.max_y() - b.min_y(), m.byte_size() / 1e6, v1::MapFormat_Name(m.format()).c_str() + 11,
               m.loaded() ? "  loaded" : "");
+  std::printf("    units %s%s%s\n", m.units().c_str(), m.crs().empty() ? "" : ", CRS ", m.crs().c_str());
 }
 
 int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
@@ -116,6 +119,7 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   h->set_drop_non_finite(a.flag("drop-non-finite"));
   h->set_ground_only(a.flag("ground-only"));
   h->set_keep_outliers(a.flag("keep-outliers"));
+  h->set_units(a.get("units").value_or(""));
   bool ok = writer->Write(req);
   std::string buf(1 << 20, '\0');
   std::size_t sent = 0;
@@ -338,7 +342,7 @@ int main(int argc, char** argv) {
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
                         "out", "pose", "goal-tolerance", "good-enough", "birrt-iterations", "refine-time",
-                        "w-turn"},
+                        "w-turn", "units"},
                        {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");

@@ -29,7 +29,8 @@ add_test(NAME cli.terrain_and_plan
 # The planning service end to end: each test starts a real muons-server on a free loopback port.
 add_executable(muons_server_tests server/server_e2e_test.cpp)
 target_link_libraries(muons_server_tests PRIVATE muons_planner muons_proto GTest::gtest_main Threads::Threads)
-target_compile_definitions(muons_server_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
+target_compile_definitions(muons_server_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>"
+                                                     MUONS_REALMAPS_DIR="${MUONS_REALMAPS_DIR}")
 add_dependencies(muons_server_tests muons-server)
 gtest_discover_tests(muons_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

@@ -82,6 +82,10 @@ static CloudFormat resolve_format(const std::string& path, CloudFormat format) {
   throw InputError(path, "cannot tell the format from the extension '." + ext + "' (use pcd, ply, las or xyz)");
 }
 
+double length_unit_metres(const std::string& units, const std::string& field) {
+  return parse_length_unit(units, field).metres;
+}
+
 LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options) {
   LoadedCloud out;
   out.report.format = resolve_format(path, options.format);
@@ -93,13 +97,25 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
     case CloudFormat::Pcd: out.points = read_pcd(path, io::read_file(path)); break;
     case CloudFormat::Ply: out.points = read_ply(path, io::read_file(path)); break;
     case CloudFormat::Las: {
-      LasRead las = read_las(path, out.report.bytes, options.ground_only);
+      LasRead las = read_las(path, out.report.bytes, options.ground_only,
+                             options.units.empty() ? std::nullopt : std::optional(parse_length_unit(options.units, "units")));
       out.points = std::move(las.points);
       out.origin = las.origin;
       out.report.not_ground_removed = las.not_ground;
+      const LasGeoreference& g = las.georeference;
+      const std::string unit = g.horizontal.name + (g.vertical.name != g.horizontal.name ? " (z: " + g.vertical.name + ")" : "");
+      out.report.units = g.unit_source == "assumed" ? "metre, assumed (the file declares no unit)"
+                         : g.unit_source == "override" ? unit + ", as the request says"
+                                                       : unit + ", from the file's " + g.unit_source;
+      out.report.crs = g.crs;
       break;
     }
     default: out.points = load_raw(path, out.report.bytes); break;
+  }
+  if (!options.units.empty() && out.report.format != CloudFormat::Las) {  // formats that declare no unit
+    const LengthUnit u = parse_length_unit(options.units, "units");
+    for (Point& p : out.points) p *= static_cast<float>(u.metres);
+    out.report.units = u.name + ", as the request says";
   }
   out.report.points_in_file = out.points.size() + out.report.not_ground_removed;
   if (out.points.empty()) throw InputError(path, "the map is empty: no points");

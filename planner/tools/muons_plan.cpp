@@ -18,6 +18,8 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --map FILE            point-cloud map (.pcd, .ply, or raw float32 .xyz)
   --format F            pcd, ply, las or xyz (default: from the extension)
   --ground-only         LAS: keep only the points classified ground (class 2)
+  --units U             the coordinates' unit when the file declares none or the wrong one:
+                        m, ft or us-ft (default: the file's, LAS GeoTIFF keys or WKT; none: metres)
   --keep-outliers       keep stray returns (isolated points off the ground; removed by default)
   --drop-non-finite     remove NaN/inf points (and report them) instead of refusing the map
   --start X,Y[,YAW]     start position (m) and optional heading (rad)
@@ -75,7 +77,7 @@ int main(int argc, char** argv) {
     cli::Args args(argc, argv,
                    {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
                     "time-budget", "edge-spacing", "out", "goal-tolerance", "birrt-iterations", "refine-time",
-                    "w-turn"},
+                    "w-turn", "units"},
                    {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
                     "partial-extensions"});
     if (args.flag("list-presets")) {
@@ -124,6 +126,7 @@ int main(int argc, char** argv) {
     if (auto f = args.get("format")) lo.format = parse_cloud_format(*f);
     if (args.flag("drop-non-finite")) lo.non_finite = NonFinitePolicy::Remove;
     lo.ground_only = args.flag("ground-only");
+    if (auto u = args.get("units")) lo.units = *u;
     const std::string map_path = args.require("map");
     const auto t0 = std::chrono::steady_clock::now();
     LoadedCloud cloud = load_point_cloud(map_path, lo);
@@ -133,8 +136,9 @@ int main(int argc, char** argv) {
                    map_path.c_str());
     if (cloud.report.not_ground_removed)
       std::fprintf(stderr, "muons-plan: left out %zu points not classified ground\n", cloud.report.not_ground_removed);
-    std::fprintf(stderr, "muons-plan: loaded %zu points from %s in %.0f ms; building the map...\n", cloud.points.size(),
-                 map_path.c_str(), load_ms);
+    std::fprintf(stderr, "muons-plan: loaded %zu points from %s in %.0f ms (units: %s%s%s); building the map...\n",
+                 cloud.points.size(), map_path.c_str(), load_ms, cloud.report.units.c_str(),
+                 cloud.report.crs.empty() ? "" : "; CRS ", cloud.report.crs.c_str());
     MapOptions mo;
     mo.remove_outliers = !args.flag("keep-outliers");
     auto map = TerrainMap::build(std::move(cloud.points), mo, cloud.origin);

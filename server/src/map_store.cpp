@@ -161,6 +161,8 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
     if (kv.count("outliers_removed")) r.outliers_removed = std::stoull(kv.at("outliers_removed"));
     // Maps stored before the filter existed were ingested with every point: keep it that way.
     r.keep_outliers = kv.count("keep_outliers") ? kv.at("keep_outliers") == "1" : true;
+    if (kv.count("units")) r.units = decode(kv.at("units"));  // older maps: read as metres
+    if (kv.count("crs")) r.crs = decode(kv.at("crs"));
     std::istringstream b(kv.at("bounds"));
     char comma;
     b >> r.bounds.min.x() >> comma >> r.bounds.min.y() >> comma >> r.bounds.min.z() >> comma >> r.bounds.max.x() >>
@@ -230,6 +232,7 @@ std::unique_ptr<MapUpload> MapStore::begin_upload(UploadHeader h) {
     if (c < 0x20) throw InputError("header.name", "must not contain control characters");
   if (h.frame.size() > 128) throw InputError("header.frame", "must be at most 128 characters");
   if (h.format == CloudFormat::Auto) throw InputError("header.format", "must be PCD, PLY, XYZ or LAS");
+  if (!h.units.empty()) length_unit_metres(h.units, "header.units");
   if (h.ground_only && h.format != CloudFormat::Las)
     throw InputError("header.ground_only", "needs a LAS upload (its points carry a classification), not " +
                                                std::string(cloud_format_name(h.format)));
@@ -264,6 +267,7 @@ MapRecord MapUpload::commit() {
   lo.format = header_.format;
   lo.non_finite = header_.drop_non_finite ? NonFinitePolicy::Remove : NonFinitePolicy::Reject;
   lo.ground_only = header_.ground_only;
+  lo.units = header_.units;
   LoadedCloud cloud;
   try {
     cloud = load_point_cloud(path_, lo);
@@ -311,6 +315,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   r.not_ground_removed = report.not_ground_removed;
   r.outliers_removed = map.stats().outliers_removed;
   r.keep_outliers = h.keep_outliers;
+  r.units = report.units;
+  r.crs = report.crs;
 
   std::vector<float> data(points.size() * 3);
   for (std::size_t i = 0; i < points.size(); ++i)
@@ -325,7 +331,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
       << "\n# muons created_ms " << r.created_unix_ms << "\n# muons upload_bytes " << upload_bytes
       << "\n# muons non_finite_removed " << r.non_finite_removed << "\n# muons not_ground_removed "
       << r.not_ground_removed << "\n# muons outliers_removed " << r.outliers_removed << "\n# muons keep_outliers "
-      << (r.keep_outliers ? 1 : 0) << "\n# muons ingest_ms " << r.ingest_ms
+      << (r.keep_outliers ? 1 : 0) << "\n# muons units " << encode(r.units) << "\n# muons crs " << encode(r.crs)
+      << "\n# muons ingest_ms " << r.ingest_ms
       << "\n# muons spacing " << r.spacing << "\n# muons bounds " << r.bounds.min.x() << "," << r.bounds.min.y() << ","
       << r.bounds.min.z() << "," << r.bounds.max.x() << "," << r.bounds.max.y() << "," << r.bounds.max.z()
       << "\n# muons origin " << r.origin.x() << "," << r.origin.y() << "," << r.origin.z()

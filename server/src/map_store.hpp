@@ -39,6 +39,7 @@ struct MapRecord {
   uint64_t outliers_removed = 0;
   bool keep_outliers = false;  // ingest without the stray-return filter (the upload asked)
   bool loaded = false;
+  std::string units = "metre, assumed (the file declares no unit)", crs;  // as read at upload
 };
 
 struct StoreLimits {
@@ -54,6 +55,7 @@ struct UploadHeader {
   bool drop_non_finite = false;
   bool ground_only = false;  // LAS: class 2 only
   bool keep_outliers = false;
+  std::string units;  // the coordinates' unit when the file's own is missing or wrong (empty: the file's)
 };
 
 class MapStore;

@@ -90,7 +90,8 @@ grpc::Status PlanningService::UploadMap(grpc::ServerContext* ctx, grpc::ServerRe
     if (!reader->Read(&msg) || !msg.has_header())
       throw InputError("header", "the first message of an upload must be the header");
     UploadHeader h{msg.header().name(), msg.header().frame(), to_cloud_format(msg.header().format()),
-                   msg.header().drop_non_finite(), msg.header().ground_only(), msg.header().keep_outliers()};
+                   msg.header().drop_non_finite(), msg.header().ground_only(), msg.header().keep_outliers(),
+                   msg.header().units()};
     call.map = h.name;
     auto upload = store_.begin_upload(h);
     while (reader->Read(&msg)) {

@@ -221,6 +221,8 @@ void to_proto(const MapRecord& in, v1::MapInfo* out) {
   out->set_not_ground_removed(in.not_ground_removed);
   out->set_outliers_removed(in.outliers_removed);
   out->set_loaded(in.loaded);
+  out->set_units(in.units);
+  out->set_crs(in.crs);
 }
 
 int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessTerrainRequest& in,

@@ -50,24 +50,27 @@ std::string error_of(const std::string& path, const LoadOptions& o = {}) {
 
 TEST(Las, EveryFileOfOtherSoftwareReadsWithinItsHeadersBounds) {
   SKIP_WITHOUT_LAS_DIR();
+  constexpr double ft = 0.3048, us_ft = 1200.0 / 3937.0;
   const struct {
     const char* file;
     std::size_t points;
-  } files[] = {{"perm_1.0_0.las", 1}, {"perm_1.0_1.las", 1}, {"perm_1.1_0.las", 1}, {"perm_1.1_1.las", 1},
-               {"perm_1.2_0.las", 1}, {"perm_1.2_1.las", 1}, {"perm_1.2_2.las", 1}, {"perm_1.2_3.las", 1},
-               {"simple.las", 1065}, {"1.2-with-color.las", 1065}, {"noise-dirty.las", 1065},
-               {"extrabytes.las", 1065}, {"test1_4.las", 1000}, {"autzen_trim.las", 110000},
-               {"autzen_trim_7.las", 110000}, {"4_6_crop.las", 23875}};
+    double unit;  // metres per coordinate unit, as the file declares it
+  } files[] = {{"perm_1.0_0.las", 1, 1}, {"perm_1.0_1.las", 1, 1}, {"perm_1.1_0.las", 1, 1}, {"perm_1.1_1.las", 1, 1},
+               {"perm_1.2_0.las", 1, 1}, {"perm_1.2_1.las", 1, 1}, {"perm_1.2_2.las", 1, 1}, {"perm_1.2_3.las", 1, 1},
+               {"simple.las", 1065, 1}, {"1.2-with-color.las", 1065, 1}, {"noise-dirty.las", 1065, 1},
+               {"extrabytes.las", 1065, 1}, {"test1_4.las", 1000, us_ft}, {"autzen_trim.las", 110000, ft},
+               {"autzen_trim_7.las", 110000, ft}, {"4_6_crop.las", 23875, us_ft}};
   for (const auto& f : files) {
     const std::string path = kLasDir + f.file;
     const LoadedCloud c = load_point_cloud(path);
     EXPECT_EQ(c.report.format, CloudFormat::Las) << f.file;
     ASSERT_EQ(c.points.size(), f.points) << f.file;
-    // The header's own extent (max x, min x, max y, min y, max z, min z at byte 179): every
-    // point read with scale and offset applied (and the local origin added back) lies inside it.
+    // The header's own extent (max x, min x, max y, min y, max z, min z at byte 179), in the
+    // file's unit: every point read with scale and offset applied, in metres (and the local
+    // origin added back), lies inside it.
     const std::vector<char> h = slurp(path);
     for (int a = 0; a < 3; ++a) {
-      const double hi = header_double(h, 179 + 16 * a), lo = header_double(h, 187 + 16 * a);
+      const double hi = f.unit * header_double(h, 179 + 16 * a), lo = f.unit * header_double(h, 187 + 16 * a);
       double min = 1e300, max = -1e300;
       for (const Point& p : c.points) min = std::min(min, p[a] + c.origin[a]), max = std::max(max, p[a] + c.origin[a]);
       const double slack = 0.01;  // float32 storage, millimetres near the local origin
@@ -100,6 +103,40 @@ TEST(Las, VersionsAndFormatsAgreeOnTheSamePoints) {
   ASSERT_EQ(s.size(), e.size());
   EXPECT_EQ(s.front(), e.front());
   EXPECT_EQ(s.back(), e.back());
+}
+
+TEST(Las, TheFilesLengthUnitIsReadAndItsCoordinatesConvertedToMetres) {
+  SKIP_WITHOUT_LAS_DIR();
+  const struct {
+    const char* file;
+    const char* units;
+    const char* crs;  // a part of it
+  } files[] = {{"autzen_trim.las", "foot, from the file's GeoTIFF keys", "NAD_1983_HARN_Lambert_Conformal_Conic"},
+               {"autzen_trim_7.las", "foot, from the file's WKT", "NAD_1983_HARN_Lambert_Conformal_Conic"},
+               {"4_6_crop.las", "US survey foot, from the file's GeoTIFF keys", "EPSG:2903"},
+               {"test1_4.las", "US survey foot, from the file's WKT", "New Mexico Central (ftUS)"},
+               {"perm_1.2_0.las", "metre, from the file's GeoTIFF keys", "EPSG:26915"},
+               {"simple.las", "metre, assumed (the file declares no unit)", ""}};
+  for (const auto& f : files) {
+    const LoadedCloud c = load_point_cloud(kLasDir + f.file);
+    EXPECT_EQ(c.report.units, f.units) << f.file;
+    EXPECT_NE(c.report.crs.find(f.crs), std::string::npos) << f.file << ": " << c.report.crs;
+  }
+  // Autzen's header says feet (ProjLinearUnits 9002): read as metres its spacing is 0.56 m,
+  // not the 1.8 "m" the feet would make it; asked to read the feet as metres, it is 1/0.3048 larger.
+  const LoadedCloud m = load_point_cloud(kLasDir + "autzen_trim.las");
+  LoadOptions as_metres;
+  as_metres.units = "m";
+  const LoadedCloud f = load_point_cloud(kLasDir + "autzen_trim.las", as_metres);
+  EXPECT_EQ(f.report.units, "metre, as the request says");
+  const double spacing = TerrainMap::build(PointList(m.points))->stats().spacing;
+  EXPECT_GT(spacing, 0.4);
+  EXPECT_LT(spacing, 0.7);
+  EXPECT_NEAR(TerrainMap::build(PointList(f.points))->stats().spacing / spacing, 1 / 0.3048, 0.06);  // an estimate on a grid
+  for (std::size_t i = 0; i < m.points.size(); i += 9973)
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(m.points[i][a] + m.origin[a], 0.3048 * (f.points[i][a] + f.origin[a]), 2e-3);
+  as_metres.units = "furlong";
+  EXPECT_NE(error_of(kLasDir + "autzen_trim.las", as_metres).find("must be metre (m), foot (ft) or us-foot"), std::string::npos);
 }
 
 TEST(Las, GroundOnlyKeepsClassTwoAndCountsTheRest) {

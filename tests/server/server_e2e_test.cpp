@@ -248,6 +248,20 @@ TEST_F(ServerTest, UtmLasMapsPlanInTheirOwnCoordinates) {
     EXPECT_NEAR(info.bounds().max_y(), uy + 10, 0.01);
     EXPECT_NEAR(info.bounds().min_z(), 1200, 0.01);
     EXPECT_NEAR(info.spacing_m(), 0.1, 0.01);
+    EXPECT_EQ(info.units(), "metre, assumed (the file declares no unit)");  // the test writer declares none
+    EXPECT_EQ(info.crs(), "");
+    // Told the coordinates are feet, the server stores metres (0.3048 x) and says so.
+    v1::MapInfo feet;
+    h.set_name("utm-feet");
+    h.set_units("ft");
+    ASSERT_TRUE(api.upload(h, bytes, &feet).ok());
+    EXPECT_EQ(feet.units(), "foot, as the request says");
+    EXPECT_NEAR(feet.bounds().min_x(), 0.3048 * (ux - 15), 0.01);
+    EXPECT_NEAR(feet.spacing_m(), 0.03048, 0.005);
+    h.set_units("furlong");
+    const grpc::Status bad = api.upload(h, bytes, &feet);
+    EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_NE(bad.error_message().find("units"), std::string::npos) << bad.error_message();
     ASSERT_TRUE(api.plan(plan_request(upload_field(api)), &near_zero).ok());
     ASSERT_EQ(near_zero.outcome(), v1::PLAN_OUTCOME_SUCCESS);
     EXPECT_EQ(WEXITSTATUS(server.stop(SIGTERM)), 0);
@@ -277,6 +291,27 @@ TEST_F(ServerTest, UtmLasMapsPlanInTheirOwnCoordinates) {
   ASSERT_EQ(aresp.assessments_size(), 1);
   EXPECT_TRUE(aresp.assessments(0).traversable()) << aresp.assessments(0).reason();
   EXPECT_NEAR(aresp.assessments(0).pose().x(), ux - 12, 1e-6);
+  for (const v1::MapInfo& m : api.maps())  // the units survive the restart
+    EXPECT_EQ(m.units(), m.name() == "utm-feet" ? "foot, as the request says" : "metre, assumed (the file declares no unit)") << m.name();
+}
+
+// A real survey in feet (PDAL's Autzen, ProjLinearUnits = foot): stored in metres, its unit
+// and CRS named.
+TEST_F(ServerTest, AutzenInFeetIsStoredInMetresWithItsUnitAndCrs) {
+  const std::string path = std::string(MUONS_REALMAPS_DIR) + "/las/autzen_trim.las";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+  test::ServerProcess server(data());
+  Api api(server);
+  v1::MapHeader h;
+  h.set_name("autzen");
+  h.set_format(v1::MAP_FORMAT_LAS);
+  v1::MapInfo info;
+  const grpc::Status st = api.upload(h, file_bytes(path), &info);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(info.units(), "foot, from the file's GeoTIFF keys");
+  EXPECT_NE(info.crs().find("Lambert_Conformal_Conic"), std::string::npos) << info.crs();
+  EXPECT_GT(info.spacing_m(), 0.4);  // 1.8 if the feet were read as metres
+  EXPECT_LT(info.spacing_m(), 0.7);
 }
 
 // Stray returns over the field: removed and counted by default, kept when the upload asks,

@@ -17,6 +17,9 @@ struct LoadOptions {
   CloudFormat format = CloudFormat::Auto;  // Auto: from the file extension (.pcd, .ply, .las, .xyz/.bin/.raw)
   NonFinitePolicy non_finite = NonFinitePolicy::Reject;
   bool ground_only = false;  // LAS: keep only points classified ground (ASPRS class 2); others: an error
+  // The coordinates' length unit, when the file's own declaration is missing or wrong:
+  // "metre"/"m", "foot"/"ft", "us-foot"/"us-ft" (empty: as the file declares; none: metres).
+  std::string units;
 };
 
 struct LoadReport {
@@ -25,10 +28,14 @@ struct LoadReport {
   std::size_t non_finite_removed = 0;
   std::size_t not_ground_removed = 0;  // ground_only
   std::size_t bytes = 0;
+  // The coordinates' length unit as read (points are converted to metres), and where it
+  // came from: "foot, from the GeoTIFF keys", "metre, assumed (the file declares no unit)".
+  std::string units = "metre, assumed (the file declares no unit)";
+  std::string crs;  // the file's coordinate reference system, e.g. "EPSG:26915"; empty: none declared
 };
 
 struct LoadedCloud {
-  PointList points;  // float32: `origin` already subtracted
+  PointList points;  // float32, in metres (the file's unit converted): `origin` already subtracted
   // Subtracted from every point so float32 keeps millimetres where the file's coordinates
   // are large (LAS in projected coordinates, e.g. UTM x ~ 5e5, y ~ 5e6 m); zero otherwise.
   // Build the map with it (TerrainMap::build) so requests and results stay in the file's frame.
@@ -44,6 +51,10 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
 // `format` (Auto: from the extension). PLY is written as binary little endian.
 void save_point_cloud(const std::string& path, const PointList& points,
                       CloudFormat format = CloudFormat::Auto);
+
+// Metres per unit of a LoadOptions::units name ("m", "ft", "us-ft", ...); throws InputError
+// naming `field` for a name it does not know.
+double length_unit_metres(const std::string& units, const std::string& field);
 
 // "pcd", "ply", "las", "xyz"/"raw" -> format; throws InputError("format", ...) otherwise.
 CloudFormat parse_cloud_format(const std::string& name);
