@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 
 #include "muons/error.hpp"
 
@@ -16,6 +17,7 @@ TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleM
   for (std::size_t i = 0; i < criteria.size(); ++i) {
     if (!criteria[i]) throw InputError("criteria[" + std::to_string(i) + "]", "is null");
     (criteria[i]->stage() == TaCriterion::Stage::Patch ? patch_criteria_ : pose_criteria_).push_back(criteria[i]);
+    gather_points_ = gather_points_ || criteria[i]->needs_points(vehicle_);
   }
   // TA needs 2.5 spacings across the vehicle (every line across it holds two points or
   // more). Where the map is sparser a footprint is not assessed (Sparse); a map too sparse on
@@ -118,9 +120,15 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
     return a;
   }
   // The footprint's points in the vehicle frame, and what the corridor beside it adds.
-  thread_local std::vector<FootprintPoint> under;
+  // The coverage grid: cells of about two spacings (an empty one is a hole or the map edge).
+  const double cover_cell = std::max(2.0 * sp, 0.15);
+  const int cover_nx = std::clamp(static_cast<int>(vehicle_.length / cover_cell), 1, 8);
+  const int cover_ny = std::clamp(static_cast<int>(vehicle_.width / cover_cell), 1, 8);
+  uint64_t covered = 0;
+  thread_local std::vector<FootprintPoint> under;  // only when a criterion reads the points
   under.clear();
-  int above = 0;
+  const bool gather = gather_points_;
+  int n = 0, above = 0;
   double max_rough = 0;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d sq = Eigen::Matrix3d::Zero();
@@ -139,14 +147,17 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
         max_rough = std::max(max_rough, static_cast<double>(rough[k]));
         if (std::abs(v) > hw) return;  // beside the footprint, in the tracking corridor: its steps only
         const Eigen::Vector3d d(dx, dy, p.z() - zs);
+        ++n;
         sum += d;
         sq.noalias() += d * d.transpose();
-        under.push_back({u, v, d, rough[k]});
+        if (gather) under.push_back({u, v, d, rough[k]});
+        const int ci = std::min(cover_nx - 1, static_cast<int>((u + hl) / vehicle_.length * cover_nx));
+        const int cj = std::min(cover_ny - 1, static_cast<int>((v + hw) / vehicle_.width * cover_ny));
+        covered |= uint64_t{1} << (cj * cover_nx + ci);
       });
-  const int n = static_cast<int>(under.size());
   a.points = n;
   a.roughness = max_rough;
-  Footprint f{vehicle_, x, y, zs, yaw, sp, under, above, max_rough, nullptr};
+  Footprint f{vehicle_, x, y, zs, yaw, sp, n, under, above, max_rough, cover_nx, cover_ny, covered, nullptr};
   const auto first_failing = [&](const TaCriteria& list) -> const TaCriterion* {
     for (const auto& criterion : list)
       if (criterion->fails(f)) return criterion.get();

@@ -4,6 +4,7 @@
 // that one footprint, in order, and the first that fails names the verdict. A new criterion
 // is a small type (its reason, its stage, its test) in one file, added to the list.
 #include <Eigen/Core>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <vector>
@@ -69,10 +70,16 @@ struct PlaneFit {
 struct Footprint {
   const VehicleModel& vehicle;
   double x, y, surface_z, yaw;
-  double spacing;                             // the map's local point spacing here
-  const std::vector<FootprintPoint>& points;  // under the footprint, within the patch band
+  double spacing;         // the map's local point spacing here
+  int count = 0;          // points under the footprint, within the patch band
+  // Those points, one by one: filled only when a criterion needs them (needs_points).
+  const std::vector<FootprintPoint>& points;
   int above = 0;          // points above the band, within the body's height, in the tracking corridor
   double roughness = 0;   // largest roughness under the footprint and in its tracking corridor
+  // The footprint cut into a grid of cells about two spacings wide (at least 0.15 m, at most
+  // 8 x 8; cells_x along the heading): a bit per cell (cell j * cells_x + i) holding a point.
+  int cells_x = 1, cells_y = 1;
+  uint64_t occupied = 0;
   const PlaneFit* fit = nullptr;  // null for Patch-stage criteria
 };
 
@@ -86,6 +93,8 @@ class TaCriterion {
   virtual Stage stage() const { return Stage::Pose; }
   // True when the vehicle may not stand here. Called from many threads at once.
   virtual bool fails(const Footprint& f) const = 0;
+  // Whether fails() reads Footprint::points for this vehicle (gathering them costs time).
+  virtual bool needs_points(const VehicleModel&) const { return true; }
 };
 
 // The order TA checks criteria in (within each stage); the first failure names the verdict.

@@ -100,6 +100,7 @@ class TerrainAssessor {
   void forgive(Assessment& a) const;
   Assessment assess_footprint(double x, double y, double surface_z, double yaw) const;
   TaCriteria patch_criteria_, pose_criteria_;  // before and after the plane fit, each in order
+  bool gather_points_ = false;                  // some criterion reads Footprint::points
   std::optional<Eigen::Vector3d> forgiven_centre_;
   double forgiven_radius_ = 0;
   mutable uint64_t evaluations_ = 0;

@@ -12,6 +12,7 @@ namespace {
 class Clearance final : public TaCriterion {
  public:
   TaReason reason() const override { return TaReason::Clearance; }
+  bool needs_points(const VehicleModel& v) const override { return v.ground_clearance > 0; }
   bool fails(const Footprint& f) const override {
     const VehicleModel& v = f.vehicle;
     if (v.ground_clearance <= 0) return false;

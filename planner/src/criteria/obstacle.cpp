@@ -9,6 +9,7 @@ namespace {
 class Obstacle final : public TaCriterion {
  public:
   TaReason reason() const override { return TaReason::Obstacle; }
+  bool needs_points(const VehicleModel&) const override { return false; }
   bool fails(const Footprint& f) const override { return f.above > 0; }
 };
 

@@ -8,6 +8,7 @@ namespace {
 class Pitch final : public TaCriterion {
  public:
   TaReason reason() const override { return TaReason::Pitch; }
+  bool needs_points(const VehicleModel&) const override { return false; }
   bool fails(const Footprint& f) const override {
     return f.fit->pitch <= f.vehicle.pitch_min || f.fit->pitch >= f.vehicle.pitch_max;
   }

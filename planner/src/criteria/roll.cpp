@@ -9,6 +9,7 @@ namespace {
 class Roll final : public TaCriterion {
  public:
   TaReason reason() const override { return TaReason::Roll; }
+  bool needs_points(const VehicleModel&) const override { return false; }
   bool fails(const Footprint& f) const override { return std::abs(f.fit->roll) >= f.vehicle.roll_limit; }
 };
 

@@ -13,6 +13,7 @@ namespace {
 class RoughClimb final : public TaCriterion {
  public:
   TaReason reason() const override { return TaReason{"rough_climb"}; }
+  bool needs_points(const VehicleModel&) const override { return false; }
   bool fails(const Footprint& f) const override {
     const VehicleModel& v = f.vehicle;
     if (v.rough_climb_base <= 0) return false;

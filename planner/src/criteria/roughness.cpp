@@ -8,6 +8,7 @@ namespace {
 class Roughness final : public TaCriterion {
  public:
   TaReason reason() const override { return TaReason::Rough; }
+  bool needs_points(const VehicleModel&) const override { return false; }
   bool fails(const Footprint& f) const override { return f.roughness > f.vehicle.roughness_limit; }
 };
 
