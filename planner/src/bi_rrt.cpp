@@ -78,6 +78,7 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
   BiRrtSetup paper;
   paper.step = ctx.request.params.r_exp_birrt;
   paper.max_iterations = ctx.request.options.birrt_max_iterations;
+  paper.report_frontier = true;  // the plan's own search: a failure is explained (not the refinement's restarts)
   paper.sample = [&] {  // one expression as before, so the seed's sequence of draws is today's
     return Eigen::Vector2d(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),
                            ctx.rng.uniform(b.min.y() + margin, b.max.y() - margin));
@@ -144,7 +145,7 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
     out.end = PhaseEnd::Failed;
     out.stats.exit = "iterations";
   }
-  if (out.path.empty()) out.frontier = frontier(trees[0], trees[1], start, goal);
+  if (out.path.empty() && setup.report_frontier) out.frontier = frontier(trees[0], trees[1], start, goal);
   out.stats.iterations = it;
   out.stats.vertices = static_cast<int>(trees[0].p.size() + trees[1].p.size());
   out.stats.path_length = path_length(out.path);

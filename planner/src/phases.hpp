@@ -59,6 +59,7 @@ struct BiRrtSetup {
   double step = 1;
   int max_iterations = 1000;
   std::function<Eigen::Vector2d()> sample;
+  bool report_frontier = false;  // on failure, say where the trees stopped (PhaseOutput::frontier)
 };
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                        const BiRrtSetup& setup);
