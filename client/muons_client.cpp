@@ -38,6 +38,7 @@ commands:
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
        [--birrt-iterations N]          Bi-RRT's iteration cap (default 20000)
        [--refine-time S]               after the three phases, refine for at most S s
+       [--refine-evaluations N]        ... or for at most N TA evaluations (the same path anywhere)
        [--w-turn W]                    the refinement's turn cost (m per rad of heading change)
        [--good-enough M]               with --stream: stop at the first path no longer than M m
   assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
@@ -225,6 +226,8 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   req.set_allow_untraversable_start(a.flag("allow-untraversable-start"));
   req.set_partial_extensions(a.flag("partial-extensions"));
   if (auto v = a.get("refine-time")) req.set_refine_time_s(muons::cli::parse_double("--refine-time", *v));
+  if (auto v = a.get("refine-evaluations"))  // the server checks the range and names the field
+    req.set_refine_evaluations(muons::cli::parse_int("--refine-evaluations", *v));
   if (auto v = a.get("w-turn")) req.set_w_turn(muons::cli::parse_double("--w-turn", *v));
   if (auto v = a.get("birrt-iterations"))  // the server checks the range and names the field
     req.set_birrt_max_iterations(static_cast<int32_t>(muons::cli::parse_int("--birrt-iterations", *v, 1, INT32_MAX)));
@@ -341,7 +344,7 @@ int main(int argc, char** argv) {
     muons::cli::Args a(argc, argv,
                        {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
                         "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
-                        "out", "pose", "goal-tolerance", "good-enough", "birrt-iterations", "refine-time",
+                        "out", "pose", "goal-tolerance", "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
                         "w-turn", "units"},
                        {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();

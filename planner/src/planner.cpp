@@ -41,6 +41,7 @@ void PlanOptions::validate() const {
     throw InputError("options.w_traversability", "must be >= 0");
   if (!std::isfinite(time_budget_s) || time_budget_s < 0) throw InputError("options.time_budget_s", "must be >= 0");
   validate_refine_time(refine_time_s, "options.refine_time_s");
+  validate_refine_evaluations(refine_evaluations, "options.refine_evaluations");
   validate_turn_weight(w_turn, "options.w_turn");
 }
 
@@ -52,6 +53,11 @@ void PlanOptions::validate_turn_weight(double w, const std::string& field) {
 void PlanOptions::validate_refine_time(double seconds, const std::string& field) {
   if (!std::isfinite(seconds) || seconds < 0 || seconds > kMaxRefineTimeS)
     throw InputError(field, "must be a finite number in [0, " + std::to_string(static_cast<int>(kMaxRefineTimeS)) + "] (s)");
+}
+
+void PlanOptions::validate_refine_evaluations(int64_t n, const std::string& field) {
+  if (n < 0 || n > kMaxRefineEvaluations)
+    throw InputError(field, "must be in [0, " + std::to_string(kMaxRefineEvaluations) + "] (TA evaluations)");
 }
 
 double path_length(const Path3& path) {
@@ -283,10 +289,15 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
                                                               std::chrono::duration<double>(req.options.refine_time_s));
     refine_until = refine_until ? std::min(*refine_until, after_lto) : after_lto;
   }
-  if (refine_until && req.options.check_edges) {
-    auto refine_end = *refine_until;
-    if (control.deadline) refine_end = std::min(refine_end, *control.deadline - kReplyMargin);
-    const StopCondition refine_stop(refine_end, control.cancel, control.is_cancelled);
+  const bool work_bounded = req.options.refine_evaluations > 0;
+  if ((refine_until || work_bounded) && req.options.check_edges) {
+    if (control.deadline)
+      refine_until = std::min(refine_until.value_or(*control.deadline), *control.deadline - kReplyMargin);
+    StopCondition refine_stop(refine_until, control.cancel, control.is_cancelled);
+    if (work_bounded) {
+      const uint64_t until = ta.evaluations() + static_cast<uint64_t>(req.options.refine_evaluations);
+      refine_stop = refine_stop.with_work_limit([&ta] { return ta.evaluations(); }, until);
+    }
     const PhaseContext refine_ctx{ta, req, refine_stop, rng};
     starting("refine");
     PhaseOutput refined = run_refine(refine_ctx, lto.path, [&](const Path3& p) { report("refine", p); });

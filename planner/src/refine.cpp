@@ -312,6 +312,8 @@ PhaseOutput run_refine(const PhaseContext& ctx, const Path3& initial, const std:
     out.stats.exit = "stopped";
   } else if (ctx.stop.timed_out()) {
     out.stats.exit = "budget";
+  } else if (ctx.stop.exhausted()) {
+    out.stats.exit = "work";
   }
   out.path = densify(ctx, best.corners, segment);
   out.stats.iterations = iterations;

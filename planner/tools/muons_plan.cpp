@@ -31,6 +31,7 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --partial-extensions  Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
   --birrt-iterations N  Bi-RRT's iteration cap before no_path (default 20000, at most 1000000)
   --refine-time S       after the three phases, however long they took, refine for at most S s
+  --refine-evaluations N  refine for at most N TA evaluations: the same path on any machine
   --w-turn W            the refinement's turn cost: W m per rad of heading change (default 0)
   --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
   --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
@@ -76,7 +77,7 @@ int main(int argc, char** argv) {
     }
     cli::Args args(argc, argv,
                    {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
-                    "time-budget", "edge-spacing", "out", "goal-tolerance", "birrt-iterations", "refine-time",
+                    "time-budget", "edge-spacing", "out", "goal-tolerance", "birrt-iterations", "refine-time", "refine-evaluations",
                     "w-turn", "units"},
                    {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
                     "partial-extensions"});
@@ -113,6 +114,9 @@ int main(int argc, char** argv) {
       req.options.refine_time_s = cli::parse_double("--refine-time", *v);
       PlanOptions::validate_refine_time(req.options.refine_time_s, "--refine-time");
     }
+    if (auto v = args.get("refine-evaluations"))
+      req.options.refine_evaluations =
+          cli::parse_int("--refine-evaluations", *v, 0, PlanOptions::kMaxRefineEvaluations);
     if (auto v = args.get("w-turn")) {
       req.options.w_turn = cli::parse_double("--w-turn", *v);
       PlanOptions::validate_turn_weight(req.options.w_turn, "--w-turn");

@@ -79,6 +79,8 @@ PlanRequest to_plan_request(const v1::PlanRequest& in) {
   r.options.partial_extensions = in.partial_extensions();
   PlanOptions::validate_refine_time(in.refine_time_s(), "refine_time_s");
   r.options.refine_time_s = in.refine_time_s();
+  PlanOptions::validate_refine_evaluations(in.refine_evaluations(), "refine_evaluations");
+  r.options.refine_evaluations = in.refine_evaluations();
   PlanOptions::validate_turn_weight(in.w_turn(), "w_turn");
   r.options.w_turn = in.w_turn();
   if (in.birrt_max_iterations() < 0 || in.birrt_max_iterations() > PlanOptions::kMaxBirrtIterations)

@@ -170,6 +170,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.allow_untraversable_start = c.allow_untraversable_start();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();
+  PlanOptions::validate_refine_evaluations(c.refine_evaluations(), "refine_evaluations");
+  plan.refine_evaluations = c.refine_evaluations();
   PlanOptions::validate_turn_weight(c.w_turn(), "w_turn");
   plan.w_turn = c.w_turn();
   TrialRequest::validate_dry_run_plans(c.dry_run_plans(), "dry_run_plans");
@@ -417,6 +419,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.partial_extensions = plan.partial_extensions;
     req.birrt_max_iterations = plan.birrt_max_iterations;
     req.refine_time_s = plan.refine_time_s;
+    req.refine_evaluations = plan.refine_evaluations;
     req.w_turn = plan.w_turn;
     req.allow_untraversable_start = plan.allow_untraversable_start;
     req.dry_run_plans = plan.dry_run_plans;

@@ -41,6 +41,7 @@ struct CampaignPlan {
   double drift_margin_m = 0;     // likewise
   bool allow_untraversable_start = false;  // plan requests' (the vehicle stands at the start)
   double refine_time_s = 0;      // plan requests refine this long after the three phases
+  int64_t refine_evaluations = 0;  // ... or for this many TA evaluations (the same rows anywhere)
   double w_turn = 0;             // the refinement's turn cost
   int dry_run_plans = 0;         // dry runs before each drive: up to this many plans (0: none)
   int missions_per_terrain = 5;

@@ -78,6 +78,7 @@ trial:
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --drift-margin M        the vehicle displaced M m to either side of each pose must pass TA too
   --refine-time S         after the three phases, however long they took, refine for at most S s
+  --refine-evaluations N  refine for at most N TA evaluations (the same path on any machine)
   --w-turn W              the refinement's turn cost: W m per rad of heading change (default 0)
   --dry-run-plans N       dry-run each plan on the map (the Husky and a weaker twin) and ask for
                           up to N plans until one passes (default 0: drive the first plan as it comes)
@@ -128,7 +129,7 @@ int main(int argc, char** argv) {
     }
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time",
+                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin"},
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
                  "rough-climb"}, true);
@@ -293,6 +294,9 @@ int main(int argc, char** argv) {
         req.refine_time_s = cli::parse_double("--refine-time", *v);
         PlanOptions::validate_refine_time(req.refine_time_s, "--refine-time");
       }
+      if (auto v = a.get("refine-evaluations"))
+        req.refine_evaluations =
+            cli::parse_int("--refine-evaluations", *v, 0, PlanOptions::kMaxRefineEvaluations);
       if (auto v = a.get("w-turn")) {
         req.w_turn = cli::parse_double("--w-turn", *v);
         PlanOptions::validate_turn_weight(req.w_turn, "--w-turn");

@@ -140,6 +140,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_partial_extensions(request.partial_extensions);
   req.set_birrt_max_iterations(request.birrt_max_iterations);
   req.set_refine_time_s(request.refine_time_s);
+  req.set_refine_evaluations(request.refine_evaluations);
   req.set_w_turn(request.w_turn);
   req.set_allow_untraversable_start(request.allow_untraversable_start);
   if (request.vehicle) {

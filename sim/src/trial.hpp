@@ -51,6 +51,7 @@ struct TrialRequest {
   bool partial_extensions = false;  // the plan request's (Bi-RRT keeps blocked extensions' beginnings)
   int birrt_max_iterations = 0;     // the plan request's (0: the planner's default)
   double refine_time_s = 0;         // the plan request's (refinement after the three phases)
+  int64_t refine_evaluations = 0;   // the plan request's (the refinement's work bound)
   double w_turn = 0;                // the plan request's (the refinement's turn cost)
   bool allow_untraversable_start = false;  // the plan request's (the vehicle stands at the start)
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)

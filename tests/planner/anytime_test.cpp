@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <thread>
+#include <vector>
 
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
@@ -276,6 +278,74 @@ TEST(Anytime, ARefinementTimeComesAfterThePhasesAndNeverCutsOneShort) {
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "options.refine_time_s");
+  }
+}
+
+// A work bound ends the refinement after a number of TA evaluations, not at a time: the same
+// path on an idle machine and on one whose cores are all busy, where a time bound ends earlier
+// in the work. A bound it never reaches leaves the converged refinement as it was.
+TEST(Anytime, ARefinementWorkBoundGivesTheSamePathUnderAnyLoad) {
+  auto map = wall_gap_map();
+  PlanRequest r = wall_request(12, 0);
+  constexpr int64_t kBound = 30000;
+  r.options.refine_evaluations = kBound;
+  const PlanResult idle = plan(map, r);
+  ASSERT_EQ(idle.outcome, PlanOutcome::Success) << idle.message;
+  ASSERT_EQ(idle.phases.size(), 4u);
+  const PhaseStats& refine = idle.phases[3];
+  EXPECT_EQ(refine.exit, "work");
+  std::printf("work bound %lld: %llu TA evaluations in %.0f ms, %.2f m\n", static_cast<long long>(kBound),
+              static_cast<unsigned long long>(refine.ta_evaluations), refine.time_ms, idle.path_length);
+  EXPECT_GE(refine.ta_evaluations, static_cast<uint64_t>(kBound));
+  EXPECT_LE(refine.ta_evaluations, static_cast<uint64_t>(kBound) + 2000);  // one shortcut's samples past it
+  EXPECT_LT(idle.path_length, idle.phases[2].path_length);
+
+  std::atomic<bool> done{false};
+  std::vector<std::thread> hogs;
+  for (unsigned i = 0; i < std::max(2u, std::thread::hardware_concurrency()); ++i)
+    hogs.emplace_back([&done] {
+      volatile double x = 1;
+      while (!done.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+    });
+  const PlanResult busy = plan(map, r);
+  done = true;
+  for (auto& h : hogs) h.join();
+  ASSERT_EQ(busy.waypoints.size(), idle.waypoints.size());
+  for (std::size_t i = 0; i < idle.waypoints.size(); ++i) {
+    EXPECT_EQ(busy.waypoints[i].x, idle.waypoints[i].x) << i;
+    EXPECT_EQ(busy.waypoints[i].y, idle.waypoints[i].y) << i;
+    EXPECT_EQ(busy.waypoints[i].z, idle.waypoints[i].z) << i;
+  }
+  EXPECT_EQ(busy.ta_evaluations, idle.ta_evaluations);
+
+  // Unreached, the bound changes nothing: the refinement converges to the path a long
+  // refinement time converges to.
+  r.options.refine_evaluations = PlanOptions::kMaxRefineEvaluations;
+  const PlanResult by_work = plan(map, r);
+  r.options.refine_evaluations = 0;
+  r.options.refine_time_s = 60;
+  const PlanResult by_time = plan(map, r);
+  ASSERT_EQ(by_work.phases.size(), 4u);
+  ASSERT_EQ(by_time.phases.size(), 4u);
+  EXPECT_EQ(by_work.phases[3].exit, "converged");
+  EXPECT_EQ(by_time.phases[3].exit, "converged");
+  EXPECT_EQ(by_work.path_length, by_time.path_length);
+  EXPECT_EQ(by_work.ta_evaluations, by_time.ta_evaluations);
+  EXPECT_LE(by_work.path_length, idle.path_length);
+
+  // Paper mode never refines; a bound out of range names the field.
+  r.options.refine_time_s = 0;
+  r.options.refine_evaluations = kBound;
+  r.options.check_edges = false;
+  EXPECT_EQ(plan(map, r).phases.size(), 3u);
+  for (int64_t bad : {int64_t{-1}, PlanOptions::kMaxRefineEvaluations + 1}) {
+    r.options.refine_evaluations = bad;
+    try {
+      plan(map, r);
+      ADD_FAILURE() << "no error for " << bad;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "options.refine_evaluations");
+    }
   }
 }
 

@@ -571,6 +571,22 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   EXPECT_LE(refined.path_length_m(), normal.path_length_m() + 1e-6);
   refused([](v1::PlanRequest& r) { r.set_refine_time_s(-1); }, "refine_time_s");
   refused([](v1::PlanRequest& r) { r.set_refine_time_s(4000); }, "refine_time_s");
+  // A work bound instead: the refinement ends after that many TA evaluations, twice the same path.
+  req.set_refine_time_s(0);
+  req.set_refine_evaluations(5000);
+  v1::PlanResponse worked, again;
+  ASSERT_TRUE(api.plan(req, &worked).ok());
+  ASSERT_TRUE(api.plan(req, &again).ok());
+  ASSERT_EQ(worked.outcome(), v1::PLAN_OUTCOME_SUCCESS) << worked.message();
+  ASSERT_EQ(worked.phases_size(), 4);
+  EXPECT_TRUE(worked.phases(3).exit() == "work" || worked.phases(3).exit() == "converged") << worked.phases(3).exit();
+  EXPECT_GE(worked.phases(3).ta_evaluations(), worked.phases(3).exit() == "work" ? 5000u : 0u);
+  EXPECT_EQ(worked.path_length_m(), again.path_length_m());
+  EXPECT_EQ(worked.waypoints_size(), again.waypoints_size());
+  refused([](v1::PlanRequest& r) { r.set_refine_evaluations(-1); }, "refine_evaluations");
+  refused([](v1::PlanRequest& r) { r.set_refine_evaluations(2000000000); }, "refine_evaluations");
+  req.set_refine_evaluations(0);
+  req.set_refine_time_s(0.2);
   // The refinement's turn cost is accepted (its effect is the planner tests'), a bad one refused.
   req.set_w_turn(2);
   v1::PlanResponse costed;

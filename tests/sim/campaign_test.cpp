@@ -79,6 +79,7 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("birrt_max_iterations": -1})"), "birrt_max_iterations");
   EXPECT_EQ(field(ok + R"("birrt_max_iterations": 2000000})"), "birrt_max_iterations");
   EXPECT_EQ(field(ok + R"("refine_time_s": -0.5})"), "refine_time_s");
+  EXPECT_EQ(field(ok + R"("refine_evaluations": -5})"), "refine_evaluations");
   EXPECT_EQ(field(ok + R"("tracking_margin_m": -0.1})"), "tracking_margin_m");
   EXPECT_EQ(field(ok + R"("w_turn": 1000})"), "w_turn");
   EXPECT_EQ(field(ok + R"("dry_run_plans": -1})"), "dry_run_plans");
@@ -128,8 +129,9 @@ TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
 TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   const CampaignPlan p = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
-    "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3})", "c.json");
+    "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000})", "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
+  EXPECT_EQ(p.refine_evaluations, 200000);
   EXPECT_TRUE(p.allow_untraversable_start);
   EXPECT_DOUBLE_EQ(p.drift_margin_m, 0.3);
   EXPECT_EQ(p.birrt_max_iterations, 200000);
@@ -140,6 +142,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   const CampaignPlan paper = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}]})", "c.json");
   EXPECT_EQ(paper.birrt_max_iterations, 0);  // the planner's default
   EXPECT_EQ(paper.refine_time_s, 0);
+  EXPECT_EQ(paper.refine_evaluations, 0);
   EXPECT_EQ(paper.tracking_margin_m, 0);
   EXPECT_EQ(paper.w_turn, 0);
   EXPECT_EQ(paper.dry_run_plans, 0);  // the paper's trial: the first plan driven as it comes

@@ -54,6 +54,12 @@ struct PlanOptions {
   // time budget ends first). Unlike a budget it never cuts a phase short.
   double refine_time_s = 0;
   static constexpr double kMaxRefineTimeS = 3600;
+  // Refinement work (TA evaluations; 0: none; not the paper's): the refinement stops after
+  // this many of its own TA evaluations, less when it converges. A time bound ends at a point
+  // that depends on the machine and its load; a work bound gives the same path for the same
+  // seed anywhere. With refine_time_s or a time budget, whichever ends first.
+  int64_t refine_evaluations = 0;
+  static constexpr int64_t kMaxRefineEvaluations = 1000000000;
   // Turn cost of the refinement (m per rad of heading change at its corners; 0: none, it
   // only shortens; not the paper's): a tracker cuts corners, so the refinement trades length
   // for fewer, gentler turns. See docs/PLANNER.md.
@@ -64,6 +70,8 @@ struct PlanOptions {
   // InputError naming `field` unless `seconds` is a refinement time in [0, kMaxRefineTimeS]:
   // one check for the options, the service's request and the tools' flags.
   static void validate_refine_time(double seconds, const std::string& field);
+  // InputError naming `field` unless `n` is a refinement work bound in [0, kMaxRefineEvaluations].
+  static void validate_refine_evaluations(int64_t n, const std::string& field);
   // InputError naming `field` unless `w` is a turn cost in [0, kMaxTurnWeight] (m/rad).
   static void validate_turn_weight(double w, const std::string& field);
 };
@@ -105,7 +113,8 @@ struct PhaseStats {
   double path_length = 0;  // 3D length of the phase's output path (m)
   uint64_t ta_evaluations = 0;
   std::string exit;  // why the phase stopped: "joined", "n_avg", "iterations", "converged",
-                     // "budget" (refine: the time budget ended), "stopped"
+                     // "budget" (refine: its time ended), "work" (refine: its TA evaluations
+                     // ended), "stopped"
 };
 
 // Where a search that found no path stopped (NoPath, or TimedOut/Cancelled during Bi-RRT):
