@@ -28,6 +28,8 @@ add_library(muons_planner
   src/refine.cpp
   src/endpoints.cpp
   src/planner.cpp
+  src/json_value.cpp
+  src/vehicle_profile.cpp
   src/plan_json.cpp
   src/synthetic_terrain.cpp
 )

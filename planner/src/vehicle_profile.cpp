@@ -1,0 +1,276 @@
+#include "muons/vehicle_profile.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "json_value.hpp"
+#include "muons/error.hpp"
+#include "muons/plan_json.hpp"
+#include "muons/planner.hpp"
+
+namespace muons {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+// The simulated Husky's capability (`muons-sim capability`, docs/SIMULATION.md: DART, the
+// ODE detector, 1 mm steps): the largest step it climbs from rest, the largest block between
+// its tracks its belly clears, the steepest climb, descent and side slope it holds.
+constexpr double kHuskyStepFromRest = 0.165625, kHuskyBellyBump = 0.159375;
+constexpr double kHuskyClimbDeg = 45.1350358574702, kHuskyDescentDeg = 46.728552369033736,
+                 kHuskySideSlopeDeg = 44.844193107167087;
+// The share of each figure the profile allows, chosen on the generalization study's train
+// missions (docs/campaigns/generalization: 0.9 beside 0.8, SR 0.933 against 0.893).
+constexpr double kHuskyMargin = 0.9;
+
+VehicleProfile husky_paper() {
+  VehicleProfile p;
+  p.name = "husky-paper";
+  p.description = "Clearpath Husky A200 with the paper's fixed limits and the paper's planner";
+  return p;  // VehicleModel's and ProfilePlanner's defaults are the paper's
+}
+
+// The planner settings the study measured best (docs/VEHICLES.md): every profile an operator
+// writes gets them unless it says otherwise.
+ProfilePlanner measured_planner() {
+  ProfilePlanner p;
+  p.partial_extensions = true;
+  p.birrt_max_iterations = 200000;
+  p.refine_evaluations = 25000;
+  p.allow_untraversable_start = true;
+  p.goal_tolerance = 1.0;
+  return p;
+}
+
+VehicleProfile husky() {
+  VehicleProfile p;
+  p.name = "husky";
+  p.description = "Clearpath Husky A200, the simulated Husky's measured capability (x 0.9) and the measured planner";
+  VehicleModel& v = p.vehicle;
+  const VehicleModel paper;
+  // As sim/src/capability.cpp's measured_vehicle (tested equal): no angle looser than the
+  // paper's, since the angles were measured on pure slopes of perfect grip.
+  v.roughness_limit = kHuskyMargin * std::min(kHuskyStepFromRest, kHuskyBellyBump);
+  v.pitch_min = std::max(paper.pitch_min, -kHuskyMargin * kHuskyClimbDeg * kDeg);
+  v.pitch_max = std::min(paper.pitch_max, kHuskyMargin * kHuskyDescentDeg * kDeg);
+  v.roll_limit = std::min(paper.roll_limit, kHuskyMargin * kHuskySideSlopeDeg * kDeg);
+  v.ground_clearance = kHuskyMargin * kHuskyBellyBump;
+  p.planner = measured_planner();
+  return p;
+}
+
+std::string snake_case(const std::string& key) {
+  std::string out;
+  for (char c : key) {
+    if (std::isupper(static_cast<unsigned char>(c))) {
+      out += '_';
+      out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+// Reads one object's fields into typed slots, refusing unknown keys and wrong kinds.
+class Fields {
+ public:
+  Fields(const json::Value& object, std::string prefix, const std::string& source)
+      : object_(object), prefix_(std::move(prefix)), source_(source) {
+    if (object.kind != json::Value::Kind::Object) fail(prefix_.empty() ? "profile" : prefix_.substr(0, prefix_.size() - 1), object, "must be an object");
+  }
+  void number(const char* key, double& out) {
+    if (const json::Value* v = find(key)) {
+      if (v->kind != json::Value::Kind::Number) fail(key, *v, std::string("must be a number, got ") + v->kind_name());
+      out = v->number;
+    }
+  }
+  template <class Int>
+  void integer(const char* key, Int& out) {
+    double d = static_cast<double>(out);
+    number(key, d);
+    if (d != std::floor(d) || std::abs(d) > 9e15) fail(key, *find(key), "must be a whole number");
+    out = static_cast<Int>(d);
+  }
+  void boolean(const char* key, bool& out) {
+    if (const json::Value* v = find(key)) {
+      if (v->kind != json::Value::Kind::Bool) fail(key, *v, std::string("must be true or false, got ") + v->kind_name());
+      out = v->boolean;
+    }
+  }
+  void string(const char* key, std::string& out) {
+    if (const json::Value* v = find(key)) {
+      if (v->kind != json::Value::Kind::String) fail(key, *v, std::string("must be a string, got ") + v->kind_name());
+      out = v->string;
+    }
+  }
+  const json::Value* find(const char* key) {
+    for (std::size_t i = 0; i < object_.object.size(); ++i)
+      if (snake_case(object_.object[i].first) == key) {
+        used_.push_back(i);
+        return &object_.object[i].second;
+      }
+    return nullptr;
+  }
+  // After every known key was read: anything left is a typo or a field of another version.
+  void no_others(const std::string& known) const {
+    for (std::size_t i = 0; i < object_.object.size(); ++i)
+      if (std::find(used_.begin(), used_.end(), i) == used_.end())
+        fail(object_.object[i].first.c_str(), object_.object[i].second, "is not a profile field (known: " + known + ")");
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& key, const json::Value& at, const std::string& what) const {
+    throw InputError(source_ + ": " + prefix_ + key, "line " + std::to_string(at.line) + ": " + what);
+  }
+  const json::Value& object_;
+  std::string prefix_;
+  const std::string& source_;
+  std::vector<std::size_t> used_;
+};
+
+VehicleProfile profile_from(const json::Value& root, const std::string& source) {
+  VehicleProfile p = husky_paper();
+  p.name.clear();
+  p.description.clear();
+  p.planner = measured_planner();
+  Fields top(root, "", source);
+  top.string("name", p.name);
+  top.string("description", p.description);
+  if (const json::Value* v = top.find("vehicle")) {
+    Fields f(*v, "vehicle.", source);
+    VehicleModel& m = p.vehicle;
+    for (auto [key, slot] : {std::pair{"length", &m.length}, {"width", &m.width}, {"roll_limit", &m.roll_limit},
+                             {"pitch_min", &m.pitch_min}, {"pitch_max", &m.pitch_max},
+                             {"roughness_limit", &m.roughness_limit}, {"ground_clearance", &m.ground_clearance},
+                             {"wheelbase", &m.wheelbase}, {"track", &m.track}, {"tyre_radius", &m.tyre_radius},
+                             {"tyre_width", &m.tyre_width}, {"tracking_margin", &m.tracking_margin},
+                             {"drift_margin", &m.drift_margin}, {"rough_climb_base", &m.rough_climb_base},
+                             {"rough_climb_loss", &m.rough_climb_loss}, {"patch_band", &m.patch_band},
+                             {"body_height", &m.body_height}})
+      f.number(key, *slot);
+    f.no_others(
+        "length, width, roll_limit, pitch_min, pitch_max, roughness_limit, ground_clearance, wheelbase, track, "
+        "tyre_radius, tyre_width, tracking_margin, drift_margin, rough_climb_base, rough_climb_loss, patch_band, "
+        "body_height");
+  }
+  if (const json::Value* v = top.find("planner")) {
+    Fields f(*v, "planner.", source);
+    f.boolean("partial_extensions", p.planner.partial_extensions);
+    f.integer("birrt_max_iterations", p.planner.birrt_max_iterations);
+    f.integer("refine_evaluations", p.planner.refine_evaluations);
+    f.number("w_turn", p.planner.w_turn);
+    f.boolean("allow_untraversable_start", p.planner.allow_untraversable_start);
+    f.number("goal_tolerance", p.planner.goal_tolerance);
+    f.no_others(
+        "partial_extensions, birrt_max_iterations, refine_evaluations, w_turn, allow_untraversable_start, "
+        "goal_tolerance");
+  }
+  top.no_others("name, description, vehicle, planner");
+  if (p.name.empty()) throw InputError(source + ": name", "is required");
+  try {
+    p.validate();
+  } catch (const InputError& e) {
+    throw InputError(source + ": " + e.field(), std::string(e.what()).substr(e.field().size() + 2));
+  }
+  return p;
+}
+
+}  // namespace
+
+void ProfilePlanner::validate(const std::string& prefix) const {
+  if (birrt_max_iterations < 1 || birrt_max_iterations > PlanOptions::kMaxBirrtIterations)
+    throw InputError(prefix + "birrt_max_iterations",
+                     "must be in [1, " + std::to_string(PlanOptions::kMaxBirrtIterations) + "]");
+  PlanOptions::validate_refine_evaluations(refine_evaluations, prefix + "refine_evaluations");
+  PlanOptions::validate_turn_weight(w_turn, prefix + "w_turn");
+  if (!std::isfinite(goal_tolerance) || goal_tolerance < 0 || goal_tolerance > 100)
+    throw InputError(prefix + "goal_tolerance", "must be a finite number in [0, 100] (m)");
+}
+
+void validate_profile_name(const std::string& name, const std::string& field) {
+  if (name.empty() || name.size() > 64) throw InputError(field, "must be 1 to 64 characters");
+  const auto ok_first = [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'); };
+  if (!ok_first(name[0])) throw InputError(field, "must start with a lower-case letter or a digit, got \"" + name + "\"");
+  for (char c : name)
+    if (!ok_first(c) && c != '-' && c != '_' && c != '.')
+      throw InputError(field, "may hold only a-z, 0-9, '-', '_' and '.', got \"" + name + "\"");
+}
+
+void VehicleProfile::validate() const {
+  validate_profile_name(name, "name");
+  if (description.size() > 500) throw InputError("description", "must be at most 500 characters");
+  vehicle.validate();  // names "vehicle.<field>"
+  planner.validate("planner.");
+}
+
+void VehicleProfile::apply_to(PlanRequest& r) const {
+  r.vehicle = vehicle;
+  r.options.partial_extensions = planner.partial_extensions;
+  r.options.birrt_max_iterations = planner.birrt_max_iterations;
+  r.options.refine_evaluations = planner.refine_evaluations;
+  r.options.w_turn = planner.w_turn;
+  r.allow_untraversable_start = planner.allow_untraversable_start;
+  r.goal_tolerance = planner.goal_tolerance;
+}
+
+const std::vector<VehicleProfile>& builtin_vehicle_profiles() {
+  static const std::vector<VehicleProfile> all = [] {
+    std::vector<VehicleProfile> v{husky(), husky_paper()};
+    for (const auto& p : v) p.validate();
+    return v;
+  }();
+  return all;
+}
+
+const VehicleProfile* find_builtin_profile(std::string_view name) {
+  for (const auto& p : builtin_vehicle_profiles())
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+VehicleProfile parse_vehicle_profile(const std::string& text, const std::string& source) {
+  return profile_from(json::parse(text, source), source);
+}
+
+std::vector<VehicleProfile> load_vehicle_profiles(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot read the profile file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const json::Value root = json::parse(text.str(), path);
+  if (root.kind == json::Value::Kind::Object && root.object.size() == 1 && root.object[0].first == "profiles") {
+    const json::Value& list = root.object[0].second;
+    if (list.kind != json::Value::Kind::Array) throw InputError(path + ": profiles", "must be an array of profiles");
+    std::vector<VehicleProfile> out;
+    for (std::size_t i = 0; i < list.array.size(); ++i)
+      out.push_back(profile_from(list.array[i], path + ": profiles[" + std::to_string(i) + "]"));
+    return out;
+  }
+  return {profile_from(root, path)};
+}
+
+std::string vehicle_profile_json(const VehicleProfile& p) {
+  std::ostringstream o;
+  o.precision(17);
+  const VehicleModel& v = p.vehicle;
+  o << "{\n  \"name\": \"" << json_escape(p.name) << "\",\n  \"description\": \"" << json_escape(p.description)
+    << "\",\n  \"vehicle\": {\"length\": " << v.length << ", \"width\": " << v.width
+    << ", \"roll_limit\": " << v.roll_limit << ", \"pitch_min\": " << v.pitch_min << ", \"pitch_max\": " << v.pitch_max
+    << ", \"roughness_limit\": " << v.roughness_limit << ", \"ground_clearance\": " << v.ground_clearance
+    << ", \"wheelbase\": " << v.wheelbase << ", \"track\": " << v.track << ", \"tyre_radius\": " << v.tyre_radius
+    << ", \"tyre_width\": " << v.tyre_width << ", \"tracking_margin\": " << v.tracking_margin
+    << ", \"drift_margin\": " << v.drift_margin << ", \"rough_climb_base\": " << v.rough_climb_base
+    << ", \"rough_climb_loss\": " << v.rough_climb_loss << ", \"patch_band\": " << v.patch_band
+    << ", \"body_height\": " << v.body_height << "},\n  \"planner\": {\"partial_extensions\": "
+    << (p.planner.partial_extensions ? "true" : "false")
+    << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
+    << ", \"refine_evaluations\": " << p.planner.refine_evaluations << ", \"w_turn\": " << p.planner.w_turn
+    << ", \"allow_untraversable_start\": " << (p.planner.allow_untraversable_start ? "true" : "false")
+    << ", \"goal_tolerance\": " << p.planner.goal_tolerance << "}\n}\n";
+  return o.str();
+}
+
+}  // namespace muons

@@ -1,0 +1,104 @@
+// Vehicle profiles: the built-in ones, JSON files, and errors that name the field.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "muons/error.hpp"
+#include "muons/planner.hpp"
+#include "muons/vehicle_profile.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+std::string field_of(const std::string& json) {
+  try {
+    parse_vehicle_profile(json, "p.json");
+  } catch (const InputError& e) {
+    return e.field();
+  }
+  return "(accepted)";
+}
+
+TEST(VehicleProfile, BuiltInsAreTheMeasuredHuskyFirstAndThePapersHusky) {
+  const auto& all = builtin_vehicle_profiles();
+  ASSERT_GE(all.size(), 2u);
+  EXPECT_EQ(all[0].name, kDefaultVehicleProfile);
+  const VehicleProfile* paper = find_builtin_profile("husky-paper");
+  ASSERT_NE(paper, nullptr);
+  // husky-paper is the request before profiles: the paper's vehicle and planner.
+  PlanRequest before, with_paper;
+  paper->apply_to(with_paper);
+  EXPECT_EQ(with_paper.vehicle.roughness_limit, before.vehicle.roughness_limit);
+  EXPECT_EQ(with_paper.vehicle.ground_clearance, 0);
+  EXPECT_EQ(with_paper.options.partial_extensions, before.options.partial_extensions);
+  EXPECT_EQ(with_paper.options.birrt_max_iterations, before.options.birrt_max_iterations);
+  EXPECT_EQ(with_paper.options.refine_evaluations, 0);
+  EXPECT_EQ(with_paper.goal_tolerance, 0);
+  // husky: never looser than the paper's angles, stricter on roughness, checks the belly.
+  const VehicleProfile* husky = find_builtin_profile("husky");
+  ASSERT_NE(husky, nullptr);
+  EXPECT_LT(husky->vehicle.roughness_limit, paper->vehicle.roughness_limit);
+  EXPECT_GT(husky->vehicle.ground_clearance, 0);
+  EXPECT_LE(husky->vehicle.roll_limit, paper->vehicle.roll_limit);
+  EXPECT_GE(husky->vehicle.pitch_min, paper->vehicle.pitch_min);
+  EXPECT_LE(husky->vehicle.pitch_max, paper->vehicle.pitch_max);
+  EXPECT_TRUE(husky->planner.partial_extensions);
+  EXPECT_GT(husky->planner.refine_evaluations, 0);
+  EXPECT_EQ(find_builtin_profile("nope"), nullptr);
+}
+
+TEST(VehicleProfile, JsonRoundTripsAndTakesProtobufsCamelCase) {
+  for (const auto& p : builtin_vehicle_profiles()) {
+    const VehicleProfile back = parse_vehicle_profile(vehicle_profile_json(p), p.name);
+    EXPECT_EQ(vehicle_profile_json(back), vehicle_profile_json(p));
+  }
+  const VehicleProfile rover = parse_vehicle_profile(R"({"name": "rover", "description": "3 m rover",
+      "vehicle": {"length": 3.0, "width": 2.7, "roughnessLimit": 0.5, "bodyHeight": 1.5},
+      "planner": {"refineEvaluations": 1000}})", "rover.json");
+  EXPECT_EQ(rover.name, "rover");
+  EXPECT_EQ(rover.vehicle.length, 3.0);
+  EXPECT_EQ(rover.vehicle.roughness_limit, 0.5);
+  EXPECT_EQ(rover.vehicle.body_height, 1.5);
+  EXPECT_EQ(rover.vehicle.roll_limit, VehicleModel{}.roll_limit);  // unset: the paper's
+  EXPECT_EQ(rover.planner.refine_evaluations, 1000);
+  // Unset planner settings are the measured ones, not the paper's.
+  EXPECT_EQ(rover.planner.partial_extensions, find_builtin_profile("husky")->planner.partial_extensions);
+}
+
+TEST(VehicleProfile, BadProfilesNameTheField) {
+  EXPECT_EQ(field_of(R"({"vehicle": {}})"), "p.json: name");
+  EXPECT_EQ(field_of(R"({"name": "Big Rover"})"), "p.json: name");
+  EXPECT_EQ(field_of(R"({"name": "r", "vehicle": {"roll_limit": 2}})"), "p.json: vehicle.roll_limit");
+  EXPECT_EQ(field_of(R"({"name": "r", "vehicle": {"width": "wide"}})"), "p.json: vehicle.width");
+  EXPECT_EQ(field_of(R"({"name": "r", "vehicle": {"wheels": 6}})"), "p.json: vehicle.wheels");
+  EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_max_iterations": 0}})"), "p.json: planner.birrt_max_iterations");
+  EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_max_iterations": 1.5}})"), "p.json: planner.birrt_max_iterations");
+  EXPECT_EQ(field_of(R"({"name": "r", "planner": {"partial_extensions": 1}})"), "p.json: planner.partial_extensions");
+  EXPECT_EQ(field_of(R"({"name": "r", "colour": "red"})"), "p.json: colour");
+  EXPECT_EQ(field_of(R"({"name": "r", "name": "s"})"), "p.json");
+  EXPECT_EQ(field_of(R"({"name": "r",)"), "p.json");
+  EXPECT_EQ(field_of(R"([1, 2])"), "p.json: profile");
+  EXPECT_EQ(field_of(R"({"name": "r", "vehicle": {"length": 1e999}})"), "p.json");
+}
+
+TEST(VehicleProfile, AFileHoldsOneProfileOrAList) {
+  test::TempDir dir;
+  std::ofstream(dir.file("one.json")) << R"({"name": "a", "vehicle": {"length": 1.2}})";
+  std::ofstream(dir.file("many.json")) << R"({"profiles": [{"name": "a"}, {"name": "b", "planner": {"w_turn": 3}}]})";
+  std::ofstream(dir.file("bad.json")) << R"({"profiles": [{"name": "a"}, {"name": "b", "planner": {"w_turn": -3}}]})";
+  EXPECT_EQ(load_vehicle_profiles(dir.file("one.json")).at(0).vehicle.length, 1.2);
+  const auto many = load_vehicle_profiles(dir.file("many.json"));
+  ASSERT_EQ(many.size(), 2u);
+  EXPECT_EQ(many[1].planner.w_turn, 3);
+  try {
+    load_vehicle_profiles(dir.file("bad.json"));
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), dir.file("bad.json") + ": profiles[1]: planner.w_turn");
+  }
+  EXPECT_THROW(load_vehicle_profiles(dir.file("absent.json")), InputError);
+}
+
+}  // namespace
+}  // namespace muons
