@@ -19,6 +19,7 @@
 #include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/synthetic_terrain.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 
 namespace {
@@ -35,6 +36,7 @@ std::string fmt(double v, int p = 1) {
 v1::PlanRequest to_request(const std::string& map, const bench::Mission& m, uint64_t seed) {
   v1::PlanRequest r;
   r.set_map(map);
+  r.set_vehicle_profile("husky-paper");  // the paper's planner, as the figures before profiles
   r.mutable_start()->set_x(m.sx);
   r.mutable_start()->set_y(m.sy);
   r.mutable_goal()->set_x(m.gx);
@@ -129,6 +131,7 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < missions.size(); ++i) {
         const v1::PlanRequest req = to_request(map_id, missions[i], 1000 + i);
         PlanRequest lr;
+        find_builtin_profile("husky-paper")->apply_to(lr);
         lr.start = {missions[i].sx, missions[i].sy};
         lr.goal = {missions[i].gx, missions[i].gy};
         lr.params = *find_parameter_set("PS3");

@@ -14,6 +14,7 @@
 #include "cli_args.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "muons/error.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 
 namespace {
@@ -36,12 +37,17 @@ commands:
        [--params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min]
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
-       [--birrt-iterations N]          Bi-RRT's iteration cap (default 20000)
+       [--birrt-iterations N]          Bi-RRT's iteration cap (default: the profile's)
        [--refine-time S]               after the three phases, refine for at most S s
        [--refine-evaluations N]        ... or for at most N TA evaluations (the same path anywhere)
        [--w-turn W]                    the refinement's turn cost (m per rad of heading change)
        [--good-enough M]               with --stream: stop at the first path no longer than M m
   assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
+       plan and assess take --vehicle NAME|FILE (a profile the server knows, default husky,
+       or a profile file) and per-field overrides (below)
+  profiles                        the vehicle profiles the server knows
+  put-profile FILE                store a profile file's profiles on the server
+  delete-profile NAME
   presets                         the parameter sets
   health [SERVICE]                the standard gRPC health check
 options:
@@ -75,6 +81,57 @@ std::string to_json(const google::protobuf::Message& m) {
   std::string out;
   (void)google::protobuf::util::MessageToJsonString(m, &out, o);
   return out;
+}
+
+// A profile file as the service's message: read and validated by the planner library (unset
+// fields filled in as a stored profile's would be), then every field written.
+v1::VehicleProfile profile_file(const std::string& path) {
+  const muons::VehicleProfile p = muons::cli::vehicle_profile_arg(path);
+  v1::VehicleProfile out;
+  const auto st = google::protobuf::util::JsonStringToMessage(muons::vehicle_profile_json(p), &out);
+  if (!st.ok()) throw InputError("--vehicle", path + ": " + std::string(st.message()));
+  return out;
+}
+
+bool is_file(const std::string& path) { return access(path.c_str(), R_OK) == 0; }
+
+// --vehicle NAME (the server's profile) or FILE (all its fields sent), then the per-field
+// flags, each overriding one VehicleLimits field (the flag's name in snake_case).
+template <class Request>
+v1::VehicleLimits* choose_vehicle(const muons::cli::Args& a, Request& req) {
+  v1::VehicleLimits* limits = req.mutable_vehicle();
+  if (auto v = a.get("vehicle")) {
+    if (!is_file(*v)) {
+      req.set_vehicle_profile(*v);  // the server knows the operators' profiles
+    } else {
+      const v1::VehicleProfile p = profile_file(*v);
+      req.set_vehicle_profile("husky-paper");  // every field below is set: the base is moot
+      *limits = p.vehicle();
+    }
+  }
+  const auto* desc = limits->GetDescriptor();
+  const auto* refl = limits->GetReflection();
+  for (const muons::cli::VehicleFlag& f : muons::cli::vehicle_flags()) {
+    auto v = a.get(f.flag);
+    if (!v) continue;
+    std::string name = f.flag;
+    for (char& ch : name) ch = ch == '-' ? '_' : ch;
+    refl->SetDouble(limits, desc->FindFieldByName(name), muons::cli::parse_double(std::string("--") + f.flag, *v));
+  }
+  return limits;
+}
+
+void print_profile(const v1::VehicleProfile& p) {
+  const auto& v = p.vehicle();
+  const auto& pl = p.planner();
+  std::printf("%-16s %s%s\n", p.name().c_str(), p.description().c_str(), p.builtin() ? "  (built in)" : "");
+  std::printf("    %.2f x %.2f m  roll %.3f  pitch [%.3f, %.3f]  roughness %.3f m  clearance %.3f m  tracking %.2f m\n",
+              v.length(), v.width(), v.roll_limit(), v.pitch_min(), v.pitch_max(), v.roughness_limit(),
+              v.ground_clearance(), v.tracking_margin());
+  std::printf("    partial extensions %s  Bi-RRT cap %d  refinement %lld TA evaluations  start forgiven %s  goal tolerance %.2f m\n",
+              pl.partial_extensions() ? "on" : "off", pl.birrt_max_iterations(),
+              static_cast<long long>(pl.refine_evaluations()), pl.allow_untraversable_start() ? "on" : "off",
+              pl.goal_tolerance_m());
 }
 
 int rpc_failed(const grpc::Status& st) {
@@ -219,12 +276,22 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   } else {
     req.set_preset(a.get("params").value_or("PS3"));
   }
+  choose_vehicle(a, req);
+  if (auto v = a.get("vehicle"); v && is_file(*v)) {  // a file's planner settings, all of them
+    const v1::ProfilePlanner pl = profile_file(*v).planner();
+    req.set_partial_extensions(pl.partial_extensions());
+    req.set_birrt_max_iterations(pl.birrt_max_iterations());
+    req.set_refine_evaluations(pl.refine_evaluations());
+    req.set_w_turn(pl.w_turn());
+    req.set_allow_untraversable_start(pl.allow_untraversable_start());
+    req.set_goal_tolerance_m(pl.goal_tolerance_m());
+  }
   if (auto v = a.get("seed")) req.set_seed(muons::cli::parse_seed("--seed", *v));
   if (auto v = a.get("time-budget")) req.set_time_budget_s(muons::cli::parse_double("--time-budget", *v));
   req.set_paper_mode(a.flag("paper-mode"));
   if (auto v = a.get("goal-tolerance")) req.set_goal_tolerance_m(muons::cli::parse_double("--goal-tolerance", *v));
-  req.set_allow_untraversable_start(a.flag("allow-untraversable-start"));
-  req.set_partial_extensions(a.flag("partial-extensions"));
+  if (a.flag("allow-untraversable-start")) req.set_allow_untraversable_start(true);
+  if (a.flag("partial-extensions")) req.set_partial_extensions(true);
   if (auto v = a.get("refine-time")) req.set_refine_time_s(muons::cli::parse_double("--refine-time", *v));
   if (auto v = a.get("refine-evaluations"))  // the server checks the range and names the field
     req.set_refine_evaluations(muons::cli::parse_int("--refine-evaluations", *v));
@@ -291,6 +358,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
 int cmd_assess(Client& c, const muons::cli::Args& a, const std::string& map) {
   v1::AssessTerrainRequest req;
   req.set_map(map);
+  choose_vehicle(a, req);
   const auto poses = a.all("pose");
   if (poses.empty()) throw InputError("--pose", "give at least one --pose X,Y[,YAW]");
   for (const auto& p : poses) {
@@ -338,17 +406,19 @@ int main(int argc, char** argv) {
   try {
     if (muons::cli::print_version_if_asked(argc, argv, "muons-client")) return 0;
     if (muons::cli::wants_help(argc, argv)) {
-      std::cout << kUsage;
+      std::cout << kUsage << "vehicle flags:\n" << muons::cli::kVehicleUsage;
       return 0;
     }
-    muons::cli::Args a(argc, argv,
-                       {"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout", "name", "format",
-                        "frame", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed", "time-budget",
-                        "out", "pose", "goal-tolerance", "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
-                        "w-turn", "units"},
+    std::set<std::string> value_options{"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout",
+                                        "name", "format", "frame", "start", "goal", "start-z", "goal-z", "params",
+                                        "param-values", "seed", "time-budget", "out", "pose", "goal-tolerance",
+                                        "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
+                                        "w-turn", "units"};
+    value_options.merge(muons::cli::vehicle_options());
+    muons::cli::Args a(argc, argv, value_options,
                        {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
-    if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, health)");
+    if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, profiles, put-profile, delete-profile, health)");
     const std::string cmd = pos[0];
     const auto arg = [&](const char* what) {
       if (pos.size() < 2) throw InputError(cmd, std::string("needs ") + what);
@@ -408,6 +478,39 @@ int main(int argc, char** argv) {
         if (c.json) std::cout << to_json(resp);
         else std::printf("deleted %s\n", resp.id().c_str());
       }
+      return 0;
+    }
+    if (cmd == "profiles") {
+      v1::ListVehicleProfilesResponse resp;
+      const auto st = c.stub->ListVehicleProfiles(&ctx, {}, &resp);
+      if (!st.ok()) return rpc_failed(st);
+      if (c.json) std::cout << to_json(resp);
+      else for (const auto& p : resp.profiles()) print_profile(p);
+      return 0;
+    }
+    if (cmd == "put-profile") {
+      const std::string path = arg("a profile FILE");
+      for (const muons::VehicleProfile& p : muons::load_vehicle_profiles(path)) {
+        v1::PutVehicleProfileRequest req;
+        const auto parsed = google::protobuf::util::JsonStringToMessage(muons::vehicle_profile_json(p), req.mutable_profile());
+        if (!parsed.ok()) throw InputError(path, std::string(parsed.message()));
+        grpc::ClientContext put_ctx;
+        c.prepare(put_ctx);
+        v1::VehicleProfile stored;
+        const auto st = c.stub->PutVehicleProfile(&put_ctx, req, &stored);
+        if (!st.ok()) return rpc_failed(st);
+        if (c.json) std::cout << to_json(stored);
+        else std::printf("stored %s\n", stored.name().c_str());
+      }
+      return 0;
+    }
+    if (cmd == "delete-profile") {
+      v1::DeleteVehicleProfileRequest req;
+      req.set_name(arg("a profile NAME"));
+      v1::DeleteVehicleProfileResponse resp;
+      const auto st = c.stub->DeleteVehicleProfile(&ctx, req, &resp);
+      if (!st.ok()) return rpc_failed(st);
+      if (!c.json) std::printf("deleted %s\n", req.name().c_str());
       return 0;
     }
     if (cmd == "presets") {

@@ -1,7 +1,9 @@
 # muons-server: the planning service over gRPC. Built on the planner library; the library
 # never depends on this.
 add_library(muons_server STATIC
+  src/durable_file.cpp
   src/map_store.cpp
+  src/profile_store.cpp
   src/plan_pool.cpp
   src/proto_convert.cpp
   src/reflection_service.cpp

@@ -51,12 +51,23 @@ if(NOT rc EQUAL 2 OR NOT err MATCHES "--keep-clear: radius must be >= 0")
 endif()
 # Goal tolerance: a goal whose footprint hangs over the map's edge fails TA (exit 1); with a
 # tolerance the plan ends on the nearest traversable pose and the JSON says why and where.
-execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5
+# The paper's profile has none; the default (husky) has 1 m.
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5 --vehicle husky-paper
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out)
 if(NOT rc EQUAL 1 OR NOT out MATCHES "goal_untraversable")
   message(FATAL_ERROR "goal over the edge without tolerance: status ${rc}: ${out}")
 endif()
-execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5 --goal-tolerance 1.5
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(NOT rc EQUAL 0 OR NOT out MATCHES "success")
+  message(FATAL_ERROR "goal over the edge with the default profile's 1 m tolerance: status ${rc}: ${out}")
+endif()
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5 --vehicle nosuch
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--vehicle: .nosuch. is neither a built-in profile .husky, husky-paper.")
+  message(FATAL_ERROR "unknown --vehicle: status ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 19.95,0 --seed 5 --vehicle husky-paper --goal-tolerance 1.5
                         --out ${WORK}/tol.json RESULT_VARIABLE rc OUTPUT_VARIABLE out)
 if(NOT rc EQUAL 0 OR NOT out MATCHES "goal        substituted")
   message(FATAL_ERROR "goal tolerance: status ${rc}: ${out}")

@@ -32,13 +32,15 @@ VehicleProfile husky_paper() {
   return p;  // VehicleModel's and ProfilePlanner's defaults are the paper's
 }
 
-// The planner settings the study measured best (docs/VEHICLES.md): every profile an operator
-// writes gets them unless it says otherwise.
+// The planner settings the study measured best on its train missions (docs/VEHICLES.md,
+// docs/campaigns/generalization/screen): every profile an operator writes gets them unless it
+// says otherwise. The refinement's 200,000 TA evaluations (about 0.9 s idle) hold SR 0.933
+// where 25,000 (0.37 s median PT) fall to 0.896.
 ProfilePlanner measured_planner() {
   ProfilePlanner p;
   p.partial_extensions = true;
   p.birrt_max_iterations = 200000;
-  p.refine_evaluations = 25000;
+  p.refine_evaluations = 200000;
   p.allow_untraversable_start = true;
   p.goal_tolerance = 1.0;
   return p;
@@ -163,17 +165,17 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
     f.integer("refine_evaluations", p.planner.refine_evaluations);
     f.number("w_turn", p.planner.w_turn);
     f.boolean("allow_untraversable_start", p.planner.allow_untraversable_start);
-    f.number("goal_tolerance", p.planner.goal_tolerance);
+    f.number("goal_tolerance_m", p.planner.goal_tolerance);
     f.no_others(
         "partial_extensions, birrt_max_iterations, refine_evaluations, w_turn, allow_untraversable_start, "
-        "goal_tolerance");
+        "goal_tolerance_m");
   }
   top.no_others("name, description, vehicle, planner");
   if (p.name.empty()) throw InputError(source + ": name", "is required");
   try {
     p.validate();
   } catch (const InputError& e) {
-    throw InputError(source + ": " + e.field(), std::string(e.what()).substr(e.field().size() + 2));
+    throw e.within(source + ": ");
   }
   return p;
 }
@@ -187,7 +189,7 @@ void ProfilePlanner::validate(const std::string& prefix) const {
   PlanOptions::validate_refine_evaluations(refine_evaluations, prefix + "refine_evaluations");
   PlanOptions::validate_turn_weight(w_turn, prefix + "w_turn");
   if (!std::isfinite(goal_tolerance) || goal_tolerance < 0 || goal_tolerance > 100)
-    throw InputError(prefix + "goal_tolerance", "must be a finite number in [0, 100] (m)");
+    throw InputError(prefix + "goal_tolerance_m", "must be a finite number in [0, 100] (m)");
 }
 
 void validate_profile_name(const std::string& name, const std::string& field) {
@@ -269,7 +271,7 @@ std::string vehicle_profile_json(const VehicleProfile& p) {
     << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
     << ", \"refine_evaluations\": " << p.planner.refine_evaluations << ", \"w_turn\": " << p.planner.w_turn
     << ", \"allow_untraversable_start\": " << (p.planner.allow_untraversable_start ? "true" : "false")
-    << ", \"goal_tolerance\": " << p.planner.goal_tolerance << "}\n}\n";
+    << ", \"goal_tolerance_m\": " << p.planner.goal_tolerance << "}\n}\n";
   return o.str();
 }
 

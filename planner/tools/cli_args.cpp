@@ -148,4 +148,51 @@ std::vector<double> parse_list(const std::string& field, const std::string& text
   return out;
 }
 
+const std::vector<VehicleFlag>& vehicle_flags() {
+  static const std::vector<VehicleFlag> all = {
+      {"length", &VehicleModel::length},
+      {"width", &VehicleModel::width},
+      {"roll-limit", &VehicleModel::roll_limit},
+      {"pitch-min", &VehicleModel::pitch_min},
+      {"pitch-max", &VehicleModel::pitch_max},
+      {"roughness-limit", &VehicleModel::roughness_limit},
+      {"ground-clearance", &VehicleModel::ground_clearance},
+      {"tracking-margin", &VehicleModel::tracking_margin},
+      {"drift-margin", &VehicleModel::drift_margin},
+      {"patch-band", &VehicleModel::patch_band},
+      {"body-height", &VehicleModel::body_height},
+  };
+  return all;
+}
+
+std::set<std::string> vehicle_options() {
+  std::set<std::string> out{"vehicle"};
+  for (const VehicleFlag& f : vehicle_flags()) out.insert(f.flag);
+  return out;
+}
+
+const char* kVehicleUsage = R"(  --vehicle NAME|FILE   vehicle profile: husky (default: the measured Husky and planner),
+                        husky-paper (the paper's), or a JSON profile file (docs/VEHICLES.md)
+  --length M --width M --roll-limit RAD --pitch-min RAD --pitch-max RAD --roughness-limit M
+  --ground-clearance M --tracking-margin M --drift-margin M --patch-band M --body-height M
+                        override one field of the profile's vehicle
+)";
+
+VehicleProfile vehicle_profile_arg(const std::string& value) {
+  if (const VehicleProfile* p = find_builtin_profile(value)) return *p;
+  std::vector<VehicleProfile> in_file;
+  try {
+    in_file = load_vehicle_profiles(value);
+  } catch (const InputError& e) {
+    if (value.find('/') == std::string::npos && value.find(".json") == std::string::npos) {
+      std::string known;
+      for (const auto& p : builtin_vehicle_profiles()) known += (known.empty() ? "" : ", ") + p.name;
+      throw InputError("--vehicle", "\"" + value + "\" is neither a built-in profile (" + known + ") nor a profile file");
+    }
+    throw InputError("--vehicle", e.what());
+  }
+  if (in_file.size() != 1) throw InputError("--vehicle", value + " holds " + std::to_string(in_file.size()) + " profiles; give a file of one");
+  return in_file[0];
+}
+
 }  // namespace muons::cli

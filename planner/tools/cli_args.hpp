@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "muons/vehicle_profile.hpp"
+
 namespace muons::cli {
 
 class Args {
@@ -49,5 +51,17 @@ std::string trim(const std::string& s);
 // "a,b[,c...]" -> numbers; the count must be within [min_count, max_count].
 std::vector<double> parse_list(const std::string& field, const std::string& text, std::size_t min_count,
                                std::size_t max_count);
+
+// --vehicle NAME|FILE and the per-field vehicle flags every tool takes.
+struct VehicleFlag {
+  const char* flag;    // "roll-limit": the VehicleLimits / VehicleModel field roll_limit
+  double VehicleModel::*field;
+};
+const std::vector<VehicleFlag>& vehicle_flags();
+// The value options above, for Args: "vehicle" and every vehicle flag.
+std::set<std::string> vehicle_options();
+extern const char* kVehicleUsage;  // their help lines
+// A built-in profile's name, or a profile file (one profile; InputError names --vehicle).
+VehicleProfile vehicle_profile_arg(const std::string& value);
 
 }  // namespace muons::cli

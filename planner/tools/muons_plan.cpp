@@ -28,8 +28,10 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --goal-tolerance M    when the goal fails TA, plan to the nearest traversable pose within M m
                         on its level (default 0: none)
   --allow-untraversable-start  plan from a start that fails TA, letting its own footprint pass
-  --partial-extensions  Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
-  --birrt-iterations N  Bi-RRT's iteration cap before no_path (default 20000, at most 1000000)
+                        (husky: on)
+  --partial-extensions  Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's;
+                        husky: on)
+  --birrt-iterations N  Bi-RRT's iteration cap before no_path (husky 200000, husky-paper 20000; at most 1000000)
   --refine-time S       after the three phases, however long they took, refine for at most S s
   --refine-evaluations N  refine for at most N TA evaluations: the same path on any machine
   --w-turn W            the refinement's turn cost: W m per rad of heading change (default 0)
@@ -72,13 +74,14 @@ int main(int argc, char** argv) {
   try {
     if (cli::print_version_if_asked(argc, argv, "muons-plan")) return 0;
     if (cli::wants_help(argc, argv)) {
-      std::cout << kUsage;
+      std::cout << kUsage << muons::cli::kVehicleUsage;
       return 0;
     }
-    cli::Args args(argc, argv,
-                   {"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values", "seed",
-                    "time-budget", "edge-spacing", "out", "goal-tolerance", "birrt-iterations", "refine-time", "refine-evaluations",
-                    "w-turn", "units"},
+    std::set<std::string> value_options{"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values",
+                                        "seed", "time-budget", "edge-spacing", "out", "goal-tolerance",
+                                        "birrt-iterations", "refine-time", "refine-evaluations", "w-turn", "units"};
+    value_options.merge(cli::vehicle_options());
+    cli::Args args(argc, argv, value_options,
                    {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
                     "partial-extensions"});
     if (args.flag("list-presets")) {
@@ -86,6 +89,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     PlanRequest req;
+    // The profile's vehicle and planner settings first; every flag below overrides one.
+    const VehicleProfile profile = cli::vehicle_profile_arg(args.get("vehicle").value_or(std::string(kDefaultVehicleProfile)));
+    profile.apply_to(req);
+    for (const cli::VehicleFlag& f : cli::vehicle_flags())
+      if (auto v = args.get(f.flag)) req.vehicle.*f.field = cli::parse_double(std::string("--") + f.flag, *v);
     req.start = endpoint(args, "start");
     req.goal = endpoint(args, "goal");
     std::string params_name = "PS3";
@@ -108,8 +116,8 @@ int main(int argc, char** argv) {
       req.goal_tolerance = cli::parse_double("--goal-tolerance", *v);
       if (req.goal_tolerance < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
     }
-    req.allow_untraversable_start = args.flag("allow-untraversable-start");
-    req.options.partial_extensions = args.flag("partial-extensions");
+    if (args.flag("allow-untraversable-start")) req.allow_untraversable_start = true;
+    if (args.flag("partial-extensions")) req.options.partial_extensions = true;
     if (auto v = args.get("refine-time")) {
       req.options.refine_time_s = cli::parse_double("--refine-time", *v);
       PlanOptions::validate_refine_time(req.options.refine_time_s, "--refine-time");

@@ -62,7 +62,14 @@ int main(int argc, char** argv) {
     for (const std::string& f : store.set_aside()) log.warn("damaged map file set aside: " + f);
     Metrics metrics(opt.metrics_listen);
     PlanPool pool(opt.workers, opt.queue);
-    PlanningService service(store, pool, metrics, log, token);
+    ProfileStore profiles(opt.data_dir);
+    if (!opt.vehicle_profiles.empty())
+      for (const VehicleProfile& p : load_vehicle_profiles(opt.vehicle_profiles)) {
+        profiles.put(p);
+        log.info("vehicle profile \"" + p.name + "\" stored from " + opt.vehicle_profiles);
+      }
+    for (const std::string& f : profiles.damaged()) log.warn("vehicle profile file not read: " + f);
+    PlanningService service(store, profiles, pool, metrics, log, token);
     const std::string planning_name = muons::v1::PlanningService::service_full_name();
     auto reflection = make_reflection_services({planning_name, "grpc.health.v1.Health"},
                                                [&](grpc::ServerContext* ctx) { return service.check_auth(ctx); });

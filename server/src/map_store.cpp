@@ -16,50 +16,12 @@
 #include <sstream>
 
 #include "muons/error.hpp"
+#include "durable_file.hpp"
 #include "muons/hash.hpp"
 #include "service_errors.hpp"
 
 namespace muons::server {
 namespace {
-
-std::runtime_error sys_error(const std::string& what) {
-  return std::runtime_error(what + ": " + std::strerror(errno));
-}
-
-void make_dir(const std::string& path) {
-  if (mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) throw sys_error("cannot create " + path);
-}
-
-void fsync_dir(const std::string& dir) {
-  const int fd = open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) throw sys_error("cannot open " + dir);
-  fsync(fd);
-  close(fd);
-}
-
-void write_all(int fd, const void* data, std::size_t n, const std::string& path) {
-  const char* p = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      throw sys_error("cannot write " + path);
-    }
-    p += w;
-    n -= static_cast<std::size_t>(w);
-  }
-}
-
-std::vector<std::string> list_dir(const std::string& dir) {
-  std::vector<std::string> out;
-  if (DIR* d = opendir(dir.c_str())) {
-    while (dirent* e = readdir(d))
-      if (e->d_name[0] != '.') out.emplace_back(e->d_name);
-    closedir(d);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 // Names and frames go into one header line each: percent-encode anything but printable ASCII.
 std::string encode(const std::string& s) {

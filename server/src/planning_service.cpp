@@ -32,8 +32,9 @@ std::optional<Clock::time_point> rpc_deadline(const grpc::ServerContext* ctx) {
 
 }  // namespace
 
-PlanningService::PlanningService(MapStore& store, PlanPool& pool, Metrics& metrics, RequestLog& log, std::string token)
-    : store_(store), pool_(pool), metrics_(metrics), log_(log), token_(std::move(token)) {
+PlanningService::PlanningService(MapStore& store, ProfileStore& profiles, PlanPool& pool, Metrics& metrics,
+                                 RequestLog& log, std::string token)
+    : store_(store), profiles_(profiles), pool_(pool), metrics_(metrics), log_(log), token_(std::move(token)) {
   update_map_gauges();
 }
 
@@ -143,7 +144,7 @@ grpc::Status PlanningService::DeleteMap(grpc::ServerContext* ctx, const v1::Dele
 grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& in, v1::PlanResponse* out,
                                        const PlanControl& listeners, Call& call) {
   call.map = in.map();
-  const PlanRequest req = to_plan_request(in);
+  const PlanRequest req = to_plan_request(in, profiles_.find(in.vehicle_profile(), "vehicle_profile"));
   std::string map_id;
   auto map = store_.load(in.map(), &map_id);
   call.map = map_id;
@@ -219,7 +220,8 @@ grpc::Status PlanningService::AssessTerrain(grpc::ServerContext* ctx, const v1::
                                     std::to_string(kMaxPoses) + " per request");
     auto map = store_.load(request->map(), &map_id);
     call.map = map_id;
-    const int passed = assess_poses(map, *request, response);
+    const int passed =
+        assess_poses(map, *request, profiles_.find(request->vehicle_profile(), "vehicle_profile"), response);
     call.outcome = std::to_string(passed) + " of " + std::to_string(request->poses_size()) + " traversable";
     return grpc::Status::OK;
   });
@@ -234,6 +236,40 @@ grpc::Status PlanningService::ListParameterSets(grpc::ServerContext* ctx, const 
       to_proto(s.values, out->mutable_values());
       out->set_note(s.note);
     }
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::PutVehicleProfile(grpc::ServerContext* ctx, const v1::PutVehicleProfileRequest* request,
+                                                v1::VehicleProfile* response) {
+  return handle("PutVehicleProfile", ctx, [&](Call& call) -> grpc::Status {
+    if (!request->has_profile()) throw InputError("profile", "is required");
+    call.outcome = request->profile().name();
+    VehicleProfile p;
+    try {
+      p = to_profile(request->profile());
+    } catch (const InputError& e) {
+      throw e.within("profile.");
+    }
+    profiles_.put(p);
+    to_proto(p, false, response);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::ListVehicleProfiles(grpc::ServerContext* ctx, const v1::ListVehicleProfilesRequest*,
+                                                  v1::ListVehicleProfilesResponse* response) {
+  return handle("ListVehicleProfiles", ctx, [&](Call&) -> grpc::Status {
+    for (const KnownProfile& k : profiles_.list()) to_proto(k.profile, k.builtin, response->add_profiles());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::DeleteVehicleProfile(grpc::ServerContext* ctx, const v1::DeleteVehicleProfileRequest* request,
+                                                   v1::DeleteVehicleProfileResponse*) {
+  return handle("DeleteVehicleProfile", ctx, [&](Call& call) -> grpc::Status {
+    call.outcome = request->name();
+    profiles_.remove(request->name());
     return grpc::Status::OK;
   });
 }

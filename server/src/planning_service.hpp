@@ -10,13 +10,14 @@
 #include "muons/planner.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 #include "plan_pool.hpp"
+#include "profile_store.hpp"
 #include "request_log.hpp"
 
 namespace muons::server {
 
 class PlanningService final : public v1::PlanningService::Service {
  public:
-  PlanningService(MapStore& store, PlanPool& pool, Metrics& metrics, RequestLog& log, std::string token);
+  PlanningService(MapStore& store, ProfileStore& profiles, PlanPool& pool, Metrics& metrics, RequestLog& log, std::string token);
 
   // Running plans end with CANCELLED and queued ones give up; new requests still get answers
   // until the gRPC server stops accepting them.
@@ -38,6 +39,12 @@ class PlanningService final : public v1::PlanningService::Service {
                              v1::AssessTerrainResponse* response) override;
   grpc::Status ListParameterSets(grpc::ServerContext* ctx, const v1::ListParameterSetsRequest* request,
                                  v1::ListParameterSetsResponse* response) override;
+  grpc::Status PutVehicleProfile(grpc::ServerContext* ctx, const v1::PutVehicleProfileRequest* request,
+                                 v1::VehicleProfile* response) override;
+  grpc::Status ListVehicleProfiles(grpc::ServerContext* ctx, const v1::ListVehicleProfilesRequest* request,
+                                   v1::ListVehicleProfilesResponse* response) override;
+  grpc::Status DeleteVehicleProfile(grpc::ServerContext* ctx, const v1::DeleteVehicleProfileRequest* request,
+                                    v1::DeleteVehicleProfileResponse* response) override;
 
  private:
   struct Call {  // what the request log says about a call
@@ -51,6 +58,7 @@ class PlanningService final : public v1::PlanningService::Service {
   void update_map_gauges();
 
   MapStore& store_;
+  ProfileStore& profiles_;
   PlanPool& pool_;
   Metrics& metrics_;
   RequestLog& log_;

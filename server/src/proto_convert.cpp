@@ -20,8 +20,7 @@ PlanEndpoint endpoint(const v1::Endpoint& e, const char* name) {
 
 }  // namespace
 
-VehicleModel to_vehicle(const v1::VehicleLimits& in) {
-  VehicleModel v;
+VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel v) {
   if (in.has_roll_limit()) v.roll_limit = in.roll_limit();
   if (in.has_pitch_min()) v.pitch_min = in.pitch_min();
   if (in.has_pitch_max()) v.pitch_max = in.pitch_max();
@@ -37,12 +36,63 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in) {
   if (in.has_drift_margin()) v.drift_margin = in.drift_margin();
   if (in.has_rough_climb_base()) v.rough_climb_base = in.rough_climb_base();
   if (in.has_rough_climb_loss()) v.rough_climb_loss = in.rough_climb_loss();
+  if (in.has_patch_band()) v.patch_band = in.patch_band();
+  if (in.has_body_height()) v.body_height = in.body_height();
   v.validate();
   return v;
 }
 
-PlanRequest to_plan_request(const v1::PlanRequest& in) {
+VehicleProfile to_profile(const v1::VehicleProfile& in) {
+  VehicleProfile p;
+  p.name = in.name();
+  p.description = in.description();
+  p.vehicle = to_vehicle(in.vehicle(), VehicleModel{});
+  p.planner = find_builtin_profile(kDefaultVehicleProfile)->planner;  // unset: the measured ones
+  const v1::ProfilePlanner& pl = in.planner();
+  if (pl.has_partial_extensions()) p.planner.partial_extensions = pl.partial_extensions();
+  if (pl.has_birrt_max_iterations()) p.planner.birrt_max_iterations = pl.birrt_max_iterations();
+  if (pl.has_refine_evaluations()) p.planner.refine_evaluations = pl.refine_evaluations();
+  if (pl.has_w_turn()) p.planner.w_turn = pl.w_turn();
+  if (pl.has_allow_untraversable_start()) p.planner.allow_untraversable_start = pl.allow_untraversable_start();
+  if (pl.has_goal_tolerance_m()) p.planner.goal_tolerance = pl.goal_tolerance_m();
+  return p;
+}
+
+void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
+  out->set_name(in.name);
+  out->set_description(in.description);
+  out->set_builtin(builtin);
+  const VehicleModel& v = in.vehicle;
+  v1::VehicleLimits* l = out->mutable_vehicle();
+  l->set_roll_limit(v.roll_limit);
+  l->set_pitch_min(v.pitch_min);
+  l->set_pitch_max(v.pitch_max);
+  l->set_roughness_limit(v.roughness_limit);
+  l->set_length(v.length);
+  l->set_width(v.width);
+  l->set_ground_clearance(v.ground_clearance);
+  l->set_wheelbase(v.wheelbase);
+  l->set_track(v.track);
+  l->set_tyre_radius(v.tyre_radius);
+  l->set_tyre_width(v.tyre_width);
+  l->set_tracking_margin(v.tracking_margin);
+  l->set_drift_margin(v.drift_margin);
+  l->set_rough_climb_base(v.rough_climb_base);
+  l->set_rough_climb_loss(v.rough_climb_loss);
+  l->set_patch_band(v.patch_band);
+  l->set_body_height(v.body_height);
+  v1::ProfilePlanner* pl = out->mutable_planner();
+  pl->set_partial_extensions(in.planner.partial_extensions);
+  pl->set_birrt_max_iterations(in.planner.birrt_max_iterations);
+  pl->set_refine_evaluations(in.planner.refine_evaluations);
+  pl->set_w_turn(in.planner.w_turn);
+  pl->set_allow_untraversable_start(in.planner.allow_untraversable_start);
+  pl->set_goal_tolerance_m(in.planner.goal_tolerance);
+}
+
+PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& profile) {
   PlanRequest r;
+  profile.apply_to(r);
   if (!in.has_start()) throw InputError("start", "is required");
   if (!in.has_goal()) throw InputError("goal", "is required");
   r.start = endpoint(in.start(), "start");
@@ -66,26 +116,33 @@ PlanRequest to_plan_request(const v1::PlanRequest& in) {
     }
     default: throw InputError("parameters", "give a preset or all seven values");
   }
-  r.vehicle = to_vehicle(in.vehicle());
+  r.vehicle = to_vehicle(in.vehicle(), profile.vehicle);
   r.seed = in.seed();
   if (!std::isfinite(in.time_budget_s()) || in.time_budget_s() < 0)
     throw InputError("time_budget_s", "must be a finite number >= 0");
   r.options.time_budget_s = in.time_budget_s();
   r.options.check_edges = !in.paper_mode();
-  if (!std::isfinite(in.goal_tolerance_m()) || in.goal_tolerance_m() < 0)
-    throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");
-  r.goal_tolerance = in.goal_tolerance_m();
-  r.allow_untraversable_start = in.allow_untraversable_start();
-  r.options.partial_extensions = in.partial_extensions();
+  // Set fields override the profile's planner settings.
+  if (in.has_goal_tolerance_m()) {
+    if (!std::isfinite(in.goal_tolerance_m()) || in.goal_tolerance_m() < 0)
+      throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");
+    r.goal_tolerance = in.goal_tolerance_m();
+  }
+  if (in.has_allow_untraversable_start()) r.allow_untraversable_start = in.allow_untraversable_start();
+  if (in.has_partial_extensions()) r.options.partial_extensions = in.partial_extensions();
   PlanOptions::validate_refine_time(in.refine_time_s(), "refine_time_s");
   r.options.refine_time_s = in.refine_time_s();
-  PlanOptions::validate_refine_evaluations(in.refine_evaluations(), "refine_evaluations");
-  r.options.refine_evaluations = in.refine_evaluations();
-  PlanOptions::validate_turn_weight(in.w_turn(), "w_turn");
-  r.options.w_turn = in.w_turn();
+  if (in.has_refine_evaluations()) {
+    PlanOptions::validate_refine_evaluations(in.refine_evaluations(), "refine_evaluations");
+    r.options.refine_evaluations = in.refine_evaluations();
+  }
+  if (in.has_w_turn()) {
+    PlanOptions::validate_turn_weight(in.w_turn(), "w_turn");
+    r.options.w_turn = in.w_turn();
+  }
   if (in.birrt_max_iterations() < 0 || in.birrt_max_iterations() > PlanOptions::kMaxBirrtIterations)
     throw InputError("birrt_max_iterations", "must be in [0, " + std::to_string(PlanOptions::kMaxBirrtIterations) +
-                                                 "] (0: the default " + std::to_string(PlanOptions{}.birrt_max_iterations) + ")");
+                                                 "] (0: the vehicle profile's)");
   if (in.birrt_max_iterations() > 0) r.options.birrt_max_iterations = in.birrt_max_iterations();
   return r;
 }
@@ -228,8 +285,8 @@ void to_proto(const MapRecord& in, v1::MapInfo* out) {
 }
 
 int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessTerrainRequest& in,
-                 v1::AssessTerrainResponse* out) {
-  const TerrainAssessor ta(map, to_vehicle(in.vehicle()));
+                 const VehicleProfile& profile, v1::AssessTerrainResponse* out) {
+  const TerrainAssessor ta(map, to_vehicle(in.vehicle(), profile.vehicle));
   int passed = 0;
   for (int i = 0; i < in.poses_size(); ++i) {
     const auto& p = in.poses(i);

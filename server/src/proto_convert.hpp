@@ -3,12 +3,19 @@
 // validate and throw InputError naming the message field.
 #include "map_store.hpp"
 #include "muons/planner.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "muons/v1/planning.pb.h"
 
 namespace muons::server {
 
-PlanRequest to_plan_request(const v1::PlanRequest& in);
-VehicleModel to_vehicle(const v1::VehicleLimits& in);
+// The profile's vehicle and planner settings, then the request's: its set fields override.
+PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& profile);
+// `base` with the message's set fields, validated.
+VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel base);
+// A profile from the API: unset vehicle fields are the paper's Husky's, unset planner
+// settings the measured ones (husky's). Not validated (ProfileStore::put does it).
+VehicleProfile to_profile(const v1::VehicleProfile& in);
+void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out);
 CloudFormat to_cloud_format(v1::MapFormat f);
 v1::MapFormat to_map_format(CloudFormat f);
 
@@ -24,6 +31,6 @@ v1::PlanOutcome to_proto(PlanOutcome outcome);
 // AssessTerrain's work on a loaded map: validates every pose (InputError names it), assesses
 // it in the map file's frame and appends the results to `out`. Returns how many passed.
 int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessTerrainRequest& in,
-                 v1::AssessTerrainResponse* out);
+                 const VehicleProfile& profile, v1::AssessTerrainResponse* out);
 
 }  // namespace muons::server

@@ -11,7 +11,9 @@ namespace muons::server {
 const char* kServerUsage = R"(usage: muons-server [options]
 The muons planning service (gRPC): map uploads, MUONS plans and terrain assessment.
   --listen ADDR            gRPC address (default 127.0.0.1:50051; loopback only unless changed)
-  --data-dir DIR           where maps are stored (default ./muons-data)
+  --data-dir DIR           where maps and vehicle profiles are stored (default ./muons-data)
+  --vehicle-profiles FILE  store these vehicle profiles at start (JSON: one profile or {"profiles": [...]};
+                           docs/VEHICLES.md); a bad one stops the server, naming the field
   --workers N              plans run at once (default: hardware threads)
   --queue N                plans that may wait for a worker, in arrival order (default 2 x workers); beyond: RESOURCE_EXHAUSTED
   --max-upload-bytes N     largest upload accepted (default 536870912)
@@ -31,7 +33,7 @@ Every flag can also be set as an environment variable, e.g. MUONS_DATA_DIR=/data
 ServerOptions parse_server_options(int argc, char** argv) {
   const std::set<std::string> keys = {"listen", "data-dir", "workers", "queue", "max-upload-bytes", "max-points", "max-map-extent",
                                       "max-loaded-points", "tls-cert", "tls-key", "auth-token-file", "metrics-listen",
-                                      "log-format", "log-level", "shutdown-grace", "port-file"};
+                                      "log-format", "log-level", "shutdown-grace", "port-file", "vehicle-profiles"};
   cli::Args args(argc, argv, keys, {});
   const auto get = [&](const std::string& key) -> std::optional<std::string> {
     if (auto v = args.get(key)) return v;
@@ -67,6 +69,7 @@ ServerOptions parse_server_options(int argc, char** argv) {
   }
   if (auto v = get("listen")) o.listen = address("listen", *v);
   if (auto v = get("data-dir")) o.data_dir = *v;
+  if (auto v = get("vehicle-profiles")) o.vehicle_profiles = *v;
   o.limits.max_upload_bytes = positive("max-upload-bytes", static_cast<long long>(o.limits.max_upload_bytes));
   o.limits.max_points = positive("max-points", static_cast<long long>(o.limits.max_points));
   o.limits.max_extent_m = static_cast<double>(positive("max-map-extent", static_cast<long long>(o.limits.max_extent_m)));

@@ -10,6 +10,7 @@ namespace muons::server {
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";
   std::string data_dir = "muons-data";
+  std::string vehicle_profiles;  // a profile file stored at start (empty: none)
   int workers = 2;
   int queue = 8;
   StoreLimits limits;

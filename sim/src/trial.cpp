@@ -134,6 +134,9 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     req.set_preset(request.preset);
   }
   req.set_seed(request.seed);
+  // The trial's vehicle and options are all explicit, on the paper's base: unset fields (and
+  // birrt_max_iterations 0) mean the paper's values, as in the study's campaign files.
+  req.set_vehicle_profile("husky-paper");
   req.set_time_budget_s(time_budget_s);
   req.set_paper_mode(request.paper_mode);
   req.set_goal_tolerance_m(request.goal_tolerance_m);

@@ -58,10 +58,10 @@ grep -q -- "--timeout: must be > 0" "$work/err" || fail "--timeout 0: $(cat "$wo
 expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --seed -1
 grep -q -- "--seed: must be an integer" "$work/err" || fail "--seed -1: $(cat "$work/err")"
 expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --good-enough 31   # needs --stream
-expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0          # untraversable start: an outcome
+expect_status 1 "${c[@]}" plan field --start -19.9,0 --goal 15,0 --vehicle husky-paper   # untraversable start: an outcome
 grep -q "^passes at   (" "$work/out" || fail "untraversable start without the nearest passing pose: $(cat "$work/out")"
-expect_status 1 "${c[@]}" plan field --start -15,0 --goal 19.95,0          # goal over the map's edge
-expect_status 0 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --goal-tolerance 1.5
+expect_status 1 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --vehicle husky-paper   # goal over the map's edge
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --vehicle husky-paper --goal-tolerance 1.5
 grep -q "goal        substituted (goal was hole)" "$work/out" || fail "goal tolerance summary: $(cat "$work/out")"
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --partial-extensions --json
 grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/out" || fail "plan --partial-extensions: $(cat "$work/out")"
@@ -86,8 +86,32 @@ if [ -f "$las" ]; then  # a LAS file written by other software (PDAL's test data
   expect_status 67 "${c[@]}" upload "$work/t.pcd" --name pcd-ground --ground-only
   grep -q "header.ground_only" "$work/err" || fail "ground_only on PCD: $(cat "$work/err")"
 fi
-expect_status 0 "${c[@]}" plan field --start -19.9,0 --goal 15,0 --allow-untraversable-start
+expect_status 0 "${c[@]}" plan field --start -19.9,0 --goal 15,0 --vehicle husky-paper --allow-untraversable-start
 grep -q "start       hole, allowed" "$work/out" || fail "allowed start summary: $(cat "$work/out")"
+# Vehicle profiles: the built-ins, an operator's (stored, named in plans, deleted), bad ones.
+expect_status 0 "${c[@]}" profiles
+grep -q "^husky .*(built in)" "$work/out" || fail "profiles without husky: $(cat "$work/out")"
+grep -q "^husky-paper .*(built in)" "$work/out" || fail "profiles without husky-paper: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --json   # the default: husky, refined
+grep -q '"name": "refine"' "$work/out" || fail "the default profile does not refine: $(cat "$work/out")"
+printf '{"name": "cart", "description": "a small cart", "vehicle": {"length": 0.8, "width": 0.6, "roughness_limit": 0.1},
+ "planner": {"refine_evaluations": 0}}
+' > "$work/cart.json"
+expect_status 0 "${c[@]}" put-profile "$work/cart.json"
+expect_status 0 "${c[@]}" profiles --json
+grep -q '"name": "cart"' "$work/out" || fail "stored profile not listed: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --vehicle cart --json
+grep -q '"name": "refine"' "$work/out" && fail "profile cart (no refinement) refined: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --vehicle "$work/cart.json" --width 0.5   # a file, one field overridden
+expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --vehicle nosuch
+grep -q 'unknown vehicle profile "nosuch" (known: husky, husky-paper, cart)' "$work/err" || fail "unknown profile: $(cat "$work/err")"
+printf '{"name": "bad", "vehicle": {"roll_limit": 3}}
+' > "$work/bad.json"
+expect_status 2 "${c[@]}" put-profile "$work/bad.json"
+grep -q "vehicle.roll_limit" "$work/err" || fail "bad profile names no field: $(cat "$work/err")"
+expect_status 0 "${c[@]}" delete-profile cart
+expect_status 69 "${c[@]}" delete-profile cart   # NOT_FOUND
+expect_status 67 "${c[@]}" delete-profile husky  # built in
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --goal-tolerance -1
 grep -q "goal_tolerance_m" "$work/err" || fail "bad goal tolerance: $(cat "$work/err")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --params PS0   # INVALID_ARGUMENT = 64 + 3

@@ -14,6 +14,7 @@
 
 #include "../planner/test_maps.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "muons/vehicle_model.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/random.hpp"
 #include "muons/version.hpp"
@@ -92,9 +93,12 @@ struct Api {
   }
 };
 
+// On the paper's vehicle and planner (husky-paper): these tests are about the planner's and the
+// service's own behaviour; the default profile has its own test.
 v1::PlanRequest plan_request(const std::string& map, const std::string& preset = "PS3", uint64_t seed = 1) {
   v1::PlanRequest r;
   r.set_map(map);
+  r.set_vehicle_profile("husky-paper");
   r.mutable_start()->set_x(-12);
   r.mutable_start()->set_y(0);
   r.mutable_goal()->set_x(12);
@@ -472,6 +476,105 @@ TEST_F(ServerTest, DamagedMapFilesAreSetAsideNotServed) {
   std::stringstream ss;
   ss << log.rdbuf();
   EXPECT_NE(ss.str().find("damaged map file set aside"), std::string::npos);
+}
+
+// Vehicle profiles: husky is what a request without one gets; operators' profiles are
+// validated field by field, survive a restart and are named in plans; unknown names list the
+// known ones; built-ins cannot be replaced or deleted.
+TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
+  std::string id;
+  {
+    test::ServerProcess server(data());
+    Api api(server);
+    id = upload_field(api);
+    grpc::ClientContext lctx;
+    api.prepare(lctx);
+    v1::ListVehicleProfilesResponse list;
+    ASSERT_TRUE(api.stub->ListVehicleProfiles(&lctx, {}, &list).ok());
+    ASSERT_EQ(list.profiles_size(), 2);
+    EXPECT_EQ(list.profiles(0).name(), "husky");
+    EXPECT_TRUE(list.profiles(0).builtin());
+    EXPECT_EQ(list.profiles(1).name(), "husky-paper");
+    EXPECT_DOUBLE_EQ(list.profiles(1).vehicle().roughness_limit(), VehicleModel{}.roughness_limit);
+
+    // No profile named: husky, its measured planner (refined) on its measured limits.
+    v1::PlanRequest req = plan_request(id);
+    req.clear_vehicle_profile();
+    v1::PlanResponse by_default, named;
+    ASSERT_TRUE(api.plan(req, &by_default).ok());
+    ASSERT_EQ(by_default.outcome(), v1::PLAN_OUTCOME_SUCCESS) << by_default.message();
+    ASSERT_EQ(by_default.phases_size(), 4);
+    EXPECT_EQ(by_default.phases(3).name(), "refine");
+    req.set_vehicle_profile("husky");
+    ASSERT_TRUE(api.plan(req, &named).ok());
+    EXPECT_EQ(named.path_length_m(), by_default.path_length_m());  // work-bounded: the same path
+    // A single field overrides the profile's: no refinement.
+    req.set_refine_evaluations(0);
+    v1::PlanResponse unrefined;
+    ASSERT_TRUE(api.plan(req, &unrefined).ok());
+    EXPECT_EQ(unrefined.phases_size(), 3);
+
+    v1::PutVehicleProfileRequest put;
+    put.mutable_profile()->set_name("cart");
+    put.mutable_profile()->mutable_vehicle()->set_width(0.5);
+    put.mutable_profile()->mutable_vehicle()->set_roughness_limit(0.1);
+    v1::VehicleProfile stored;
+    grpc::ClientContext pctx;
+    api.prepare(pctx);
+    ASSERT_TRUE(api.stub->PutVehicleProfile(&pctx, put, &stored).ok());
+    EXPECT_DOUBLE_EQ(stored.vehicle().width(), 0.5);
+    EXPECT_DOUBLE_EQ(stored.vehicle().length(), VehicleModel{}.length);   // unset: the paper's vehicle
+    EXPECT_TRUE(stored.planner().partial_extensions());                  // unset: the measured planner
+    const auto refused_put = [&](const std::function<void(v1::VehicleProfile&)>& edit, const std::string& field) {
+      v1::PutVehicleProfileRequest bad = put;
+      edit(*bad.mutable_profile());
+      grpc::ClientContext ctx;
+      api.prepare(ctx);
+      v1::VehicleProfile out;
+      const grpc::Status st = api.stub->PutVehicleProfile(&ctx, bad, &out);
+      EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << field;
+      EXPECT_EQ(st.error_message().rfind(field + ":", 0), 0u) << field << " / " << st.error_message();
+    };
+    refused_put([](v1::VehicleProfile& p) { p.mutable_vehicle()->set_roll_limit(2); }, "profile.vehicle.roll_limit");
+    refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_birrt_max_iterations(-5); },
+                "profile.planner.birrt_max_iterations");
+    refused_put([](v1::VehicleProfile& p) { p.set_name("Cart!"); }, "profile.name");
+    refused_put([](v1::VehicleProfile& p) { p.set_name("husky"); }, "profile.name");
+  }
+  // After a restart the profile is still there and plans name it.
+  test::ServerProcess server(data());
+  Api api(server);
+  v1::PlanRequest req = plan_request(id);
+  req.set_vehicle_profile("cart");
+  v1::PlanResponse cart;
+  ASSERT_TRUE(api.plan(req, &cart).ok());
+  EXPECT_EQ(cart.outcome(), v1::PLAN_OUTCOME_SUCCESS) << cart.message();
+  req.set_vehicle_profile("nosuch");
+  v1::PlanResponse none;
+  const grpc::Status unknown = api.plan(req, &none);
+  EXPECT_EQ(unknown.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(unknown.error_message().find("vehicle_profile: unknown vehicle profile \"nosuch\" (known: husky, husky-paper, cart)"),
+            std::string::npos) << unknown.error_message();
+  v1::AssessTerrainRequest assess;
+  assess.set_map(id);
+  assess.set_vehicle_profile("nosuch");
+  assess.add_poses()->set_x(0);
+  grpc::ClientContext actx;
+  api.prepare(actx);
+  v1::AssessTerrainResponse aout;
+  EXPECT_EQ(api.stub->AssessTerrain(&actx, assess, &aout).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  for (const char* name : {"cart", "cart", "husky"}) {
+    v1::DeleteVehicleProfileRequest d;
+    d.set_name(name);
+    grpc::ClientContext ctx;
+    api.prepare(ctx);
+    v1::DeleteVehicleProfileResponse out;
+    const grpc::StatusCode code = api.stub->DeleteVehicleProfile(&ctx, d, &out).error_code();
+    static int n = 0;
+    EXPECT_EQ(code, n == 0 ? grpc::StatusCode::OK : n == 1 ? grpc::StatusCode::NOT_FOUND : grpc::StatusCode::INVALID_ARGUMENT)
+        << name << " " << n;
+    ++n;
+  }
 }
 
 TEST_F(ServerTest, GoalToleranceAndStartFootprintOverTheNetwork) {

@@ -6,6 +6,7 @@
 
 #include "../planner/test_maps.hpp"
 #include "capability.hpp"
+#include "muons/vehicle_profile.hpp"
 
 namespace muons::sim {
 namespace {
@@ -13,6 +14,20 @@ namespace {
 const VehicleCapability& measured() {
   static const VehicleCapability c = measure_capability();
   return c;
+}
+
+// The planner's built-in "husky" profile holds these figures as constants: measuring again
+// must give the same vehicle (else the constants in planner/src/vehicle_profile.cpp are stale).
+TEST(Capability, TheBuiltInHuskyProfileIsTheMeasuredVehicle) {
+  const VehicleModel m = measured_vehicle(measured(), 0.9);
+  const VehicleModel& h = find_builtin_profile("husky")->vehicle;
+  EXPECT_NEAR(h.roughness_limit, m.roughness_limit, 1e-9);
+  EXPECT_NEAR(h.ground_clearance, m.ground_clearance, 1e-9);
+  EXPECT_NEAR(h.roll_limit, m.roll_limit, 1e-9);
+  EXPECT_NEAR(h.pitch_min, m.pitch_min, 1e-9);
+  EXPECT_NEAR(h.pitch_max, m.pitch_max, 1e-9);
+  EXPECT_EQ(h.length, m.length);
+  EXPECT_EQ(h.width, m.width);
 }
 
 TEST(Capability, FiguresAreThoseOfASmallSkidSteerVehicle) {
