@@ -9,6 +9,13 @@
 #include "muons/error.hpp"
 
 namespace muons {
+namespace {
+// Point spacings a patch must hold across for every line over it to hold two points or more.
+constexpr double kSpacingsAcross = 2.5;
+// The patch grows to what the map resolves up to this many times the footprint's size: beyond,
+// the map says too little about ground the vehicle's size (a Husky on a 2 m DTM) and is refused.
+constexpr double kMaxPatchGrowth = 2.0;
+}  // namespace
 
 TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleModel vehicle, const TaCriteria& criteria)
     : map_(std::move(map)), vehicle_(vehicle) {
@@ -19,18 +26,24 @@ TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleM
     (criteria[i]->stage() == TaCriterion::Stage::Patch ? patch_criteria_ : pose_criteria_).push_back(criteria[i]);
     gather_points_ = gather_points_ || criteria[i]->needs_points(vehicle_);
   }
-  // TA needs 2.5 spacings across the vehicle (every line across it holds two points or
-  // more). Where the map is sparser a footprint is not assessed (Sparse); a map too sparse on
-  // 95 % of its area or more is refused, saying how sparse and where.
-  const double across = std::min(vehicle_.length, vehicle_.width);
-  max_spacing_ = across / 2.5;
+  // TA needs 2.5 spacings across the patch (every line across it holds two points or more).
+  // The patch is the footprint, grown to that much of the map's own median spacing where the
+  // map is coarser than the vehicle (a DTM's posts); where the map is locally sparser still a
+  // footprint is not assessed (Sparse); a map too sparse on 95 % of its area or more is
+  // refused, saying how sparse and where.
+  const double resolved = kSpacingsAcross * map_->stats().spacing;
+  const bool grow = resolved <= kMaxPatchGrowth * std::min(vehicle_.length, vehicle_.width);
+  patch_length_ = grow ? std::max(vehicle_.length, resolved) : vehicle_.length;
+  patch_width_ = grow ? std::max(vehicle_.width, resolved) : vehicle_.width;
+  const double across = std::min(patch_length_, patch_width_);
+  max_spacing_ = across / kSpacingsAcross;
   const double sparse = map_->sparse_fraction(static_cast<float>(max_spacing_));
   if (sparse >= 0.95) {
     const double s = map_->stats().spacing;
     char msg[400];
     std::snprintf(msg, sizeof msg,
                   "point spacing (median %.3f m) is too sparse for the %.2f x %.2f m footprint on %.0f %% of the map: "
-                  "terrain assessment needs 2.5 point spacings across the vehicle (local spacing <= %.3f m), this map "
+                  "terrain assessment needs 2.5 point spacings across the patch (local spacing <= %.3f m), this map "
                   "gives ~%.1f points per footprint",
                   s, vehicle_.length, vehicle_.width, 100.0 * sparse, max_spacing_,
                   vehicle_.length * vehicle_.width / (s * s));
@@ -105,7 +118,7 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   a.pose.z = zs;
   a.pose.yaw = yaw;
   const double c = std::cos(yaw), s = std::sin(yaw);
-  const double hl = vehicle_.length / 2, hw = vehicle_.width / 2;
+  const double hl = patch_length_ / 2, hw = patch_width_ / 2;
   const double cw = hw + vehicle_.tracking_margin;  // half the corridor's width
   const double ex = std::abs(c) * hl + std::abs(s) * cw, ey = std::abs(s) * hl + std::abs(c) * cw;
   const double band_top = zs + vehicle_.patch_band;
@@ -122,8 +135,8 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   // The footprint's points in the vehicle frame, and what the corridor beside it adds.
   // The coverage grid: cells of about two spacings (an empty one is a hole or the map edge).
   const double cover_cell = std::max(2.0 * sp, 0.15);
-  const int cover_nx = std::clamp(static_cast<int>(vehicle_.length / cover_cell), 1, 8);
-  const int cover_ny = std::clamp(static_cast<int>(vehicle_.width / cover_cell), 1, 8);
+  const int cover_nx = std::clamp(static_cast<int>(patch_length_ / cover_cell), 1, 8);
+  const int cover_ny = std::clamp(static_cast<int>(patch_width_ / cover_cell), 1, 8);
   uint64_t covered = 0;
   thread_local std::vector<FootprintPoint> under;  // only when a criterion reads the points
   under.clear();
@@ -151,13 +164,14 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
         sum += d;
         sq.noalias() += d * d.transpose();
         if (gather) under.push_back({u, v, d, rough[k]});
-        const int ci = std::min(cover_nx - 1, static_cast<int>((u + hl) / vehicle_.length * cover_nx));
-        const int cj = std::min(cover_ny - 1, static_cast<int>((v + hw) / vehicle_.width * cover_ny));
+        const int ci = std::min(cover_nx - 1, static_cast<int>((u + hl) / patch_length_ * cover_nx));
+        const int cj = std::min(cover_ny - 1, static_cast<int>((v + hw) / patch_width_ * cover_ny));
         covered |= uint64_t{1} << (cj * cover_nx + ci);
       });
   a.points = n;
   a.roughness = max_rough;
-  Footprint f{vehicle_, x, y, zs, yaw, sp, n, under, above, max_rough, cover_nx, cover_ny, covered, nullptr};
+  Footprint f{vehicle_, x, y, zs, yaw, sp, n, under, above, max_rough, cover_nx, cover_ny, covered, nullptr,
+              patch_length_, patch_width_};
   const auto first_failing = [&](const TaCriteria& list) -> const TaCriterion* {
     for (const auto& criterion : list)
       if (criterion->fails(f)) return criterion.get();

@@ -2,6 +2,7 @@
 // density varies get the local one, and a rover plans on a 1 m DTM.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "muons/planner.hpp"
@@ -41,30 +42,52 @@ TEST(Density, EachPartOfAMapHasItsOwnSpacing) {
   EXPECT_EQ(res.outcome, PlanOutcome::Success) << res.message;
 }
 
+// A rover on a DTM of 1 m posts, with TA's defaults: the patch's least points follow the
+// density (a 3 x 2.7 m footprint holds 6-12 posts, where a fixed 8 made it a hole).
 TEST(Density, ARoverPlansOnAOneMetreDtm) {
-  auto map = TerrainMap::build(synthetic::sample_heightfield(-40, -40, 40, 40, 1.0, swell, 1, 0.0));
-  EXPECT_NEAR(map->stats().spacing, 1.0, 0.01);
-  VehicleModel rover;  // 3.0 x 2.7 m, limits scaled with its size
+  for (double post : {1.0}) {
+    SCOPED_TRACE("posts " + std::to_string(post) + " m");
+    auto map = TerrainMap::build(synthetic::sample_heightfield(-40, -40, 40, 40, post, swell, 1, 0.0));
+    EXPECT_NEAR(map->stats().spacing, post, 0.01 * post);
+    VehicleModel rover;  // 3.0 x 2.7 m, limits scaled with its size
+    rover.length = 3.0;
+    rover.width = 2.7;
+    rover.roughness_limit = 0.19 * 3.0;
+    rover.body_height = 1.5;
+    rover.patch_band = 2.0;
+    const TerrainAssessor ta(map, rover);
+    EXPECT_DOUBLE_EQ(ta.patch_length(), std::max(3.0, 2.5 * post));
+    EXPECT_DOUBLE_EQ(ta.patch_width(), std::max(2.7, 2.5 * post));
+    int planned = 0;
+    for (int k = 0; k < 10; ++k) {
+      const double a = 0.6 * k;
+      PlanRequest req;
+      req.vehicle = rover;
+      req.params = *find_parameter_set("PS3");
+      req.seed = static_cast<uint64_t>(k);
+      req.start = {25 * std::cos(a), 25 * std::sin(a)};
+      req.goal = {-25 * std::cos(a + 0.3), -25 * std::sin(a + 0.3)};
+      const PlanResult res = plan(map, req);
+      planned += res.outcome == PlanOutcome::Success;
+      EXPECT_EQ(res.outcome, PlanOutcome::Success) << k << ": " << res.message;
+    }
+    EXPECT_EQ(planned, 10);
+  }
+  // On 2 m posts the patch grows to 2.5 posts across (5 x 5 m) instead of the map being
+  // refused as too sparse for the footprint. (Plans there are not yet reliable: the surface
+  // under a pose is not found between posts that far apart; docs/VEHICLES.md.)
+  VehicleModel rover;
   rover.length = 3.0;
   rover.width = 2.7;
-  rover.roughness_limit = 0.19 * 3.0;
-  rover.body_height = 1.5;
-  rover.patch_band = 2.0;
-  rover.min_patch_points = 4;  // a footprint holds 6-12 posts
-  int planned = 0;
-  for (int k = 0; k < 10; ++k) {
-    const double a = 0.6 * k;
-    PlanRequest req;
-    req.vehicle = rover;
-    req.params = *find_parameter_set("PS3");
-    req.seed = static_cast<uint64_t>(k);
-    req.start = {25 * std::cos(a), 25 * std::sin(a)};
-    req.goal = {-25 * std::cos(a + 0.3), -25 * std::sin(a + 0.3)};
-    const PlanResult res = plan(map, req);
-    planned += res.outcome == PlanOutcome::Success;
-    EXPECT_EQ(res.outcome, PlanOutcome::Success) << k << ": " << res.message;
-  }
-  EXPECT_EQ(planned, 10);
+  const TerrainAssessor coarse(TerrainMap::build(synthetic::sample_heightfield(-40, -40, 40, 40, 2.0, swell, 1, 0.0)),
+                               rover);
+  EXPECT_DOUBLE_EQ(coarse.patch_length(), 5.0);
+  EXPECT_DOUBLE_EQ(coarse.patch_width(), 5.0);
+  // The Husky on a lidar-like map keeps its own footprint as the patch.
+  auto fine = TerrainMap::build(synthetic::sample_heightfield(-10, -10, 10, 10, 0.1, swell));
+  const TerrainAssessor husky(fine, VehicleModel{});
+  EXPECT_DOUBLE_EQ(husky.patch_length(), VehicleModel{}.length);
+  EXPECT_DOUBLE_EQ(husky.patch_width(), VehicleModel{}.width);
 }
 
 }  // namespace

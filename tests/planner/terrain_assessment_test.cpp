@@ -133,7 +133,8 @@ TEST(TerrainAssessment, PicksTheLevelOfAMultiLevelMap) {
 TEST(TerrainAssessment, RefusesMapsTooSparseForTheFootprint) {
   const std::string dir = MUONS_REALMAPS_DIR;
   if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no real maps at " << dir;
-  for (const char* name : {"pdal_4_6_crop_newmexico.pcd", "isprs_samp52-utm.pcd"}) {
+  // The ISPRS scan (0.15-0.5 points per m^2) would need a patch over twice the Husky's size.
+  for (const char* name : {"isprs_samp52-utm.pcd"}) {
     auto map = TerrainMap::build(load_point_cloud(dir + "/" + name).points);
     try {
       assessor(map);
@@ -144,9 +145,15 @@ TEST(TerrainAssessment, RefusesMapsTooSparseForTheFootprint) {
       EXPECT_NE(std::string(e.what()).find("% of the map"), std::string::npos) << e.what();
     }
   }
-  // A vehicle large enough for the scan's density is accepted, and TA never passes a
-  // patch with fewer points than the vehicle's minimum.
+  // New Mexico's airborne scan resolves a plane on 2.5 spacings, just under twice the
+  // Husky's width: the Husky is judged on that patch, not on its footprint.
   auto nm = TerrainMap::build(load_point_cloud(dir + "/pdal_4_6_crop_newmexico.pcd").points);
+  const TerrainAssessor husky(nm, VehicleModel{});
+  EXPECT_NEAR(husky.patch_width(), 2.5 * nm->stats().spacing, 1e-9);
+  EXPECT_GT(husky.patch_width(), VehicleModel{}.width);
+  EXPECT_LE(husky.patch_width(), 2 * VehicleModel{}.width);
+  // A vehicle large enough for the scan's density is judged on its footprint, and TA never
+  // passes a patch with fewer points than the vehicle's minimum.
   EXPECT_GT(nm->stats().roughness_radius, 0.25f);  // widened to the map's density
   VehicleModel big;
   big.length = big.width = 1.6;

@@ -81,6 +81,9 @@ struct Footprint {
   int cells_x = 1, cells_y = 1;
   uint64_t occupied = 0;
   const PlaneFit* fit = nullptr;  // null for Patch-stage criteria
+  // The patch judged (m): the footprint, or more where the map is coarser than the vehicle
+  // (at least 2.5 of the map's median spacings across: TerrainAssessor::patch_length).
+  double patch_length = 0, patch_width = 0;
 };
 
 class TaCriterion {

@@ -91,11 +91,18 @@ class TerrainAssessor {
   const TerrainMap& map() const { return *map_; }
   const VehicleModel& vehicle() const { return vehicle_; }
   uint64_t evaluations() const { return evaluations_; }
+  // The patch TA judges: the footprint, grown to 2.5 of the map's median point spacings
+  // across where the map is coarser (a 3 m rover on a 2 m DTM is judged on 5 x 5 m, the
+  // least ground the map resolves a plane on), up to twice the footprint's size (a map
+  // coarser still is refused as too sparse); on a map as fine as the vehicle, the footprint.
+  double patch_length() const { return patch_length_; }
+  double patch_width() const { return patch_width_; }
 
  private:
   std::shared_ptr<const TerrainMap> map_;
   VehicleModel vehicle_;
   double slope_tan_;
+  double patch_length_, patch_width_;
   double max_spacing_;  // local spacing beyond which a footprint cannot be assessed
   void forgive(Assessment& a) const;
   Assessment assess_footprint(double x, double y, double surface_z, double yaw) const;

@@ -20,9 +20,10 @@ struct VehicleModel {
   double patch_band = 0.75;
   double body_height = 0.6;
   // A patch needs at least this fraction of the points its area should hold at the map's
-  // spacing, and at least min_patch_points, and every cell of its coverage grid occupied.
+  // local spacing, and at least min_patch_points (3: what a plane needs; the density sets the
+  // rest), and every cell of its coverage grid occupied.
   double min_fill = 0.3;
-  int min_patch_points = 8;
+  int min_patch_points = 3;
   // Body clearance (not in the paper; 0: not checked). The vehicle rests on the highest
   // ground under each tyre; terrain under the chassis (between the tyres, and the overhangs
   // ahead of and behind them) must stay below the plane of those four supports plus this.

@@ -1,6 +1,6 @@
-// Coverage (reason hole): the patch holds enough points, and every part of the footprint has
-// some. A share (min_fill) of the points the footprint's area holds at the local spacing,
-// and at least min_patch_points; and every cell of the footprint's grid of about two
+// Coverage (reason hole): the patch holds enough points, and every part of it has some. A
+// share (min_fill) of the points the patch's area holds at the local spacing, and at least
+// min_patch_points (default 3: a plane's; the rest follows the density); and every cell of the footprint's grid of about two
 // spacings (Footprint::occupied) holding one. An empty cell is a hole, the map's edge or a
 // drop-off.
 #include <algorithm>
@@ -19,7 +19,8 @@ class Coverage final : public TaCriterion {
   bool fails(const Footprint& f) const override {
     const VehicleModel& v = f.vehicle;
     const double sp = f.spacing;
-    const int min_points = std::max(v.min_patch_points, static_cast<int>(v.min_fill * v.length * v.width / (sp * sp)));
+    const int min_points =
+        std::max(v.min_patch_points, static_cast<int>(v.min_fill * f.patch_length * f.patch_width / (sp * sp)));
     if (f.count < min_points) return true;
     const int cells = f.cells_x * f.cells_y;
     const uint64_t all = cells == 64 ? ~uint64_t{0} : (uint64_t{1} << cells) - 1;
