@@ -51,11 +51,17 @@ void VehicleModel::validate() const {
   if (!std::isfinite(rough_climb_loss) || rough_climb_loss < 0)
     throw InputError("vehicle.rough_climb_loss", "must be a finite number >= 0 (rad per m of roughness)");
   at_most("rough_climb_loss", rough_climb_loss, 1000);
+  // The wheel layout is read only with a clearance check, but a profile stores it: never a
+  // number that cannot be written and read back.
+  positive("wheelbase", wheelbase);
+  positive("track", track);
+  positive("tyre_radius", tyre_radius);
+  positive("tyre_width", tyre_width);
+  at_most("wheelbase", wheelbase, 50);
+  at_most("track", track, 50);
+  at_most("tyre_radius", tyre_radius, 10);
+  at_most("tyre_width", tyre_width, 10);
   if (ground_clearance > 0) {
-    positive("wheelbase", wheelbase);
-    positive("track", track);
-    positive("tyre_radius", tyre_radius);
-    positive("tyre_width", tyre_width);
     if (wheelbase > length) throw InputError("vehicle.wheelbase", "must not exceed the footprint length");
     if (track > width) throw InputError("vehicle.track", "the wheel centres must lie inside the footprint width");
   }

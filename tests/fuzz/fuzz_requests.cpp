@@ -1,6 +1,7 @@
-// libFuzzer harness for request conversion: arbitrary bytes as a muons.v1.PlanRequest or
-// AssessTerrainRequest (the first byte picks which), converted and validated as the server
-// does, then planned or assessed on a small fixed map. Every input must give a result or an
+// libFuzzer harness for request conversion: arbitrary bytes as a muons.v1.PlanRequest,
+// VehicleProfile or AssessTerrainRequest (the first byte picks which), converted and validated
+// as the server does, then planned or assessed on a small fixed map (a profile: stored as
+// JSON and read back). Every input must give a result or an
 // InputError naming the field: anything else is a finding.
 #include <chrono>
 #include <cstdint>
@@ -8,6 +9,7 @@
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
 #include "muons/synthetic_terrain.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "proto_convert.hpp"
 
 namespace {
@@ -17,6 +19,13 @@ std::shared_ptr<const muons::TerrainMap> fixed_map() {
   static const auto map = muons::TerrainMap::build(muons::synthetic::sample_heightfield(
       -10, -10, 10, 10, 0.15, [](double x, double y) { return (std::abs(x) < 0.3 && y < 4 ? 1.0 : 0.0) + 0.02 * y; }));
   return map;
+}
+
+// The request's built-in profile, or the default (an operator's name would be looked up in
+// the profile store, which this harness has none of).
+const muons::VehicleProfile& profile_of(const std::string& name) {
+  const muons::VehicleProfile* p = muons::find_builtin_profile(name);
+  return p ? *p : *muons::find_builtin_profile(muons::kDefaultVehicleProfile);
 }
 
 }  // namespace
@@ -35,7 +44,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (data[0] & 1) {
       v1::PlanRequest in;
       if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
-      muons::PlanRequest req = muons::server::to_plan_request(in);
+      muons::PlanRequest req = muons::server::to_plan_request(in, profile_of(in.vehicle_profile()));
       // What a request may ask is converted and validated above; the plan itself is held to
       // a short deadline (as an RPC's would) so each input stays fast.
       muons::PlanControl control;
@@ -44,12 +53,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const muons::PlanResult res = muons::plan(fixed_map(), req, control);
       v1::PlanResponse out;
       muons::server::to_proto(res, req, "fuzz", &out);
+    } else if (data[0] & 2) {
+      v1::VehicleProfile in;
+      if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
+      muons::VehicleProfile p = muons::server::to_profile(in);
+      p.validate();
+      const std::string json = muons::vehicle_profile_json(p);
+      if (muons::vehicle_profile_json(muons::parse_vehicle_profile(json, "fuzz")) != json) __builtin_trap();
     } else {
       v1::AssessTerrainRequest in;
       if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
       if (in.poses_size() > 256) return 0;  // the service caps the count; keep inputs fast
       v1::AssessTerrainResponse out;
-      muons::server::assess_poses(fixed_map(), in, &out);
+      muons::server::assess_poses(fixed_map(), in, profile_of(in.vehicle_profile()), &out);
     }
   } catch (const muons::InputError&) {
     // A clear refusal naming the field.

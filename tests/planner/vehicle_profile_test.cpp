@@ -1,6 +1,7 @@
 // Vehicle profiles: the built-in ones, JSON files, and errors that name the field.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "muons/error.hpp"
@@ -76,6 +77,11 @@ TEST(VehicleProfile, BadProfilesNameTheField) {
   EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_max_iterations": 1.5}})"), "p.json: planner.birrt_max_iterations");
   EXPECT_EQ(field_of(R"({"name": "r", "planner": {"partial_extensions": 1}})"), "p.json: planner.partial_extensions");
   EXPECT_EQ(field_of(R"({"name": "r", "colour": "red"})"), "p.json: colour");
+  // Read only with a clearance check, the wheel layout is stored all the same: checked always.
+  EXPECT_EQ(field_of(R"({"name": "r", "vehicle": {"wheelbase": -1}})"), "p.json: vehicle.wheelbase");
+  VehicleModel nan_wheels;
+  nan_wheels.tyre_radius = std::nan("");
+  EXPECT_THROW(nan_wheels.validate(), InputError);
   EXPECT_EQ(field_of(R"({"name": "r", "name": "s"})"), "p.json");
   EXPECT_EQ(field_of(R"({"name": "r",)"), "p.json");
   EXPECT_EQ(field_of(R"([1, 2])"), "p.json: profile");
