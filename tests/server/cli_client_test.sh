@@ -110,6 +110,15 @@ printf '{"name": "bad", "vehicle": {"roll_limit": 3}}
 expect_status 2 "${c[@]}" put-profile "$work/bad.json"
 grep -q "vehicle.roll_limit" "$work/err" || fail "bad profile names no field: $(cat "$work/err")"
 expect_status 0 "${c[@]}" delete-profile cart
+# Profiles from a file at server start: stored and listed; a bad file stops the server naming the field.
+plain_port=$port plain_pid=$pid
+start_server profiled --vehicle-profiles "$work/cart.json"
+expect_status 0 "$client" --server "127.0.0.1:$port" profiles
+grep -q "^cart .*a small cart" "$work/out" || fail "--vehicle-profiles not stored: $(cat "$work/out")"
+kill "$pid"
+port=$plain_port pid=$plain_pid
+expect_status 2 "$server_bin" --listen 127.0.0.1:0 --data-dir "$work/badprof" --metrics-listen off --vehicle-profiles "$work/bad.json"
+grep -q "vehicle.roll_limit" "$work/err" || fail "bad --vehicle-profiles: $(cat "$work/err")"
 expect_status 69 "${c[@]}" delete-profile cart   # NOT_FOUND
 expect_status 67 "${c[@]}" delete-profile husky  # built in
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --goal-tolerance -1
