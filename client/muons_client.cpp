@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "cli_args.hpp"
@@ -96,17 +97,19 @@ v1::VehicleProfile profile_file(const std::string& path) {
 bool is_file(const std::string& path) { return access(path.c_str(), R_OK) == 0; }
 
 // --vehicle NAME (the server's profile) or FILE (all its fields sent), then the per-field
-// flags, each overriding one VehicleLimits field (the flag's name in snake_case).
+// flags, each overriding one VehicleLimits field (the flag's name in snake_case). Returns the
+// file's profile when --vehicle named one (its planner settings are the caller's to send).
 template <class Request>
-v1::VehicleLimits* choose_vehicle(const muons::cli::Args& a, Request& req) {
+std::optional<v1::VehicleProfile> choose_vehicle(const muons::cli::Args& a, Request& req) {
   v1::VehicleLimits* limits = req.mutable_vehicle();
+  std::optional<v1::VehicleProfile> from_file;
   if (auto v = a.get("vehicle")) {
     if (!is_file(*v)) {
       req.set_vehicle_profile(*v);  // the server knows the operators' profiles
     } else {
-      const v1::VehicleProfile p = profile_file(*v);
+      from_file = profile_file(*v);
       req.set_vehicle_profile("husky-paper");  // every field below is set: the base is moot
-      *limits = p.vehicle();
+      *limits = from_file->vehicle();
     }
   }
   const auto* desc = limits->GetDescriptor();
@@ -118,7 +121,7 @@ v1::VehicleLimits* choose_vehicle(const muons::cli::Args& a, Request& req) {
     for (char& ch : name) ch = ch == '-' ? '_' : ch;
     refl->SetDouble(limits, desc->FindFieldByName(name), muons::cli::parse_double(std::string("--") + f.flag, *v));
   }
-  return limits;
+  return from_file;
 }
 
 void print_profile(const v1::VehicleProfile& p) {
@@ -276,9 +279,8 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   } else {
     req.set_preset(a.get("params").value_or("PS3"));
   }
-  choose_vehicle(a, req);
-  if (auto v = a.get("vehicle"); v && is_file(*v)) {  // a file's planner settings, all of them
-    const v1::ProfilePlanner pl = profile_file(*v).planner();
+  if (const auto file = choose_vehicle(a, req)) {  // a file's planner settings, all of them
+    const v1::ProfilePlanner& pl = file->planner();
     req.set_partial_extensions(pl.partial_extensions());
     req.set_birrt_max_iterations(pl.birrt_max_iterations());
     req.set_refine_evaluations(pl.refine_evaluations());

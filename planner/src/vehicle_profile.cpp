@@ -134,9 +134,7 @@ class Fields {
 };
 
 VehicleProfile profile_from(const json::Value& root, const std::string& source) {
-  VehicleProfile p = husky_paper();
-  p.name.clear();
-  p.description.clear();
+  VehicleProfile p;  // the vehicle's defaults are the paper's Husky
   p.planner = measured_planner();
   Fields top(root, "", source);
   top.string("name", p.name);

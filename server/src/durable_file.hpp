@@ -3,7 +3,9 @@
 // (temporary file, fsync, rename, fsync of the directory), and directory listings.
 #include <cstddef>
 #include <stdexcept>
+#include <initializer_list>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace muons::server {
@@ -15,8 +17,9 @@ void fsync_dir(const std::string& dir);
 void write_all(int fd, const void* data, std::size_t n, const std::string& path);
 // Sorted names in `dir`, hidden files left out; empty when it does not exist.
 std::vector<std::string> list_dir(const std::string& dir);
-// `bytes` as dir/name: written to `tmp_path`, fsynced, renamed into place, dir fsynced.
-void write_file_durably(const std::string& dir, const std::string& name, const std::string& bytes,
+// `parts`, one after the other, as dir/name: written to `tmp_path`, fsynced, renamed into
+// place, dir fsynced. A crash leaves the old file or the new one, never part of it.
+void write_file_durably(const std::string& dir, const std::string& name, std::initializer_list<std::string_view> parts,
                         const std::string& tmp_path);
 
 }  // namespace muons::server

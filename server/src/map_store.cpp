@@ -301,24 +301,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
       << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
       << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size() << "\nDATA binary\n";
   const std::string header = hdr.str();
-  const std::string tmp = tmp_ + "/" + id + ".pcd.partial";
-  const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw sys_error("cannot create " + tmp);
-  try {
-    write_all(fd, header.data(), header.size(), tmp);
-    write_all(fd, data.data(), data.size() * 4, tmp);
-    if (fsync(fd) != 0) throw sys_error("cannot fsync " + tmp);
-  } catch (...) {
-    close(fd);
-    std::remove(tmp.c_str());
-    throw;
-  }
-  close(fd);
-  if (std::rename(tmp.c_str(), map_path(id).c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw sys_error("cannot move the map into place");
-  }
-  fsync_dir(dir_ + "/maps");
+  const std::string_view body(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(float));
+  write_file_durably(dir_ + "/maps", id + ".pcd", {header, body}, tmp_ + "/" + id + ".pcd.partial");
   std::lock_guard<std::mutex> lock(mu_);
   Entry& e = entries_[id];
   e.record = r;

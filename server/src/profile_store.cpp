@@ -85,7 +85,7 @@ void ProfileStore::put(const VehicleProfile& profile) {
     throw InputError("profile.name", "\"" + profile.name + "\" is a built-in profile; choose another name");
   std::lock_guard<std::mutex> lock(mu_);
   const std::string tmp = tmp_ + "/profile-" + profile.name + "-" + std::to_string(getpid()) + ".partial";
-  write_file_durably(dir_, profile.name + kSuffix, vehicle_profile_json(profile), tmp);
+  write_file_durably(dir_, profile.name + kSuffix, {vehicle_profile_json(profile)}, tmp);
 }
 
 void ProfileStore::remove(const std::string& name) {
