@@ -12,6 +12,7 @@ add_library(muons_planner
   src/terrain_map.cpp
   src/vehicle_model.cpp
   src/terrain_assessor.cpp
+  src/region_assessment.cpp
   src/criteria/coverage.cpp
   src/criteria/obstacle.cpp
   src/criteria/roll.cpp

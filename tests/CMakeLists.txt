@@ -15,6 +15,7 @@ add_executable(muons_planner_tests
   planner/paper_profile_test.cpp
   planner/vehicle_profile_test.cpp
   planner/vehicle_scale_test.cpp
+  planner/region_assessment_test.cpp
 )
 target_link_libraries(muons_planner_tests PRIVATE muons_planner GTest::gtest_main Threads::Threads)
 # Real scanned maps (shared/realmaps beside the checkout); tests that need them skip when absent.

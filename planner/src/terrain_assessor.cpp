@@ -65,14 +65,15 @@ double TerrainAssessor::max_drop(double distance) const {
   return distance * slope_tan_ + 2.0 * vehicle_.patch_band;
 }
 
+std::optional<double> TerrainAssessor::surface_under(double x, double y, std::optional<double> z_from) const {
+  if (!z_from) return map_->surface_z(x, y);
+  auto hit = map_->caster().surface_below(x, y, *z_from, *z_from - map_->bounds().min.z() + 1.0);
+  if (hit) return *hit;
+  return std::nullopt;
+}
+
 Assessment TerrainAssessor::assess(double x, double y, double yaw, std::optional<double> z_from) const {
-  std::optional<double> z;
-  if (z_from) {
-    auto hit = map_->caster().surface_below(x, y, *z_from, *z_from - map_->bounds().min.z() + 1.0);
-    if (hit) z = *hit;
-  } else {
-    z = map_->surface_z(x, y);
-  }
+  const std::optional<double> z = surface_under(x, y, z_from);
   if (!z) {
     ++evaluations_;
     Assessment a;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 
 #include "muons/error.hpp"
 #include "proto_convert.hpp"
@@ -13,6 +14,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxChunk = 1 << 20;
 constexpr int kMaxPoses = 100000;
+constexpr int kRegionCellsPerMessage = 8192;  // about 200 kB: well under gRPC's 4 MB message limit
 
 const char* code_name(grpc::StatusCode c) {
   static const char* names[] = {"OK", "CANCELLED", "UNKNOWN", "INVALID_ARGUMENT", "DEADLINE_EXCEEDED", "NOT_FOUND",
@@ -141,19 +143,13 @@ grpc::Status PlanningService::DeleteMap(grpc::ServerContext* ctx, const v1::Dele
   });
 }
 
-grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& in, v1::PlanResponse* out,
-                                       const PlanControl& listeners, Call& call) {
-  call.map = in.map();
-  const PlanRequest req = to_plan_request(in, profiles_.find(in.vehicle_profile(), "vehicle_profile"));
-  std::string map_id;
-  auto map = store_.load(in.map(), &map_id);
-  call.map = map_id;
-  auto ticket = pool_.try_enter();
-  if (!ticket)
+grpc::Status PlanningService::admit(grpc::ServerContext* ctx, std::optional<Clock::time_point> deadline,
+                                    std::optional<PlanPool::Ticket>& ticket) {
+  if (auto t = pool_.try_enter()) ticket.emplace(std::move(*t));
+  else
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
             "planning pool full: " + std::to_string(pool_.workers()) + " plans running and " +
                 std::to_string(pool_.queue_capacity()) + " queued; retry later"};
-  const auto deadline = rpc_deadline(ctx);
   if (const auto wait = ticket->expected_wait(); wait && deadline && Clock::now() + *wait > *deadline) {
     const auto ms = [](auto d) { return std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(d).count()); };
     return {grpc::StatusCode::DEADLINE_EXCEEDED, "the deadline (in " + ms(*deadline - Clock::now()) +
@@ -169,6 +165,19 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
     return {grpc::StatusCode::DEADLINE_EXCEEDED, "deadline passed while queued for a worker"};
   }
   metrics_.observe_queue_wait(ticket->waited_s());
+  return grpc::Status::OK;
+}
+
+grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& in, v1::PlanResponse* out,
+                                       const PlanControl& listeners, Call& call) {
+  call.map = in.map();
+  const PlanRequest req = to_plan_request(in, profiles_.find(in.vehicle_profile(), "vehicle_profile"));
+  std::string map_id;
+  auto map = store_.load(in.map(), &map_id);
+  call.map = map_id;
+  std::optional<PlanPool::Ticket> ticket;
+  const auto deadline = rpc_deadline(ctx);
+  if (grpc::Status st = admit(ctx, deadline, ticket); !st.ok()) return st;
   PlanControl control = listeners;
   control.is_cancelled = [&] { return shutting_down_.load() || ctx->IsCancelled(); };
   control.deadline = deadline;
@@ -223,6 +232,90 @@ grpc::Status PlanningService::AssessTerrain(grpc::ServerContext* ctx, const v1::
     const int passed =
         assess_poses(map, *request, profiles_.find(request->vehicle_profile(), "vehicle_profile"), response);
     call.outcome = std::to_string(passed) + " of " + std::to_string(request->poses_size()) + " traversable";
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::AssessRegion(grpc::ServerContext* ctx, const v1::AssessRegionRequest* request,
+                                           grpc::ServerWriter<v1::AssessRegionResponse>* writer) {
+  return handle("AssessRegion", ctx, [&](Call& call) -> grpc::Status {
+    call.map = request->map();
+    const VehicleProfile& profile = profiles_.find(request->vehicle_profile(), "vehicle_profile");
+    std::string map_id;
+    auto map = store_.load(request->map(), &map_id);
+    call.map = map_id;
+    const RegionSpec spec = to_region_spec(*request, *map);
+    const TerrainAssessor ta(map, to_vehicle(request->vehicle(), profile.vehicle));
+    const auto queued = Clock::now();
+    std::optional<PlanPool::Ticket> ticket;
+    const auto deadline = rpc_deadline(ctx);
+    if (grpc::Status st = admit(ctx, deadline, ticket); !st.ok()) return st;
+    const auto t0 = Clock::now();
+    const Eigen::Vector3d& o = map->origin();
+    {
+      v1::AssessRegionResponse first;
+      v1::RegionGrid* g = first.mutable_grid();
+      to_proto(spec, o, g);
+      g->set_map_id(map_id);
+      g->set_crs(store_.find(map_id).crs);
+      g->set_vehicle_profile(profile.name);
+      writer->Write(first);
+    }
+    // Rows go out as they are assessed, a few thousand cells to a message.
+    const int columns = region_grid(spec).columns, rows_per_message = std::max(1, kRegionCellsPerMessage / columns);
+    VerdictTable verdicts;
+    std::vector<v1::AssessRegionResponse> pending;  // one per layer, the rows not yet sent
+    std::map<int, int64_t> counts;                   // cells per verdict index
+    const auto flush = [&] {
+      for (auto& m : pending) {
+        if (m.rows().cells_size() == 0) continue;
+        for (const std::string& v : verdicts.names()) m.mutable_rows()->add_verdicts(v);
+        writer->Write(m);
+        m.mutable_rows()->Clear();
+      }
+    };
+    bool stopped = false;
+    const bool done = assess_region(ta, spec, verdicts, [&](int row, const std::vector<std::vector<RegionCell>>& layers) {
+      if (shutting_down_.load() || ctx->IsCancelled() || (deadline && Clock::now() >= *deadline)) {
+        stopped = true;
+        return false;
+      }
+      pending.resize(layers.size());
+      for (std::size_t l = 0; l < layers.size(); ++l) {
+        v1::RegionRows* r = pending[l].mutable_rows();
+        if (r->cells_size() == 0) {
+          r->set_layer(static_cast<uint32_t>(l));
+          r->set_first_row(static_cast<uint32_t>(row));
+        }
+        for (const RegionCell& c : layers[l]) {
+          to_proto(c, o.z(), r->add_cells());
+          ++counts[c.verdict];
+        }
+      }
+      if ((row + 1) % rows_per_message == 0) flush();
+      return true;
+    });
+    if (!done || stopped) {
+      if (shutting_down_) return {grpc::StatusCode::UNAVAILABLE, "server shutting down"};
+      if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "cancelled by the client"};
+      return {grpc::StatusCode::DEADLINE_EXCEEDED, "the deadline passed before the region was assessed"};
+    }
+    flush();
+    v1::AssessRegionResponse last;
+    v1::RegionSummary* sum = last.mutable_summary();
+    int64_t passed = 0, cells = 0;
+    for (const auto& [v, n] : counts) {
+      auto* rc = sum->add_cells();
+      rc->set_reason(verdicts.names()[v]);
+      rc->set_count(n);
+      passed += v == 0 ? n : 0;
+      cells += n;
+    }
+    sum->set_ta_evaluations(ta.evaluations());
+    sum->set_time_ms(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    sum->set_queued_ms(std::chrono::duration<double, std::milli>(t0 - queued).count());
+    writer->Write(last);
+    call.outcome = std::to_string(passed) + " of " + std::to_string(cells) + " cells traversable";
     return grpc::Status::OK;
   });
 }

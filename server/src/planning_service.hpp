@@ -3,6 +3,8 @@
 // status codes (InputError -> INVALID_ARGUMENT, unknown map -> NOT_FOUND, limits and a full
 // pool -> RESOURCE_EXHAUSTED), and is logged and counted once.
 #include <atomic>
+#include <chrono>
+#include <optional>
 #include <string>
 
 #include "map_store.hpp"
@@ -37,6 +39,8 @@ class PlanningService final : public v1::PlanningService::Service {
                           grpc::ServerWriter<v1::PlanEvent>* writer) override;
   grpc::Status AssessTerrain(grpc::ServerContext* ctx, const v1::AssessTerrainRequest* request,
                              v1::AssessTerrainResponse* response) override;
+  grpc::Status AssessRegion(grpc::ServerContext* ctx, const v1::AssessRegionRequest* request,
+                            grpc::ServerWriter<v1::AssessRegionResponse>* writer) override;
   grpc::Status ListParameterSets(grpc::ServerContext* ctx, const v1::ListParameterSetsRequest* request,
                                  v1::ListParameterSetsResponse* response) override;
   grpc::Status PutVehicleProfile(grpc::ServerContext* ctx, const v1::PutVehicleProfileRequest* request,
@@ -52,6 +56,9 @@ class PlanningService final : public v1::PlanningService::Service {
   };
   template <class Body>
   grpc::Status handle(const char* method, grpc::ServerContext* ctx, Body&& body);
+  // A place in the planning pool, waited for (FIFO) until the deadline; not OK: why not.
+  grpc::Status admit(grpc::ServerContext* ctx, std::optional<std::chrono::steady_clock::time_point> deadline,
+                     std::optional<PlanPool::Ticket>& ticket);
   // `listeners`: the progress and improvement callbacks (PlanStream); the rest is set here.
   grpc::Status run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& request, v1::PlanResponse* response,
                         const PlanControl& listeners, Call& call);

@@ -307,4 +307,51 @@ int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessT
   return passed;
 }
 
+RegionSpec to_region_spec(const v1::AssessRegionRequest& in, const TerrainMap& map) {
+  const Eigen::Vector3d& o = map.origin();
+  RegionSpec s;
+  if (in.min_x() == 0 && in.min_y() == 0 && in.max_x() == 0 && in.max_y() == 0) {  // the whole map
+    const Bounds& b = map.bounds();
+    s.min_x = b.min.x(), s.min_y = b.min.y(), s.max_x = b.max.x(), s.max_y = b.max.y();
+  } else {  // the request is in the file's frame
+    s.min_x = in.min_x() - o.x(), s.min_y = in.min_y() - o.y(), s.max_x = in.max_x() - o.x(), s.max_y = in.max_y() - o.y();
+  }
+  s.resolution = in.resolution() == 0 ? 0.5 : in.resolution();
+  if (in.headings_size() > 0 && in.worst_over_headings() > 0)
+    throw InputError("worst_over_headings", "give headings or worst_over_headings, not both");
+  if (in.headings_size() > 0) {
+    s.headings.assign(in.headings().begin(), in.headings().end());
+  } else {
+    const uint32_t n = in.worst_over_headings() == 0 ? 8 : in.worst_over_headings();
+    if (n > static_cast<uint32_t>(kMaxRegionHeadings))
+      throw InputError("worst_over_headings", std::to_string(n) + " headings: give 1 to " + std::to_string(kMaxRegionHeadings));
+    s.headings = evenly_spaced_headings(static_cast<int>(n), "worst_over_headings");
+    s.worst = true;
+  }
+  if (in.has_z_from()) s.z_from = in.z_from() - o.z();
+  validate_region(s);
+  return s;
+}
+
+void to_proto(const RegionSpec& spec, const Eigen::Vector3d& origin, v1::RegionGrid* out) {
+  const RegionGrid g = region_grid(spec);
+  out->set_min_x(g.min_x + origin.x());
+  out->set_max_y(g.max_y + origin.y());
+  out->set_resolution(g.resolution);
+  out->set_columns(static_cast<uint32_t>(g.columns));
+  out->set_rows(static_cast<uint32_t>(g.rows));
+  for (double h : spec.headings) out->add_headings(h);
+  out->set_worst(spec.worst);
+  out->set_layers(spec.worst ? 1u : static_cast<uint32_t>(spec.headings.size()));
+}
+
+void to_proto(const RegionCell& in, double origin_z, v1::RegionCell* out) {
+  out->set_verdict(in.verdict);
+  out->set_roll(in.roll);
+  out->set_pitch(in.pitch);
+  out->set_roughness(in.roughness);
+  out->set_points(static_cast<uint32_t>(std::max(0, in.points)));
+  if (std::isfinite(in.level)) out->set_level(static_cast<float>(in.level + origin_z));
+}
+
 }  // namespace muons::server

@@ -3,6 +3,7 @@
 // validate and throw InputError naming the message field.
 #include "map_store.hpp"
 #include "muons/planner.hpp"
+#include "muons/region_assessment.hpp"
 #include "muons/vehicle_profile.hpp"
 #include "muons/v1/planning.pb.h"
 
@@ -32,5 +33,13 @@ v1::PlanOutcome to_proto(PlanOutcome outcome);
 // it in the map file's frame and appends the results to `out`. Returns how many passed.
 int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessTerrainRequest& in,
                  const VehicleProfile& profile, v1::AssessTerrainResponse* out);
+
+// AssessRegion's grid in the map's own frame (TerrainMap::origin subtracted): the box
+// defaults to the map's bounds, the resolution to 0.5 m, the headings to worst over 8;
+// InputError names the field (headings and worst_over_headings together are refused).
+RegionSpec to_region_spec(const v1::AssessRegionRequest& in, const TerrainMap& map);
+// The grid in the map file's frame; `out`'s map_id, crs and profile are the caller's.
+void to_proto(const RegionSpec& spec, const Eigen::Vector3d& origin, v1::RegionGrid* out);
+void to_proto(const RegionCell& in, double origin_z, v1::RegionCell* out);
 
 }  // namespace muons::server

@@ -1095,6 +1095,145 @@ TEST_F(ServerTest, AssessesTerrainAndListsPresets) {
   EXPECT_DOUBLE_EQ(sets.sets(17).values().n_max_avg(), 8.23);
 }
 
+// Every message of an AssessRegion call, read to the end.
+struct RegionAnswer {
+  grpc::Status status;
+  v1::RegionGrid grid;
+  std::vector<std::vector<v1::RegionCell>> layers;
+  std::vector<std::string> verdicts;
+  v1::RegionSummary summary;
+  int messages = 0;
+};
+
+RegionAnswer assess_region(const Api& api, const v1::AssessRegionRequest& req) {
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  RegionAnswer a;
+  auto reader = api.stub->AssessRegion(&ctx, req);
+  v1::AssessRegionResponse m;
+  while (reader->Read(&m)) {
+    ++a.messages;
+    if (m.has_grid()) {
+      a.grid = m.grid();
+      a.layers.resize(a.grid.layers());
+    } else if (m.has_rows()) {
+      auto& layer = a.layers.at(m.rows().layer());
+      EXPECT_EQ(layer.size(), std::size_t{m.rows().first_row()} * a.grid.columns());  // rows arrive in order
+      layer.insert(layer.end(), m.rows().cells().begin(), m.rows().cells().end());
+      a.verdicts.assign(m.rows().verdicts().begin(), m.rows().verdicts().end());
+    } else {
+      a.summary = m.summary();
+    }
+  }
+  a.status = reader->Finish();
+  return a;
+}
+
+TEST_F(ServerTest, AssessRegionOverTheNetworkAgreesWithAssessTerrain) {
+  // In UTM coordinates, so that the grid, the cells' levels and the poses are in the file's frame.
+  const double ux = 431000.5, uy = 4512000.25;
+  test::write_las(dir.file("utm.las"), field_points(), 1, {ux, uy, 1200.0});
+  test::ServerProcess server(data());
+  Api api(server);
+  v1::MapHeader h;
+  h.set_name("utm");
+  h.set_format(v1::MAP_FORMAT_LAS);
+  v1::MapInfo info;
+  ASSERT_TRUE(api.upload(h, file_bytes(dir.file("utm.las")), &info).ok());
+  v1::AssessRegionRequest req;
+  req.set_map("utm");
+  req.set_min_x(ux - 16), req.set_max_x(ux + 16), req.set_min_y(uy - 9), req.set_max_y(uy + 9);
+  req.set_resolution(0.8);
+  req.add_headings(0.0);
+  req.add_headings(M_PI / 2);
+  const RegionAnswer r = assess_region(api, req);
+  ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+  ASSERT_EQ(r.grid.columns(), 40u);
+  ASSERT_EQ(r.grid.rows(), 23u);  // 18 / 0.8 = 22.5: the last row reaches past min_y
+  EXPECT_EQ(r.grid.map_id(), info.id());
+  EXPECT_EQ(r.grid.vehicle_profile(), "husky");
+  EXPECT_EQ(r.messages, 4);  // the grid, one message of rows per layer (920 cells), the summary
+  ASSERT_EQ(r.layers.size(), 2u);
+  // The same poses through AssessTerrain, in one request per layer.
+  int passed = 0;
+  for (int layer = 0; layer < 2; ++layer) {
+    ASSERT_EQ(r.layers[layer].size(), 40u * 23u);
+    v1::AssessTerrainRequest areq;
+    areq.set_map("utm");
+    for (uint32_t row = 0; row < r.grid.rows(); ++row)
+      for (uint32_t col = 0; col < r.grid.columns(); ++col) {
+        auto* p = areq.add_poses();
+        p->set_x(r.grid.min_x() + (col + 0.5) * r.grid.resolution());
+        p->set_y(r.grid.max_y() - (row + 0.5) * r.grid.resolution());
+        p->set_yaw(r.grid.headings(layer));
+      }
+    grpc::ClientContext ctx;
+    api.prepare(ctx);
+    v1::AssessTerrainResponse aresp;
+    ASSERT_TRUE(api.stub->AssessTerrain(&ctx, areq, &aresp).ok());
+    for (int i = 0; i < aresp.assessments_size(); ++i) {
+      const v1::TerrainAssessment& t = aresp.assessments(i);
+      const v1::RegionCell& c = r.layers[layer][i];
+      ASSERT_EQ(r.verdicts.at(c.verdict()), t.reason()) << "cell " << i << " layer " << layer;
+      EXPECT_FLOAT_EQ(c.roll(), static_cast<float>(t.pose().roll()));
+      EXPECT_FLOAT_EQ(c.pitch(), static_cast<float>(t.pose().pitch()));
+      EXPECT_EQ(static_cast<int>(c.points()), t.points());
+      if (c.has_level()) {
+        EXPECT_NEAR(c.level(), t.pose().z(), 1e-3);  // float: ~0.1 mm at 1,200 m
+      }
+      passed += t.traversable();
+    }
+  }
+  EXPECT_GT(passed, 0);
+  EXPECT_LT(passed, 2 * 40 * 23);  // the hill's flanks fail, the field passes
+  int64_t counted = 0;
+  for (const auto& c : r.summary.cells()) counted += c.count();
+  EXPECT_EQ(counted, 2 * 40 * 23);
+  EXPECT_GT(r.summary.ta_evaluations(), 0u);
+
+  // No box, no headings: the whole map at 0.5 m, worst over 8 headings.
+  v1::AssessRegionRequest whole;
+  whole.set_map(info.id());
+  const RegionAnswer w = assess_region(api, whole);
+  ASSERT_TRUE(w.status.ok()) << w.status.error_message();
+  EXPECT_TRUE(w.grid.worst());
+  EXPECT_EQ(w.grid.headings_size(), 8);
+  EXPECT_EQ(w.grid.layers(), 1u);
+  EXPECT_NEAR(w.grid.min_x(), info.bounds().min_x(), 1e-6);
+  EXPECT_NEAR(w.grid.max_y(), info.bounds().max_y(), 1e-6);
+  EXPECT_EQ(w.grid.columns(), static_cast<uint32_t>(std::ceil((info.bounds().max_x() - info.bounds().min_x()) / 0.5)));
+  EXPECT_EQ(w.layers[0].size(), std::size_t{w.grid.columns()} * w.grid.rows());
+  // A fine grid comes in many messages of whole rows, in order (checked as they are read).
+  whole.set_resolution(0.1);
+  whole.set_worst_over_headings(1);
+  const RegionAnswer fine = assess_region(api, whole);
+  ASSERT_TRUE(fine.status.ok()) << fine.status.error_message();
+  EXPECT_EQ(fine.layers[0].size(), std::size_t{fine.grid.columns()} * fine.grid.rows());
+  EXPECT_GE(fine.messages, 2 + static_cast<int>(fine.layers[0].size() / 8192));
+
+  // Bad requests name the field; an unknown map is NOT_FOUND.
+  const auto error = [&](const v1::AssessRegionRequest& bad) {
+    const RegionAnswer a = assess_region(api, bad);
+    EXPECT_EQ(a.messages, 0);
+    return std::to_string(a.status.error_code()) + " " + a.status.error_message();
+  };
+  v1::AssessRegionRequest bad = req;
+  bad.set_worst_over_headings(4);
+  EXPECT_EQ(error(bad).rfind("3 worst_over_headings:", 0), 0u) << error(bad);
+  bad = req;
+  bad.set_resolution(0.001);
+  EXPECT_EQ(error(bad).rfind("3 resolution:", 0), 0u) << error(bad);
+  bad = req;
+  bad.set_max_x(ux - 20);
+  EXPECT_EQ(error(bad).rfind("3 max_x:", 0), 0u) << error(bad);
+  bad = req;
+  bad.set_vehicle_profile("tank");
+  EXPECT_EQ(error(bad).rfind("3 vehicle_profile:", 0), 0u) << error(bad);
+  bad = req;
+  bad.set_map("nowhere");
+  EXPECT_EQ(error(bad).rfind("5 ", 0), 0u) << error(bad);
+}
+
 TEST_F(ServerTest, ManyClientsAtOnceDoNotCorruptAnything) {
   test::ServerProcess server(data(), {"--workers", "2", "--queue", "64"});
   Api api(server);

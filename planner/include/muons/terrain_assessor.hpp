@@ -46,6 +46,9 @@ class TerrainAssessor {
   // TA at (x, y) with the surface found by a ray cast down from z_from (default: from above
   // the map; pass a height to pick a level of a multi-level map).
   Assessment assess(double x, double y, double yaw, std::optional<double> z_from = {}) const;
+  // The surface assess() judges at (x, y): the cast down from z_from (default: from above the
+  // map); nullopt where there is none (assess() says hole or off_map).
+  std::optional<double> surface_under(double x, double y, std::optional<double> z_from = {}) const;
   // TA at (x, y) with the surface height already known (e.g. from a ray cast).
   Assessment assess_at(double x, double y, double surface_z, double yaw) const;
 
