@@ -13,20 +13,23 @@
 #include <sstream>
 
 #include "cli_args.hpp"
+#include "client.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "muons/error.hpp"
+#include "muons/geo_export.hpp"
+#include "muons/plan_json.hpp"
 #include "muons/vehicle_profile.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 
 namespace {
 
 using muons::InputError;
-namespace v1 = muons::v1;
+using namespace muons::client;
 
 const char* kUsage = R"(usage: muons-client [options] COMMAND [arguments]
 Talks to a muons-server.
 commands:
-  upload FILE [--name NAME] [--format pcd|ply|xyz|las] [--frame FRAME] [--drop-non-finite]
+  upload FILE [--name NAME] [--format pcd|ply|xyz|las|tif] [--frame FRAME] [--drop-non-finite]
        [--ground-only]                 LAS: keep only ground points (class 2)
        [--units m|ft|us-ft]            the coordinates' unit when the file declares none or the
                                        wrong one (default: the file's; none: metres)
@@ -43,9 +46,16 @@ commands:
        [--refine-evaluations N]        ... or for at most N TA evaluations (the same path anywhere)
        [--w-turn W]                    the refinement's turn cost (m per rad of heading change)
        [--good-enough M]               with --stream: stop at the first path no longer than M m
+       [--geojson FILE]                the path as GeoJSON (the map's coordinates and CRS)
   assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
-       plan and assess take --vehicle NAME|FILE (a profile the server knows, default husky,
-       or a profile file) and per-field overrides (below)
+  assess-map MAP [--box X0,Y0,X1,Y1] [--res M]   TA over a grid (default: the whole map, 0.5 m)
+       [--headings N | --heading DEG ...]  worst over N headings (default 8), or one layer each
+       [--z-from Z]                    pick a level of a multi-level map
+       [--png FILE [--plan PLAN.json] [--layer I]]   a picture: verdicts, legend, scale, north,
+                                       and the path of a plan written by plan --out
+       [--geotiff FILE]                the raster for GIS tools (6 bands per layer, the map's CRS)
+       plan, assess and assess-map take --vehicle NAME|FILE (a profile the server knows,
+       default husky, or a profile file) and per-field overrides (below)
   profiles                        the vehicle profiles the server knows
   put-profile FILE                store a profile file's profiles on the server
   delete-profile NAME
@@ -61,69 +71,6 @@ exit status: 0 ok, 1 the plan's outcome is not success (or health is not SERVING
              2 bad usage, 64 + the gRPC status code on an RPC error (as grpcurl does)
 )";
 
-struct Client {
-  std::shared_ptr<grpc::Channel> channel;
-  std::unique_ptr<v1::PlanningService::Stub> stub;
-  std::string token;
-  double timeout_s = 600;
-  bool json = false;
-
-  void prepare(grpc::ClientContext& ctx) const {
-    if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
-    ctx.set_deadline(std::chrono::system_clock::now() +
-                     std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::duration<double>(timeout_s)));
-  }
-};
-
-std::string to_json(const google::protobuf::Message& m) {
-  google::protobuf::util::JsonPrintOptions o;
-  o.add_whitespace = true;
-  o.always_print_primitive_fields = true;
-  std::string out;
-  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
-  return out;
-}
-
-// A profile file as the service's message: read and validated by the planner library (unset
-// fields filled in as a stored profile's would be), then every field written.
-v1::VehicleProfile profile_file(const std::string& path) {
-  const muons::VehicleProfile p = muons::cli::vehicle_profile_arg(path);
-  v1::VehicleProfile out;
-  const auto st = google::protobuf::util::JsonStringToMessage(muons::vehicle_profile_json(p), &out);
-  if (!st.ok()) throw InputError("--vehicle", path + ": " + std::string(st.message()));
-  return out;
-}
-
-bool is_file(const std::string& path) { return access(path.c_str(), R_OK) == 0; }
-
-// --vehicle NAME (the server's profile) or FILE (all its fields sent), then the per-field
-// flags, each overriding one VehicleLimits field (the flag's name in snake_case). Returns the
-// file's profile when --vehicle named one (its planner settings are the caller's to send).
-template <class Request>
-std::optional<v1::VehicleProfile> choose_vehicle(const muons::cli::Args& a, Request& req) {
-  v1::VehicleLimits* limits = req.mutable_vehicle();
-  std::optional<v1::VehicleProfile> from_file;
-  if (auto v = a.get("vehicle")) {
-    if (!is_file(*v)) {
-      req.set_vehicle_profile(*v);  // the server knows the operators' profiles
-    } else {
-      from_file = profile_file(*v);
-      req.set_vehicle_profile("husky-paper");  // every field below is set: the base is moot
-      *limits = from_file->vehicle();
-    }
-  }
-  const auto* desc = limits->GetDescriptor();
-  const auto* refl = limits->GetReflection();
-  for (const muons::cli::VehicleFlag& f : muons::cli::vehicle_flags()) {
-    auto v = a.get(f.flag);
-    if (!v) continue;
-    std::string name = f.flag;
-    for (char& ch : name) ch = ch == '-' ? '_' : ch;
-    refl->SetDouble(limits, desc->FindFieldByName(name), muons::cli::parse_double(std::string("--") + f.flag, *v));
-  }
-  return from_file;
-}
-
 void print_profile(const v1::VehicleProfile& p) {
   const auto& v = p.vehicle();
   const auto& pl = p.planner();
@@ -135,14 +82,6 @@ void print_profile(const v1::VehicleProfile& p) {
               pl.partial_extensions() ? "on" : "off", pl.birrt_max_iterations(),
               static_cast<long long>(pl.refine_evaluations()), pl.allow_untraversable_start() ? "on" : "off",
               pl.goal_tolerance_m());
-}
-
-int rpc_failed(const grpc::Status& st) {
-  std::fprintf(stderr, "muons-client: %s: %s\n", grpc::StatusCode(st.error_code()) == grpc::StatusCode::UNAVAILABLE
-                                                     ? "server unavailable"
-                                                     : "rpc failed",
-               st.error_message().c_str());
-  return 64 + static_cast<int>(st.error_code());
 }
 
 void print_map(const v1::MapInfo& m) {
@@ -166,7 +105,8 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   else if (fmt == "ply") format = v1::MAP_FORMAT_PLY;
   else if (fmt == "xyz" || fmt == "raw" || fmt == "bin") format = v1::MAP_FORMAT_XYZ;
   else if (fmt == "las" || fmt == "laz") format = v1::MAP_FORMAT_LAS;  // the server explains why LAZ cannot be read
-  else throw InputError("--format", "unknown format '" + fmt + "' (pcd, ply, las or xyz)");
+  else if (fmt == "tif" || fmt == "tiff" || fmt == "geotiff") format = v1::MAP_FORMAT_GEOTIFF;
+  else throw InputError("--format", "unknown format '" + fmt + "' (pcd, ply, las, xyz or tif)");
   grpc::ClientContext ctx;
   c.prepare(ctx);
   v1::MapInfo info;
@@ -258,6 +198,31 @@ void print_plan(const v1::PlanResponse& r) {
   for (const auto& p : r.phases())
     std::printf("  %-7s %8.1f ms %6d iterations %6d vertices %8.2f m  exit: %s\n", p.name().c_str(), p.time_ms(),
                 p.iterations(), p.vertices(), p.path_length_m(), p.exit().c_str());
+}
+
+// The plan's path as GeoJSON, in the map file's coordinates and with its CRS (GetMap).
+void write_plan_geojson(Client& c, const std::string& file, const v1::PlanRequest& req, const v1::PlanResponse& resp) {
+  grpc::ClientContext ctx;
+  c.prepare(ctx);
+  v1::GetMapRequest get;
+  get.set_map(req.map());
+  v1::MapInfo info;
+  const grpc::Status st = c.stub->GetMap(&ctx, get, &info);
+  if (!st.ok()) throw InputError("--geojson", "cannot read the map's CRS: " + st.error_message());
+  std::vector<Eigen::Vector3d> path;
+  for (const auto& w : resp.waypoints()) path.emplace_back(w.x(), w.y(), w.z());
+  char length[32];
+  std::snprintf(length, sizeof length, "%.3f", resp.path_length_m());
+  const std::string json = muons::path_geojson(
+      path, info.crs(),
+      {{"map", "\"" + muons::json_escape(info.id()) + "\""},
+       {"outcome", "\"" + std::string(v1::PlanOutcome_Name(resp.outcome()).c_str() + 13) + "\""},
+       {"path_length_m", length},
+       {"crs", "\"" + muons::json_escape(info.crs()) + "\""}},
+      info.xy_unit_m() > 0 ? info.xy_unit_m() : 1.0, info.z_unit_m() > 0 ? info.z_unit_m() : 1.0);
+  std::ofstream f(file);
+  f << json;
+  if (!f) throw InputError("--geojson", "cannot write " + file);
 }
 
 int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
@@ -352,6 +317,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     f << to_json(resp);
     if (!f) throw InputError("--out", "cannot write " + *out);
   }
+  if (auto out = a.get("geojson"); out && resp.waypoints_size() > 0) write_plan_geojson(c, *out, req, resp);
   if (c.json) std::cout << to_json(resp);
   else print_plan(resp);
   return resp.outcome() == v1::PLAN_OUTCOME_SUCCESS ? 0 : 1;
@@ -415,12 +381,13 @@ int main(int argc, char** argv) {
                                         "name", "format", "frame", "start", "goal", "start-z", "goal-z", "params",
                                         "param-values", "seed", "time-budget", "out", "pose", "goal-tolerance",
                                         "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
-                                        "w-turn", "units"};
+                                        "w-turn", "units", "box", "res", "heading", "headings", "z-from", "layer",
+                                        "plan", "png", "geotiff", "geojson"};
     value_options.merge(muons::cli::vehicle_options());
     muons::cli::Args a(argc, argv, value_options,
                        {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
-    if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, presets, profiles, put-profile, delete-profile, health)");
+    if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, assess-map, presets, profiles, put-profile, delete-profile, health)");
     const std::string cmd = pos[0];
     const auto arg = [&](const char* what) {
       if (pos.size() < 2) throw InputError(cmd, std::string("needs ") + what);
@@ -449,6 +416,7 @@ int main(int argc, char** argv) {
     if (cmd == "upload") return cmd_upload(c, a, arg("a FILE"));
     if (cmd == "plan") return cmd_plan(c, a, arg("a MAP (id or name)"));
     if (cmd == "assess") return cmd_assess(c, a, arg("a MAP (id or name)"));
+    if (cmd == "assess-map") return cmd_assess_map(c, a, arg("a MAP (id or name)"));
     if (cmd == "health") return cmd_health(c, pos.size() > 1 ? pos[1] : "");
     grpc::ClientContext ctx;
     c.prepare(ctx);

@@ -6,6 +6,8 @@ add_library(muons_planner
   src/pcd_reader.cpp
   src/ply_reader.cpp
   src/las_reader.cpp
+  src/geotiff_reader.cpp
+  src/geo_export.cpp
   src/column_grid.cpp
   src/density_grid.cpp
   src/surface_caster.cpp
@@ -13,6 +15,8 @@ add_library(muons_planner
   src/vehicle_model.cpp
   src/terrain_assessor.cpp
   src/region_assessment.cpp
+  src/canvas.cpp
+  src/region_picture.cpp
   src/criteria/coverage.cpp
   src/criteria/obstacle.cpp
   src/criteria/roll.cpp
@@ -41,7 +45,7 @@ target_include_directories(muons_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURREN
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(muons_planner PUBLIC Eigen3::Eigen
-                                    PRIVATE embree TBB::tbb Threads::Threads)
+                                    PRIVATE embree TBB::tbb Threads::Threads ZLIB::ZLIB GDAL::GDAL)
 set_target_properties(muons_planner PROPERTIES EXPORT_NAME planner POSITION_INDEPENDENT_CODE ON)
 
 # `cmake --install`: the library, its public headers, a CMake package (find_package(muons

@@ -8,12 +8,14 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git openssl
   # planner core
   libeigen3-dev libpcl-dev libembree-dev libtbb-dev libnanoflann-dev libspdlog-dev
+  # GeoTIFF DEMs in and TA rasters out; zlib for PNG pictures
+  libgdal-dev zlib1g-dev
   # planning service: gRPC, protobuf, reflection/health protos, metrics
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto prometheus-cpp-dev
   # OMPL, the peer in the planner comparison benchmark
   libompl-dev
-  # simulation client: DART with the ODE collision detector (ikfast: a missing dependency of libdart-dev), zlib for PNG
-  libdart-dev libdart-collision-ode-dev libdart-external-ikfast-dev zlib1g-dev
+  # simulation client: DART with the ODE collision detector (ikfast: a missing dependency of libdart-dev)
+  libdart-dev libdart-collision-ode-dev libdart-external-ikfast-dev
   # tests and benchmarks; Debian's Python gRPC for the example client and the reflection test
   libgtest-dev libgmock-dev libbenchmark-dev python3-grpcio python3-grpc-tools python3-protobuf
   # pgrep, for the test that a killed campaign takes its workers with it

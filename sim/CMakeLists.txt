@@ -18,8 +18,7 @@ add_library(muons_sim STATIC
   src/campaign.cpp
 )
 target_include_directories(muons_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-find_package(ZLIB REQUIRED)
-target_link_libraries(muons_sim PUBLIC muons_planner muons_proto PRIVATE embree TBB::tbb ZLIB::ZLIB)
+target_link_libraries(muons_sim PUBLIC muons_planner muons_proto PRIVATE embree TBB::tbb)
 find_package(DART 6.12 REQUIRED COMPONENTS collision-ode CONFIG)
 target_link_libraries(muons_sim PRIVATE dart dart-collision-ode)
 

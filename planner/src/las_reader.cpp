@@ -144,8 +144,8 @@ std::string wkt_crs_name(const std::string& node) {
 }
 
 // The georeference from the GeoTIFF keys (record 34735) or, without them, the WKT (2112).
-LasGeoreference georeference(const std::string& path, const std::vector<uint16_t>& keys, const std::string& wkt) {
-  LasGeoreference g;
+Georeference georeference(const std::string& path, const std::vector<uint16_t>& keys, const std::string& wkt) {
+  Georeference g;
   if (keys.size() >= 4) {
     std::optional<LengthUnit> h, v;
     int model = 0, pcs = 0, vcs = 0;
@@ -267,7 +267,7 @@ LasRead read_las(const std::string& path, std::size_t size, bool ground_only, co
   }
 
   if (count == 0) throw InputError(path, "the map is empty: the LAS header declares 0 points");
-  LasGeoreference geo;
+  Georeference geo;
   if (units) {
     geo.horizontal = geo.vertical = *units;
     geo.unit_source = "override";

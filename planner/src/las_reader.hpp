@@ -18,7 +18,7 @@ struct LengthUnit {
 
 // What the file says of its coordinates: the linear units of x/y and of z (converted to
 // metres on reading) and where that came from, and the coordinate reference system's name.
-struct LasGeoreference {
+struct Georeference {
   LengthUnit horizontal, vertical;
   std::string unit_source = "assumed";  // "GeoTIFF keys", "WKT", "assumed" (none declared), "override"
   std::string crs;                      // e.g. "EPSG:26915" or the WKT's name; empty: none declared
@@ -29,7 +29,7 @@ struct LasRead {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // whole km below the first point, where |x| or |y| > 10 km
   std::size_t points_in_file = 0;  // the header's count (all classes)
   std::size_t not_ground = 0;      // dropped by ground_only
-  LasGeoreference georeference;
+  Georeference georeference;
 };
 
 // "metre", "m", "foot", "ft", "us-foot", "us-ft" -> the unit; InputError naming `field` otherwise.

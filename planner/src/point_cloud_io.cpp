@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sys/stat.h>
 
+#include "geotiff_reader.hpp"
 #include "las_reader.hpp"
 #include "muons/error.hpp"
 #include "pcd_reader.hpp"
@@ -49,6 +50,17 @@ PointList load_raw(const std::string& path, std::size_t size) {
   return pts;  // Debian's amd64/arm64 are little endian, as the format is.
 }
 
+// LoadReport's units ("foot, from the file's CRS") and CRS.
+void report_georeference(const Georeference& g, LoadReport& report) {
+  const std::string unit = g.horizontal.name + (g.vertical.name != g.horizontal.name ? " (z: " + g.vertical.name + ")" : "");
+  report.units = g.unit_source == "assumed" ? "metre, assumed (the file declares no unit)"
+                 : g.unit_source == "override" ? unit + ", as the request says"
+                                               : unit + ", from the file's " + g.unit_source;
+  report.crs = g.crs;
+  report.xy_unit_m = g.horizontal.metres;
+  report.z_unit_m = g.vertical.metres;
+}
+
 }  // namespace
 
 CloudFormat parse_cloud_format(const std::string& name) {
@@ -57,8 +69,9 @@ CloudFormat parse_cloud_format(const std::string& name) {
   if (n == "ply") return CloudFormat::Ply;
   if (n == "xyz" || n == "raw" || n == "bin") return CloudFormat::RawXyz;
   if (n == "las" || n == "laz") return CloudFormat::Las;  // LAZ: the reader says why it cannot
+  if (n == "tif" || n == "tiff" || n == "geotiff") return CloudFormat::GeoTiff;
   if (n == "auto" || n.empty()) return CloudFormat::Auto;
-  throw InputError("format", "unknown point-cloud format '" + name + "' (expected pcd, ply, las or xyz)");
+  throw InputError("format", "unknown map format '" + name + "' (expected pcd, ply, las, xyz or tif)");
 }
 
 const char* cloud_format_name(CloudFormat format) {
@@ -67,6 +80,7 @@ const char* cloud_format_name(CloudFormat format) {
     case CloudFormat::Ply: return "ply";
     case CloudFormat::RawXyz: return "xyz";
     case CloudFormat::Las: return "las";
+    case CloudFormat::GeoTiff: return "tif";
     case CloudFormat::Auto: break;
   }
   return "auto";
@@ -79,7 +93,8 @@ static CloudFormat resolve_format(const std::string& path, CloudFormat format) {
   if (ext == "ply") return CloudFormat::Ply;
   if (ext == "xyz" || ext == "raw" || ext == "bin") return CloudFormat::RawXyz;
   if (ext == "las" || ext == "laz") return CloudFormat::Las;
-  throw InputError(path, "cannot tell the format from the extension '." + ext + "' (use pcd, ply, las or xyz)");
+  if (ext == "tif" || ext == "tiff") return CloudFormat::GeoTiff;
+  throw InputError(path, "cannot tell the format from the extension '." + ext + "' (use pcd, ply, las, xyz or tif)");
 }
 
 double length_unit_metres(const std::string& units, const std::string& field) {
@@ -102,20 +117,26 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
       out.points = std::move(las.points);
       out.origin = las.origin;
       out.report.not_ground_removed = las.not_ground;
-      const LasGeoreference& g = las.georeference;
-      const std::string unit = g.horizontal.name + (g.vertical.name != g.horizontal.name ? " (z: " + g.vertical.name + ")" : "");
-      out.report.units = g.unit_source == "assumed" ? "metre, assumed (the file declares no unit)"
-                         : g.unit_source == "override" ? unit + ", as the request says"
-                                                       : unit + ", from the file's " + g.unit_source;
-      out.report.crs = g.crs;
+      report_georeference(las.georeference, out.report);
+      break;
+    }
+    case CloudFormat::GeoTiff: {
+      RasterRead dem = read_geotiff(path, options.units.empty() ? std::nullopt
+                                                                : std::optional(parse_length_unit(options.units, "units")));
+      out.points = std::move(dem.points);
+      out.origin = dem.origin;
+      out.report.nodata_cells = dem.nodata;
+      report_georeference(dem.georeference, out.report);
       break;
     }
     default: out.points = load_raw(path, out.report.bytes); break;
   }
-  if (!options.units.empty() && out.report.format != CloudFormat::Las) {  // formats that declare no unit
+  const bool declares_units = out.report.format == CloudFormat::Las || out.report.format == CloudFormat::GeoTiff;
+  if (!options.units.empty() && !declares_units) {  // formats that declare no unit
     const LengthUnit u = parse_length_unit(options.units, "units");
     for (Point& p : out.points) p *= static_cast<float>(u.metres);
     out.report.units = u.name + ", as the request says";
+    out.report.xy_unit_m = out.report.z_unit_m = u.metres;
   }
   out.report.points_in_file = out.points.size() + out.report.not_ground_removed;
   if (out.points.empty()) throw InputError(path, "the map is empty: no points");
@@ -135,7 +156,8 @@ LoadedCloud load_point_cloud(const std::string& path, const LoadOptions& options
 
 void save_point_cloud(const std::string& path, const PointList& points, CloudFormat format) {
   format = resolve_format(path, format);
-  if (format == CloudFormat::Las) throw InputError(path, "muons reads LAS but writes PCD, PLY or xyz");
+  if (format == CloudFormat::Las || format == CloudFormat::GeoTiff)
+    throw InputError(path, "muons reads LAS and GeoTIFF but writes PCD, PLY or xyz");
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

@@ -69,6 +69,7 @@ const char* extension_of(CloudFormat f) {
     case CloudFormat::Ply: return "ply";
     case CloudFormat::RawXyz: return "xyz";
     case CloudFormat::Las: return "las";
+    case CloudFormat::GeoTiff: return "tif";
     default: return "pcd";
   }
 }
@@ -124,6 +125,11 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
     // Maps stored before the filter existed were ingested with every point: keep it that way.
     r.keep_outliers = kv.count("keep_outliers") ? kv.at("keep_outliers") == "1" : true;
     if (kv.count("units")) r.units = decode(kv.at("units"));  // older maps: read as metres
+    if (kv.count("unit_m")) {  // older maps: 1 (GIS outputs in metres)
+      const std::string& u = kv.at("unit_m");
+      r.xy_unit_m = std::stod(u);
+      r.z_unit_m = std::stod(u.substr(u.find(',') + 1));
+    }
     if (kv.count("crs")) r.crs = decode(kv.at("crs"));
     std::istringstream b(kv.at("bounds"));
     char comma;
@@ -193,7 +199,7 @@ std::unique_ptr<MapUpload> MapStore::begin_upload(UploadHeader h) {
   for (unsigned char c : h.name)
     if (c < 0x20) throw InputError("header.name", "must not contain control characters");
   if (h.frame.size() > 128) throw InputError("header.frame", "must be at most 128 characters");
-  if (h.format == CloudFormat::Auto) throw InputError("header.format", "must be PCD, PLY, XYZ or LAS");
+  if (h.format == CloudFormat::Auto) throw InputError("header.format", "must be PCD, PLY, XYZ, LAS or GEOTIFF");
   if (!h.units.empty()) length_unit_metres(h.units, "header.units");
   if (h.ground_only && h.format != CloudFormat::Las)
     throw InputError("header.ground_only", "needs a LAS upload (its points carry a classification), not " +
@@ -279,6 +285,8 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   r.keep_outliers = h.keep_outliers;
   r.units = report.units;
   r.crs = report.crs;
+  r.xy_unit_m = report.xy_unit_m;
+  r.z_unit_m = report.z_unit_m;
 
   std::vector<float> data(points.size() * 3);
   for (std::size_t i = 0; i < points.size(); ++i)
@@ -294,6 +302,7 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
       << "\n# muons non_finite_removed " << r.non_finite_removed << "\n# muons not_ground_removed "
       << r.not_ground_removed << "\n# muons outliers_removed " << r.outliers_removed << "\n# muons keep_outliers "
       << (r.keep_outliers ? 1 : 0) << "\n# muons units " << encode(r.units) << "\n# muons crs " << encode(r.crs)
+      << "\n# muons unit_m " << r.xy_unit_m << "," << r.z_unit_m
       << "\n# muons ingest_ms " << r.ingest_ms
       << "\n# muons spacing " << r.spacing << "\n# muons bounds " << r.bounds.min.x() << "," << r.bounds.min.y() << ","
       << r.bounds.min.z() << "," << r.bounds.max.x() << "," << r.bounds.max.y() << "," << r.bounds.max.z()

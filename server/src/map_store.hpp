@@ -40,6 +40,7 @@ struct MapRecord {
   bool keep_outliers = false;  // ingest without the stray-return filter (the upload asked)
   bool loaded = false;
   std::string units = "metre, assumed (the file declares no unit)", crs;  // as read at upload
+  double xy_unit_m = 1.0, z_unit_m = 1.0;  // metres per unit of the file's x/y and z (LoadReport)
 };
 
 struct StoreLimits {

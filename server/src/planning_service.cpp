@@ -257,7 +257,9 @@ grpc::Status PlanningService::AssessRegion(grpc::ServerContext* ctx, const v1::A
       v1::RegionGrid* g = first.mutable_grid();
       to_proto(spec, o, g);
       g->set_map_id(map_id);
-      g->set_crs(store_.find(map_id).crs);
+      const MapRecord record = store_.find(map_id);
+      g->set_crs(record.crs);
+      g->set_xy_unit_m(record.xy_unit_m);
       g->set_vehicle_profile(profile.name);
       writer->Write(first);
     }

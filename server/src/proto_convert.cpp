@@ -153,6 +153,7 @@ CloudFormat to_cloud_format(v1::MapFormat f) {
     case v1::MAP_FORMAT_PLY: return CloudFormat::Ply;
     case v1::MAP_FORMAT_XYZ: return CloudFormat::RawXyz;
     case v1::MAP_FORMAT_LAS: return CloudFormat::Las;
+    case v1::MAP_FORMAT_GEOTIFF: return CloudFormat::GeoTiff;
     default: return CloudFormat::Auto;
   }
 }
@@ -163,6 +164,7 @@ v1::MapFormat to_map_format(CloudFormat f) {
     case CloudFormat::Ply: return v1::MAP_FORMAT_PLY;
     case CloudFormat::RawXyz: return v1::MAP_FORMAT_XYZ;
     case CloudFormat::Las: return v1::MAP_FORMAT_LAS;
+    case CloudFormat::GeoTiff: return v1::MAP_FORMAT_GEOTIFF;
     default: return v1::MAP_FORMAT_UNSPECIFIED;
   }
 }
@@ -281,6 +283,8 @@ void to_proto(const MapRecord& in, v1::MapInfo* out) {
   out->set_outliers_removed(in.outliers_removed);
   out->set_loaded(in.loaded);
   out->set_units(in.units);
+  out->set_xy_unit_m(in.xy_unit_m);
+  out->set_z_unit_m(in.z_unit_m);
   out->set_crs(in.crs);
 }
 

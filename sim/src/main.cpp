@@ -24,6 +24,8 @@
 #include "dry_run.hpp"
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
+#include "muons/region_assessment.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "picture.hpp"
 #include "trial.hpp"
 #include "world.hpp"
@@ -88,6 +90,9 @@ trial:
   --json                  print the JSON record instead of a summary
 picture:
   --trial FILE            a trial's JSON (written with --paths) whose paths to draw
+  --ta                    tint the ground TA refuses on the lidar map (worst over 8 headings)
+  --ta-vehicle NAME|FILE  ... for this vehicle profile (default husky; implies --ta)
+  --ta-resolution M       ... on cells of M metres (default 0.5)
 campaign:
   --results FILE          results CSV, appended to and resumed (default results.csv)
   --jobs N                worker processes running trials in parallel (default 1)
@@ -130,9 +135,10 @@ int main(int argc, char** argv) {
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin"},
+                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "ta-vehicle", "ta-resolution"},
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
-                 "rough-climb"}, true);
+                 "rough-climb", "ta"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
     std::optional<tbb::global_control> threads;
@@ -355,6 +361,20 @@ int main(int argc, char** argv) {
         const std::string json = cli::read_file(*t, "--trial");
         overlay.planned = read_path(json, "planned");
         overlay.driven = read_path(json, "trajectory");
+      }
+      overlay.title = world.label;
+      if (a.flag("ta") || a.get("ta-vehicle")) {  // TA's verdicts on the lidar map, worst over 8 headings
+        const VehicleProfile profile = cli::vehicle_profile_arg(a.get("ta-vehicle").value_or(std::string(kDefaultVehicleProfile)));
+        const TerrainAssessor ta(world.map, profile.vehicle);
+        RegionSpec spec;
+        const Bounds& b = world.map->bounds();
+        spec.min_x = b.min.x(), spec.min_y = b.min.y(), spec.max_x = b.max.x(), spec.max_y = b.max.y();
+        spec.resolution = cli::parse_positive("--ta-resolution", a.get("ta-resolution").value_or("0.5"), "m");
+        spec.headings = evenly_spaced_headings(8, "headings");
+        spec.worst = true;
+        progress("assessing the map for " + profile.name + " (worst over 8 headings)...");
+        overlay.ta = assess_region(ta, spec);
+        overlay.title += " TA: " + profile.name;
       }
       const std::string out = a.require("out");
       write_terrain_png(out, world.terrain, world.missions, overlay);

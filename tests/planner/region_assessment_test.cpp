@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <set>
 
 #include "muons/error.hpp"
+#include "muons/region_picture.hpp"
 #include "test_maps.hpp"
 
 namespace muons {
@@ -123,6 +125,41 @@ TEST(RegionAssessment, BadSpecsNameTheField) {
   EXPECT_EQ(field_of(s), "headings");
   EXPECT_THROW(evenly_spaced_headings(0, "worst_over_headings"), InputError);
   EXPECT_THROW(evenly_spaced_headings(65, "worst_over_headings"), InputError);
+}
+
+TEST(RegionPicture, EachVerdictHasItsColourAndThePathIsDrawnOverThem) {
+  RegionAssessment r;
+  r.grid = {100.0, 50.0, 1.0, 4, 2};  // x 100..104, y 48..50
+  r.headings = {0.0};
+  r.verdicts = {"traversable", "roll", "hole"};
+  r.layers.assign(1, std::vector<RegionCell>(8));
+  for (int i = 0; i < 8; ++i) r.layers[0][i].verdict = static_cast<uint8_t>(i < 4 ? 0 : (i < 6 ? 1 : 2));
+  RegionPictureOptions o;
+  o.path = {{100.2, 49.5}, {103.8, 49.5}};  // along the north row's middle
+  o.title = {"test"};
+  o.map_pixels = 400;  // 100 pixels per cell
+  const Canvas c = region_picture(r, o);
+  const auto same = [](Rgb a, Rgb b) { return a.r == b.r && a.g == b.g && a.b == b.b; };
+  const int m = 12;  // the map's margin
+  const auto cell_px = [&](int row, int col, int dx, int dy) { return c.get(m + col * 100 + dx, m + row * 100 + dy); };
+  EXPECT_TRUE(same(cell_px(0, 1, 50, 20), verdict_colour("traversable")));  // away from the path
+  EXPECT_TRUE(same(cell_px(1, 0, 50, 50), verdict_colour("roll")));
+  EXPECT_TRUE(same(cell_px(1, 3, 50, 50), verdict_colour("hole")));
+  EXPECT_TRUE(same(cell_px(0, 2, 50, 50), (Rgb{0, 0, 0})));  // the path's black line
+  EXPECT_FALSE(same(verdict_colour("roll"), verdict_colour("hole")));
+  // The panel holds the legend's text and the north arrow: dark pixels right of the map.
+  int dark = 0;
+  for (int y = 0; y < c.height(); ++y)
+    for (int x = m + 400 + m; x < c.width(); ++x) dark += c.get(x, y).r < 50 && c.get(x, y).g < 50;
+  EXPECT_GT(dark, 500);
+  test::TempDir dir;
+  write_region_png(dir.file("r.png"), r, o);
+  std::ifstream f(dir.file("r.png"), std::ios::binary);
+  char sig[8];
+  f.read(sig, 8);
+  EXPECT_EQ(std::string(sig, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  o.layer = 1;
+  EXPECT_THROW(region_picture(r, o), InputError);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "muons/random.hpp"
 #include "muons/version.hpp"
 #include "muons/v1/planning.grpc.pb.h"
+#include "../support/dem_writer.hpp"
 #include "../support/las_writer.hpp"
 #include "../support/server_process.hpp"
 
@@ -1232,6 +1233,53 @@ TEST_F(ServerTest, AssessRegionOverTheNetworkAgreesWithAssessTerrain) {
   bad = req;
   bad.set_map("nowhere");
   EXPECT_EQ(error(bad).rfind("5 ", 0), 0u) << error(bad);
+}
+
+TEST_F(ServerTest, AGeoTiffDemUploadsAndPlansInItsOwnCoordinates) {
+  const test::Dem d;  // 30 x 20 m of UTM 15N at 0.5 m, a 2 m nodata hole in the middle
+  test::write_dem(dir.file("dem.tif"), d);
+  test::ServerProcess server(data());
+  Api api(server);
+  v1::MapInfo info;
+  ASSERT_TRUE(api.upload("dem", file_bytes(dir.file("dem.tif")), v1::MAP_FORMAT_GEOTIFF, &info).ok());
+  EXPECT_EQ(info.format(), v1::MAP_FORMAT_GEOTIFF);
+  EXPECT_NEAR(info.bounds().min_x(), d.x0 + 0.25, 0.01);  // cell centres, within 1 cm
+  EXPECT_NEAR(info.bounds().max_y(), d.y0 - 0.25, 0.01);
+  EXPECT_NEAR(info.bounds().max_x(), d.x0 + 29.75, 0.01);
+  EXPECT_NEAR(info.spacing_m(), 0.5, 0.01);
+  EXPECT_EQ(info.crs().rfind("EPSG:26915", 0), 0u) << info.crs();
+  EXPECT_EQ(info.units(), "metre, from the file's CRS");
+  EXPECT_DOUBLE_EQ(info.xy_unit_m(), 1.0);
+  const double hx = d.x0 + 15.25, hy = d.y0 - 10.25;  // the hole's centre
+  v1::PlanRequest req;
+  req.set_map("dem");
+  req.mutable_start()->set_x(d.x0 + 3);
+  req.mutable_start()->set_y(hy);
+  req.mutable_goal()->set_x(d.x0 + 27);
+  req.mutable_goal()->set_y(hy);
+  req.set_preset("PS3");
+  req.set_seed(3);
+  v1::PlanResponse resp;
+  const grpc::Status st = api.plan(req, &resp);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS) << resp.message();
+  EXPECT_NEAR(resp.waypoints(0).x(), d.x0 + 3, 1e-6);
+  for (const auto& w : resp.waypoints()) {
+    const double i = (w.x() - d.x0) / d.cell - 0.5, j = (d.y0 - w.y()) / d.cell - 0.5;
+    EXPECT_NEAR(w.z(), d.height(0, 0) + 0.05 * i - 0.02 * j, 0.02);  // on the DEM's plane
+    const int ci = static_cast<int>(std::floor((w.x() - d.x0) / d.cell)), cj = static_cast<int>(std::floor((d.y0 - w.y()) / d.cell));
+    EXPECT_FALSE(d.hole(ci, cj)) << "waypoint (" << w.x() << ", " << w.y() << ") over a nodata cell";  // around the hole
+  }
+  // TA sees the hole where the raster has nodata.
+  v1::AssessRegionRequest region;
+  region.set_map("dem");
+  region.set_resolution(1.0);
+  const RegionAnswer r = assess_region(api, region);
+  ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+  EXPECT_EQ(r.grid.crs(), info.crs());
+  const int col = static_cast<int>((hx - r.grid.min_x()) / 1.0), row = static_cast<int>((r.grid.max_y() - hy) / 1.0);
+  EXPECT_EQ(r.verdicts.at(r.layers[0][row * r.grid.columns() + col].verdict()), "hole");
+  EXPECT_EQ(r.verdicts.at(r.layers[0][row * r.grid.columns() + 3].verdict()), "traversable");
 }
 
 TEST_F(ServerTest, ManyClientsAtOnceDoNotCorruptAnything) {

@@ -1,6 +1,7 @@
 #pragma once
 // Reading and writing point-cloud map files: PCD and PLY through PCL's readers, LAS 1.0-1.4
-// (uncompressed) through our own, and raw little-endian float32 xyz triples. Nothing is dropped silently: non-finite points are
+// (uncompressed) through our own, raw little-endian float32 xyz triples, and DEM GeoTIFFs
+// (GDAL; one point per valid cell, nodata cells left as holes). Nothing is dropped silently: non-finite points are
 // an error unless the caller asks for them to be removed, and then they are counted.
 #include <cstddef>
 #include <string>
@@ -9,12 +10,12 @@
 
 namespace muons {
 
-enum class CloudFormat { Auto, Pcd, Ply, RawXyz, Las };
+enum class CloudFormat { Auto, Pcd, Ply, RawXyz, Las, GeoTiff };
 
 enum class NonFinitePolicy { Reject, Remove };
 
 struct LoadOptions {
-  CloudFormat format = CloudFormat::Auto;  // Auto: from the file extension (.pcd, .ply, .las, .xyz/.bin/.raw)
+  CloudFormat format = CloudFormat::Auto;  // Auto: from the file extension (.pcd, .ply, .las, .xyz/.bin/.raw, .tif)
   NonFinitePolicy non_finite = NonFinitePolicy::Reject;
   bool ground_only = false;  // LAS: keep only points classified ground (ASPRS class 2); others: an error
   // The coordinates' length unit, when the file's own declaration is missing or wrong:
@@ -27,11 +28,15 @@ struct LoadReport {
   std::size_t points_in_file = 0;
   std::size_t non_finite_removed = 0;
   std::size_t not_ground_removed = 0;  // ground_only
+  std::size_t nodata_cells = 0;        // GeoTIFF: cells without a height (holes in the map)
   std::size_t bytes = 0;
   // The coordinates' length unit as read (points are converted to metres), and where it
   // came from: "foot, from the GeoTIFF keys", "metre, assumed (the file declares no unit)".
   std::string units = "metre, assumed (the file declares no unit)";
   std::string crs;  // the file's coordinate reference system, e.g. "EPSG:26915"; empty: none declared
+  // Metres per unit of the file's x and y, and of its z (what the points were multiplied by):
+  // outputs for GIS tools go back to the file's units, those of its CRS.
+  double xy_unit_m = 1.0, z_unit_m = 1.0;
 };
 
 struct LoadedCloud {
@@ -56,7 +61,7 @@ void save_point_cloud(const std::string& path, const PointList& points,
 // naming `field` for a name it does not know.
 double length_unit_metres(const std::string& units, const std::string& field);
 
-// "pcd", "ply", "las", "xyz"/"raw" -> format; throws InputError("format", ...) otherwise.
+// "pcd", "ply", "las", "xyz"/"raw", "tif"/"tiff"/"geotiff" -> format; throws InputError("format", ...) otherwise.
 CloudFormat parse_cloud_format(const std::string& name);
 const char* cloud_format_name(CloudFormat format);
 

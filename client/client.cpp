@@ -1,0 +1,40 @@
+#include "client.hpp"
+
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "muons/error.hpp"
+#include "muons/vehicle_profile.hpp"
+
+namespace muons::client {
+
+std::string to_json(const google::protobuf::Message& m) {
+  google::protobuf::util::JsonPrintOptions o;
+  o.add_whitespace = true;
+  o.always_print_primitive_fields = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
+  return out;
+}
+
+int rpc_failed(const grpc::Status& st) {
+  std::fprintf(stderr, "muons-client: %s: %s\n", grpc::StatusCode(st.error_code()) == grpc::StatusCode::UNAVAILABLE
+                                                     ? "server unavailable"
+                                                     : "rpc failed",
+               st.error_message().c_str());
+  return 64 + static_cast<int>(st.error_code());
+}
+
+v1::VehicleProfile profile_file(const std::string& path) {
+  const VehicleProfile p = cli::vehicle_profile_arg(path);
+  v1::VehicleProfile out;
+  const auto st = google::protobuf::util::JsonStringToMessage(vehicle_profile_json(p), &out);
+  if (!st.ok()) throw InputError("--vehicle", path + ": " + std::string(st.message()));
+  return out;
+}
+
+bool is_file(const std::string& path) { return access(path.c_str(), R_OK) == 0; }
+
+}  // namespace muons::client
