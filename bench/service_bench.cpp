@@ -4,6 +4,7 @@
 // the same requests, and plans per second with several concurrent clients.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +19,7 @@
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
+#include "muons/region_assessment.hpp"
 #include "muons/synthetic_terrain.hpp"
 #include "muons/vehicle_profile.hpp"
 #include "muons/v1/planning.grpc.pb.h"
@@ -165,6 +167,57 @@ int main(int argc, char** argv) {
        << "Network / in-process median ratio: " << fmt(bench::percentile(remote, 0.5) / bench::percentile(local, 0.5), 2)
        << ".\n\n";
     std::fprintf(stderr, "bench: latency done\n");
+
+    // AssessRegion: the whole map at 0.5 m for the default vehicle (husky), over the network
+    // against assess_region in process on the same map (the same cells: checked), best of 3.
+    md << "#### AssessRegion, the whole " << size << " x " << size << " m map (" << pts.size() << " points) at 0.5 m, husky, best of 3\n\n"
+       << "| headings | cells x headings | over loopback gRPC (client wall time, all messages read) | in process "
+          "(`muons::assess_region`) | network / in-process | footprints per second (network) |\n|---|---:|---:|---:|---:|---:|\n";
+    for (const bool worst : {true, false}) {
+      v1::AssessRegionRequest rreq;
+      rreq.set_map(map_id);
+      rreq.set_resolution(0.5);
+      if (worst) rreq.set_worst_over_headings(8);
+      else for (double h : evenly_spaced_headings(8, "headings")) rreq.add_headings(h);
+      RegionSpec spec;
+      const Bounds& b = map->bounds();
+      spec.min_x = b.min.x(), spec.min_y = b.min.y(), spec.max_x = b.max.x(), spec.max_y = b.max.y();
+      spec.resolution = 0.5;
+      spec.headings = evenly_spaced_headings(8, "headings");
+      spec.worst = worst;
+      const TerrainAssessor husky(map, find_builtin_profile("husky")->vehicle);
+      double net_ms = 1e18, local_ms = 1e18;
+      uint64_t evaluations = 0;
+      for (int rep = 0; rep < 3; ++rep) {
+        grpc::ClientContext ctx;
+        auto t0 = Clock::now();
+        auto reader = stub->AssessRegion(&ctx, rreq);
+        v1::AssessRegionResponse m;
+        std::map<std::string, int64_t> net_counts;
+        while (reader->Read(&m))
+          if (m.has_summary()) {
+            evaluations = m.summary().ta_evaluations();
+            for (const auto& c : m.summary().cells()) net_counts[c.reason()] = c.count();
+          }
+        const grpc::Status st = reader->Finish();
+        net_ms = std::min(net_ms, ms_since(t0));
+        if (!st.ok()) throw std::runtime_error("AssessRegion failed: " + st.error_message());
+        t0 = Clock::now();
+        const RegionAssessment local_region = assess_region(husky, spec);
+        local_ms = std::min(local_ms, ms_since(t0));
+        std::map<std::string, int64_t> local_counts;
+        for (const auto& layer : local_region.layers)
+          for (const RegionCell& c : layer) ++local_counts[local_region.verdicts[c.verdict]];
+        if (local_counts != net_counts) throw std::runtime_error("AssessRegion and assess_region disagree");
+      }
+      const RegionGrid grid = region_grid(spec);
+      const double cells = static_cast<double>(grid.columns) * grid.rows;
+      md << "| " << (worst ? "worst over 8" : "8 layers") << " | " << fmt(cells * 8, 0) << " | **" << fmt(net_ms, 0)
+         << " ms** | " << fmt(local_ms, 0) << " ms | " << fmt(net_ms / local_ms, 2) << " | "
+         << fmt(evaluations / (net_ms / 1000), 0) << " |\n";
+      std::fprintf(stderr, "bench: AssessRegion %s %.0f ms\n", worst ? "worst" : "layers", net_ms);
+    }
+    md << "\n";
 
     // Throughput with concurrent clients, each with its own channel, sending plans back to back.
     md << "#### Throughput, PS3, each client sends " << per_client << " plans back to back\n\n"

@@ -50,6 +50,22 @@ elapsed_ms=$(( ($(date +%s%N) - t0) / 1000000 ))
 grep -q "^path .*(lto)" "$work/err" || fail "plan --stream shows no path improvements: $(cat "$work/err")"
 grep -q "stopped by the client" "$work/out" || fail "--good-enough did not stop early: $(cat "$work/out")"
 [ "$elapsed_ms" -lt 2500 ] || fail "--good-enough took $elapsed_ms ms of a 3 s budget"
+# What TA sees: the map as a raster, drawn with the plan's path, and written for GIS tools.
+expect_status 0 "${c[@]}" assess-map field --res 1 --plan "$work/plan.json" --png "$work/ta.png" --geotiff "$work/ta.tif"
+grep -q "^grid        40 x 40 cells of 1.00 m" "$work/out" || fail "assess-map summary: $(cat "$work/out")"
+grep -q "traversable" "$work/out" || fail "assess-map counts no traversable cell: $(cat "$work/out")"
+[ "$(head -c 8 "$work/ta.png" | od -An -c | tr -d ' ')" = '211PNG\r\n032\n' ] || fail "assess-map --png wrote no PNG"
+[ "$(head -c 4 "$work/ta.tif" | od -An -tx1 | tr -d ' ')" = 49492a00 ] || fail "assess-map --geotiff wrote no TIFF"
+expect_status 0 "${c[@]}" assess-map field --box -10,-5,10,5 --heading 0 --heading 90
+grep -q "^grid        40 x 20 cells of 0.50 m .* 2 layers" "$work/out" || fail "assess-map --box --heading: $(cat "$work/out")"
+expect_status 2 "${c[@]}" assess-map field --headings 4 --heading 0
+grep -q -- "--headings: give --headings N" "$work/err" || fail "assess-map --headings with --heading: $(cat "$work/err")"
+expect_status 67 "${c[@]}" assess-map field --res 0.001   # INVALID_ARGUMENT, naming the field
+grep -q "resolution" "$work/err" || fail "assess-map --res 0.001: $(cat "$work/err")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --seed 2 --geojson "$work/plan.geojson"
+grep -q '"type": "LineString"' "$work/plan.geojson" || fail "plan --geojson: $(cat "$work/plan.geojson")"
+/usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); assert d['features'][0]['geometry']['coordinates'][0][:2]==[-15,0], d" \
+  "$work/plan.geojson" || fail "plan --geojson does not start at the start"
 # Bad client options: status 2 and the option named (not a silent default, not an RPC error).
 expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --stream --good-enough -1
 grep -q -- "--good-enough: must be > 0" "$work/err" || fail "--good-enough -1: $(cat "$work/err")"
