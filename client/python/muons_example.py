@@ -39,7 +39,8 @@ def xy(text):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("map", help="point-cloud file (.pcd, .ply, .las or .xyz)")
+    ap.add_argument("map", help="map file (.pcd, .ply, .las, .xyz or a DEM .tif)")
+    ap.add_argument("--vehicle", default="", help="vehicle profile the server knows (default: husky)")
     ap.add_argument("--server", default="127.0.0.1:50051")
     ap.add_argument("--start", type=xy, required=True)
     ap.add_argument("--goal", type=xy, required=True)
@@ -51,7 +52,8 @@ def main():
     pb, pb_grpc = load_stubs()
     metadata = [("authorization", "Bearer " + args.token)] if args.token else []
     stub = pb_grpc.PlanningServiceStub(grpc.insecure_channel(args.server))
-    formats = {".pcd": pb.MAP_FORMAT_PCD, ".ply": pb.MAP_FORMAT_PLY, ".xyz": pb.MAP_FORMAT_XYZ, ".las": pb.MAP_FORMAT_LAS}
+    formats = {".pcd": pb.MAP_FORMAT_PCD, ".ply": pb.MAP_FORMAT_PLY, ".xyz": pb.MAP_FORMAT_XYZ, ".las": pb.MAP_FORMAT_LAS,
+               ".tif": pb.MAP_FORMAT_GEOTIFF, ".tiff": pb.MAP_FORMAT_GEOTIFF}
     ext = os.path.splitext(args.map)[1].lower()
     if ext not in formats:
         sys.exit("unknown map format " + ext)
@@ -74,8 +76,20 @@ def main():
                 e.yaw = v[2]
             return e
 
+        # What TA makes of the ground between the endpoints: a 1 m grid, worst over 8 headings.
+        box = dict(min_x=min(args.start[0], args.goal[0]) - 5, max_x=max(args.start[0], args.goal[0]) + 5,
+                   min_y=min(args.start[1], args.goal[1]) - 5, max_y=max(args.start[1], args.goal[1]) + 5)
+        for part in stub.AssessRegion(pb.AssessRegionRequest(map=info.id, resolution=1.0, worst_over_headings=8,
+                                                             vehicle_profile=args.vehicle, **box),
+                                      metadata=metadata, timeout=600):
+            if part.HasField("summary"):
+                total = sum(c.count for c in part.summary.cells)
+                print("TA around the mission: " + ", ".join("%s %.0f %%" % (c.reason, 100.0 * c.count / total)
+                                                            for c in part.summary.cells))
+
         resp = stub.Plan(pb.PlanRequest(map=info.id, start=endpoint(args.start), goal=endpoint(args.goal),
-                                        preset=args.preset, seed=args.seed), metadata=metadata, timeout=600)
+                                        preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle),
+                         metadata=metadata, timeout=600)
     except grpc.RpcError as e:
         sys.exit("rpc failed: %s: %s" % (e.code().name, e.details()))
     straight = math.hypot(args.goal[0] - args.start[0], args.goal[1] - args.start[1])

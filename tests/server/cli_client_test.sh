@@ -149,6 +149,7 @@ grep -q "^PS18" "$work/out" || fail "presets"
 expect_status 0 /usr/bin/python3 "$src/client/python/muons_example.py" --server "127.0.0.1:$port" "$work/t.pcd" \
   --start=-15,0 --goal=15,0
 grep -q "outcome PLAN_OUTCOME_SUCCESS" "$work/out" || fail "python example: $(cat "$work/out")"
+grep -q "^TA around the mission: traversable" "$work/out" || fail "python example's AssessRegion: $(cat "$work/out")"
 expect_status 0 "${c[@]}" delete field
 expect_status 69 "${c[@]}" get field
 
