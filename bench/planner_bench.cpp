@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "cli_args.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "index_peers.hpp"
 #include "missions.hpp"
 #include "muons/error.hpp"
@@ -52,7 +53,8 @@ std::string fmt(double v, int prec = 1) {
 int main(int argc, char** argv) {
   try {
     cli::Args args(argc, argv,
-                   {"size", "spacing", "seed", "missions", "distance", "presets", "index-queries", "ta-queries", "out"},
+                   {"size", "spacing", "seed", "missions", "distance", "presets", "index-queries", "ta-queries", "out",
+                    "profiles"},
                    {"no-paper-mode"});
     const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100.0;
     const double spacing = args.get("spacing") ? cli::parse_double("--spacing", *args.get("spacing")) : 0.1;
@@ -199,6 +201,55 @@ int main(int argc, char** argv) {
     if (paper) {
       md << "## Planning, paper mode (TA at waypoints only), same missions and seeds\n\n";
       table(1);
+    }
+    // What a caller gets without options (the default profile) beside the paper's planner:
+    // PS3, the same missions and seeds, the profiles alternating mission by mission so that a
+    // busy machine slows both alike.
+    {
+      std::vector<const VehicleProfile*> profiles;
+      std::stringstream ss(args.get("profiles").value_or("husky-paper,husky"));
+      for (std::string n; std::getline(ss, n, ',');) {
+        const VehicleProfile* p = find_builtin_profile(n);
+        if (!p) throw InputError("--profiles", "unknown built-in profile '" + n + "'");
+        profiles.push_back(p);
+      }
+      std::vector<std::vector<Run>> by(profiles.size());
+      std::vector<std::vector<double>> lengths(profiles.size());
+      for (std::size_t i = 0; i < missions.size(); ++i)
+        for (std::size_t k = 0; k < profiles.size(); ++k) {
+          PlanRequest req;
+          profiles[k]->apply_to(req);
+          req.start = {missions[i].sx, missions[i].sy};
+          req.goal = {missions[i].gx, missions[i].gy};
+          req.params = *find_parameter_set("PS3");
+          req.seed = 1000 + i;
+          const PlanResult res = plan(map, req);
+          Run r{res.outcome, res.time_ms};
+          r.ta = res.ta_evaluations;
+          by[k].push_back(r);
+          if (res.outcome == PlanOutcome::Success) lengths[k].push_back(res.path_length);
+          if ((i + 1) % 25 == 0 && k + 1 == profiles.size())
+            std::fprintf(stderr, "bench: profiles %zu/%zu\n", i + 1, missions.size());
+        }
+      md << "## PS3 with each vehicle profile (no other option), " << missions.size() << " missions of " << distance
+         << " m, profiles alternating\n\n| profile | SR | median PT | p95 PT | median PT / first profile's | median TA evals | "
+            "median planned length |\n|---|---:|---:|---:|---:|---:|---:|\n";
+      double first_median = 0;
+      for (std::size_t k = 0; k < profiles.size(); ++k) {
+        std::vector<double> tot, tae;
+        int ok = 0;
+        for (const Run& r : by[k]) {
+          tot.push_back(r.total_ms);
+          tae.push_back(static_cast<double>(r.ta));
+          ok += r.outcome == PlanOutcome::Success;
+        }
+        const double med = percentile(tot, 0.5);
+        if (k == 0) first_median = med;
+        md << "| " << profiles[k]->name << " | " << fmt(static_cast<double>(ok) / by[k].size(), 3) << " | **" << fmt(med)
+           << " ms** | " << fmt(percentile(tot, 0.95)) << " ms | " << fmt(med / first_median, 2) << " | "
+           << fmt(percentile(tae, 0.5), 0) << " | " << fmt(percentile(lengths[k], 0.5), 2) << " m |\n";
+      }
+      md << "\n";
     }
     const std::string report = md.str();
     std::fputs(report.c_str(), stdout);
