@@ -62,13 +62,16 @@ TEST(Anytime, OneSecondOnAWallWithAGapComesWithinThreePercentOfTheShortestPath) 
   }
 }
 
+// Bounded by work, not the clock, so that a loaded machine cannot cut a budget short.
 TEST(Anytime, MoreBudgetNeverGivesALongerPath) {
   auto map = wall_gap_map();
   for (uint64_t seed : {5u, 6u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     double previous = plan(map, wall_request(seed, 0)).path_length;
-    for (double budget : {0.2, 0.4, 0.8}) {  // each well beyond the three phases, even on a loaded machine
-      const PlanResult res = plan(map, wall_request(seed, budget));
+    for (int64_t budget : {20000, 40000, 80000}) {
+      PlanRequest r = wall_request(seed, 0);
+      r.options.refine_evaluations = budget;
+      const PlanResult res = plan(map, r);
       ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
       EXPECT_LE(res.path_length, previous + 1e-6) << "budget " << budget;
       previous = res.path_length;

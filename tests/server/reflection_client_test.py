@@ -154,7 +154,7 @@ class ReflectionOnlyClient(unittest.TestCase):
         self.assertEqual(f.package, "muons.v1")
         methods = [m.name for m in f.service[0].method]
         self.assertEqual(methods, ["UploadMap", "ListMaps", "GetMap", "DeleteMap", "Plan", "PlanStream",
-                                   "AssessTerrain", "ListParameterSets", "PutVehicleProfile",
+                                   "AssessTerrain", "AssessRegion", "ListParameterSets", "PutVehicleProfile",
                                    "ListVehicleProfiles", "DeleteVehicleProfile"])
         comments = " ".join(loc.leading_comments for loc in f.source_code_info.location)
         self.assertIn("Random seed: the same request with the same seed gives the same path", comments)
