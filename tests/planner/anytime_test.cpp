@@ -181,12 +181,12 @@ TEST(Anytime, ATurnCostTakesTheLongerWayThatTurnsLess) {
   };
   const auto cost = [](const PlanResult& p) { return p.path_length + 4 * turning(p.waypoints); };
   int through_the_bend = 0;
-  // The phases go round the end; the shortening alone, which ends by the clock, finds the
-  // bend for some seeds (seed 1 on an idle 2-core machine; a loaded one can miss it, so five).
+  // The phases go round the end; the shortening alone finds the bend for some seeds. Bounded
+  // by work (about a second's), so that a loaded machine finds what an idle one does.
   for (uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     PlanRequest r = wall_request(seed, 0);
-    r.options.refine_time_s = 1.0;
+    r.options.refine_evaluations = 200000;
     const PlanResult shortest = plan(map, r);
     r.options.w_turn = 4;
     const PlanResult smooth = plan(map, r);
@@ -270,11 +270,13 @@ TEST(Anytime, ARefinementTimeComesAfterThePhasesAndNeverCutsOneShort) {
   EXPECT_LT(res.path_length, paper.path_length);
   EXPECT_EQ(first_invalid_segment(TerrainAssessor(map, VehicleModel{}), res.waypoints, 0.25), -1);
   EXPECT_LE(res.phases[3].time_ms, 500 + 100);
-  // With a budget as well, whichever ends first ends the refinement.
-  r.options.time_budget_s = 0.2;
+  // With a budget as well, whichever ends first ends the refinement: a budget 0.2 s beyond
+  // what the phases took (on a loaded machine they take longer than on an idle one).
+  const double phases_ms = res.time_ms - res.phases[3].time_ms;
+  r.options.time_budget_s = (phases_ms + 200) / 1000;
   const PlanResult both = plan(map, r);
   ASSERT_EQ(both.outcome, PlanOutcome::Success) << both.message;
-  EXPECT_LT(both.time_ms, 200 + 100);
+  EXPECT_LT(both.time_ms, phases_ms + 200 + 100);
   r.options.refine_time_s = -1;
   try {
     plan(map, r);
