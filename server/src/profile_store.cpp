@@ -68,11 +68,20 @@ std::vector<std::string> ProfileStore::damaged() const {
 VehicleProfile ProfileStore::find(const std::string& name, const std::string& field) const {
   const std::string wanted = name.empty() ? std::string(kDefaultVehicleProfile) : name;
   if (const VehicleProfile* b = find_builtin_profile(wanted)) return *b;
-  validate_profile_name(wanted, field);
-  const auto all = list();
-  for (const auto& k : all)
-    if (k.profile.name == wanted) return k.profile;
-  throw InputError(field, "unknown vehicle profile \"" + wanted + "\" (known: " + names(all) + ")");
+  validate_profile_name(wanted, field);  // a valid name is a safe file name
+  // One file per request (read afresh: a replica's put is seen at once); the directory only
+  // to name the known ones when it is missing or damaged.
+  if (std::ifstream in{path_of(wanted), std::ios::binary}) {
+    std::ostringstream text;
+    text << in.rdbuf();
+    try {
+      VehicleProfile p = parse_vehicle_profile(text.str(), wanted + kSuffix);
+      if (p.name == wanted) return p;
+    } catch (const InputError&) {
+      // damaged: as unknown (damaged() lists it for the operator)
+    }
+  }
+  throw InputError(field, "unknown vehicle profile \"" + wanted + "\" (known: " + names(list()) + ")");
 }
 
 void ProfileStore::put(const VehicleProfile& profile) {
