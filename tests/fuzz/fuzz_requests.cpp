@@ -1,5 +1,5 @@
 // libFuzzer harness for request conversion: arbitrary bytes as a muons.v1.PlanRequest,
-// VehicleProfile or AssessTerrainRequest (the first byte picks which), converted and validated
+// VehicleProfile, AssessRegionRequest or AssessTerrainRequest (the first byte picks which), converted and validated
 // as the server does, then planned or assessed on a small fixed map (a profile: stored as
 // JSON and read back). Every input must give a result or an
 // InputError naming the field: anything else is a finding.
@@ -8,6 +8,7 @@
 
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
+#include "muons/region_assessment.hpp"
 #include "muons/synthetic_terrain.hpp"
 #include "muons/vehicle_profile.hpp"
 #include "proto_convert.hpp"
@@ -60,6 +61,20 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       p.validate();
       const std::string json = muons::vehicle_profile_json(p);
       if (muons::vehicle_profile_json(muons::parse_vehicle_profile(json, "fuzz")) != json) __builtin_trap();
+    } else if (data[0] & 4) {
+      v1::AssessRegionRequest in;
+      if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
+      const muons::RegionSpec spec = muons::server::to_region_spec(in, *fixed_map());
+      const muons::RegionGrid g = muons::region_grid(spec);
+      if (static_cast<double>(g.columns) * g.rows * spec.headings.size() > 4096) return 0;  // keep inputs fast
+      const muons::TerrainAssessor ta(fixed_map(), muons::server::to_vehicle(in.vehicle(), profile_of(in.vehicle_profile()).vehicle));
+      const muons::RegionAssessment r = muons::assess_region(ta, spec);
+      v1::RegionGrid grid;
+      muons::server::to_proto(spec, fixed_map()->origin(), &grid);
+      v1::RegionRows rows;
+      for (const auto& layer : r.layers)
+        for (const muons::RegionCell& c : layer) muons::server::to_proto(c, fixed_map()->origin().z(), rows.add_cells());
+      if (rows.cells_size() != static_cast<int>(g.columns * g.rows * r.layers.size())) __builtin_trap();
     } else {
       v1::AssessTerrainRequest in;
       if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
