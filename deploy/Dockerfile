@@ -28,9 +28,9 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DMUONS_BUILD_TE
 FROM docker.io/library/debian:bookworm-slim AS server
 COPY --from=build /out/server-lib/ /usr/local/lib/muons/
 COPY --from=build /out/bin/muons-server /out/bin/muons-client /usr/local/bin/
-# PROJ's database and GDAL's data: a GeoTIFF upload's CRS (EPSG code -> units) is read with them.
-COPY --from=build /usr/share/proj/ /usr/share/proj/
-COPY --from=build /usr/share/gdal/ /usr/share/gdal/
+# PROJ's database: a GeoTIFF upload's CRS (EPSG code -> units) is read with it (its grids and
+# GDAL's data files are not needed for that: tested without them).
+COPY --from=build /usr/share/proj/proj.db /usr/share/proj/proj.db
 RUN echo /usr/local/lib/muons > /etc/ld.so.conf.d/muons.conf && ldconfig \
  && useradd --system --uid 10001 --home-dir /data --shell /usr/sbin/nologin muons \
  && mkdir -p /data && chown muons /data \

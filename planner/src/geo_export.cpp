@@ -39,8 +39,12 @@ void write_region_geotiff(const std::string& path, const RegionAssessment& regio
   double gt[6] = {g.min_x / u, g.resolution / u, 0, g.max_y / u, 0, -g.resolution / u};
   ds->SetGeoTransform(gt);
   if (const std::string code = epsg_code(crs); !code.empty()) {
+    // A compound code whose vertical part PROJ does not know (LAS files often name the vertical
+    // datum, 5103, where the vertical CRS, 5703, belongs) falls back to its horizontal part.
     OGRSpatialReference srs;
-    if (srs.SetFromUserInput(("EPSG:" + code).c_str()) == OGRERR_NONE) ds->SetSpatialRef(&srs);
+    if (srs.SetFromUserInput(("EPSG:" + code).c_str()) == OGRERR_NONE ||
+        srs.SetFromUserInput(("EPSG:" + code.substr(0, code.find('+'))).c_str()) == OGRERR_NONE)
+      ds->SetSpatialRef(&srs);
   }
   if (!crs.empty()) ds->SetMetadataItem("MUONS_CRS", crs.c_str());
   std::string names;

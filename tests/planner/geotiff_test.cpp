@@ -99,7 +99,8 @@ TEST(GeoTiff, TheTaRasterOpensInGdalOnItsSourceData) {
   spec.headings = {0.0, 1.0};
   RegionAssessment r = assess_region(ta, spec);
   r.grid.min_x += c.origin.x(), r.grid.max_y += c.origin.y();  // as the service sends it: the file's frame
-  write_region_geotiff(dir.file("ta.tif"), r, "EPSG:2903 (NAD83(HARN) / New Mexico Central (ftUS))", ft);
+  // As MapInfo names 4_6_crop.las's CRS: a compound code with a vertical datum PROJ refuses.
+  write_region_geotiff(dir.file("ta.tif"), r, "EPSG:2903+5103", ft);
 
   GDALAllRegister();
   std::unique_ptr<GDALDataset> ds(static_cast<GDALDataset*>(GDALOpen(dir.file("ta.tif").c_str(), GA_ReadOnly)));
