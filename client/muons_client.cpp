@@ -317,7 +317,10 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     f << to_json(resp);
     if (!f) throw InputError("--out", "cannot write " + *out);
   }
-  if (auto out = a.get("geojson"); out && resp.waypoints_size() > 0) write_plan_geojson(c, *out, req, resp);
+  if (auto out = a.get("geojson")) {
+    if (resp.waypoints_size() > 0) write_plan_geojson(c, *out, req, resp);
+    else std::fprintf(stderr, "muons-client: the plan has no path: %s not written (--geojson)\n", out->c_str());
+  }
   if (c.json) std::cout << to_json(resp);
   else print_plan(resp);
   return resp.outcome() == v1::PLAN_OUTCOME_SUCCESS ? 0 : 1;
