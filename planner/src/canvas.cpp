@@ -232,4 +232,17 @@ void draw_north_arrow(Canvas& c, int x, int y, int size, int scale) {
   c.line(x, top + 2 * half, x, bottom, std::max(2, scale), {0, 0, 0});
 }
 
+void draw_map_panel(Canvas& c, int x, int y, int width, const std::vector<std::string>& title,
+                    const std::vector<LegendEntry>& legend, const std::string& note, double mpp, int scale) {
+  for (const std::string& line : title) {
+    c.text(x, y, line, {0, 0, 0}, scale);
+    y += Canvas::text_height(scale) + 3 * scale;
+  }
+  y = draw_legend(c, x, y + 4 * scale, legend, scale) + 2 * scale;
+  c.text(x, y, note, {0, 0, 0}, scale);
+  y += Canvas::text_height(scale) + 10 * scale;
+  draw_scale_bar(c, x, y, mpp, width - 40, scale);
+  draw_north_arrow(c, x + 20, y + 40, 70, scale);
+}
+
 }  // namespace muons

@@ -14,14 +14,14 @@
 namespace muons {
 namespace {
 
-// A unit name as GDAL gives it ("metre", "US survey foot", "ft", "m") -> LengthUnit.
-std::optional<LengthUnit> unit_named(std::string n) {
+// A unit name as GDAL gives it ("metre", "US survey foot", "ftUS", "feet") -> LengthUnit,
+// through the LAS reader's table with GDAL's own spellings first.
+std::optional<LengthUnit> unit_named(const std::string& name) {
+  std::string n = name;
   std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (n == "m" || n == "metre" || n == "meter" || n == "metres" || n == "meters") return LengthUnit{"metre", 1.0};
-  if (n == "us survey foot" || n == "us-ft" || n == "ftus" || n == "us_survey_foot" || n == "foot_us")
-    return LengthUnit{"US survey foot", 1200.0 / 3937.0};
-  if (n == "ft" || n == "foot" || n == "feet" || n == "international foot") return LengthUnit{"foot", 0.3048};
-  return std::nullopt;
+  if (n == "ftus") n = "us-ft";
+  if (n == "feet") n = "foot";
+  return known_unit(n);
 }
 
 }  // namespace
@@ -74,9 +74,7 @@ RasterRead read_geotiff(const std::string& path, const std::optional<LengthUnit>
   const double hm = g.horizontal.metres, vm = g.vertical.metres;
 
   out.cells = static_cast<std::size_t>(w) * h;
-  const Eigen::Vector3d corner(gt[0] * hm, gt[3] * hm, 0);
-  for (int a = 0; a < 2; ++a)  // float32 keeps millimetres up to 16 km: large coordinates get a local origin
-    if (std::abs(corner[a]) > 1e4) out.origin[a] = 1000.0 * std::floor(corner[a] / 1000.0);
+  out.origin = local_origin(Eigen::Vector3d(gt[0] * hm, gt[3] * hm, 0));
   std::vector<double> row(w);
   out.points.reserve(out.cells);
   for (int j = 0; j < h; ++j) {

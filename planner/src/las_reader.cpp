@@ -36,8 +36,8 @@ std::string lower(std::string v) {
   return v;
 }
 
-// A unit from its name when the name is a known one (some writers get the factor wrong:
-// PDAL's test1_4.las says "US survey foot", 1.0), else from its factor.
+}  // namespace
+
 std::optional<LengthUnit> known_unit(const std::string& name) {
   const std::string n = lower(name);
   if (n == "metre" || n == "meter" || n == "m" || n == "metres" || n == "meters") return LengthUnit{"metre", 1.0};
@@ -47,6 +47,16 @@ std::optional<LengthUnit> known_unit(const std::string& name) {
     return LengthUnit{"US survey foot", kUsFoot};
   return std::nullopt;
 }
+
+Eigen::Vector3d local_origin(const Eigen::Vector3d& p) {
+  constexpr double kLargeCoordinate = 1e4;  // m
+  Eigen::Vector3d o = Eigen::Vector3d::Zero();
+  for (int a = 0; a < 2; ++a)
+    if (std::abs(p[a]) > kLargeCoordinate) o[a] = 1000.0 * std::floor(p[a] / 1000.0);
+  return o;
+}
+
+namespace {
 
 // EPSG unit codes of the GeoTIFF keys.
 std::optional<LengthUnit> epsg_unit(int code) {
@@ -295,7 +305,6 @@ LasRead read_las(const std::string& path, std::size_t size, bool ground_only, co
   out.points.reserve(count);
   in.seekg(static_cast<std::streamoff>(data_at));
   constexpr std::size_t kChunk = 65536;
-  constexpr double kLargeCoordinate = 1e4;  // m
   bool have_origin = false;
   std::vector<char> buf;
   for (uint64_t done = 0; done < count;) {
@@ -311,9 +320,8 @@ LasRead read_las(const std::string& path, std::size_t size, bool ground_only, co
       const double h = geo.horizontal.metres, v = geo.vertical.metres;
       const Eigen::Vector3d p((get<int32_t>(buf, r) * scale[0] + offset[0]) * h, (get<int32_t>(buf, r + 4) * scale[1] + offset[1]) * h,
                               (get<int32_t>(buf, r + 8) * scale[2] + offset[2]) * v);
-      if (!have_origin) {  // float32 has 1 mm steps up to 16 km: large coordinates get a local origin
-        for (int a = 0; a < 2; ++a)
-          if (std::abs(p[a]) > kLargeCoordinate) out.origin[a] = 1000.0 * std::floor(p[a] / 1000.0);
+      if (!have_origin) {
+        out.origin = local_origin(p);
         have_origin = true;
       }
       out.points.emplace_back((p - out.origin).cast<float>());

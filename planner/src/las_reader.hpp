@@ -32,6 +32,14 @@ struct LasRead {
   Georeference georeference;
 };
 
+// A unit from its name when the name is a known one ("metre", "ft", "US survey foot", ...; some
+// writers get the factor wrong: PDAL's test1_4.las says "US survey foot", 1.0); nullopt otherwise.
+std::optional<LengthUnit> known_unit(const std::string& name);
+
+// float32 has 1 mm steps up to 16 km: a file whose x or y (from its first point or corner,
+// in metres) passes 10 km gets a local origin of whole km below it, else none.
+Eigen::Vector3d local_origin(const Eigen::Vector3d& first);
+
 // "metre", "m", "foot", "ft", "us-foot", "us-ft" -> the unit; InputError naming `field` otherwise.
 LengthUnit parse_length_unit(const std::string& name, const std::string& field);
 

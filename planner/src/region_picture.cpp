@@ -77,23 +77,10 @@ Canvas region_picture(const RegionAssessment& region, const RegionPictureOptions
   endpoint(o.goal ? o.goal : (o.path.empty() ? std::nullopt : std::optional(o.path.back())), "G", {200, 0, 0});
 
   // The panel: title, legend (the verdicts in the picture), scale bar, north arrow.
-  const int x = margin + map_w + margin + 8;
-  int y = margin;
-  for (const std::string& line : o.title) {
-    c.text(x, y, line, {0, 0, 0}, scale);
-    y += Canvas::text_height(scale) + 3 * scale;
-  }
-  y += 4 * scale;
   std::vector<LegendEntry> legend;
   for (const auto& [v, _] : used) legend.push_back({verdict_colour(region.verdicts[v]), region.verdicts[v]});
   if (!o.path.empty()) legend.push_back({{0, 0, 0}, "path"});
-  y = draw_legend(c, x, y, legend, scale);
-  y += 2 * scale;
-  c.text(x, y, "darker: steeper", {0, 0, 0}, scale);
-  y += Canvas::text_height(scale) + 10 * scale;
-  draw_scale_bar(c, x, y, mpp, panel - 40, scale);
-  y += 40;
-  draw_north_arrow(c, x + 20, y, 70, scale);
+  draw_map_panel(c, margin + map_w + margin + 8, margin, panel, o.title, legend, "darker: steeper", mpp, scale);
   return c;
 }
 

@@ -74,24 +74,14 @@ void write_terrain_png(const std::string& path, const Heightmap& h, const std::v
     }
   }
   // The panel.
-  const int x = margin + W + margin + 8;
-  int y = margin;
-  if (!overlay.title.empty()) {
-    c.text(x, y, overlay.title, {0, 0, 0}, scale);
-    y += Canvas::text_height(scale) + 10 * scale;
-  }
   std::vector<LegendEntry> legend = {{{0, 200, 0}, "start (mission #)"}, {{230, 0, 0}, "goal"},
                                      {{255, 255, 255}, "straight line"}};
   if (!overlay.planned.empty()) legend.push_back({{40, 110, 255}, "planned path"});
   if (!overlay.driven.empty()) legend.push_back({{255, 220, 0}, "driven"});
   if (ta)
     for (std::size_t v = 1; v < ta->verdicts.size(); ++v) legend.push_back({verdict_colour(ta->verdicts[v]), "TA: " + ta->verdicts[v]});
-  y = draw_legend(c, x, y, legend, scale);
-  c.text(x, y, "bright: high", {0, 0, 0}, scale);
-  y += Canvas::text_height(scale) + 12 * scale;
-  draw_scale_bar(c, x, y, mpp, panel - 40, scale);
-  y += 40;
-  draw_north_arrow(c, x + 20, y, 70, scale);
+  const std::vector<std::string> title = overlay.title.empty() ? std::vector<std::string>{} : std::vector<std::string>{overlay.title};
+  draw_map_panel(c, margin + W + margin + 8, margin, panel, title, legend, "bright: high", mpp, scale);
   c.write_png(path);
 }
 

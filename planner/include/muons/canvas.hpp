@@ -55,4 +55,10 @@ void draw_scale_bar(Canvas& c, int x, int y, double metres_per_pixel, int max_pi
 // An arrow pointing up (north, +y) with an "N", `size` pixels tall, centred on x from y down.
 void draw_north_arrow(Canvas& c, int x, int y, int size, int scale = 2);
 
+// A map picture's side panel from (x, y) down: the title's lines, the legend, a note under it,
+// a scale bar (at most `width` - 40 pixels) and a north arrow.
+void draw_map_panel(Canvas& c, int x, int y, int width, const std::vector<std::string>& title,
+                    const std::vector<LegendEntry>& legend, const std::string& note, double metres_per_pixel,
+                    int scale = 2);
+
 }  // namespace muons
