@@ -19,12 +19,18 @@ add_executable(muons-bench-service service_bench.cpp)
 target_link_libraries(muons-bench-service PRIVATE muons_cli muons_bench_common muons_proto)
 target_compile_definitions(muons-bench-service PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
 add_dependencies(muons-bench-service muons-server)
+add_executable(muons-bench-update update_bench.cpp)
+target_link_libraries(muons-bench-update PRIVATE muons_cli muons_bench_common muons_proto)
+target_compile_definitions(muons-bench-update PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
+add_dependencies(muons-bench-update muons-server)
 if(MUONS_BUILD_TESTS)
   # The soak (bench/soak.py, 10 minutes for the figures in docs/BENCHMARKS.md), briefly.
   add_test(NAME bench.soak_smoke
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak.py ${CMAKE_BINARY_DIR} --seconds 20 --clients 4)
   add_test(NAME bench.service_smoke
            COMMAND muons-bench-service --size 40 --missions 3 --clients 2 --plans-per-client 2 --overload-clients 8 --overload-seconds 1)
+  # Live maps on a small site: the bench exits non-zero when plans on an update differ from the whole upload's.
+  add_test(NAME bench.update_smoke COMMAND muons-bench-update --size 40 --scan-points 2000 --box 5)
 endif()
 
 # MUONS against OMPL on the same terrain assessment. OMPL's config gives variables only.

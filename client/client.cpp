@@ -37,4 +37,15 @@ v1::VehicleProfile profile_file(const std::string& path) {
 
 bool is_file(const std::string& path) { return access(path.c_str(), R_OK) == 0; }
 
+v1::MapFormat file_format(const std::string& path, const std::optional<std::string>& given, const std::string& field) {
+  std::string fmt = given.value_or(path.substr(path.find_last_of('.') + 1));
+  for (auto& ch : fmt) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (fmt == "pcd") return v1::MAP_FORMAT_PCD;
+  if (fmt == "ply") return v1::MAP_FORMAT_PLY;
+  if (fmt == "xyz" || fmt == "raw" || fmt == "bin") return v1::MAP_FORMAT_XYZ;
+  if (fmt == "las" || fmt == "laz") return v1::MAP_FORMAT_LAS;  // the server explains why LAZ cannot be read
+  if (fmt == "tif" || fmt == "tiff" || fmt == "geotiff") return v1::MAP_FORMAT_GEOTIFF;
+  throw InputError(field, "unknown format '" + fmt + "' of " + path + " (pcd, ply, las, xyz or tif)");
+}
+
 }  // namespace muons::client

@@ -66,7 +66,11 @@ std::optional<v1::VehicleProfile> choose_vehicle(const cli::Args& a, Request& re
   return from_file;
 }
 
+// A point-cloud or DEM file's format: `given` (the --format value) or else its extension.
+v1::MapFormat file_format(const std::string& path, const std::optional<std::string>& given, const std::string& field);
+
 // The commands kept in files of their own.
 int cmd_assess_map(Client& c, const cli::Args& a, const std::string& map);
+int cmd_update(Client& c, const cli::Args& a, const std::string& map);
 
 }  // namespace muons::client

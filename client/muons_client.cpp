@@ -35,9 +35,15 @@ commands:
                                        wrong one (default: the file's; none: metres)
        [--keep-outliers]               keep stray returns (removed and counted by default)
   maps                            list the stored maps
-  get MAP                         one map's record (MAP: id or unique name)
-  delete MAP
-  plan MAP --start X,Y[,YAW] --goal X,Y[,YAW] [--start-z Z] [--goal-z Z]
+  get MAP                         one map's record (MAP: id or unique name; MAP@N: its version N)
+  delete MAP [--versions-before N]   the map, or only its versions before N
+  update MAP                      change the map as one new version (plans already running keep theirs):
+       [--add SCAN [--format F] [--units U] [--drop-non-finite]]   add a scan in the map's frame
+       [--origin X,Y,Z]                the scan's sensor origin: clear old points its beams passed through
+       [--remove-box X0,Y0,X1,Y1[,Z0,Z1]] ...       remove the points in a box (optionally a z range)
+       [--remove-polygon X1,Y1,X2,Y2,X3,Y3...] ...  remove the points in a polygon
+       [--expect-version N]            refuse (ABORTED) unless the map is at version N
+  plan MAP[@N] --start X,Y[,YAW] --goal X,Y[,YAW] [--start-z Z] [--goal-z Z]
        [--params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min]
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
@@ -91,6 +97,9 @@ void print_map(const v1::MapInfo& m) {
               b.max_y() - b.min_y(), m.byte_size() / 1e6, v1::MapFormat_Name(m.format()).c_str() + 11,
               m.loaded() ? "  loaded" : "");
   std::printf("    units %s%s%s\n", m.units().c_str(), m.crs().empty() ? "" : ", CRS ", m.crs().c_str());
+  if (m.version() > 1 || m.oldest_version() > 1)
+    std::printf("    version %llu (versions kept %llu to %llu)\n", static_cast<unsigned long long>(m.version()),
+                static_cast<unsigned long long>(m.oldest_version()), static_cast<unsigned long long>(m.version()));
 }
 
 int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
@@ -98,15 +107,7 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   if (!in) throw InputError(path, "cannot open file");
   const std::size_t total = static_cast<std::size_t>(in.tellg());
   in.seekg(0);
-  v1::MapFormat format = v1::MAP_FORMAT_UNSPECIFIED;
-  std::string fmt = a.get("format").value_or(path.substr(path.find_last_of('.') + 1));
-  for (auto& ch : fmt) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  if (fmt == "pcd") format = v1::MAP_FORMAT_PCD;
-  else if (fmt == "ply") format = v1::MAP_FORMAT_PLY;
-  else if (fmt == "xyz" || fmt == "raw" || fmt == "bin") format = v1::MAP_FORMAT_XYZ;
-  else if (fmt == "las" || fmt == "laz") format = v1::MAP_FORMAT_LAS;  // the server explains why LAZ cannot be read
-  else if (fmt == "tif" || fmt == "tiff" || fmt == "geotiff") format = v1::MAP_FORMAT_GEOTIFF;
-  else throw InputError("--format", "unknown format '" + fmt + "' (pcd, ply, las, xyz or tif)");
+  const v1::MapFormat format = file_format(path, a.get("format"), "--format");
   grpc::ClientContext ctx;
   c.prepare(ctx);
   v1::MapInfo info;
@@ -385,12 +386,13 @@ int main(int argc, char** argv) {
                                         "param-values", "seed", "time-budget", "out", "pose", "goal-tolerance",
                                         "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
                                         "w-turn", "units", "box", "res", "heading", "headings", "z-from", "layer",
-                                        "plan", "png", "geotiff", "geojson"};
+                                        "plan", "png", "geotiff", "geojson", "add", "origin", "remove-box", "remove-polygon",
+                                        "expect-version", "versions-before"};
     value_options.merge(muons::cli::vehicle_options());
     muons::cli::Args a(argc, argv, value_options,
                        {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
     const auto& pos = a.positional();
-    if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, plan, assess, assess-map, presets, profiles, put-profile, delete-profile, health)");
+    if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, update, plan, assess, assess-map, presets, profiles, put-profile, delete-profile, health)");
     const std::string cmd = pos[0];
     const auto arg = [&](const char* what) {
       if (pos.size() < 2) throw InputError(cmd, std::string("needs ") + what);
@@ -420,6 +422,7 @@ int main(int argc, char** argv) {
     if (cmd == "plan") return cmd_plan(c, a, arg("a MAP (id or name)"));
     if (cmd == "assess") return cmd_assess(c, a, arg("a MAP (id or name)"));
     if (cmd == "assess-map") return cmd_assess_map(c, a, arg("a MAP (id or name)"));
+    if (cmd == "update") return cmd_update(c, a, arg("a MAP (id or name)"));
     if (cmd == "health") return cmd_health(c, pos.size() > 1 ? pos[1] : "");
     grpc::ClientContext ctx;
     c.prepare(ctx);
@@ -445,10 +448,20 @@ int main(int argc, char** argv) {
       } else {
         v1::DeleteMapRequest req;
         req.set_map(map);
+        if (auto v = a.get("versions-before")) {
+          const long long n = muons::cli::parse_int("--versions-before", *v);
+          if (n < 1) throw InputError("--versions-before", "must be a version, 1 or more");
+          req.set_versions_before(static_cast<uint64_t>(n));
+        }
         v1::DeleteMapResponse resp;
         const auto st = c.stub->DeleteMap(&ctx, req, &resp);
         if (!st.ok()) return rpc_failed(st);
         if (c.json) std::cout << to_json(resp);
+        else if (req.versions_before() > 0)
+          std::printf("%s: versions before %llu deleted; versions kept %llu to %llu\n", resp.id().c_str(),
+                      static_cast<unsigned long long>(req.versions_before()),
+                      static_cast<unsigned long long>(resp.map().oldest_version()),
+                      static_cast<unsigned long long>(resp.map().version()));
         else std::printf("deleted %s\n", resp.id().c_str());
       }
       return 0;

@@ -12,6 +12,7 @@ add_library(muons_planner
   src/density_grid.cpp
   src/surface_caster.cpp
   src/terrain_map.cpp
+  src/map_edit.cpp
   src/vehicle_model.cpp
   src/terrain_assessor.cpp
   src/region_assessment.cpp

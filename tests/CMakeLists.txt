@@ -17,6 +17,7 @@ add_executable(muons_planner_tests
   planner/vehicle_scale_test.cpp
   planner/region_assessment_test.cpp
   planner/geotiff_test.cpp
+  planner/map_edit_test.cpp
 )
 target_link_libraries(muons_planner_tests PRIVATE muons_planner GTest::gtest_main Threads::Threads GDAL::GDAL)  # GDAL: the GeoTIFF tests write and read with it
 # Real scanned maps (shared/realmaps beside the checkout); tests that need them skip when absent.
@@ -32,7 +33,7 @@ add_test(NAME cli.terrain_and_plan
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
 
 # The planning service end to end: each test starts a real muons-server on a free loopback port.
-add_executable(muons_server_tests server/server_e2e_test.cpp)
+add_executable(muons_server_tests server/server_e2e_test.cpp server/map_update_test.cpp)
 target_link_libraries(muons_server_tests PRIVATE muons_planner muons_proto GTest::gtest_main Threads::Threads GDAL::GDAL)
 target_compile_definitions(muons_server_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>"
                                                      MUONS_REALMAPS_DIR="${MUONS_REALMAPS_DIR}")

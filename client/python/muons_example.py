@@ -47,6 +47,9 @@ def main():
     ap.add_argument("--preset", default="PS3")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--token", default=os.environ.get("MUONS_TOKEN"))
+    ap.add_argument("--add-scan", help="after the plan: add this scan (.pcd, .ply, .xyz, .las) as a new map version, plan again")
+    ap.add_argument("--sensor-origin", help="X,Y,Z the scan was taken from (clears what its beams passed through)")
+    ap.add_argument("--remove-box", help="after the plan: remove X0,Y0,X1,Y1 as a new map version, plan again")
     args = ap.parse_args()
 
     pb, pb_grpc = load_stubs()
@@ -57,6 +60,8 @@ def main():
     ext = os.path.splitext(args.map)[1].lower()
     if ext not in formats:
         sys.exit("unknown map format " + ext)
+    if args.add_scan and (os.path.splitext(args.add_scan)[1].lower() not in formats or not os.path.isfile(args.add_scan)):
+        sys.exit("--add-scan: %s is not a readable .pcd, .ply, .xyz or .las file" % args.add_scan)
 
     def upload():
         name = os.path.splitext(os.path.basename(args.map))[0]
@@ -90,15 +95,45 @@ def main():
         resp = stub.Plan(pb.PlanRequest(map=info.id, start=endpoint(args.start), goal=endpoint(args.goal),
                                         preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle),
                          metadata=metadata, timeout=600)
+        report(pb, args, resp)
+
+        # A live map: the robot's new scan, or a region cleared, as the map's next version.
+        if args.add_scan or args.remove_box:
+            def update():
+                header = pb.MapUpdateHeader(map=info.id, expected_version=info.version)
+                if args.remove_box:
+                    x0, y0, x1, y1 = (float(v) for v in args.remove_box.split(","))
+                    header.remove.add(min_x=x0, min_y=y0, max_x=x1, max_y=y1)
+                if args.add_scan:
+                    header.add_format = formats[os.path.splitext(args.add_scan)[1].lower()]
+                    if args.sensor_origin:
+                        x, y, z = (float(v) for v in args.sensor_origin.split(","))
+                        header.sensor_origin.CopyFrom(pb.XYZ(x=x, y=y, z=z))
+                yield pb.UpdateMapRequest(header=header)
+                if args.add_scan:
+                    with open(args.add_scan, "rb") as f:
+                        while chunk := f.read(1 << 20):
+                            yield pb.UpdateMapRequest(chunk=chunk)
+
+            up = stub.UpdateMap(update(), metadata=metadata, timeout=600)
+            print("updated %s to version %d: %d points (%d removed, %d cleared, %d added)" % (
+                up.map.id, up.map.version, up.map.point_count, up.removed_in_regions, up.cleared_by_beams, up.added))
+            resp = stub.Plan(pb.PlanRequest(map=info.id, start=endpoint(args.start), goal=endpoint(args.goal),
+                                            preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle),
+                             metadata=metadata, timeout=600)
+            report(pb, args, resp)
     except grpc.RpcError as e:
         sys.exit("rpc failed: %s: %s" % (e.code().name, e.details()))
+    return 0 if resp.outcome == pb.PLAN_OUTCOME_SUCCESS else 1
+
+
+def report(pb, args, resp):
     straight = math.hypot(args.goal[0] - args.start[0], args.goal[1] - args.start[1])
-    print("outcome %s: %.2f m over %d waypoints (excess %.2f m), planned in %.1f ms" % (
-        pb.PlanOutcome.Name(resp.outcome), resp.path_length_m, len(resp.waypoints), resp.path_length_m - straight,
-        resp.planning_time_ms))
+    print("outcome %s on version %d: %.2f m over %d waypoints (excess %.2f m), planned in %.1f ms" % (
+        pb.PlanOutcome.Name(resp.outcome), resp.map_version, resp.path_length_m, len(resp.waypoints),
+        resp.path_length_m - straight, resp.planning_time_ms))
     for phase in resp.phases:
         print("  %-7s %7.1f ms  %s" % (phase.name, phase.time_ms, phase.exit))
-    return 0 if resp.outcome == pb.PLAN_OUTCOME_SUCCESS else 1
 
 
 if __name__ == "__main__":

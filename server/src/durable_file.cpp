@@ -72,4 +72,21 @@ void write_file_durably(const std::string& dir, const std::string& name, std::in
   fsync_dir(dir);
 }
 
+TempFile::TempFile(std::string path) : path_(std::move(path)) {
+  fd_ = open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw sys_error("cannot create " + path_);
+}
+
+TempFile::~TempFile() {
+  close();
+  std::remove(path_.c_str());
+}
+
+void TempFile::write(std::string_view bytes) { write_all(fd_, bytes.data(), bytes.size(), path_); }
+
+void TempFile::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
 }  // namespace muons::server

@@ -22,4 +22,20 @@ std::vector<std::string> list_dir(const std::string& dir);
 void write_file_durably(const std::string& dir, const std::string& name, std::initializer_list<std::string_view> parts,
                         const std::string& tmp_path);
 
+// A file written once and removed when it goes out of scope (an update's scan while it is read).
+class TempFile {
+ public:
+  explicit TempFile(std::string path);
+  ~TempFile();
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+  void write(std::string_view bytes);
+  void close();
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
 }  // namespace muons::server

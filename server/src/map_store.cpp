@@ -14,9 +14,11 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "muons/error.hpp"
 #include "durable_file.hpp"
+#include "map_log.hpp"
 #include "muons/hash.hpp"
 #include "service_errors.hpp"
 
@@ -75,7 +77,7 @@ const char* extension_of(CloudFormat f) {
 }
 
 // Reads a stored map file's record and checks its size and checksum; throws on damage.
-MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
+MapRecord read_record(const std::string& path, uint64_t& file_bytes, uint64_t* base_version = nullptr) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open");
   std::map<std::string, std::string> kv;
@@ -131,6 +133,11 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
       r.z_unit_m = std::stod(u.substr(u.find(',') + 1));
     }
     if (kv.count("crs")) r.crs = decode(kv.at("crs"));
+    r.version = kv.count("base_version") ? std::stoull(kv.at("base_version")) : 1;  // maps never updated: 1
+    if (r.version < 1) throw std::runtime_error("bad base_version");
+    if (base_version) *base_version = r.version;
+    r.oldest_version = r.version;
+    r.updated_unix_ms = kv.count("updated_ms") ? std::stoll(kv.at("updated_ms")) : r.created_unix_ms;
     std::istringstream b(kv.at("bounds"));
     char comma;
     b >> r.bounds.min.x() >> comma >> r.bounds.min.y() >> comma >> r.bounds.min.z() >> comma >> r.bounds.max.x() >>
@@ -146,7 +153,24 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes) {
   return r;
 }
 
+bool all_digits(const std::string& s) {
+  return !s.empty() && s.size() <= 19 && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+uint64_t inode_of(const std::string& path, uint64_t* size = nullptr) {
+  struct stat st {};
+  if (stat(path.c_str(), &st) != 0) return 0;
+  if (size) *size = static_cast<uint64_t>(st.st_size);
+  return static_cast<uint64_t>(st.st_ino);
+}
+
 }  // namespace
+
+MapKey parse_map_key(const std::string& key) {
+  const std::size_t at = key.rfind('@');
+  if (at == std::string::npos || at == 0 || !all_digits(key.substr(at + 1))) return {key, std::nullopt};
+  return {key.substr(0, at), std::stoull(key.substr(at + 1))};
+}
 
 MapStore::MapStore(std::string data_dir, StoreLimits limits) : dir_(std::move(data_dir)), limits_(limits) {
   make_dir(dir_);
@@ -172,15 +196,17 @@ MapStore::MapStore(std::string data_dir, StoreLimits limits) : dir_(std::move(da
 void MapStore::refresh_locked() {
   std::set<std::string> present;
   for (const std::string& f : list_dir(dir_ + "/maps")) {
-    if (f.size() < 5 || f.substr(f.size() - 4) != ".pcd") continue;
+    if (f.size() < 5 || f.substr(f.size() - 4) != ".pcd") continue;  // not .updates, .lock
     const std::string id = f.substr(0, f.size() - 4);
     present.insert(id);
     if (entries_.count(id)) continue;
     const std::string path = dir_ + "/maps/" + f;
     try {
       Entry e;
-      e.record = read_record(path, e.file_bytes);
+      e.record = read_record(path, e.file_bytes, &e.base_version);
       if (e.record.id != id) throw std::runtime_error("file name does not match its id");
+      e.versions.push_back({e.base_version, e.record.updated_unix_ms, e.record.points, e.record.bounds,
+                            e.record.spacing, e.record.ingest_ms, e.record.outliers_removed});
       entries_[id] = std::move(e);
     } catch (const std::exception& ex) {
       const std::string aside = dir_ + "/damaged/" + f + "." + std::to_string(now_unix_ms());
@@ -190,6 +216,13 @@ void MapStore::refresh_locked() {
   }
   for (auto it = entries_.begin(); it != entries_.end();)
     it = present.count(it->first) || it->second.loading.valid() ? std::next(it) : entries_.erase(it);
+  // Versions from the update logs (an unreadable log is tried again on the map's next request).
+  for (auto& [id, e] : entries_) {
+    try {
+      sync_log_locked(id, e);
+    } catch (const std::exception&) {
+    }
+  }
 }
 
 std::string MapStore::map_path(const std::string& id) const { return dir_ + "/maps/" + id + ".pcd"; }
@@ -279,6 +312,7 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   r.upload_bytes = upload_bytes;
   r.ingest_ms = map.stats().total_ms;
   r.created_unix_ms = now_unix_ms();
+  r.updated_unix_ms = r.created_unix_ms;
   r.non_finite_removed = report.non_finite_removed;
   r.not_ground_removed = report.not_ground_removed;
   r.outliers_removed = map.stats().outliers_removed;
@@ -288,6 +322,16 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   r.xy_unit_m = report.xy_unit_m;
   r.z_unit_m = report.z_unit_m;
 
+  const uint64_t file_bytes = write_map_file(r, 1, points);
+  std::lock_guard<std::mutex> lock(mu_);
+  Entry& e = entries_[id];
+  e.record = r;
+  e.file_bytes = file_bytes;
+  e.versions = {{1, r.created_unix_ms, r.points, r.bounds, r.spacing, r.ingest_ms, r.outliers_removed}};
+  return r;
+}
+
+uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, const PointList& points) {
   std::vector<float> data(points.size() * 3);
   for (std::size_t i = 0; i < points.size(); ++i)
     for (int a = 0; a < 3; ++a) data[3 * i + a] = points[i][a];
@@ -296,9 +340,9 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
                 static_cast<unsigned long long>(fnv1a64(reinterpret_cast<const char*>(data.data()), data.size() * 4)));
   std::ostringstream hdr;
   hdr.precision(17);
-  hdr << "# .PCD v0.7 - muons map\n# muons version 1\n# muons id " << id << "\n# muons name " << encode(h.name)
-      << "\n# muons frame " << encode(h.frame) << "\n# muons format " << cloud_format_name(h.format)
-      << "\n# muons created_ms " << r.created_unix_ms << "\n# muons upload_bytes " << upload_bytes
+  hdr << "# .PCD v0.7 - muons map\n# muons version 1\n# muons id " << r.id << "\n# muons name " << encode(r.name)
+      << "\n# muons frame " << encode(r.frame) << "\n# muons format " << cloud_format_name(r.format)
+      << "\n# muons created_ms " << r.created_unix_ms << "\n# muons upload_bytes " << r.upload_bytes
       << "\n# muons non_finite_removed " << r.non_finite_removed << "\n# muons not_ground_removed "
       << r.not_ground_removed << "\n# muons outliers_removed " << r.outliers_removed << "\n# muons keep_outliers "
       << (r.keep_outliers ? 1 : 0) << "\n# muons units " << encode(r.units) << "\n# muons crs " << encode(r.crs)
@@ -306,17 +350,14 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
       << "\n# muons ingest_ms " << r.ingest_ms
       << "\n# muons spacing " << r.spacing << "\n# muons bounds " << r.bounds.min.x() << "," << r.bounds.min.y() << ","
       << r.bounds.min.z() << "," << r.bounds.max.x() << "," << r.bounds.max.y() << "," << r.bounds.max.z()
-      << "\n# muons origin " << r.origin.x() << "," << r.origin.y() << "," << r.origin.z()
-      << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
+      << "\n# muons origin " << r.origin.x() << "," << r.origin.y() << "," << r.origin.z();
+  if (base_version > 1) hdr << "\n# muons base_version " << base_version << "\n# muons updated_ms " << r.updated_unix_ms;
+  hdr << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
       << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size() << "\nDATA binary\n";
   const std::string header = hdr.str();
   const std::string_view body(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(float));
-  write_file_durably(dir_ + "/maps", id + ".pcd", {header, body}, tmp_ + "/" + id + ".pcd.partial");
-  std::lock_guard<std::mutex> lock(mu_);
-  Entry& e = entries_[id];
-  e.record = r;
-  e.file_bytes = header.size() + data.size() * 4;
-  return r;
+  write_file_durably(dir_ + "/maps", r.id + ".pcd", {header, body}, tmp_ + "/" + r.id + ".pcd.partial");
+  return header.size() + data.size() * 4;
 }
 
 std::string MapStore::resolve_locked(const std::string& key) {
@@ -352,10 +393,135 @@ std::vector<MapRecord> MapStore::list() {
 
 MapRecord MapStore::find(const std::string& key) {
   std::lock_guard<std::mutex> lock(mu_);
-  const Entry& e = entries_.at(resolve_locked(key));
-  MapRecord r = e.record;
-  r.loaded = e.map != nullptr;
+  const auto [id, version] = resolve_version_locked(key);
+  const Entry& e = entries_.at(id);
+  MapRecord r = record_at(e, version);
+  r.loaded = version == e.record.version && e.map != nullptr;
   return r;
+}
+
+std::string MapStore::log_path(const std::string& id) const { return dir_ + "/maps/" + id + ".updates"; }
+
+MapOptions MapStore::ingest_options(const MapRecord& r) const {
+  MapOptions o;
+  o.remove_outliers = !r.keep_outliers;
+  o.max_extent = std::numeric_limits<double>::max();  // accepted once: never refused for a lowered limit
+  return o;
+}
+
+std::pair<std::string, uint64_t> MapStore::resolve_version_locked(const std::string& key) {
+  MapKey k = parse_map_key(key);
+  std::string id;
+  if (k.version) {
+    try {  // a name that ends in "@digits" is still a name
+      id = resolve_locked(key);
+      k.version.reset();
+    } catch (const NotFoundError&) {
+      id = resolve_locked(k.map);
+    }
+  } else {
+    id = resolve_locked(key);
+  }
+  Entry& e = entries_.at(id);
+  sync_log_locked(id, e);
+  const uint64_t latest = e.record.version;
+  const uint64_t v = k.version.value_or(latest);
+  if (v < e.base_version || v > latest)
+    throw NotFoundError("map " + id + " has no version " + std::to_string(v) + " (versions kept: " +
+                        std::to_string(e.base_version) + " to " + std::to_string(latest) + ")");
+  return {id, v};
+}
+
+void MapStore::apply_version_locked(Entry& e, const Version& v) {
+  e.versions.push_back(v);
+  MapRecord& r = e.record;
+  r.version = v.version;
+  r.updated_unix_ms = v.time_unix_ms;
+  r.points = v.points;
+  r.bounds = v.bounds;
+  r.spacing = v.spacing;
+  r.ingest_ms = v.ingest_ms;
+  r.outliers_removed = v.outliers_removed;
+  r.oldest_version = e.base_version;
+}
+
+void MapStore::sync_log_locked(const std::string& id, Entry& e) {
+  uint64_t size = 0;
+  const uint64_t inode = inode_of(log_path(id), &size);
+  if (inode == 0) return;  // never updated
+  if (inode != e.log_inode) {
+    // A new log (the first update, or another server folded old versions into the map file):
+    // the map file may have moved on too.
+    if (e.log_inode != 0) {
+      uint64_t bytes = 0, base = 1;
+      const MapRecord fresh = read_record(map_path(id), bytes, &base);
+      if (base != e.base_version) {
+        e.record = fresh;
+        e.file_bytes = bytes;
+        e.base_version = base;
+        e.versions = {{base, fresh.updated_unix_ms, fresh.points, fresh.bounds, fresh.spacing, fresh.ingest_ms,
+                       fresh.outliers_removed}};
+      }
+    }
+    e.log_inode = inode;
+    e.log_end = 0;
+  } else if (size == e.log_end) {
+    return;
+  }
+  uint64_t end = 0;
+  const std::vector<UpdateRecord> recs = read_update_log(log_path(id), e.log_end, end);
+  e.log_end = end;
+  bool moved = false;
+  for (const UpdateRecord& u : recs) {
+    if (u.version <= e.record.version) continue;  // already held (folded into the map file, or ours)
+    if (u.version != e.record.version + 1) break;  // not contiguous: the log is being replaced; next call
+    apply_version_locked(e, {u.version, u.time_unix_ms, u.points, u.bounds, u.spacing, u.ingest_ms, u.outliers_removed});
+    moved = true;
+  }
+  if (moved) {  // another server's update: the map in memory is stale
+    e.map.reset();
+    e.raw.reset();
+  }
+  const uint64_t keep = e.versions.empty() ? 0 : e.versions.front().version;
+  if (keep < e.base_version)
+    e.versions.erase(e.versions.begin(), e.versions.begin() + static_cast<std::ptrdiff_t>(e.base_version - keep));
+}
+
+MapRecord MapStore::record_at(const Entry& e, uint64_t version) const {
+  MapRecord r = e.record;
+  for (const Version& v : e.versions)
+    if (v.version == version) {
+      r.version = v.version;
+      r.updated_unix_ms = v.time_unix_ms;
+      r.points = v.points;
+      r.bounds = v.bounds;
+      r.spacing = v.spacing;
+      r.ingest_ms = v.ingest_ms;
+      r.outliers_removed = v.outliers_removed;
+    }
+  r.oldest_version = e.base_version;
+  return r;
+}
+
+PointList MapStore::points_at(const std::string& id, uint64_t version) {
+  // The map file and the log are read separately; a server folding old versions in between
+  // replaces both (file first), so a gap in the versions means: read them again.
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    uint64_t bytes = 0, base = 1;
+    read_record(map_path(id), bytes, &base);
+    if (base > version) throw NotFoundError("map " + id + " version " + std::to_string(version) + " is no longer kept");
+    PointList pts = load_point_cloud(map_path(id)).points;
+    uint64_t end = 0;
+    uint64_t at = base;
+    for (const UpdateRecord& u : read_update_log(log_path(id), 0, end)) {
+      if (u.version <= at) continue;
+      if (u.version != at + 1 || u.version > version) break;
+      pts = apply_edit(pts, u.edit);
+      at = u.version;
+    }
+    if (at == version) return pts;
+  }
+  throw DamagedError("map " + id + ": version " + std::to_string(version) + " cannot be read from its file and update log");
 }
 
 void MapStore::add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map) {
@@ -383,33 +549,36 @@ void MapStore::evict_locked() {
   }
 }
 
-std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::string* id_out) {
+std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::string* id_out, uint64_t* version_out) {
   std::shared_future<std::shared_ptr<const TerrainMap>> wait;
   std::promise<std::shared_ptr<const TerrainMap>> promise;
   std::string id;
-  Eigen::Vector3d origin;
-  MapOptions options;
+  uint64_t version = 0;
+  MapRecord record;
+  bool latest = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    id = resolve_locked(key);
+    std::tie(id, version) = resolve_version_locked(key);
     if (id_out) *id_out = id;
+    if (version_out) *version_out = version;
     Entry& e = entries_.at(id);
-    origin = e.record.origin;
-    options.remove_outliers = !e.record.keep_outliers;
-    options.max_extent = std::numeric_limits<double>::max();  // accepted once: never refused for a lowered limit
-    e.last_used = ++clock_;
-    if (e.map) return e.map;
-    if (e.loading.valid()) {
-      wait = e.loading;
-    } else {
-      e.loading = promise.get_future().share();
+    record = e.record;
+    latest = version == e.record.version;
+    if (latest) {
+      e.last_used = ++clock_;
+      if (e.map) return e.map;
+      if (e.loading.valid()) {
+        wait = e.loading;
+      } else {
+        e.loading = promise.get_future().share();
+      }
     }
   }
   if (wait.valid()) return wait.get();
-  try {
-    std::shared_ptr<const TerrainMap> map;
+  const auto build = [&]() -> std::pair<std::shared_ptr<const TerrainMap>, std::shared_ptr<const PointList>> {
     try {
-      map = TerrainMap::build(load_point_cloud(map_path(id)).points, options, origin);
+      auto raw = std::make_shared<const PointList>(points_at(id, version));
+      return {TerrainMap::build(*raw, ingest_options(record), record.origin), raw};
     } catch (const InputError& e) {  // verified at start, so the disk changed under us
       const std::string aside = dir_ + "/damaged/" + id + ".pcd." + std::to_string(now_unix_ms());
       std::rename(map_path(id).c_str(), aside.c_str());
@@ -418,8 +587,19 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
       set_aside_.push_back(aside + " (" + e.what() + ")");
       throw DamagedError("map " + id + " is damaged on disk and was set aside: " + e.what());
     }
+  };
+  if (!latest) return build().first;  // an older version: for this caller alone
+  try {
+    auto [map, raw] = build();
     std::lock_guard<std::mutex> lock(mu_);
-    add_loaded_locked(id, map);
+    if (auto it = entries_.find(id); it != entries_.end()) {
+      it->second.loading = {};
+      if (it->second.record.version == version) {  // not updated meanwhile
+        it->second.raw = raw;
+        it->second.raw_version = version;
+        add_loaded_locked(id, map);
+      }
+    }
     promise.set_value(map);
     return map;
   } catch (...) {
@@ -432,10 +612,153 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
   }
 }
 
+MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
+                           const std::function<MapEdit(const MapRecord&)>& make_edit, EditReport* report) {
+  std::string id;
+  std::shared_ptr<std::mutex> serial;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    try {
+      id = resolve_locked(key);
+    } catch (const NotFoundError&) {
+      const MapKey k = parse_map_key(key);
+      if (!k.version) throw;
+      resolve_locked(k.map);  // unknown map: NOT_FOUND; a known one: say why not
+      throw InputError("map", "an update applies to the latest version: give the map's id or name without @" +
+                                  std::to_string(*k.version));
+    }
+    serial = entries_.at(id).updating;
+  }
+  std::lock_guard<std::mutex> one_writer_here(*serial);
+  UpdateLogWriter writer(log_path(id), dir_ + "/maps/" + id + ".lock");  // and one across servers
+  MapRecord current;
+  std::shared_ptr<const PointList> raw;
+  uint64_t log_end = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = entries_.find(id);
+    if (it == entries_.end()) throw NotFoundError("map " + id + " was deleted");
+    Entry& e = it->second;
+    sync_log_locked(id, e);  // other servers' updates, then a torn record cut off
+    uint64_t end = 0;
+    writer.read_new(e.log_end, end);
+    e.log_end = end;
+    current = e.record;
+    if (e.raw && e.raw_version == current.version) raw = e.raw;
+  }
+  if (expected_version != 0 && expected_version != current.version)
+    throw ConflictError("map " + id + " is at version " + std::to_string(current.version) + ", the update expected " +
+                        std::to_string(expected_version) + "; nothing was changed");
+  if (!raw) raw = std::make_shared<const PointList>(points_at(id, current.version));
+  UpdateRecord rec;
+  rec.edit = make_edit(current);
+  auto points = std::make_shared<const PointList>(apply_edit(*raw, rec.edit, report));
+  if (points->size() > limits_.max_points)
+    throw LimitError("the update makes " + std::to_string(points->size()) + " points, more than the server's limit of " +
+                     std::to_string(limits_.max_points));
+  MapOptions options = ingest_options(current);
+  options.max_extent = limits_.max_extent_m;
+  std::shared_ptr<const TerrainMap> map;
+  try {
+    map = TerrainMap::build(*points, options, current.origin);
+  } catch (const InputError& e) {
+    throw InputError("map '" + current.name + "'", std::string("the update would leave a map that cannot be used: ") + e.what());
+  }
+  rec.version = current.version + 1;
+  rec.time_unix_ms = now_unix_ms();
+  rec.points = points->size();
+  rec.bounds = map->world_bounds();
+  rec.spacing = map->stats().spacing;
+  rec.ingest_ms = map->stats().total_ms;
+  rec.outliers_removed = map->stats().outliers_removed;
+  const uint64_t end = writer.append(rec);  // durable from here: acknowledged
+  MapRecord out;
+  uint64_t base = 1;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = entries_.find(id);
+    if (it == entries_.end()) throw NotFoundError("map " + id + " was deleted");
+    Entry& e = it->second;
+    apply_version_locked(e, {rec.version, rec.time_unix_ms, rec.points, rec.bounds, rec.spacing, rec.ingest_ms,
+                             rec.outliers_removed});
+    e.log_end = end;
+    e.log_inode = inode_of(log_path(id));
+    e.raw = points;
+    e.raw_version = rec.version;
+    add_loaded_locked(id, map);
+    out = e.record;
+    out.loaded = true;
+    base = e.base_version;
+  }
+  // Retention: past twice the versions kept, the oldest are folded into the map file (in one
+  // rewrite for many updates, not one per update).
+  if (rec.version - base + 1 > 2 * limits_.versions_kept) {
+    const uint64_t keep_from = rec.version - limits_.versions_kept + 1;
+    compact(id, keep_from, points_at(id, keep_from));
+    out.oldest_version = keep_from;
+  }
+  return out;
+}
+
+MapRecord MapStore::drop_versions_before(const std::string& key, uint64_t version) {
+  std::string id;
+  std::shared_ptr<std::mutex> serial;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    id = resolve_locked(key);
+    serial = entries_.at(id).updating;
+  }
+  std::lock_guard<std::mutex> one_writer_here(*serial);
+  UpdateLogWriter writer(log_path(id), dir_ + "/maps/" + id + ".lock");
+  uint64_t base = 1, latest = 1;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    Entry& e = entries_.at(id);
+    sync_log_locked(id, e);
+    base = e.base_version;
+    latest = e.record.version;
+  }
+  if (version < 1 || version > latest)
+    throw InputError("versions_before", "map " + id + " has versions " + std::to_string(base) + " to " +
+                                            std::to_string(latest) + "; " + std::to_string(version) + " is none of them");
+  if (version > base) compact(id, version, points_at(id, version));
+  return find(id);
+}
+
+void MapStore::compact(const std::string& id, uint64_t keep_from, const PointList& points) {
+  // The caller holds the map's writer lock. The map file first: a crash before the log is
+  // rewritten leaves records the new file already holds, which readers skip by version.
+  MapRecord r;
+  std::vector<UpdateRecord> later;
+  uint64_t end = 0;
+  for (UpdateRecord& u : read_update_log(log_path(id), 0, end))
+    if (u.version > keep_from) later.push_back(std::move(u));
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    r = record_at(entries_.at(id), keep_from);
+  }
+  const uint64_t bytes = write_map_file(r, keep_from, points);
+  rewrite_update_log(log_path(id), later, tmp_ + "/" + id + ".updates.partial");
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = entries_.find(id);
+  if (it == entries_.end()) return;
+  Entry& e = it->second;
+  e.file_bytes = bytes;
+  e.base_version = keep_from;
+  e.record.oldest_version = keep_from;
+  e.versions.erase(std::remove_if(e.versions.begin(), e.versions.end(),
+                                  [&](const Version& v) { return v.version < keep_from; }),
+                   e.versions.end());
+  e.log_end = 0;
+  e.log_inode = inode_of(log_path(id), &e.log_end);
+}
+
 std::string MapStore::remove(const std::string& key) {
   std::lock_guard<std::mutex> lock(mu_);
   const std::string id = resolve_locked(key);
   if (std::remove(map_path(id).c_str()) != 0 && errno != ENOENT) throw sys_error("cannot delete the map file");
+  std::remove(log_path(id).c_str());  // its versions go with it
+  std::remove((dir_ + "/maps/" + id + ".lock").c_str());
   fsync_dir(dir_ + "/maps");
   entries_.erase(id);
   return id;

@@ -5,12 +5,14 @@
 // temporary files apart and picks up the others' maps from maps/ when asked for them.
 //
 // Each map is one file, maps/<id>.pcd: a binary PCD whose header comments carry the map's
-// record and a checksum of its point data. An upload is written to tmp/, parsed, ingested,
+// record and a checksum of its point data, and from its first update on an update log,
+// maps/<id>.updates (map_log.hpp): version 1 is the upload, each update the next version. An upload is written to tmp/, parsed, ingested,
 // written as that file, fsynced and renamed into maps/, so a crash at any moment leaves the
 // whole map or nothing (tmp/ is emptied at start). At start every file is verified; a
 // damaged one is moved to damaged/ and reported, never served. Maps are ingested on first
 // use and evicted least-recently-used above a bound on points held in memory.
 #include <cstdint>
+#include <functional>
 #include <future>
 #include <map>
 #include <memory>
@@ -19,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "muons/map_edit.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_map.hpp"
 
@@ -41,13 +44,25 @@ struct MapRecord {
   bool loaded = false;
   std::string units = "metre, assumed (the file declares no unit)", crs;  // as read at upload
   double xy_unit_m = 1.0, z_unit_m = 1.0;  // metres per unit of the file's x/y and z (LoadReport)
+  uint64_t version = 1;        // 1: as uploaded; each update adds one
+  int64_t updated_unix_ms = 0;  // when this version was made (created_unix_ms for version 1)
+  uint64_t oldest_version = 1;  // the oldest version still kept (retention)
 };
+
+// A map key: an id or unique name, optionally "@version" (none: the latest).
+struct MapKey {
+  std::string map;
+  std::optional<uint64_t> version;
+};
+// "field@12" -> {"field", 12}; a name that merely contains '@' stays whole when it resolves.
+MapKey parse_map_key(const std::string& key);
 
 struct StoreLimits {
   uint64_t max_upload_bytes = 512ull << 20;
   uint64_t max_points = 20'000'000;
   uint64_t max_loaded_points = 60'000'000;  // ingested maps kept in memory, in points
   double max_extent_m = 100000;             // widest map in x or y (MapOptions::max_extent)
+  uint64_t versions_kept = 16;              // versions of a map kept addressable; older ones are folded into its file
 };
 
 struct UploadHeader {
@@ -91,12 +106,26 @@ class MapStore {
   std::unique_ptr<MapUpload> begin_upload(UploadHeader header);
   // Stored maps, including those other servers sharing the data directory have stored.
   std::vector<MapRecord> list();
-  // By id, or by a name exactly one map has; throws NotFoundError or InputError (ambiguous).
-  MapRecord find(const std::string& id_or_name);
-  // The ingested map, loading it if needed (concurrent callers share one load).
-  std::shared_ptr<const TerrainMap> load(const std::string& id_or_name, std::string* id_out = nullptr);
-  // Removes the map from memory and disk; returns its id. Throws NotFoundError.
-  std::string remove(const std::string& id_or_name);
+  // By id, or by a name exactly one map has, optionally "@version"; throws NotFoundError or
+  // InputError (ambiguous).
+  MapRecord find(const std::string& key);
+  // The ingested map, loading it if needed (concurrent callers share one load). The latest
+  // version stays in memory; an older one ("id@3") is rebuilt for the caller alone.
+  std::shared_ptr<const TerrainMap> load(const std::string& key, std::string* id_out = nullptr,
+                                         uint64_t* version_out = nullptr);
+  // Removes the map, every version, from memory and disk; returns its id. Throws NotFoundError.
+  std::string remove(const std::string& key);
+  // Applies an edit (in the map's local coordinates: make_edit gets the latest record) as the
+  // next version: rebuilt, logged and fsynced before it returns, so an acknowledged update
+  // survives a crash. Updates to one map are serialized, also across servers sharing the data
+  // directory. `expected_version` (0: any) refuses the update when the map is elsewhere
+  // (ConflictError). A bad edit, or one whose map would not build, changes nothing.
+  MapRecord update(const std::string& key, uint64_t expected_version,
+                   const std::function<MapEdit(const MapRecord&)>& make_edit, EditReport* report = nullptr);
+  // Folds versions before `version` into the map's file: they can no longer be asked for.
+  MapRecord drop_versions_before(const std::string& key, uint64_t version);
+  // A path for a temporary file of this server's (removed at start).
+  std::string temp_path(const std::string& stem) const { return tmp_ + "/" + stem; }
 
   std::size_t stored_count() const;
   std::size_t loaded_count() const;
@@ -108,20 +137,48 @@ class MapStore {
 
  private:
   friend class MapUpload;
+  struct Version {  // what a kept version is, without its points
+    uint64_t version = 1;
+    int64_t time_unix_ms = 0;
+    uint64_t points = 0;
+    WorldBounds bounds;
+    double spacing = 0, ingest_ms = 0;
+    uint64_t outliers_removed = 0;
+  };
   struct Entry {
-    MapRecord record;
+    MapRecord record;  // the latest version's
     uint64_t file_bytes = 0;
-    std::shared_ptr<const TerrainMap> map;
+    uint64_t base_version = 1;       // the version the map file holds
+    std::vector<Version> versions;   // base_version .. latest
+    uint64_t log_end = 0, log_inode = 0;  // how much of the update log is read
+    std::shared_ptr<const TerrainMap> map;  // the latest version, ingested
+    std::shared_ptr<const PointList> raw;   // its points as stored (what updates edit), with map
+    uint64_t raw_version = 0;
     std::shared_future<std::shared_ptr<const TerrainMap>> loading;
     uint64_t last_used = 0;
+    std::shared_ptr<std::mutex> updating = std::make_shared<std::mutex>();
   };
   std::string resolve_locked(const std::string& id_or_name);
+  // The entry and version a key names; checks the version exists.
+  std::pair<std::string, uint64_t> resolve_version_locked(const std::string& key);
+  // Reads records other servers appended since (or all, when the log was replaced).
+  void sync_log_locked(const std::string& id, Entry& e);
+  void apply_version_locked(Entry& e, const Version& v);
+  MapRecord record_at(const Entry& e, uint64_t version) const;
+  // The stored points of `version`: the map file, then the log's edits up to it.
+  PointList points_at(const std::string& id, uint64_t version);
+  MapOptions ingest_options(const MapRecord& r) const;
+  std::string log_path(const std::string& id) const;
+  // Rewrites the map file at version `keep_from` and the log without the versions before it.
+  void compact(const std::string& id, uint64_t keep_from, const PointList& points_at_keep_from);
   void refresh_locked();
   std::string map_path(const std::string& id) const;
   void add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map);
   void evict_locked();
   MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,
                            const TerrainMap& map, uint64_t upload_bytes, const LoadReport& report);
+  // Writes maps/<id>.pcd: `r` and `points` (as stored), durably; returns the file's size.
+  uint64_t write_map_file(const MapRecord& r, uint64_t base_version, const PointList& points);
 
   std::string dir_, tmp_;
   StoreLimits limits_;

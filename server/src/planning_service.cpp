@@ -5,6 +5,7 @@
 #include <map>
 
 #include "muons/error.hpp"
+#include "durable_file.hpp"
 #include "proto_convert.hpp"
 #include "service_errors.hpp"
 
@@ -70,6 +71,8 @@ grpc::Status PlanningService::handle(const char* method, grpc::ServerContext* ct
       st = {grpc::StatusCode::NOT_FOUND, e.what()};
     } catch (const LimitError& e) {
       st = {grpc::StatusCode::RESOURCE_EXHAUSTED, e.what()};
+    } catch (const ConflictError& e) {
+      st = {grpc::StatusCode::ABORTED, e.what()};
     } catch (const DamagedError& e) {
       st = {grpc::StatusCode::DATA_LOSS, e.what()};
       log_.error(e.what());
@@ -136,8 +139,103 @@ grpc::Status PlanningService::DeleteMap(grpc::ServerContext* ctx, const v1::Dele
                                         v1::DeleteMapResponse* response) {
   return handle("DeleteMap", ctx, [&](Call& call) -> grpc::Status {
     call.map = request->map();
+    if (request->versions_before() > 0) {
+      const MapRecord r = store_.drop_versions_before(request->map(), request->versions_before());
+      response->set_id(r.id);
+      to_proto(r, response->mutable_map());
+      call.outcome = "versions before " + std::to_string(request->versions_before()) + " deleted";
+      return grpc::Status::OK;
+    }
     response->set_id(store_.remove(request->map()));
     call.outcome = "deleted";
+    update_map_gauges();
+    return grpc::Status::OK;
+  });
+}
+
+grpc::Status PlanningService::UpdateMap(grpc::ServerContext* ctx, grpc::ServerReader<v1::UpdateMapRequest>* reader,
+                                        v1::UpdateMapResponse* response) {
+  return handle("UpdateMap", ctx, [&](Call& call) -> grpc::Status {
+    v1::UpdateMapRequest msg;
+    if (!reader->Read(&msg) || !msg.has_header())
+      throw InputError("header", "the first message of an update must be the header");
+    const v1::MapUpdateHeader h = msg.header();
+    call.map = h.map();
+    if (h.map().empty()) throw InputError("header.map", "is required (a map id or name)");
+    // The regions, checked before any byte of the scan is read.
+    std::vector<EditRegion> regions;
+    for (int i = 0; i < h.remove_size(); ++i) regions.push_back(to_edit_region(h.remove(i), "header.remove[" + std::to_string(i) + "]"));
+    if (h.has_sensor_origin() && h.add_format() == v1::MAP_FORMAT_UNSPECIFIED)
+      throw InputError("header.sensor_origin", "given without a scan (add_format and chunks) whose beams it would clear along");
+    // The scan, to a temporary file of the store's (gone when this call ends).
+    std::optional<LoadedCloud> scan;
+    if (h.add_format() != v1::MAP_FORMAT_UNSPECIFIED) {
+      const CloudFormat format = to_cloud_format(h.add_format());
+      if (format == CloudFormat::Auto || format == CloudFormat::GeoTiff)
+        throw InputError("header.add_format", "a scan is PCD, PLY, XYZ or LAS");
+      TempFile file(store_.temp_path("update-" + std::to_string(next_temp_++) + "." + cloud_format_name(format)));
+      uint64_t bytes = 0;
+      while (reader->Read(&msg)) {
+        if (msg.has_header()) throw InputError("header", "sent twice; only the first message is a header");
+        if (msg.chunk().size() > kMaxChunk)
+          throw InputError("chunk", std::to_string(msg.chunk().size()) + " bytes, more than 1 MiB");
+        bytes += msg.chunk().size();
+        if (bytes > store_.limits().max_upload_bytes)
+          throw LimitError("the scan is larger than the server's limit of " +
+                           std::to_string(store_.limits().max_upload_bytes) + " bytes");
+        file.write(msg.chunk());
+        if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "update interrupted; nothing was changed"};
+      }
+      if (bytes == 0) throw InputError("chunk", "add_format is set but no scan followed");
+      file.close();
+      LoadOptions lo;
+      lo.format = format;
+      lo.non_finite = h.drop_non_finite() ? NonFinitePolicy::Remove : NonFinitePolicy::Reject;
+      lo.units = h.units();
+      try {
+        scan = load_point_cloud(file.path(), lo);
+      } catch (const InputError& e) {
+        throw InputError("add", e.problem());
+      }
+    } else if (reader->Read(&msg)) {
+      throw InputError("header.add_format", msg.has_header() ? "the header was sent twice"
+                                                            : "chunks were sent but add_format names no format for them");
+    }
+    if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "update interrupted; nothing was changed"};
+    EditReport report;
+    // In the map's local coordinates, which only the store knows (its origin).
+    const auto make_edit = [&](const MapRecord& map) {
+      MapEdit e;
+      const Eigen::Vector3d& o = map.origin;
+      for (EditRegion r : regions) {
+        for (Eigen::Vector2d& v : r.polygon) v -= o.head<2>();
+        if (r.z_min) *r.z_min -= o.z();
+        if (r.z_max) *r.z_max -= o.z();
+        e.remove.push_back(std::move(r));
+      }
+      if (scan) {
+        const Eigen::Vector3d shift = scan->origin - o;
+        e.add.reserve(scan->points.size());
+        for (const Point& p : scan->points) e.add.push_back((p.cast<double>() + shift).cast<float>());
+      }
+      if (h.has_sensor_origin())
+        e.sensor_origin = Eigen::Vector3d(h.sensor_origin().x(), h.sensor_origin().y(), h.sensor_origin().z()) - o;
+      try {
+        validate_edit(e);
+      } catch (const InputError& err) {
+        throw err.within(err.field() == "update" ? "" : "header.");
+      }
+      return e;
+    };
+    const MapRecord r = store_.update(h.map(), h.expected_version(), make_edit, &report);
+    to_proto(r, response->mutable_map());
+    response->set_removed_in_regions(report.removed_in_regions);
+    response->set_cleared_by_beams(report.cleared_by_beams);
+    response->set_added(report.added);
+    call.map = r.id;
+    call.outcome = "version " + std::to_string(r.version) + ": " + std::to_string(report.removed_in_regions) +
+                   " removed, " + std::to_string(report.cleared_by_beams) + " cleared, " +
+                   std::to_string(report.added) + " added";
     update_map_gauges();
     return grpc::Status::OK;
   });
@@ -173,7 +271,8 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
   call.map = in.map();
   const PlanRequest req = to_plan_request(in, profiles_.find(in.vehicle_profile(), "vehicle_profile"));
   std::string map_id;
-  auto map = store_.load(in.map(), &map_id);
+  uint64_t map_version = 0;
+  auto map = store_.load(in.map(), &map_id, &map_version);
   call.map = map_id;
   std::optional<PlanPool::Ticket> ticket;
   const auto deadline = rpc_deadline(ctx);
@@ -184,6 +283,7 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
   const PlanResult res = plan(map, req, control);
   metrics_.observe_plan(plan_outcome_name(res.outcome), res.time_ms / 1000.0);
   to_proto(res, req, map_id, out);
+  out->set_map_version(map_version);
   call.outcome = plan_outcome_name(res.outcome);
   if (res.outcome == PlanOutcome::Cancelled && ctx->IsCancelled())
     return {grpc::StatusCode::CANCELLED, "cancelled by the client"};

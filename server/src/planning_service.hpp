@@ -34,6 +34,8 @@ class PlanningService final : public v1::PlanningService::Service {
   grpc::Status GetMap(grpc::ServerContext* ctx, const v1::GetMapRequest* request, v1::MapInfo* response) override;
   grpc::Status DeleteMap(grpc::ServerContext* ctx, const v1::DeleteMapRequest* request,
                          v1::DeleteMapResponse* response) override;
+  grpc::Status UpdateMap(grpc::ServerContext* ctx, grpc::ServerReader<v1::UpdateMapRequest>* reader,
+                         v1::UpdateMapResponse* response) override;
   grpc::Status Plan(grpc::ServerContext* ctx, const v1::PlanRequest* request, v1::PlanResponse* response) override;
   grpc::Status PlanStream(grpc::ServerContext* ctx, const v1::PlanRequest* request,
                           grpc::ServerWriter<v1::PlanEvent>* writer) override;
@@ -71,6 +73,7 @@ class PlanningService final : public v1::PlanningService::Service {
   RequestLog& log_;
   std::string token_;
   std::atomic<bool> shutting_down_{false};
+  std::atomic<uint64_t> next_temp_{0};  // names of the updates' temporary scan files
 };
 
 }  // namespace muons::server

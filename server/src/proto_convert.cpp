@@ -158,6 +158,31 @@ CloudFormat to_cloud_format(v1::MapFormat f) {
   }
 }
 
+EditRegion to_edit_region(const v1::MapRegion& in, const std::string& field) {
+  EditRegion r;
+  const bool box = in.min_x() != 0 || in.min_y() != 0 || in.max_x() != 0 || in.max_y() != 0;
+  if (in.polygon_size() > 0) {
+    if (box) throw InputError(field, "give a box (min_x .. max_y) or a polygon, not both");
+    for (const v1::XY& v : in.polygon()) r.polygon.emplace_back(v.x(), v.y());
+  } else {
+    if (!box) throw InputError(field, "has neither a box nor a polygon");
+    if (!(in.min_x() < in.max_x()) || !(in.min_y() < in.max_y()))
+      throw InputError(field, "the box needs min_x < max_x and min_y < max_y (it has no area otherwise)");
+    r.polygon = {{in.min_x(), in.min_y()}, {in.max_x(), in.min_y()}, {in.max_x(), in.max_y()}, {in.min_x(), in.max_y()}};
+  }
+  if (in.has_z_min()) r.z_min = in.z_min();
+  if (in.has_z_max()) r.z_max = in.z_max();
+  MapEdit one;
+  one.remove.push_back(r);
+  try {
+    validate_edit(one);
+  } catch (const InputError& e) {  // "remove[0].polygon" -> field + ".polygon"
+    const std::string& f = e.field();
+    throw InputError(field + f.substr(std::min(f.size(), f.find('.'))), e.problem());
+  }
+  return r;
+}
+
 v1::MapFormat to_map_format(CloudFormat f) {
   switch (f) {
     case CloudFormat::Pcd: return v1::MAP_FORMAT_PCD;
@@ -286,6 +311,10 @@ void to_proto(const MapRecord& in, v1::MapInfo* out) {
   out->set_xy_unit_m(in.xy_unit_m);
   out->set_z_unit_m(in.z_unit_m);
   out->set_crs(in.crs);
+  out->set_version(in.version);
+  out->mutable_updated()->set_seconds(in.updated_unix_ms / 1000);
+  out->mutable_updated()->set_nanos(static_cast<int32_t>((in.updated_unix_ms % 1000) * 1000000));
+  out->set_oldest_version(in.oldest_version);
 }
 
 int assess_poses(const std::shared_ptr<const TerrainMap>& map, const v1::AssessTerrainRequest& in,

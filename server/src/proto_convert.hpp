@@ -18,6 +18,8 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel base);
 VehicleProfile to_profile(const v1::VehicleProfile& in);
 void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out);
 CloudFormat to_cloud_format(v1::MapFormat f);
+// An update's region in the map file's frame (a box or a polygon), checked; `field` names it.
+EditRegion to_edit_region(const v1::MapRegion& in, const std::string& field);
 v1::MapFormat to_map_format(CloudFormat f);
 
 void to_proto(const PlanResult& in, const PlanRequest& request, const std::string& map_id, v1::PlanResponse* out);

@@ -20,6 +20,8 @@ The muons planning service (gRPC): map uploads, MUONS plans and terrain assessme
   --max-points N           most points in one map (default 20000000)
   --max-map-extent M       widest map in x or y, metres (default 100000); wider uploads are refused
   --max-loaded-points N    points of ingested maps kept in memory (default 60000000); least recently used go first
+  --map-versions-kept N    versions of each map kept for plans that name one ("id@3"; default 16); older ones are
+                           folded into the map's file
   --tls-cert FILE --tls-key FILE   serve TLS with this PEM certificate chain and key
   --auth-token-file FILE   require "authorization: Bearer <token>" on every RPC except health
   --metrics-listen ADDR    Prometheus metrics over HTTP (default 127.0.0.1:9464; "off" to disable)
@@ -32,7 +34,7 @@ Every flag can also be set as an environment variable, e.g. MUONS_DATA_DIR=/data
 
 ServerOptions parse_server_options(int argc, char** argv) {
   const std::set<std::string> keys = {"listen", "data-dir", "workers", "queue", "max-upload-bytes", "max-points", "max-map-extent",
-                                      "max-loaded-points", "tls-cert", "tls-key", "auth-token-file", "metrics-listen",
+                                      "max-loaded-points", "map-versions-kept", "tls-cert", "tls-key", "auth-token-file", "metrics-listen",
                                       "log-format", "log-level", "shutdown-grace", "port-file", "vehicle-profiles"};
   cli::Args args(argc, argv, keys, {});
   const auto get = [&](const std::string& key) -> std::optional<std::string> {
@@ -74,6 +76,7 @@ ServerOptions parse_server_options(int argc, char** argv) {
   o.limits.max_points = positive("max-points", static_cast<long long>(o.limits.max_points));
   o.limits.max_extent_m = static_cast<double>(positive("max-map-extent", static_cast<long long>(o.limits.max_extent_m)));
   o.limits.max_loaded_points = positive("max-loaded-points", static_cast<long long>(o.limits.max_loaded_points));
+  o.limits.versions_kept = positive("map-versions-kept", static_cast<long long>(o.limits.versions_kept));
   if (auto v = get("tls-cert")) o.tls_cert = *v;
   if (auto v = get("tls-key")) o.tls_key = *v;
   if (o.tls_cert.empty() != o.tls_key.empty()) throw InputError("--tls-cert", "--tls-cert and --tls-key go together");

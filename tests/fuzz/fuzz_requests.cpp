@@ -1,5 +1,7 @@
 // libFuzzer harness for request conversion: arbitrary bytes as a muons.v1.PlanRequest,
-// VehicleProfile, AssessRegionRequest or AssessTerrainRequest (the first byte picks which), converted and validated
+// VehicleProfile, AssessRegionRequest, MapUpdateHeader (its regions and sensor origin applied
+// to the map's points, with a fixed scan when it adds one) or AssessTerrainRequest (the first
+// byte picks which), converted and validated
 // as the server does, then planned or assessed on a small fixed map (a profile: stored as
 // JSON and read back). Every input must give a result or an
 // InputError naming the field: anything else is a finding.
@@ -7,6 +9,7 @@
 #include <cstdint>
 
 #include "muons/error.hpp"
+#include "muons/map_edit.hpp"
 #include "muons/planner.hpp"
 #include "muons/region_assessment.hpp"
 #include "muons/synthetic_terrain.hpp"
@@ -75,6 +78,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       for (const auto& layer : r.layers)
         for (const muons::RegionCell& c : layer) muons::server::to_proto(c, fixed_map()->origin().z(), rows.add_cells());
       if (rows.cells_size() != static_cast<int>(g.columns * g.rows * r.layers.size())) __builtin_trap();
+    } else if (data[0] & 8) {
+      v1::MapUpdateHeader in;
+      if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;
+      if (in.remove_size() > 16) return 0;  // keep inputs fast
+      muons::MapEdit edit;
+      for (int i = 0; i < in.remove_size(); ++i) {
+        if (in.remove(i).polygon_size() > 64) return 0;
+        edit.remove.push_back(muons::server::to_edit_region(in.remove(i), "header.remove[" + std::to_string(i) + "]"));
+      }
+      if (in.add_format() != v1::MAP_FORMAT_UNSPECIFIED) {
+        const muons::PointList& pts = fixed_map()->points();
+        for (std::size_t k = 0; k < pts.size(); k += 97) edit.add.push_back(pts[k] + muons::Point(0, 0, 0.05f));
+      }
+      if (in.has_sensor_origin())
+        edit.sensor_origin = Eigen::Vector3d(in.sensor_origin().x(), in.sensor_origin().y(), in.sensor_origin().z());
+      muons::EditReport rep;
+      const muons::PointList out = muons::apply_edit(fixed_map()->points(), edit, &rep);
+      if (out.size() + rep.removed_in_regions + rep.cleared_by_beams != fixed_map()->points().size() + edit.add.size())
+        __builtin_trap();
     } else {
       v1::AssessTerrainRequest in;
       if (!in.ParseFromArray(data + 1, static_cast<int>(size - 1))) return 0;

@@ -28,6 +28,8 @@ expect_status() {  # expect_status WANT COMMAND...
 }
 
 "$build/planner/muons-terrain" --out "$work/t.pcd" --size 40 --seed 3 --keep-clear -15,0 --keep-clear 15,0 2>/dev/null
+# A robot's new scan of the middle of it, for the live-map updates.
+"$build/planner/muons-terrain" --out "$work/scan.pcd" --size 4 --seed 5 --relief 0.2 --mounds 0 --rocks 0 2>/dev/null
 start_server plain
 c=("$client" --server "127.0.0.1:$port")
 expect_status 0 "${c[@]}" health
@@ -149,9 +151,30 @@ expect_status 0 "${c[@]}" assess field --pose 0,0 --pose -15,0,1.57
 expect_status 0 "${c[@]}" presets
 grep -q "^PS18" "$work/out" || fail "presets"
 expect_status 0 /usr/bin/python3 "$src/client/python/muons_example.py" --server "127.0.0.1:$port" "$work/t.pcd" \
-  --start=-15,0 --goal=15,0
-grep -q "outcome PLAN_OUTCOME_SUCCESS" "$work/out" || fail "python example: $(cat "$work/out")"
+  --start=-15,0 --goal=15,0 --add-scan "$work/scan.pcd" --sensor-origin 0,0,2 --remove-box 5,-3,7,3
+grep -q "outcome PLAN_OUTCOME_SUCCESS on version 1" "$work/out" || fail "python example: $(cat "$work/out")"
+grep -q "updated .* to version 2: .* ([1-9][0-9]* removed, [0-9]* cleared, 1681 added)" "$work/out" || fail "python example's update: $(cat "$work/out")"
+grep -q "outcome PLAN_OUTCOME_SUCCESS on version 2" "$work/out" || fail "python example's plan after the update: $(cat "$work/out")"
 grep -q "^TA around the mission: traversable" "$work/out" || fail "python example's AssessRegion: $(cat "$work/out")"
+# Live maps: a scan added from its sensor, a box removed, versions named, kept and deleted.
+expect_status 0 "${c[@]}" update field --add "$work/scan.pcd" --origin 0,0,2
+grep -q "version 2: [0-9]* points (0 removed in regions, [0-9]* cleared by the scan's beams, 1681 added)" "$work/out" \
+  || fail "update --add summary: $(cat "$work/out")"
+expect_status 0 "${c[@]}" update field --remove-box 5,-3,7,3 --remove-polygon 8,-3,10,-3,9,3 --expect-version 2
+grep -q "version 3: .* ([1-9][0-9]* removed in regions, 0 cleared" "$work/out" || fail "update --remove-box: $(cat "$work/out")"
+expect_status 0 "${c[@]}" get field@1
+grep -q "160801 points" "$work/out" || fail "get field@1: $(cat "$work/out")"
+expect_status 0 "${c[@]}" plan field@2 --start -15,0 --goal 15,0 --vehicle husky-paper --json
+grep -q '"mapVersion": "2"' "$work/out" || fail "plan field@2: $(cat "$work/out")"
+expect_status 74 "${c[@]}" update field --remove-box 0,0,1,1 --expect-version 2   # ABORTED = 64 + 10
+grep -q "is at version 3" "$work/err" || fail "update --expect-version: $(cat "$work/err")"
+expect_status 67 "${c[@]}" update field --remove-box 1,0,1,1   # no area
+grep -q "header.remove\[0\]" "$work/err" || fail "update with an empty box: $(cat "$work/err")"
+expect_status 2 "${c[@]}" update field
+expect_status 2 "${c[@]}" update field --remove-box 0,0,1,1 --origin 0,0,1
+expect_status 0 "${c[@]}" delete field --versions-before 3
+grep -q "versions kept 3 to 3" "$work/out" || fail "delete --versions-before: $(cat "$work/out")"
+expect_status 69 "${c[@]}" get field@2   # NOT_FOUND: deleted
 expect_status 0 "${c[@]}" delete field
 expect_status 69 "${c[@]}" get field
 

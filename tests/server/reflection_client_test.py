@@ -153,7 +153,7 @@ class ReflectionOnlyClient(unittest.TestCase):
         f = self.client.file_for("muons.v1.PlanningService")
         self.assertEqual(f.package, "muons.v1")
         methods = [m.name for m in f.service[0].method]
-        self.assertEqual(methods, ["UploadMap", "ListMaps", "GetMap", "DeleteMap", "Plan", "PlanStream",
+        self.assertEqual(methods, ["UploadMap", "ListMaps", "GetMap", "DeleteMap", "UpdateMap", "Plan", "PlanStream",
                                    "AssessTerrain", "AssessRegion", "ListParameterSets", "PutVehicleProfile",
                                    "ListVehicleProfiles", "DeleteVehicleProfile"])
         comments = " ".join(loc.leading_comments for loc in f.source_code_info.location)

@@ -1,0 +1,198 @@
+// muons-bench-update: live maps. On a large stored map (default 316 x 316 m at 0.1 m, 10 M
+// points), how long until the map is plannable again after UpdateMap adds a scan (100 k
+// points) or removes a 10 x 10 m box, against uploading the same points whole (the re-ingest
+// a client without updates pays), in the same run; and whether plans on the updated map equal
+// plans on the whole upload.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "../tests/support/server_process.hpp"
+#include "cli_args.hpp"
+#include "missions.hpp"
+#include "muons/error.hpp"
+#include "muons/map_edit.hpp"
+#include "muons/point_cloud_io.hpp"
+#include "muons/synthetic_terrain.hpp"
+#include "muons/v1/planning.grpc.pb.h"
+
+namespace {
+
+using namespace muons;
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+std::string fmt(double v, int p = 1) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.*f", p, v);
+  return b;
+}
+std::string pcd_bytes(const PointList& pts, const std::string& path) {
+  save_point_cloud(path, pts);
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+struct Timed {
+  double ms = 0;
+  v1::MapInfo info;
+};
+
+Timed upload(v1::PlanningService::Stub& stub, const std::string& name, const std::string& bytes) {
+  grpc::ClientContext ctx;
+  Timed t;
+  const auto t0 = Clock::now();
+  auto w = stub.UploadMap(&ctx, &t.info);
+  v1::UploadMapRequest h;
+  h.mutable_header()->set_name(name);
+  h.mutable_header()->set_format(v1::MAP_FORMAT_PCD);
+  w->Write(h);
+  for (std::size_t off = 0; off < bytes.size(); off += 1 << 20) {
+    v1::UploadMapRequest c;
+    c.set_chunk(bytes.substr(off, 1 << 20));
+    w->Write(c);
+  }
+  w->WritesDone();
+  const grpc::Status st = w->Finish();
+  if (!st.ok()) throw std::runtime_error("upload failed: " + st.error_message());
+  t.ms = ms_since(t0);
+  return t;
+}
+
+Timed update(v1::PlanningService::Stub& stub, const v1::MapUpdateHeader& header, const std::string& scan) {
+  grpc::ClientContext ctx;
+  Timed t;
+  v1::UpdateMapResponse resp;
+  const auto t0 = Clock::now();
+  auto w = stub.UpdateMap(&ctx, &resp);
+  v1::UpdateMapRequest h;
+  *h.mutable_header() = header;
+  w->Write(h);
+  for (std::size_t off = 0; off < scan.size(); off += 1 << 20) {
+    v1::UpdateMapRequest c;
+    c.set_chunk(scan.substr(off, 1 << 20));
+    w->Write(c);
+  }
+  w->WritesDone();
+  const grpc::Status st = w->Finish();
+  if (!st.ok()) throw std::runtime_error("update failed: " + st.error_message());
+  t.ms = ms_since(t0);
+  t.info = resp.map();
+  return t;
+}
+
+v1::PlanResponse plan(v1::PlanningService::Stub& stub, const std::string& map, const bench::Mission& m) {
+  v1::PlanRequest r;
+  r.set_map(map);
+  r.set_vehicle_profile("husky-paper");
+  r.mutable_start()->set_x(m.sx);
+  r.mutable_start()->set_y(m.sy);
+  r.mutable_goal()->set_x(m.gx);
+  r.mutable_goal()->set_y(m.gy);
+  r.set_preset("PS3");
+  r.set_seed(5);
+  grpc::ClientContext ctx;
+  v1::PlanResponse out;
+  const grpc::Status st = stub.Plan(&ctx, r, &out);
+  if (!st.ok()) throw std::runtime_error("plan failed: " + st.error_message());
+  return out;
+}
+
+bool same_path(const v1::PlanResponse& a, const v1::PlanResponse& b) {
+  if (a.outcome() != b.outcome() || a.waypoints_size() != b.waypoints_size()) return false;
+  for (int i = 0; i < a.waypoints_size(); ++i)
+    if (a.waypoints(i).x() != b.waypoints(i).x() || a.waypoints(i).y() != b.waypoints(i).y()) return false;
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    cli::Args args(argc, argv, {"size", "scan-points", "box"}, {});
+    const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 316.0;
+    const int scan_n = args.get("scan-points") ? cli::parse_int("--scan-points", *args.get("scan-points")) : 100000;
+    const double box = args.get("box") ? cli::parse_double("--box", *args.get("box")) : 10.0;
+    if (size < 30 || scan_n < 100 || box <= 0) throw InputError("--size", "needs --size >= 30, --scan-points >= 100, --box > 0");
+    const std::string work = (std::filesystem::temp_directory_path() / ("muons-bench-upd-" + std::to_string(getpid()))).string();
+    std::filesystem::create_directories(work);
+
+    std::fprintf(stderr, "bench: generating %.0f x %.0f m...\n", size, size);
+    synthetic::RoughTerrainOptions opt;
+    opt.size = size;
+    opt.seed = 1;
+    const PointList pts = synthetic::rough_terrain(opt);
+    // The scan: the map's own points in a square near the middle, 1 cm higher (a fresh pass
+    // over ground already mapped), as many as asked.
+    PointList scan;
+    const double side = std::sqrt(scan_n) * 0.1;
+    for (const Point& p : pts)
+      if (std::abs(p.x() - 10) < side / 2 && std::abs(p.y() + 10) < side / 2 && static_cast<int>(scan.size()) < scan_n)
+        scan.push_back(p + Point(0, 0, 0.01f));
+    test::ServerProcess server(work + "/data", {"--max-points", "200000000", "--max-upload-bytes", "4000000000"});
+    auto stub = v1::PlanningService::NewStub(server.channel());
+    const std::string whole_bytes = pcd_bytes(pts, work + "/map.pcd");
+    std::fprintf(stderr, "bench: uploading %zu points...\n", pts.size());
+    const Timed base = upload(*stub, "site", whole_bytes);
+    const std::string id = base.info.id();
+
+    // A mission of up to 35 m along the x axis, past the part that changes.
+    const double half = std::min(17.5, 0.4 * size);
+    const bench::Mission m{-half, 0, half, 0};
+
+    // Add the scan.
+    v1::MapUpdateHeader add;
+    add.set_map(id);
+    add.set_add_format(v1::MAP_FORMAT_PCD);
+    const std::string scan_bytes = pcd_bytes(scan, work + "/scan.pcd");
+    std::fprintf(stderr, "bench: adding a %zu-point scan...\n", scan.size());
+    const Timed added = update(*stub, add, scan_bytes);
+    const auto t_plan_add = Clock::now();
+    const v1::PlanResponse after_add = plan(*stub, id, m);
+    const double first_plan_add = ms_since(t_plan_add);
+
+    // Remove a box.
+    v1::MapUpdateHeader rm;
+    rm.set_map(id);
+    auto* r = rm.add_remove();
+    r->set_min_x(0), r->set_min_y(10), r->set_max_x(box), r->set_max_y(10 + box);
+    std::fprintf(stderr, "bench: removing a %.0f x %.0f m box...\n", box, box);
+    const Timed removed = update(*stub, rm, "");
+    const v1::PlanResponse after_rm = plan(*stub, id, m);
+
+    // The same points uploaded whole: what a client without updates does.
+    MapEdit e_add;
+    e_add.add = scan;
+    MapEdit e_rm;
+    e_rm.remove.push_back({{{0, 10}, {box, 10}, {box, 10 + box}, {0, 10 + box}}, {}, {}});
+    const PointList v2 = apply_edit(pts, e_add), v3 = apply_edit(v2, e_rm);
+    std::fprintf(stderr, "bench: uploading the same points whole...\n");
+    const Timed whole2 = upload(*stub, "whole-v2", pcd_bytes(v2, work + "/v2.pcd"));
+    const bool equal_add = same_path(after_add, plan(*stub, whole2.info.id(), m));
+    const Timed whole3 = upload(*stub, "whole-v3", pcd_bytes(v3, work + "/v3.pcd"));
+    const bool equal_rm = same_path(after_rm, plan(*stub, whole3.info.id(), m));
+
+    std::ostringstream md;
+    md << "Machine: " << bench::cpu_model() << ", " << std::thread::hardware_concurrency()
+       << " hardware threads. Map: procedural rough terrain " << size << " x " << size << " m at 0.1 m, "
+       << pts.size() << " points; muons-server over loopback.\n\n"
+       << "| change | UpdateMap (until plannable) | the same points uploaded whole | ratio | of which ingest (update / whole) | "
+          "plans equal |\n|---|---:|---:|---:|---:|---|\n"
+       << "| add a " << scan.size() << "-point scan | **" << fmt(added.ms, 0) << " ms** | " << fmt(whole2.ms, 0) << " ms | "
+       << fmt(added.ms / whole2.ms, 2) << " | " << fmt(added.info.ingest_ms(), 0) << " / " << fmt(whole2.info.ingest_ms(), 0)
+       << " ms | " << (equal_add ? "yes" : "NO") << " |\n"
+       << "| remove a " << box << " x " << box << " m box | **" << fmt(removed.ms, 0) << " ms** | " << fmt(whole3.ms, 0)
+       << " ms | " << fmt(removed.ms / whole3.ms, 2) << " | " << fmt(removed.info.ingest_ms(), 0) << " / "
+       << fmt(whole3.info.ingest_ms(), 0) << " ms | " << (equal_rm ? "yes" : "NO") << " |\n\n"
+       << "First plan after the scan (35 m, PS3, husky-paper): " << fmt(first_plan_add, 0) << " ms. Initial upload: "
+       << fmt(base.ms, 0) << " ms.\n";
+    std::fputs(md.str().c_str(), stdout);
+    std::filesystem::remove_all(work);
+    return equal_add && equal_rm ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "muons-bench-update: error: %s\n", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,177 @@
+#include "muons/map_edit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <unordered_map>
+
+#include "muons/error.hpp"
+
+namespace muons {
+namespace {
+
+double polygon_area(const std::vector<Eigen::Vector2d>& p) {
+  double a = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Vector2d& u = p[i];
+    const Eigen::Vector2d& v = p[(i + 1) % p.size()];
+    a += u.x() * v.y() - v.x() * u.y();
+  }
+  return 0.5 * std::abs(a);
+}
+
+// The new scan's beams binned by direction from the sensor: rows of elevation `step` rad,
+// each cut into azimuth bins about `step` wide on the sphere, so a bin holds the beams within
+// about `step` of each other however high it looks.
+class BeamBins {
+ public:
+  BeamBins(const PointList& hits, const Eigen::Vector3d& origin, double step) : origin_(origin), step_(step) {
+    rows_ = static_cast<int>(std::ceil(M_PI / step_));
+    for (uint32_t k = 0; k < hits.size(); ++k) {
+      const Eigen::Vector3d d = hits[k].cast<double>() - origin_;
+      const double range = d.norm();
+      if (range < 1e-6) continue;
+      max_range_ = std::max(max_range_, range);
+      const auto [row, col] = cell(d);
+      bins_[key(row, col)].push_back(k);
+    }
+  }
+
+  double max_range() const { return max_range_; }
+
+  // Calls f(k) for every beam whose direction may lie within `angle` rad of direction d.
+  template <class F>
+  void for_each_near(const Eigen::Vector3d& d, double angle, F&& f) const {
+    const auto [row, col] = cell(d);
+    const int k = std::min(kMaxReach, static_cast<int>(std::ceil(angle / step_)));
+    for (int r = std::max(0, row - k); r <= std::min(rows_ - 1, row + k); ++r) {
+      const int n = columns(r);
+      const double el = elevation_of(r), width = 2 * M_PI / n;
+      // Azimuth reach at this row: the angle seen on a circle of latitude cos(el) wide.
+      const double reach_az = (angle + step_) / std::max(1e-3, std::cos(std::min(std::abs(el) + step_, M_PI / 2)));
+      const int ka = std::min(n / 2, static_cast<int>(std::ceil(reach_az / width)));
+      const double az = std::atan2(d.y(), d.x());
+      const int c0 = column_of(az, n);
+      const bool whole_row = 2 * ka + 1 >= n;  // each bin once, not twice round the circle
+      for (int c = whole_row ? 0 : c0 - ka; c <= (whole_row ? n - 1 : c0 + ka); ++c) {
+        auto it = bins_.find(key(r, ((c % n) + n) % n));
+        if (it == bins_.end()) continue;
+        for (uint32_t b : it->second) f(b);
+      }
+    }
+  }
+
+ private:
+  // Beyond this many bins either way the search stops: points nearer the sensor than
+  // clear_radius / sin(kMaxReach * step) are kept (a lidar sees nothing that close).
+  static constexpr int kMaxReach = 8;
+
+  int columns(int row) const {
+    const double el = elevation_of(row);
+    return std::max(1, static_cast<int>(std::floor(2 * M_PI * std::cos(el) / step_)));
+  }
+  double elevation_of(int row) const { return -M_PI / 2 + (row + 0.5) * step_; }
+  int column_of(double az, int n) const {
+    return std::clamp(static_cast<int>(std::floor((az + M_PI) / (2 * M_PI) * n)), 0, n - 1);
+  }
+  std::pair<int, int> cell(const Eigen::Vector3d& d) const {
+    const double el = std::atan2(d.z(), std::hypot(d.x(), d.y()));
+    const int row = std::clamp(static_cast<int>(std::floor((el + M_PI / 2) / step_)), 0, rows_ - 1);
+    return {row, column_of(std::atan2(d.y(), d.x()), columns(row))};
+  }
+  static int64_t key(int row, int col) { return (static_cast<int64_t>(row) << 32) | static_cast<uint32_t>(col); }
+
+  Eigen::Vector3d origin_;
+  double step_;
+  int rows_ = 0;
+  double max_range_ = 0;
+  std::unordered_map<int64_t, std::vector<uint32_t>> bins_;
+};
+
+}  // namespace
+
+void validate_edit(const MapEdit& edit) {
+  for (std::size_t i = 0; i < edit.remove.size(); ++i) {
+    const EditRegion& r = edit.remove[i];
+    const std::string field = "remove[" + std::to_string(i) + "]";
+    if (r.polygon.size() < 3)
+      throw InputError(field + ".polygon", "has " + std::to_string(r.polygon.size()) + " corners; a region needs 3 or more");
+    for (const Eigen::Vector2d& v : r.polygon)
+      if (!v.allFinite()) throw InputError(field + ".polygon", "has a corner that is not a finite number");
+    if (!(polygon_area(r.polygon) > 1e-6)) throw InputError(field + ".polygon", "has no area");
+    if ((r.z_min && !std::isfinite(*r.z_min)) || (r.z_max && !std::isfinite(*r.z_max)))
+      throw InputError(field + ".z", "z_min and z_max must be finite numbers");
+    if (r.z_min && r.z_max && !(*r.z_min < *r.z_max))
+      throw InputError(field + ".z", "z_min must be below z_max");
+  }
+  for (std::size_t k = 0; k < edit.add.size(); ++k)
+    if (!edit.add[k].allFinite()) throw InputError("add", "point " + std::to_string(k) + " is not finite");
+  if (edit.sensor_origin && !edit.sensor_origin->allFinite())
+    throw InputError("sensor_origin", "must be finite numbers");
+  if (edit.sensor_origin && edit.add.empty())
+    throw InputError("sensor_origin", "given without a scan to add: there are no beams to clear along");
+  if (!(edit.clear_radius > 0) || !(edit.clear_margin >= 0))
+    throw InputError("clear_radius", "must be > 0, and clear_margin >= 0");
+  if (edit.remove.empty() && edit.add.empty())
+    throw InputError("update", "adds no points and removes no region: it would change nothing");
+}
+
+bool region_contains(const EditRegion& region, double x, double y, double z) {
+  if ((region.z_min && z < *region.z_min) || (region.z_max && z > *region.z_max)) return false;
+  // Crossings of a ray towards +x; points on an edge count as inside.
+  bool inside = false;
+  const auto& p = region.polygon;
+  for (std::size_t i = 0, j = p.size() - 1; i < p.size(); j = i++) {
+    const Eigen::Vector2d &a = p[i], &b = p[j];
+    const double cross = (b.x() - a.x()) * (y - a.y()) - (b.y() - a.y()) * (x - a.x());
+    if (std::abs(cross) <= 1e-12 && std::min(a.x(), b.x()) <= x && x <= std::max(a.x(), b.x()) &&
+        std::min(a.y(), b.y()) <= y && y <= std::max(a.y(), b.y()))
+      return true;
+    if ((a.y() > y) != (b.y() > y) && x < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x()) inside = !inside;
+  }
+  return inside;
+}
+
+PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report) {
+  validate_edit(edit);
+  EditReport rep;
+  std::optional<BeamBins> beams;
+  // Bins as wide as the clearing angle at 10 m: a beam or two each, a few searched per point.
+  if (edit.sensor_origin) beams.emplace(edit.add, *edit.sensor_origin, std::clamp(edit.clear_radius / 10.0, 1e-3, 0.05));
+  const double r2 = edit.clear_radius * edit.clear_radius;
+  PointList out;
+  out.reserve(points.size() + edit.add.size());
+  for (const Point& p : points) {
+    bool drop = false;
+    for (const EditRegion& r : edit.remove)
+      if (region_contains(r, p.x(), p.y(), p.z())) {
+        drop = true;
+        ++rep.removed_in_regions;
+        break;
+      }
+    if (!drop && beams) {
+      const Eigen::Vector3d d = p.cast<double>() - *edit.sensor_origin;
+      const double range = d.norm();
+      if (range > 1e-6 && range < beams->max_range() + edit.clear_radius) {
+        const double angle = std::asin(std::min(1.0, edit.clear_radius / range));
+        beams->for_each_near(d, angle, [&](uint32_t k) {
+          if (drop) return;
+          const Eigen::Vector3d beam = edit.add[k].cast<double>() - *edit.sensor_origin;
+          const double len = beam.norm();
+          const double t = d.dot(beam) / len;  // how far along the beam p lies
+          if (t <= 0 || t >= len - edit.clear_margin) return;
+          if (range * range - t * t <= r2) drop = true;
+        });
+        if (drop) ++rep.cleared_by_beams;
+      }
+    }
+    if (!drop) out.push_back(p);
+  }
+  out.insert(out.end(), edit.add.begin(), edit.add.end());
+  rep.added = edit.add.size();
+  if (report) *report = rep;
+  return out;
+}
+
+}  // namespace muons

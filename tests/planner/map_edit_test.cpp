@@ -1,0 +1,142 @@
+// Map edits: regions removed, scans added, and the space a scan's beams passed through cleared.
+#include "muons/map_edit.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "muons/error.hpp"
+#include "muons/synthetic_terrain.hpp"
+
+namespace muons {
+namespace {
+
+EditRegion box(double x0, double y0, double x1, double y1) { return {{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, {}, {}}; }
+
+std::string field_of(const MapEdit& e) {
+  try {
+    validate_edit(e);
+  } catch (const InputError& err) {
+    return err.field();
+  }
+  return "";
+}
+
+TEST(MapEdit, RemovesExactlyThePointsInsideEachRegionAndKeepsTheOrderOfTheRest) {
+  const PointList flat = synthetic::sample_heightfield(-5, -5, 5, 5, 0.1, [](double, double) { return 0.0; });
+  MapEdit e;
+  e.remove.push_back(box(-1, -1, 1, 1));
+  // A triangle elsewhere, only between z -0.5 and 0.5 (the ground is at 0: inside).
+  e.remove.push_back({{{2, 2}, {4, 2}, {2, 4}}, -0.5, 0.5});
+  EditReport rep;
+  const PointList out = apply_edit(flat, e, &rep);
+  std::size_t expected = 0;
+  PointList kept;
+  for (const Point& p : flat) {
+    const bool in_box = std::abs(p.x()) <= 1 && std::abs(p.y()) <= 1;
+    const bool in_tri = p.x() >= 2 && p.y() >= 2 && p.x() + p.y() <= 6;
+    if (in_box || in_tri) {
+      ++expected;
+      continue;
+    }
+    kept.push_back(p);
+  }
+  ASSERT_GT(expected, 300u);
+  // Points on a border count as inside; float rounding puts a few of the grid's points on
+  // either side of an edge, so compare up to the points that lie on an edge.
+  EXPECT_NEAR(static_cast<double>(rep.removed_in_regions), static_cast<double>(expected), 60.0);
+  EXPECT_EQ(out.size() + rep.removed_in_regions, flat.size());
+  for (const Point& p : out) {
+    EXPECT_FALSE(std::abs(p.x()) < 0.99 && std::abs(p.y()) < 0.99) << p.transpose();
+    EXPECT_FALSE(p.x() > 2.01 && p.y() > 2.01 && p.x() + p.y() < 5.99) << p.transpose();
+  }
+  // The order of the points kept is theirs.
+  std::size_t j = 0;
+  for (const Point& p : flat)
+    if (j < out.size() && p == out[j]) ++j;
+  EXPECT_EQ(j, out.size());
+}
+
+TEST(MapEdit, AZRangeRemovesAPileButNotTheGroundUnderIt) {
+  PointList pts = synthetic::sample_heightfield(-3, -3, 3, 3, 0.1, [](double, double) { return 0.0; });
+  const std::size_t ground = pts.size();
+  for (double x = -0.5; x <= 0.5; x += 0.1)
+    for (double y = -0.5; y <= 0.5; y += 0.1) pts.push_back(Point(x, y, 0.8f));  // a pile's top
+  MapEdit e;
+  EditRegion r = box(-1, -1, 1, 1);
+  r.z_min = 0.2;
+  e.remove.push_back(r);
+  const PointList out = apply_edit(pts, e);
+  EXPECT_EQ(out.size(), ground);
+  for (const Point& p : out) EXPECT_LT(p.z(), 0.2f);
+}
+
+TEST(MapEdit, AScanWithItsOriginClearsWhatItsBeamsPassedThrough) {
+  // Old map: flat ground and a 1 m wall at x = 5 (a gate, now open). The new scan from
+  // (0, 0, 1) sees the ground beyond the gate, its beams passing where the wall stood.
+  PointList old = synthetic::sample_heightfield(-2, -3, 12, 3, 0.1, [](double, double) { return 0.0; });
+  std::size_t wall = 0;
+  for (double y = -1; y <= 1; y += 0.05)
+    for (double z = 0.05; z <= 1.0; z += 0.05, ++wall) old.push_back(Point(5, static_cast<float>(y), static_cast<float>(z)));
+  MapEdit e;
+  e.sensor_origin = Eigen::Vector3d(0, 0, 1);
+  // Beams to the ground from x = 6 to 12 m: they cross x = 5 between 0.17 and 0.58 m high.
+  for (double x = 6; x <= 12; x += 0.05)
+    for (double y = -1.2; y <= 1.2; y += 0.02) e.add.push_back(Point(static_cast<float>(x), static_cast<float>(y), 0.0f));
+  EditReport rep;
+  const PointList out = apply_edit(old, e, &rep);
+  std::size_t wall_left = 0, low_wall = 0;
+  const std::size_t old_kept = out.size() - e.add.size();  // the scan comes last
+  for (std::size_t k = 0; k < old_kept; ++k) {
+    const Point& p = out[k];
+    if (std::abs(p.x() - 5) < 1e-4 && p.z() > 0.02) {
+      ++wall_left;
+      // Where the beams crossed the wall: 0.17-0.58 m high, |y| up to 0.5-1.0 m with height.
+      if (p.z() > 0.2 && p.z() < 0.55 && std::abs(p.y()) < 0.45) ++low_wall;
+    }
+  }
+  EXPECT_GT(rep.cleared_by_beams, 100u);
+  EXPECT_EQ(low_wall, 0u) << "wall points the beams passed through remain";
+  EXPECT_GT(wall_left, 0u) << "the wall above the beams was seen by none and stays";
+  EXPECT_EQ(rep.added, e.add.size());
+  // Ground the beams end on or pass high above stays, but for where they graze it near their end.
+  std::size_t ground_before_5 = 0;
+  for (const Point& p : out)
+    if (p.z() == 0 && p.x() < 4) ++ground_before_5;
+  std::size_t ground_before_5_old = 0;
+  for (const Point& p : old)
+    if (p.z() == 0 && p.x() < 4) ++ground_before_5_old;
+  EXPECT_EQ(ground_before_5, ground_before_5_old);
+}
+
+TEST(MapEdit, BadEditsNameTheFieldAndTheProblem) {
+  MapEdit none;
+  EXPECT_EQ(field_of(none), "update");
+  MapEdit two;
+  two.remove.push_back({{{0, 0}, {1, 1}}, {}, {}});
+  EXPECT_EQ(field_of(two), "remove[0].polygon");
+  MapEdit flat;
+  flat.remove.push_back(box(0, 0, 1, 1));
+  flat.remove.push_back({{{0, 0}, {1, 1}, {2, 2}}, {}, {}});  // on one line
+  EXPECT_EQ(field_of(flat), "remove[1].polygon");
+  MapEdit nan;
+  nan.remove.push_back(box(0, 0, std::nan(""), 1));
+  EXPECT_EQ(field_of(nan), "remove[0].polygon");
+  MapEdit z;
+  EditRegion r = box(0, 0, 1, 1);
+  r.z_min = 2;
+  r.z_max = 1;
+  z.remove.push_back(r);
+  EXPECT_EQ(field_of(z), "remove[0].z");
+  MapEdit bad_point;
+  bad_point.add.push_back(Point(0, std::nanf(""), 0));
+  EXPECT_EQ(field_of(bad_point), "add");
+  MapEdit origin_alone;
+  origin_alone.remove.push_back(box(0, 0, 1, 1));
+  origin_alone.sensor_origin = Eigen::Vector3d(0, 0, 1);
+  EXPECT_EQ(field_of(origin_alone), "sensor_origin");
+  EXPECT_THROW(apply_edit({}, none), InputError);
+}
+
+}  // namespace
+}  // namespace muons
