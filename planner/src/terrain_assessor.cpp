@@ -72,6 +72,20 @@ std::optional<double> TerrainAssessor::surface_under(double x, double y, std::op
   return std::nullopt;
 }
 
+namespace {
+
+// Cells across a side of the patch: whole cells of about `cell` (two spacings), at most eight,
+// none more than a quarter wider than `cell`: rounding down alone made a 2.7 m rover's cells
+// 1.35 m on a 0.5 m DTM, wide enough to hold rim points while the footprint's edge overhung
+// a hole by 1.2 m.
+int coverage_cells(double side, double cell) {
+  int n = std::max(1, static_cast<int>(side / cell));
+  if (side / n > 1.25 * cell) ++n;
+  return std::min(n, 8);
+}
+
+}  // namespace
+
 Assessment TerrainAssessor::assess(double x, double y, double yaw, std::optional<double> z_from) const {
   const std::optional<double> z = surface_under(x, y, z_from);
   if (!z) {
@@ -136,8 +150,8 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   // The footprint's points in the vehicle frame, and what the corridor beside it adds.
   // The coverage grid: cells of about two spacings (an empty one is a hole or the map edge).
   const double cover_cell = std::max(2.0 * sp, 0.15);
-  const int cover_nx = std::clamp(static_cast<int>(patch_length_ / cover_cell), 1, 8);
-  const int cover_ny = std::clamp(static_cast<int>(patch_width_ / cover_cell), 1, 8);
+  const int cover_nx = coverage_cells(patch_length_, cover_cell);
+  const int cover_ny = coverage_cells(patch_width_, cover_cell);
   uint64_t covered = 0;
   thread_local std::vector<FootprintPoint> under;  // only when a criterion reads the points
   under.clear();

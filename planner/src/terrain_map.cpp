@@ -91,6 +91,10 @@ void check_precision(const Bounds& b, float s) {
   }
 }
 
+// Neighbourhoods widened beyond this many times the roughness radius measure roughness from a
+// quadric (curvature removed), not a plane: at default settings, where posts are over 0.2 m apart.
+constexpr float kCurvedNeighbourhood = 2.0f;
+
 // The median of the local spacing over the points (every 16th: a fair sample).
 float median_spacing(const PointList& pts, const DensityGrid& density) {
   std::vector<float> s;
@@ -229,10 +233,40 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
         Eigen::Vector3f normal = es.eigenvectors().col(0);
         if (normal.z() < 0) normal = -normal;
         float lo = 0, hi = 0;
-        for (uint32_t q : nb) {
-          const float s = normal.dot(pts[q] - p);
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
+        if (r > kCurvedNeighbourhood * opt.roughness_radius && nb.size() >= 10) {
+          // A neighbourhood widened for a sparse map (a DTM's 2 m posts: 5 m) spans the
+          // terrain's own curvature, which is shape (TA's plane fit judges it), not roughness:
+          // the step is measured from a quadric fitted along the normal instead of the plane.
+          const Eigen::Vector3f t1 = es.eigenvectors().col(2), t2 = normal.cross(t1);
+          Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+          Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+          const auto basis = [&](const Eigen::Vector3f& d) {
+            const double u = t1.dot(d), v = t2.dot(d);
+            Eigen::Matrix<double, 6, 1> phi;
+            phi << 1, u, v, u * u, u * v, v * v;
+            return phi;
+          };
+          for (uint32_t q : nb) {
+            const Eigen::Vector3f d = pts[q] - p;
+            const Eigen::Matrix<double, 6, 1> phi = basis(d);
+            a.noalias() += phi * phi.transpose();
+            rhs += phi * static_cast<double>(normal.dot(d));
+          }
+          const Eigen::Matrix<double, 6, 1> coef = a.ldlt().solve(rhs);
+          bool first = true;
+          for (uint32_t q : nb) {
+            const Eigen::Vector3f d = pts[q] - p;
+            const float s = static_cast<float>(normal.dot(d) - basis(d).dot(coef));
+            lo = first ? s : std::min(lo, s);
+            hi = first ? s : std::max(hi, s);
+            first = false;
+          }
+        } else {
+          for (uint32_t q : nb) {
+            const float s = normal.dot(pts[q] - p);
+            lo = std::min(lo, s);
+            hi = std::max(hi, s);
+          }
         }
         map->normals_[k] = normal;
         map->roughness_[k] = hi - lo;

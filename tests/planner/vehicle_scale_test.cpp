@@ -145,10 +145,10 @@ TEST_P(RoverOnDtm, PlansNinetyPercentOfGentlePairsAndNeverCrossesWhatTheTruthFor
   EXPECT_GE(planned, 9);
 }
 
-// 1 and 2 m posts are not yet here: the map's per-point roughness is measured over 2.5 local
-// spacings (5 m on a 2 m grid), where this terrain's 12 m undulations read as 0.5-1.1 m of
-// roughness, so the rover finds no start (docs/VEHICLES.md, "Not yet").
-INSTANTIATE_TEST_SUITE_P(Grids, RoverOnDtm, ::testing::Values(0.5));
+// 2 m posts are not yet here: on this terrain the goals read rough and hole rims sparse
+// (docs/VEHICLES.md, "Not yet"); 1 m posts plan since roughness on sparse maps is measured
+// from a quadric, not a plane.
+INSTANTIATE_TEST_SUITE_P(Grids, RoverOnDtm, ::testing::Values(0.5, 1.0));
 
 // A terrestrial scan: 2 cm posts near the scanner at the origin, sparser with distance (as a
 // scanner's beams spread), on gentle ground with rocks; a 0.5 x 0.4 m robot.
