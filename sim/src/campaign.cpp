@@ -176,6 +176,10 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.w_turn = c.w_turn();
   TrialRequest::validate_dry_run_plans(c.dry_run_plans(), "dry_run_plans");
   plan.dry_run_plans = c.dry_run_plans();
+  TrialRequest::validate_weak_friction(c.dry_run_weak_friction(), "dry_run_weak_friction");
+  if (c.dry_run_weak_friction() != 0 && c.dry_run_plans() == 0)
+    throw InputError("dry_run_weak_friction", "needs dry_run_plans >= 1 (there are no dry runs)");
+  plan.dry_run_weak_friction = c.dry_run_weak_friction();
   if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
     throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
@@ -423,6 +427,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.w_turn = plan.w_turn;
     req.allow_untraversable_start = plan.allow_untraversable_start;
     req.dry_run_plans = plan.dry_run_plans;
+    if (plan.dry_run_weak_friction != 0) req.dry_run_weak_friction = plan.dry_run_weak_friction;
     req.vehicle = vehicle;
     TrialRecord r;
     try {

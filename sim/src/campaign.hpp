@@ -44,6 +44,7 @@ struct CampaignPlan {
   int64_t refine_evaluations = 0;  // ... or for this many TA evaluations (the same rows anywhere)
   double w_turn = 0;             // the refinement's turn cost
   int dry_run_plans = 0;         // dry runs before each drive: up to this many plans (0: none)
+  double dry_run_weak_friction = 0;  // the weaker twin's friction (0: dry_run.hpp's default)
   int missions_per_terrain = 5;
   int sets_per_mission = 0;      // 0: every set on every mission
   double mission_separation_m = 0;  // 0: the world's default (a tenth of the side, at most 10 m)

@@ -84,6 +84,7 @@ trial:
   --w-turn W              the refinement's turn cost: W m per rad of heading change (default 0)
   --dry-run-plans N       dry-run each plan on the map (the Husky and a weaker twin) and ask for
                           up to N plans until one passes (default 0: drive the first plan as it comes)
+  --dry-run-friction F    the weaker twin's tyre-ground friction in the dry runs (default 0.8)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -135,7 +136,7 @@ int main(int argc, char** argv) {
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "dry-run-plans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "dry-run-plans", "dry-run-friction", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution"},
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
                  "rough-climb", "ta"}, true);
@@ -309,6 +310,12 @@ int main(int argc, char** argv) {
       }
       if (auto v = a.get("dry-run-plans"))
         req.dry_run_plans = static_cast<int>(cli::parse_int("--dry-run-plans", *v, 0, TrialRequest::kMaxDryRunPlans));
+      if (auto v = a.get("dry-run-friction")) {
+        const double f = cli::parse_double("--dry-run-friction", *v);
+        if (f == 0) throw InputError("--dry-run-friction", "must be in (0, 1]");
+        TrialRequest::validate_weak_friction(f, "--dry-run-friction");
+        req.dry_run_weak_friction = f;
+      }
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
       if (auto v = a.get("goal-tolerance")) {

@@ -181,6 +181,11 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   return out;
 }
 
+void TrialRequest::validate_weak_friction(double f, const std::string& field) {
+  if (!std::isfinite(f) || f < 0 || f > 1)
+    throw InputError(field, "must be in (0, 1] (the weaker twin's tyre-ground friction; 0: the default 0.8)");
+}
+
 void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
   if (n < 0 || n > kMaxDryRunPlans)
     throw InputError(field, "must be in [0, " + std::to_string(kMaxDryRunPlans) + "] (0: no dry runs, the paper's trial)");
@@ -242,7 +247,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.preset = req.values ? "custom" : req.preset;
     TrialRequest::validate_dry_run_plans(req.dry_run_plans, "dry_run_plans");
     if (req.dry_run_plans > 0 && !world.map_ground) throw InputError("dry_run_plans", "the world has no map to dry-run on");
-    const std::vector<HuskyParams> vehicles = dry_run_vehicles();
+    const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     PlanChoice c = choose_plan(
         req.dry_run_plans, static_cast<int>(vehicles.size()),
         [&](int k) {

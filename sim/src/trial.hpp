@@ -62,6 +62,10 @@ struct TrialRequest {
   static constexpr int kMaxDryRunPlans = 20;
   // InputError naming `field` unless n is in [0, kMaxDryRunPlans].
   static void validate_dry_run_plans(int n, const std::string& field);
+  double dry_run_weak_friction = kDefaultWeakFriction;  // the dry runs' weaker twin (dry_run_vehicles)
+  static constexpr double kDefaultWeakFriction = 0.8;
+  // InputError naming `field` unless f is 0 (the default) or in (0, 1].
+  static void validate_weak_friction(double f, const std::string& field);
   DriveOptions drive;
 };
 

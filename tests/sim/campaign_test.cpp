@@ -84,6 +84,8 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("w_turn": 1000})"), "w_turn");
   EXPECT_EQ(field(ok + R"("dry_run_plans": -1})"), "dry_run_plans");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 21})"), "dry_run_plans");
+  EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_weak_friction": 1.5})"), "dry_run_weak_friction");
+  EXPECT_EQ(field(ok + R"("dry_run_weak_friction": 0.6})"), "dry_run_weak_friction");  // no dry runs
   EXPECT_EQ(field(ok + R"("terrain_seeds": [1, 2, 1]})"), "terrain_seeds");
   EXPECT_EQ(field(ok + R"("mission_separation_m": -1})"), "mission_separation_m");
   EXPECT_EQ(field(ok + R"("split": "validation"})"), "split");
@@ -129,8 +131,10 @@ TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
 TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   const CampaignPlan p = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
-    "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000})", "c.json");
+    "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000,
+    "dry_run_weak_friction": 0.6})", "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
+  EXPECT_DOUBLE_EQ(p.dry_run_weak_friction, 0.6);
   EXPECT_EQ(p.refine_evaluations, 200000);
   EXPECT_TRUE(p.allow_untraversable_start);
   EXPECT_DOUBLE_EQ(p.drift_margin_m, 0.3);
@@ -146,6 +150,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.tracking_margin_m, 0);
   EXPECT_EQ(paper.w_turn, 0);
   EXPECT_EQ(paper.dry_run_plans, 0);  // the paper's trial: the first plan driven as it comes
+  EXPECT_EQ(paper.dry_run_weak_friction, 0);  // dry runs' default twin (0.8)
   EXPECT_FALSE(paper.allow_untraversable_start);
   EXPECT_EQ(paper.drift_margin_m, 0);
 }

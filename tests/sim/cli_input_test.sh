@@ -20,5 +20,6 @@ expect "--distance: must be a finite number, got 'nan'" missions --terrain T1 --
 expect "--seed: must be an integer in [0, 18446744073709551615], got '-1'" trial --terrain T1 --mission 1 --seed -1 --server 127.0.0.1:1
 expect "--dry-run-plans: must be in [0, 20], got 21" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 21 --server 127.0.0.1:1
 expect "--dry-run-plans: must be in [0, 20], got -1" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans -1 --server 127.0.0.1:1
+expect "--dry-run-friction: must be in (0, 1]" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 2 --dry-run-friction 1.2 --server 127.0.0.1:1
 expect "--jobs: must be in [1, 64]" campaign "$(dirname "$0")/../../sim/campaigns/small.json" --jobs 0
 echo "1 passed, 0 failed"
