@@ -243,7 +243,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     pv->set_delta_max(p[5]);
     pv->set_delta_min(p[6]);
   } else {
-    req.set_preset(a.get("params").value_or("PS3"));
+    req.set_preset(a.get("params").value_or(muons::kDefaultParameterSet));
   }
   if (const auto file = choose_vehicle(a, req)) {  // a file's planner settings, all of them
     const v1::ProfilePlanner& pl = file->planner();

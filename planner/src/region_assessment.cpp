@@ -16,6 +16,14 @@ std::vector<double> evenly_spaced_headings(int n, const std::string& field) {
   return h;
 }
 
+namespace {
+// Columns and rows of the box at its resolution (as doubles: validation compares them to the
+// limits before any is made an int).
+std::pair<double, double> grid_size(const RegionSpec& s) {
+  return {std::ceil((s.max_x - s.min_x) / s.resolution), std::ceil((s.max_y - s.min_y) / s.resolution)};
+}
+}  // namespace
+
 void validate_region(const RegionSpec& s) {
   for (const auto& [v, name] : {std::pair{s.min_x, "min_x"}, {s.min_y, "min_y"}, {s.max_x, "max_x"}, {s.max_y, "max_y"}})
     if (!std::isfinite(v)) throw InputError(name, "must be a finite number (m)");
@@ -30,7 +38,7 @@ void validate_region(const RegionSpec& s) {
                                      std::to_string(kMaxRegionHeadings));
   for (double h : s.headings)
     if (!std::isfinite(h)) throw InputError("headings", "every heading must be a finite number (rad)");
-  const double cols = std::ceil((s.max_x - s.min_x) / s.resolution), rows = std::ceil((s.max_y - s.min_y) / s.resolution);
+  const auto [cols, rows] = grid_size(s);
   if (cols * rows > static_cast<double>(kMaxRegionCells))
     throw InputError("resolution", "the box at " + std::to_string(s.resolution) + " m is " +
                                        std::to_string(static_cast<int64_t>(cols)) + " x " +
@@ -47,8 +55,9 @@ RegionGrid region_grid(const RegionSpec& s) {
   g.min_x = s.min_x;
   g.max_y = s.max_y;
   g.resolution = s.resolution;
-  g.columns = static_cast<int>(std::ceil((s.max_x - s.min_x) / s.resolution));
-  g.rows = static_cast<int>(std::ceil((s.max_y - s.min_y) / s.resolution));
+  const auto [cols, rows] = grid_size(s);
+  g.columns = static_cast<int>(cols);
+  g.rows = static_cast<int>(rows);
   return g;
 }
 

@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
       if (auto v = args.get(f.flag)) req.vehicle.*f.field = cli::parse_double(std::string("--") + f.flag, *v);
     req.start = endpoint(args, "start");
     req.goal = endpoint(args, "goal");
-    std::string params_name = "PS3";
+    std::string params_name = kDefaultParameterSet;
     if (auto v = args.get("param-values")) {
       if (args.get("params")) throw InputError("--param-values", "give either --params or --param-values, not both");
       const auto p = cli::parse_list("--param-values", *v, 7, 7);

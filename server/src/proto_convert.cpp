@@ -114,7 +114,7 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
       }
       break;
     }
-    default: throw InputError("parameters", "give a preset or all seven values");
+    default: r.params = *find_parameter_set(kDefaultParameterSet);  // neither given: the paper's best
   }
   r.vehicle = to_vehicle(in.vehicle(), profile.vehicle);
   r.seed = in.seed();

@@ -289,7 +289,7 @@ int main(int argc, char** argv) {
         req.values = PlannerParameters{p[0], p[1], p[2], p[3], p[4], p[5], p[6]};
         req.values->validate();
       } else {
-        req.preset = a.get("params").value_or("PS3");
+        req.preset = a.get("params").value_or(kDefaultParameterSet);
         if (!find_parameter_set(req.preset)) throw InputError("--params", "unknown parameter set '" + req.preset + "'");
       }
       if (auto s = a.get("seed")) req.seed = cli::parse_seed("--seed", *s);

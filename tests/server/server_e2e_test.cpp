@@ -279,6 +279,27 @@ TEST_F(ServerTest, SameSeedSamePathOverTheNetwork) {
   for (int i = 0; i < a.waypoints_size(); ++i) EXPECT_EQ(a.waypoints(i).y(), b.waypoints(i).y());
 }
 
+TEST_F(ServerTest, APlanThatNamesNoParameterSetGetsThePapersBestPs3) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const std::string id = upload_field(api);
+  v1::PlanRequest bare = plan_request(id, "PS3", 4);
+  bare.clear_preset();
+  bare.clear_vehicle_profile();  // and no profile: the default husky
+  v1::PlanRequest ps3 = plan_request(id, "PS3", 4);
+  ps3.clear_vehicle_profile();
+  v1::PlanResponse a, b;
+  const grpc::Status st = api.plan(bare, &a);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  ASSERT_TRUE(api.plan(ps3, &b).ok());
+  ASSERT_EQ(a.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+  ASSERT_EQ(a.waypoints_size(), b.waypoints_size());
+  for (int i = 0; i < a.waypoints_size(); ++i) {
+    EXPECT_EQ(a.waypoints(i).x(), b.waypoints(i).x());
+    EXPECT_EQ(a.waypoints(i).y(), b.waypoints(i).y());
+  }
+}
+
 TEST_F(ServerTest, MapsSurviveARestartAndLoadOnDemand) {
   std::string id;
   {

@@ -30,5 +30,8 @@ struct ParameterSet {
 const std::vector<ParameterSet>& parameter_sets();
 // Case-insensitive lookup; nullopt for an unknown name.
 std::optional<PlannerParameters> find_parameter_set(const std::string& name);
+// The set a plan gets when it names none: the paper's overall best by its ranking of SR, TPL
+// and PT over all its missions (its Eq. for the rank; chosen in the paper, not by our results).
+inline constexpr const char* kDefaultParameterSet = "PS3";
 
 }  // namespace muons
