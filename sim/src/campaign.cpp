@@ -180,6 +180,15 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (c.dry_run_weak_friction() != 0 && c.dry_run_plans() == 0)
     throw InputError("dry_run_weak_friction", "needs dry_run_plans >= 1 (there are no dry runs)");
   plan.dry_run_weak_friction = c.dry_run_weak_friction();
+  if (!c.server_profile().empty()) {
+    for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},
+                                    {c.measured_margin() != 0, "measured_margin"}, {c.rough_climb(), "rough_climb"},
+                                    {c.tracking_margin_m() != 0, "tracking_margin_m"}, {c.drift_margin_m() != 0, "drift_margin_m"}})
+      if (set)
+        throw InputError(name, std::string("with server_profile the vehicle is the server's profile \"") +
+                                   c.server_profile() + "\": leave " + name + " out");
+    plan.server_profile = c.server_profile();
+  }
   if (!c.vehicle_profile().empty()) plan.vehicle_profile = c.vehicle_profile();
   if (plan.vehicle_profile != "paper" && plan.vehicle_profile != "measured")
     throw InputError("vehicle_profile", "must be \"paper\" or \"measured\", got \"" + plan.vehicle_profile + "\"");
@@ -427,6 +436,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.w_turn = plan.w_turn;
     req.allow_untraversable_start = plan.allow_untraversable_start;
     req.dry_run_plans = plan.dry_run_plans;
+    req.server_profile = plan.server_profile;
     if (plan.dry_run_weak_friction != 0) req.dry_run_weak_friction = plan.dry_run_weak_friction;
     req.vehicle = vehicle;
     TrialRecord r;

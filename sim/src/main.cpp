@@ -70,6 +70,8 @@ trial:
   --straight-line         drive the straight segment instead (the baseline)
   --paper-mode            the planner checks waypoints only
   --goal-tolerance M      plan to the nearest traversable pose within M m when the goal fails TA
+  --vehicle NAME          plan for this vehicle profile of the server (e.g. husky, the service's
+                          default): the request names it and carries only the options given here
   --vehicle-profile P     paper (default: the paper's limits) or measured (the simulated Husky's)
   --measured-margin F     the measured profile's margin on the Husky's figures (default 0.8)
   --rough-climb           the measured profile with TA's rough-climb criterion (climbs get
@@ -135,7 +137,7 @@ int main(int argc, char** argv) {
     }
     cli::Args a(argc, argv,
                 {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
+                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "vehicle", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "dry-run-plans", "dry-run-friction", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution"},
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
@@ -321,6 +323,13 @@ int main(int argc, char** argv) {
       if (auto v = a.get("goal-tolerance")) {
         req.goal_tolerance_m = cli::parse_double("--goal-tolerance", *v);
         if (req.goal_tolerance_m < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
+      }
+      if (auto v = a.get("vehicle")) {
+        for (const char* other : {"vehicle-profile", "measured-margin", "tracking-margin", "drift-margin"})
+          if (a.get(other)) throw InputError(std::string("--") + other, "with --vehicle the vehicle is the server's profile '" + *v + "'");
+        if (a.flag("rough-climb")) throw InputError("--rough-climb", "with --vehicle the vehicle is the server's profile '" + *v + "'");
+        if (v->empty()) throw InputError("--vehicle", "needs a profile name the server knows (muons-client profiles)");
+        req.server_profile = *v;
       }
       const std::string profile = a.get("vehicle-profile").value_or("paper");
       if (profile != "paper" && profile != "measured")

@@ -115,6 +115,25 @@ std::string PlanningClient::ensure_map(const World& world) {
 PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Mission& m, const TrialRequest& request) {
   const std::optional<PlannerParameters>& values = request.values;
   const double time_budget_s = request.time_budget_s;
+  const auto send = [&](const v1::PlanRequest& req) {
+    grpc::ClientContext ctx;
+    impl_->prepare(ctx, time_budget_s > 0 ? time_budget_s + 60 : 3600);
+    v1::PlanResponse resp;
+    const auto t0 = Clock::now();
+    const grpc::Status st = impl_->stub->Plan(&ctx, req, &resp);
+    Plan out;
+    out.wall_ms = ms_since(t0);
+    if (!st.ok()) throw rpc_error("Plan", st);
+    out.outcome = v1::PlanOutcome_Name(resp.outcome()).substr(std::string("PLAN_OUTCOME_").size());
+    out.message = resp.message();
+    for (const auto& w : resp.waypoints()) out.waypoints.emplace_back(w.x(), w.y(), w.z());
+    out.planning_ms = resp.planning_time_ms();
+    out.length = resp.path_length_m();
+    out.start_forgiven = resp.start_forgiven();
+    const auto& p = resp.parameters();
+    out.params = {p.r_exp_birrt(), p.k(), p.r_exp_rrtstar(), p.alpha(), p.n_max_avg(), p.delta_max(), p.delta_min()};
+    return out;
+  };
   v1::PlanRequest req;
   req.set_map(map_id);
   req.mutable_start()->set_x(m.sx);
@@ -134,11 +153,23 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     req.set_preset(request.preset);
   }
   req.set_seed(request.seed);
+  req.set_time_budget_s(time_budget_s);
+  req.set_paper_mode(request.paper_mode);
+  if (!request.server_profile.empty()) {
+    // A client without options: the server's profile, and only what the trial sets.
+    req.set_vehicle_profile(request.server_profile);
+    if (request.goal_tolerance_m > 0) req.set_goal_tolerance_m(request.goal_tolerance_m);
+    if (request.partial_extensions) req.set_partial_extensions(true);
+    if (request.birrt_max_iterations > 0) req.set_birrt_max_iterations(request.birrt_max_iterations);
+    if (request.refine_time_s > 0) req.set_refine_time_s(request.refine_time_s);
+    if (request.refine_evaluations > 0) req.set_refine_evaluations(request.refine_evaluations);
+    if (request.w_turn > 0) req.set_w_turn(request.w_turn);
+    if (request.allow_untraversable_start) req.set_allow_untraversable_start(true);
+    return send(req);
+  }
   // The trial's vehicle and options are all explicit, on the paper's base: unset fields (and
   // birrt_max_iterations 0) mean the paper's values, as in the study's campaign files.
   req.set_vehicle_profile("husky-paper");
-  req.set_time_budget_s(time_budget_s);
-  req.set_paper_mode(request.paper_mode);
   req.set_goal_tolerance_m(request.goal_tolerance_m);
   req.set_partial_extensions(request.partial_extensions);
   req.set_birrt_max_iterations(request.birrt_max_iterations);
@@ -162,24 +193,9 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
       v->set_rough_climb_loss(request.vehicle->rough_climb_loss);
     }
   }
-  grpc::ClientContext ctx;
-  impl_->prepare(ctx, time_budget_s > 0 ? time_budget_s + 60 : 3600);
-  v1::PlanResponse resp;
-  const auto t0 = Clock::now();
-  const grpc::Status st = impl_->stub->Plan(&ctx, req, &resp);
-  Plan out;
-  out.wall_ms = ms_since(t0);
-  if (!st.ok()) throw rpc_error("Plan", st);
-  out.outcome = v1::PlanOutcome_Name(resp.outcome()).substr(std::string("PLAN_OUTCOME_").size());
-  out.message = resp.message();
-  for (const auto& w : resp.waypoints()) out.waypoints.emplace_back(w.x(), w.y(), w.z());
-  out.planning_ms = resp.planning_time_ms();
-  out.length = resp.path_length_m();
-  out.start_forgiven = resp.start_forgiven();
-  const auto& p = resp.parameters();
-  out.params = {p.r_exp_birrt(), p.k(), p.r_exp_rrtstar(), p.alpha(), p.n_max_avg(), p.delta_max(), p.delta_min()};
-  return out;
+  return send(req);
 }
+
 
 void TrialRequest::validate_weak_friction(double f, const std::string& field) {
   if (!std::isfinite(f) || f < 0 || f > 1)

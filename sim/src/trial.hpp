@@ -55,6 +55,9 @@ struct TrialRequest {
   double w_turn = 0;                // the plan request's (the refinement's turn cost)
   bool allow_untraversable_start = false;  // the plan request's (the vehicle stands at the start)
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
+  // Non-empty: the request names this server profile and carries only the options above that
+  // are set (non-zero or true), no vehicle: what a client without options gets.
+  std::string server_profile;
   // Dry runs (dry_run.hpp): 0 drives the first plan as it comes (the paper's trial). N >= 1
   // dry-runs each plan on the map first and asks for up to N plans (seeds seed, seed + 1, ...)
   // until one passes; if none does, the one that passed most dry runs is driven.

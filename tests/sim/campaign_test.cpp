@@ -86,6 +86,9 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("dry_run_plans": 21})"), "dry_run_plans");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_weak_friction": 1.5})"), "dry_run_weak_friction");
   EXPECT_EQ(field(ok + R"("dry_run_weak_friction": 0.6})"), "dry_run_weak_friction");  // no dry runs
+  EXPECT_EQ(field(ok + R"("server_profile": "husky", "measured_margin": 0.9})"), "measured_margin");
+  EXPECT_EQ(field(ok + R"("server_profile": "husky", "vehicle_profile": "measured"})"), "vehicle_profile");
+  EXPECT_EQ(parse_campaign(ok + R"("server_profile": "husky"})", "c.json").server_profile, "husky");
   EXPECT_EQ(field(ok + R"("terrain_seeds": [1, 2, 1]})"), "terrain_seeds");
   EXPECT_EQ(field(ok + R"("mission_separation_m": -1})"), "mission_separation_m");
   EXPECT_EQ(field(ok + R"("split": "validation"})"), "split");

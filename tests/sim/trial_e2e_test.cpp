@@ -54,6 +54,23 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
     }
   }
   EXPECT_GE(successes, 1);
+  // As a client without options: the server's profile by name, and nothing else.
+  const Mission& m1 = world.missions[0];
+  TrialRequest bare;
+  bare.server_profile = "husky";
+  bare.seed = 1;
+  const PlanningClient::Plan husky = client.plan(id, m1, bare);
+  bare.server_profile = "husky-paper";
+  const PlanningClient::Plan paper = client.plan(id, m1, bare);
+  if (husky.outcome == "SUCCESS" && paper.outcome == "SUCCESS")
+    EXPECT_GT(husky.planning_ms, paper.planning_ms) << "husky refines (200,000 TA evaluations), husky-paper does not";
+  bare.server_profile = "no-such-profile";
+  try {
+    client.plan(id, m1, bare);
+    ADD_FAILURE() << "an unknown server profile was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("no-such-profile"), std::string::npos) << e.what();
+  }
   TrialRequest straight;
   straight.straight_line = true;
   const TrialRecord b = run_trial(client, world, id, 1, straight);
