@@ -2,7 +2,8 @@
 """A short muons client in Python (Debian's python3-grpcio): upload a map, plan, print the path.
 
     /usr/bin/python3 client/python/muons_example.py --server 127.0.0.1:50051 MAP.pcd \
-        --start=-17.5,0 --goal=17.5,0 [--preset PS3] [--token TOKEN]
+        --start=-17.5,0 --goal=17.5,0 [--preset PS3] [--token TOKEN] \
+        [--add-scan SCAN.pcd [--sensor-origin X,Y,Z]] [--remove-box X0,Y0,X1,Y1]   # then a new map version, planned again
 
 The stubs are generated at start from proto/muons/v1/planning.proto with Debian's protoc and
 grpc_python_plugin (python3-grpc-tools bundles a protoc too old for proto3 optional fields)."""

@@ -205,8 +205,7 @@ void MapStore::refresh_locked() {
       Entry e;
       e.record = read_record(path, e.file_bytes, &e.base_version);
       if (e.record.id != id) throw std::runtime_error("file name does not match its id");
-      e.versions.push_back({e.base_version, e.record.updated_unix_ms, e.record.points, e.record.bounds,
-                            e.record.spacing, e.record.ingest_ms, e.record.outliers_removed});
+      e.versions.push_back(Version::of(e.record));
       entries_[id] = std::move(e);
     } catch (const std::exception& ex) {
       const std::string aside = dir_ + "/damaged/" + f + "." + std::to_string(now_unix_ms());
@@ -327,7 +326,7 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   Entry& e = entries_[id];
   e.record = r;
   e.file_bytes = file_bytes;
-  e.versions = {{1, r.created_unix_ms, r.points, r.bounds, r.spacing, r.ingest_ms, r.outliers_removed}};
+  e.versions = {Version::of(r)};
   return r;
 }
 
@@ -432,17 +431,28 @@ std::pair<std::string, uint64_t> MapStore::resolve_version_locked(const std::str
   return {id, v};
 }
 
+void MapStore::Version::describe(MapRecord& r) const {
+  r.version = version;
+  r.updated_unix_ms = time_unix_ms;
+  r.points = points;
+  r.bounds = bounds;
+  r.spacing = spacing;
+  r.ingest_ms = ingest_ms;
+  r.outliers_removed = outliers_removed;
+}
+
+MapStore::Version MapStore::Version::of(const MapRecord& r) {
+  return {r.version, r.updated_unix_ms, r.points, r.bounds, r.spacing, r.ingest_ms, r.outliers_removed};
+}
+
+MapStore::Version MapStore::Version::of(const UpdateRecord& u) {
+  return {u.version, u.time_unix_ms, u.points, u.bounds, u.spacing, u.ingest_ms, u.outliers_removed};
+}
+
 void MapStore::apply_version_locked(Entry& e, const Version& v) {
   e.versions.push_back(v);
-  MapRecord& r = e.record;
-  r.version = v.version;
-  r.updated_unix_ms = v.time_unix_ms;
-  r.points = v.points;
-  r.bounds = v.bounds;
-  r.spacing = v.spacing;
-  r.ingest_ms = v.ingest_ms;
-  r.outliers_removed = v.outliers_removed;
-  r.oldest_version = e.base_version;
+  v.describe(e.record);
+  e.record.oldest_version = e.base_version;
 }
 
 void MapStore::sync_log_locked(const std::string& id, Entry& e) {
@@ -459,8 +469,7 @@ void MapStore::sync_log_locked(const std::string& id, Entry& e) {
         e.record = fresh;
         e.file_bytes = bytes;
         e.base_version = base;
-        e.versions = {{base, fresh.updated_unix_ms, fresh.points, fresh.bounds, fresh.spacing, fresh.ingest_ms,
-                       fresh.outliers_removed}};
+        e.versions = {Version::of(fresh)};
       }
     }
     e.log_inode = inode;
@@ -475,7 +484,7 @@ void MapStore::sync_log_locked(const std::string& id, Entry& e) {
   for (const UpdateRecord& u : recs) {
     if (u.version <= e.record.version) continue;  // already held (folded into the map file, or ours)
     if (u.version != e.record.version + 1) break;  // not contiguous: the log is being replaced; next call
-    apply_version_locked(e, {u.version, u.time_unix_ms, u.points, u.bounds, u.spacing, u.ingest_ms, u.outliers_removed});
+    apply_version_locked(e, Version::of(u));
     moved = true;
   }
   if (moved) {  // another server's update: the map in memory is stale
@@ -490,15 +499,7 @@ void MapStore::sync_log_locked(const std::string& id, Entry& e) {
 MapRecord MapStore::record_at(const Entry& e, uint64_t version) const {
   MapRecord r = e.record;
   for (const Version& v : e.versions)
-    if (v.version == version) {
-      r.version = v.version;
-      r.updated_unix_ms = v.time_unix_ms;
-      r.points = v.points;
-      r.bounds = v.bounds;
-      r.spacing = v.spacing;
-      r.ingest_ms = v.ingest_ms;
-      r.outliers_removed = v.outliers_removed;
-    }
+    if (v.version == version) v.describe(r);
   r.oldest_version = e.base_version;
   return r;
 }
@@ -546,6 +547,7 @@ void MapStore::evict_locked() {
     }
     if (held <= limits_.max_loaded_points || loaded <= 1) return;
     oldest->map.reset();  // in-flight requests keep their own reference
+    oldest->raw.reset();
   }
 }
 
@@ -679,8 +681,7 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
     auto it = entries_.find(id);
     if (it == entries_.end()) throw NotFoundError("map " + id + " was deleted");
     Entry& e = it->second;
-    apply_version_locked(e, {rec.version, rec.time_unix_ms, rec.points, rec.bounds, rec.spacing, rec.ingest_ms,
-                             rec.outliers_removed});
+    apply_version_locked(e, Version::of(rec));
     e.log_end = end;
     e.log_inode = inode_of(log_path(id));
     e.raw = points;

@@ -75,6 +75,7 @@ struct UploadHeader {
 };
 
 class MapStore;
+struct UpdateRecord;  // map_log.hpp
 
 // One upload in progress. Destroying it without commit() removes every trace of it.
 class MapUpload {
@@ -144,6 +145,9 @@ class MapStore {
     WorldBounds bounds;
     double spacing = 0, ingest_ms = 0;
     uint64_t outliers_removed = 0;
+    void describe(MapRecord& r) const;  // r's per-version fields from this one
+    static Version of(const MapRecord& r);
+    static Version of(const UpdateRecord& u);
   };
   struct Entry {
     MapRecord record;  // the latest version's
