@@ -16,6 +16,7 @@
 #include <fstream>
 #include <iostream>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "campaign.hpp"
@@ -70,8 +71,11 @@ trial:
   --straight-line         drive the straight segment instead (the baseline)
   --paper-mode            the planner checks waypoints only
   --goal-tolerance M      plan to the nearest traversable pose within M m when the goal fails TA
-  --vehicle NAME          plan for this vehicle profile of the server (e.g. husky, the service's
-                          default): the request names it and carries only the options given here
+  --vehicle NAME|FILE     plan for this vehicle profile of the server (e.g. husky, the service's
+                          default; a profile file is stored on the server first): the request names
+                          it and carries only the options given here, and the vehicle flags below
+  --length M --width M --roll-limit RAD --pitch-min RAD --pitch-max RAD --roughness-limit M
+  --ground-clearance M --patch-band M --body-height M   with --vehicle: override one field
   --vehicle-profile P     paper (default: the paper's limits) or measured (the simulated Husky's)
   --measured-margin F     the measured profile's margin on the Husky's figures (default 0.8)
   --rough-climb           the measured profile with TA's rough-climb criterion (climbs get
@@ -135,11 +139,12 @@ int main(int argc, char** argv) {
       std::cout << kUsage;
       return 0;
     }
-    cli::Args a(argc, argv,
-                {"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "vehicle", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
+    std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
+                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "dry-run-plans", "dry-run-friction", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
-                 "ta-vehicle", "ta-resolution"},
+                 "ta-vehicle", "ta-resolution"};
+    value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
+    cli::Args a(argc, argv, value_options,
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
                  "rough-climb", "ta"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
@@ -325,11 +330,28 @@ int main(int argc, char** argv) {
         if (req.goal_tolerance_m < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");
       }
       if (auto v = a.get("vehicle")) {
-        for (const char* other : {"vehicle-profile", "measured-margin", "tracking-margin", "drift-margin"})
+        for (const char* other : {"vehicle-profile", "measured-margin"})
           if (a.get(other)) throw InputError(std::string("--") + other, "with --vehicle the vehicle is the server's profile '" + *v + "'");
         if (a.flag("rough-climb")) throw InputError("--rough-climb", "with --vehicle the vehicle is the server's profile '" + *v + "'");
-        if (v->empty()) throw InputError("--vehicle", "needs a profile name the server knows (muons-client profiles)");
+        if (v->empty()) throw InputError("--vehicle", "needs a profile name the server knows (muons-client profiles) or a profile file");
         req.server_profile = *v;
+        if (std::ifstream(*v).good()) {  // a profile file: stored on the server, then named
+          const VehicleProfile p = cli::vehicle_profile_arg(*v);
+          PlanningClient(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
+                         a.get("token").value_or(env_token ? env_token : ""))
+              .put_profile(p);
+          req.server_profile = p.name;
+        }
+        for (const cli::VehicleFlag& f : cli::vehicle_flags())
+          if (auto value = a.get(f.flag)) {
+            std::string name = f.flag;
+            for (char& ch : name) ch = ch == '-' ? '_' : ch;
+            req.vehicle_fields.emplace_back(name, cli::parse_double(std::string("--") + f.flag, *value));
+          }
+      } else {
+        for (const cli::VehicleFlag& f : cli::vehicle_flags())
+          if (a.get(f.flag) && std::string(f.flag) != "tracking-margin" && std::string(f.flag) != "drift-margin")
+            throw InputError(std::string("--") + f.flag, "overrides a field of the server's profile: give --vehicle NAME|FILE too");
       }
       const std::string profile = a.get("vehicle-profile").value_or("paper");
       if (profile != "paper" && profile != "measured")

@@ -1,5 +1,6 @@
 #include "trial.hpp"
 
+#include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -165,6 +166,13 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     if (request.refine_evaluations > 0) req.set_refine_evaluations(request.refine_evaluations);
     if (request.w_turn > 0) req.set_w_turn(request.w_turn);
     if (request.allow_untraversable_start) req.set_allow_untraversable_start(true);
+    v1::VehicleLimits* limits = req.mutable_vehicle();
+    for (const auto& [name, value] : request.vehicle_fields) {
+      const auto* field = limits->GetDescriptor()->FindFieldByName(name);
+      if (!field || field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE)
+        throw InputError("vehicle", "no vehicle field named " + name);
+      limits->GetReflection()->SetDouble(limits, field, value);
+    }
     return send(req);
   }
   // The trial's vehicle and options are all explicit, on the paper's base: unset fields (and
@@ -196,6 +204,17 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   return send(req);
 }
 
+
+void PlanningClient::put_profile(const VehicleProfile& profile) {
+  v1::PutVehicleProfileRequest req;
+  const auto parsed = google::protobuf::util::JsonStringToMessage(vehicle_profile_json(profile), req.mutable_profile());
+  if (!parsed.ok()) throw InputError("--vehicle", profile.name + ": " + std::string(parsed.message()));
+  grpc::ClientContext ctx;
+  impl_->prepare(ctx, 60);
+  v1::VehicleProfile out;
+  const grpc::Status st = impl_->stub->PutVehicleProfile(&ctx, req, &out);
+  if (!st.ok()) throw rpc_error("PutVehicleProfile", st);
+}
 
 void TrialRequest::validate_weak_friction(double f, const std::string& field) {
   if (!std::isfinite(f) || f < 0 || f > 1)

@@ -11,6 +11,7 @@
 #include "drive.hpp"
 #include "muons/parameters.hpp"
 #include "muons/vehicle_model.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "world.hpp"
 
 namespace muons::sim {
@@ -34,6 +35,8 @@ class PlanningClient {
   // Plans mission m as `request` says (preset or values, seed, budget, mode, tolerance).
   // Throws std::runtime_error with the status on an RPC error.
   Plan plan(const std::string& map_id, const Mission& m, const TrialRequest& request);
+  // Stores a vehicle profile on the server (PutVehicleProfile), for requests to name it.
+  void put_profile(const VehicleProfile& profile);
 
  private:
   struct Impl;
@@ -58,6 +61,9 @@ struct TrialRequest {
   // Non-empty: the request names this server profile and carries only the options above that
   // are set (non-zero or true), no vehicle: what a client without options gets.
   std::string server_profile;
+  // With server_profile: VehicleLimits fields set in the request ("roll_limit", 0.4), the
+  // rest the profile's.
+  std::vector<std::pair<std::string, double>> vehicle_fields;
   // Dry runs (dry_run.hpp): 0 drives the first plan as it comes (the paper's trial). N >= 1
   // dry-runs each plan on the map first and asks for up to N plans (seeds seed, seed + 1, ...)
   // until one passes; if none does, the one that passed most dry runs is driven.
