@@ -34,13 +34,14 @@ VehicleProfile husky_paper() {
 
 // The planner settings the study measured best on its train missions (docs/VEHICLES.md,
 // docs/campaigns/generalization/screen): every profile an operator writes gets them unless it
-// says otherwise. The refinement's 200,000 TA evaluations (about 0.9 s idle) hold SR 0.933
-// where 25,000 (0.37 s median PT) fall to 0.896.
+// says otherwise. The refinement's 100,000 TA evaluations (about half a second idle) give
+// SR 0.915-0.922 on the train screens where 200,000 (twice the time) give 0.922-0.933 and
+// 25,000 fall to 0.896: half the time for about 0.01 of SR (docs/VEHICLES.md).
 ProfilePlanner measured_planner() {
   ProfilePlanner p;
   p.partial_extensions = true;
   p.birrt_max_iterations = 200000;
-  p.refine_evaluations = 200000;
+  p.refine_evaluations = 100000;
   p.allow_untraversable_start = true;
   p.goal_tolerance = 1.0;
   return p;

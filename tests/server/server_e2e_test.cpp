@@ -736,10 +736,7 @@ TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
   r = slow_request(good);
   r.mutable_values()->set_alpha(2);
   EXPECT_NE(plan_error(r).error_message().find("values.alpha"), std::string::npos);
-  r = plan_request(good);
-  r.clear_preset();
-  EXPECT_NE(plan_error(r).error_message().find("parameters"), std::string::npos);
-  r = plan_request(good);
+  r = plan_request(good);  // (no preset at all is PS3: APlanThatNamesNoParameterSetGetsThePapersBestPs3)
   r.mutable_start()->set_x(NAN);
   EXPECT_NE(plan_error(r).error_message().find("start.x"), std::string::npos);
   r = plan_request(good);
