@@ -33,11 +33,13 @@ add_test(NAME cli.terrain_and_plan
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
 
 # The planning service end to end: each test starts a real muons-server on a free loopback port.
-add_executable(muons_server_tests server/server_e2e_test.cpp server/map_update_test.cpp)
+add_executable(muons_server_tests server/server_e2e_test.cpp server/map_update_test.cpp server/vehicle_cli_test.cpp)
 target_link_libraries(muons_server_tests PRIVATE muons_planner muons_proto GTest::gtest_main Threads::Threads GDAL::GDAL)
 target_compile_definitions(muons_server_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>"
+                                                     MUONS_PLAN_BIN="$<TARGET_FILE:muons-plan>"
+                                                     MUONS_CLIENT_BIN="$<TARGET_FILE:muons-client>"
                                                      MUONS_REALMAPS_DIR="${MUONS_REALMAPS_DIR}")
-add_dependencies(muons_server_tests muons-server)
+add_dependencies(muons_server_tests muons-server muons-plan muons-client)
 gtest_discover_tests(muons_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # A client that knows nothing but server reflection (the way grpcurl works), in Python.
