@@ -342,8 +342,10 @@ grpc::Status PlanningService::AssessRegion(grpc::ServerContext* ctx, const v1::A
     call.map = request->map();
     const VehicleProfile& profile = profiles_.find(request->vehicle_profile(), "vehicle_profile");
     std::string map_id;
-    auto map = store_.load(request->map(), &map_id);
+    uint64_t version = 0;
+    auto map = store_.load(request->map(), &map_id, &version);
     call.map = map_id;
+    const MapRecord record = store_.find(map_id + "@" + std::to_string(version));  // its CRS and units
     const RegionSpec spec = to_region_spec(*request, *map);
     const TerrainAssessor ta(map, to_vehicle(request->vehicle(), profile.vehicle));
     const auto queued = Clock::now();
@@ -357,7 +359,6 @@ grpc::Status PlanningService::AssessRegion(grpc::ServerContext* ctx, const v1::A
       v1::RegionGrid* g = first.mutable_grid();
       to_proto(spec, o, g);
       g->set_map_id(map_id);
-      const MapRecord record = store_.find(map_id);
       g->set_crs(record.crs);
       g->set_xy_unit_m(record.xy_unit_m);
       g->set_vehicle_profile(profile.name);
