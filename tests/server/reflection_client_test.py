@@ -189,6 +189,17 @@ class ReflectionOnlyClient(unittest.TestCase):
                                 ' "preset": "PS3", "seed": "3"}')
         self.assertEqual(plan["outcome"], "PLAN_OUTCOME_SUCCESS")
         self.assertGreaterEqual(len(plan["waypoints"]), 2)
+        # The README's grpcurl update: a box removed, as version 2; plans name either version.
+        up = self.client.call("muons.v1.PlanningService/UpdateMap",
+                              '{"header": {"map": "refl", "remove": [{"min_x": 0, "min_y": -10, "max_x": 2, "max_y": 10}]}}')
+        self.assertEqual(up["map"]["version"], "2")
+        self.assertGreater(int(up["removedInRegions"]), 0)
+        self.assertEqual(int(up["map"]["pointCount"]), 40401 - int(up["removedInRegions"]))
+        old = self.client.call("muons.v1.PlanningService/Plan",
+                               '{"map": "refl@1", "start": {"x": -8, "y": 1}, "goal": {"x": 8, "y": -1},'
+                               ' "preset": "PS3", "seed": "3"}')
+        self.assertEqual(old["mapVersion"], "1")
+        self.assertEqual(old["waypoints"], plan["waypoints"])
         with self.assertRaises(grpc.RpcError) as err:
             self.client.call("muons.v1.PlanningService/Plan", '{"map": "refl", "start": {}, "goal": {}, "preset": "PS0"}')
         self.assertEqual(err.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
