@@ -28,6 +28,7 @@
 #include <sstream>
 #include <thread>
 
+#include "report.hpp"
 #include "cli_args.hpp"
 #include "missions.hpp"
 #include "muons/error.hpp"
@@ -40,14 +41,9 @@ using namespace muons;
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+using bench::fmt;
+using bench::ms_since;
 
-std::string fmt(double v, int p = 1) {
-  if (!std::isfinite(v)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", p, v);
-  return b;
-}
 
 // The pose of a state on the surface under it.
 std::optional<Pose> surface_pose(const TerrainMap& map, const ob::State* s) {

@@ -13,6 +13,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "report.hpp"
 #include "cli_args.hpp"
 #include "muons/vehicle_profile.hpp"
 #include "index_peers.hpp"
@@ -27,7 +28,8 @@ namespace {
 
 using namespace muons;
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+using bench::fmt;
+using bench::ms_since;
 
 using bench::cpu_model;
 using bench::percentile;
@@ -41,12 +43,6 @@ struct Run {
   bool edges_valid = true;
 };
 
-std::string fmt(double v, int prec = 1) {
-  if (!std::isfinite(v)) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
-  return buf;
-}
 
 }  // namespace
 

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <thread>
 
+#include "report.hpp"
 #include "../tests/support/server_process.hpp"
 #include "cli_args.hpp"
 #include "missions.hpp"
@@ -28,12 +29,8 @@ namespace {
 
 using namespace muons;
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
-std::string fmt(double v, int p = 1) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", p, v);
-  return b;
-}
+using bench::fmt;
+using bench::ms_since;
 
 v1::PlanRequest to_request(const std::string& map, const bench::Mission& m, uint64_t seed) {
   v1::PlanRequest r;

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <thread>
 
+#include "report.hpp"
 #include "../tests/support/server_process.hpp"
 #include "capability.hpp"
 #include "cli_args.hpp"
@@ -19,12 +20,8 @@ namespace {
 using namespace muons;
 using namespace muons::sim;
 using Clock = std::chrono::steady_clock;
+using bench::fmt;
 double s_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-std::string fmt(double v, int p = 1) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", p, v);
-  return b;
-}
 
 }  // namespace
 

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "report.hpp"
 #include "../tests/support/server_process.hpp"
 #include "cli_args.hpp"
 #include "missions.hpp"
@@ -23,12 +24,8 @@ namespace {
 
 using namespace muons;
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
-std::string fmt(double v, int p = 1) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", p, v);
-  return b;
-}
+using bench::fmt;
+using bench::ms_since;
 std::string pcd_bytes(const PointList& pts, const std::string& path) {
   save_point_cloud(path, pts);
   std::ifstream in(path, std::ios::binary);
