@@ -37,6 +37,22 @@ v1::VehicleProfile profile_file(const std::string& path) {
 
 bool is_file(const std::string& path) { return access(path.c_str(), R_OK) == 0; }
 
+SendProgress::SendProgress(std::string what, std::size_t total)
+    : what_(std::move(what)), total_(total), tty_(isatty(STDERR_FILENO)) {}
+
+void SendProgress::sent(std::size_t bytes) {
+  if (total_ <= (4u << 20)) return;
+  const int pct = static_cast<int>(100.0 * bytes / total_);
+  if (tty_ ? pct == last_pct_ : pct / 25 == last_pct_ / 25) return;
+  std::fprintf(stderr, tty_ ? "\r%s: %3d%% (%.1f of %.1f MB)" : "%s: %3d%% (%.1f of %.1f MB)\n", what_.c_str(), pct,
+               bytes / 1e6, total_ / 1e6);
+  last_pct_ = pct;
+}
+
+void SendProgress::done() {
+  if (tty_ && last_pct_ >= 0) std::fprintf(stderr, "\n");
+}
+
 v1::MapFormat file_format(const std::string& path, const std::optional<std::string>& given, const std::string& field) {
   std::string fmt = given.value_or(path.substr(path.find_last_of('.') + 1));
   for (auto& ch : fmt) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));

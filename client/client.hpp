@@ -66,6 +66,20 @@ std::optional<v1::VehicleProfile> choose_vehicle(const cli::Args& a, Request& re
   return from_file;
 }
 
+// Progress of a file sent in chunks, on stderr: a line that updates on a terminal, every 25 %
+// otherwise; silent for files of 4 MB or less.
+class SendProgress {
+ public:
+  SendProgress(std::string what, std::size_t total);
+  void sent(std::size_t bytes);  // so far
+  void done();                   // ends the terminal's line
+ private:
+  std::string what_;
+  std::size_t total_;
+  int last_pct_ = -1;
+  bool tty_;
+};
+
 // A point-cloud or DEM file's format: `given` (the --format value) or else its extension.
 v1::MapFormat file_format(const std::string& path, const std::optional<std::string>& given, const std::string& field);
 

@@ -125,8 +125,7 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
   bool ok = writer->Write(req);
   std::string buf(1 << 20, '\0');
   std::size_t sent = 0;
-  int last_pct = -1;
-  const bool tty = isatty(STDERR_FILENO);
+  SendProgress progress("uploading " + base, total);
   while (ok && sent < total) {
     in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
     const std::size_t n = static_cast<std::size_t>(in.gcount());
@@ -135,14 +134,9 @@ int cmd_upload(Client& c, const muons::cli::Args& a, const std::string& path) {
     chunk.set_chunk(buf.data(), n);
     ok = writer->Write(chunk);
     sent += n;
-    const int pct = static_cast<int>(100.0 * sent / total);
-    if (total > (4u << 20) && (tty ? pct != last_pct : pct / 25 != last_pct / 25)) {
-      std::fprintf(stderr, tty ? "\ruploading %s: %3d%% (%.1f of %.1f MB)" : "uploading %s: %3d%% (%.1f of %.1f MB)\n",
-                   base.c_str(), pct, sent / 1e6, total / 1e6);
-      last_pct = pct;
-    }
+    progress.sent(sent);
   }
-  if (tty && last_pct >= 0) std::fprintf(stderr, "\n");
+  progress.done();
   writer->WritesDone();
   const grpc::Status st = writer->Finish();
   if (!st.ok()) return rpc_failed(st);

@@ -1,5 +1,6 @@
 // muons-client update: changes a stored map as one new version (UpdateMap): boxes and
 // polygons removed, a scan added, the space its beams passed through cleared.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -57,12 +58,19 @@ int cmd_update(Client& c, const cli::Args& a, const std::string& map) {
   v1::UpdateMapResponse resp;
   auto writer = c.stub->UpdateMap(&ctx, &resp);
   bool ok = writer->Write(first);
+  SendProgress progress("sending the scan", scan.size());
   for (std::size_t off = 0; ok && off < scan.size(); off += 1 << 20) {
     v1::UpdateMapRequest chunk;
     chunk.set_chunk(scan.substr(off, 1 << 20));
     ok = writer->Write(chunk);
+    progress.sent(std::min(scan.size(), off + (1 << 20)));
   }
+  progress.done();
   writer->WritesDone();
+  // The server ingests the whole map again before it answers (seconds for millions of points).
+  const std::string next =
+      h->expected_version() ? "version " + std::to_string(h->expected_version() + 1) : std::string("the next version");
+  std::fprintf(stderr, "muons-client: the server is making %s of %s...\n", next.c_str(), map.c_str());
   const grpc::Status st = writer->Finish();
   if (!st.ok()) return rpc_failed(st);
   if (c.json) {
