@@ -77,12 +77,12 @@ const char* extension_of(CloudFormat f) {
 }
 
 // Reads a stored map file's record and checks its size and checksum; throws on damage.
-MapRecord read_record(const std::string& path, uint64_t& file_bytes, uint64_t* base_version = nullptr) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open");
+// A stored map file's header comments ("# muons KEY VALUE"), up to its DATA line: its byte
+// count, the point count and whether the data is binary go to the out-parameters.
+std::map<std::string, std::string> read_header(std::ifstream& in, std::size_t& header_bytes, std::size_t& points,
+                                               bool& have_data) {
   std::map<std::string, std::string> kv;
-  std::size_t header_bytes = 0, points = 0;
-  bool have_data = false;
+  header_bytes = 0, points = 0, have_data = false;
   for (std::string line; std::getline(in, line);) {
     header_bytes += line.size() + 1;
     if (line.rfind("# muons ", 0) == 0) {
@@ -98,6 +98,26 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes, uint64_t* b
     }
     if (header_bytes > 65536) break;
   }
+  return kv;
+}
+
+// The version a stored map file holds, from its header alone (1: never folded).
+uint64_t base_version_of(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::size_t header_bytes = 0, points = 0;
+  bool have_data = false;
+  auto kv = read_header(in, header_bytes, points, have_data);
+  if (!have_data || kv["version"] != "1") throw std::runtime_error(path + " is not a muons map file");
+  return kv.count("base_version") ? std::stoull(kv.at("base_version")) : 1;
+}
+
+MapRecord read_record(const std::string& path, uint64_t& file_bytes, uint64_t* base_version = nullptr) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open");
+  std::size_t header_bytes = 0, points = 0;
+  bool have_data = false;
+  std::map<std::string, std::string> kv = read_header(in, header_bytes, points, have_data);
   if (!have_data || kv["version"] != "1") throw std::runtime_error("not a muons map file");
   struct stat st {};
   stat(path.c_str(), &st);
@@ -508,8 +528,7 @@ PointList MapStore::points_at(const std::string& id, uint64_t version) {
   // The map file and the log are read separately; a server folding old versions in between
   // replaces both (file first), so a gap in the versions means: read them again.
   for (int attempt = 0; attempt < 5; ++attempt) {
-    uint64_t bytes = 0, base = 1;
-    read_record(map_path(id), bytes, &base);
+    const uint64_t base = base_version_of(map_path(id));  // the header only: the points are read next
     if (base > version) throw NotFoundError("map " + id + " version " + std::to_string(version) + " is no longer kept");
     PointList pts = load_point_cloud(map_path(id)).points;
     uint64_t end = 0;
