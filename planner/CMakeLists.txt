@@ -11,7 +11,9 @@ add_library(muons_planner
   src/column_grid.cpp
   src/density_grid.cpp
   src/surface_caster.cpp
+  src/map_ingest.cpp
   src/terrain_map.cpp
+  src/terrain_map_update.cpp
   src/map_edit.cpp
   src/vehicle_model.cpp
   src/terrain_assessor.cpp

@@ -2,33 +2,52 @@
 
 #include <algorithm>
 #include <limits>
+#include <stdexcept>
 
 namespace muons {
+namespace {
+
+Bounds bounds_of(const PointList& points) {
+  Bounds b{points[0], points[0]};
+  for (const Point& p : points) {
+    b.min = b.min.cwiseMin(p);
+    b.max = b.max.cwiseMax(p);
+  }
+  return b;
+}
+
+}  // namespace
 
 ColumnGrid::ColumnGrid(PointList points, float cell_size) : cell_(cell_size) {
   if (points.empty()) return;
-  Eigen::Vector3f lo = points[0], hi = points[0];
-  for (const Point& p : points) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  bounds_ = {lo, hi};
+  const ColumnLattice l = lattice_for(bounds_of(points), cell_size, points.size());
+  *this = ColumnGrid(std::move(points), l);
+}
+
+ColumnLattice ColumnGrid::lattice_for(const Bounds& b, float cell_size, std::size_t n) {
   // Keep the dense column table bounded on huge sparse maps: at most 8 columns a point (64 k
   // at least), never 64 M. (A hundred points 100 km apart once made 64 M columns: a
   // fuzzer's timeout.)
-  const double max_columns = std::min(64.0e6, std::max(double(1 << 16), 8.0 * static_cast<double>(points.size())));
+  const double max_columns = std::min(64.0e6, std::max(double(1 << 16), 8.0 * static_cast<double>(n)));
+  ColumnLattice l{b.min.x(), b.min.y(), cell_size, 0, 0};
   for (;;) {
-    nx_ = static_cast<int>(std::floor((hi.x() - lo.x()) / cell_)) + 1;
-    ny_ = static_cast<int>(std::floor((hi.y() - lo.y()) / cell_)) + 1;
-    if (static_cast<double>(nx_) * ny_ <= max_columns) break;
-    cell_ *= 2;
+    l.nx = static_cast<int>(std::floor((b.max.x() - b.min.x()) / l.cell)) + 1;
+    l.ny = static_cast<int>(std::floor((b.max.y() - b.min.y()) / l.cell)) + 1;
+    if (static_cast<double>(l.nx) * l.ny <= max_columns) break;
+    l.cell *= 2;
   }
-  const std::size_t ncol = static_cast<std::size_t>(nx_) * ny_;
+  return l;
+}
+
+ColumnGrid::ColumnGrid(PointList points, const ColumnLattice& lattice) : lattice_(lattice) {
+  cell_ = lattice.cell, nx_ = lattice.nx, ny_ = lattice.ny;
+  if (points.empty()) return;
+  bounds_ = bounds_of(points);
+  const std::size_t ncol = lattice_.columns();
   std::vector<uint32_t> col(points.size());
   start_.assign(ncol + 1, 0);
   for (std::size_t k = 0; k < points.size(); ++k) {
-    const int i = clamp_col(points[k].x(), lo.x(), nx_), j = clamp_col(points[k].y(), lo.y(), ny_);
-    col[k] = static_cast<uint32_t>(static_cast<std::size_t>(j) * nx_ + i);
+    col[k] = static_cast<uint32_t>(static_cast<std::size_t>(lattice_.j(points[k].y())) * nx_ + lattice_.i(points[k].x()));
     ++start_[col[k] + 1];
   }
   for (std::size_t c = 0; c < ncol; ++c) {
@@ -43,6 +62,16 @@ ColumnGrid::ColumnGrid(PointList points, float cell_size) : cell_(cell_size) {
       std::sort(points_.begin() + start_[c], points_.begin() + start_[c + 1],
                 [](const Point& a, const Point& b) { return a.z() < b.z(); });
   }
+}
+
+ColumnGrid::ColumnGrid(PointList points, std::vector<uint32_t> start, const ColumnLattice& lattice)
+    : points_(std::move(points)), start_(std::move(start)), lattice_(lattice) {
+  cell_ = lattice.cell, nx_ = lattice.nx, ny_ = lattice.ny;
+  if (start_.size() != lattice_.columns() + 1 || start_.back() != points_.size())
+    throw std::invalid_argument("ColumnGrid: one start per column, the last one the number of points");
+  if (points_.empty()) return;
+  bounds_ = bounds_of(points_);
+  for (std::size_t c = 0; c + 1 < start_.size(); ++c) occupied_ += start_[c + 1] > start_[c];
 }
 
 }  // namespace muons

@@ -58,6 +58,40 @@ double DensityGrid::sparse_fraction(float s) const {
   return static_cast<double>(cell_spacing_.size() - denser) / cell_spacing_.size();
 }
 
+bool DensityGrid::same_cells(const DensityGrid& o) const {
+  return !levels_.empty() && !o.levels_.empty() && x0_ == o.x0_ && y0_ == o.y0_ &&
+         levels_.front().cell == o.levels_.front().cell && min_count_ == o.min_count_;
+}
+
+DensityGrid::BaseCells DensityGrid::base_cells() const {
+  BaseCells out;
+  if (levels_.empty()) return out;
+  const Level& base = levels_.front();
+  out.x0 = x0_, out.y0 = y0_, out.cell = base.cell, out.nx = base.nx, out.ny = base.ny;
+  out.spacing.resize(base.count.size());
+  out.occupied.resize(base.count.size());
+  for (int j = 0; j < base.ny; ++j)
+    for (int i = 0; i < base.nx; ++i) {
+      const std::size_t c = static_cast<std::size_t>(j) * base.nx + i;
+      out.spacing[c] = spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell);
+      out.occupied[c] = base.count[c] > 0;
+    }
+  return out;
+}
+
+std::vector<Eigen::Vector4f> DensityGrid::cells_changed_since(const DensityGrid& before) const {
+  std::vector<Eigen::Vector4f> out;
+  const BaseCells now = base_cells(), old = before.base_cells();
+  for (int j = 0; j < now.ny; ++j)
+    for (int i = 0; i < now.nx; ++i) {
+      if (i < old.nx && j < old.ny &&
+          now.spacing[static_cast<std::size_t>(j) * now.nx + i] == old.spacing[static_cast<std::size_t>(j) * old.nx + i])
+        continue;
+      out.emplace_back(x0_ + i * now.cell, y0_ + j * now.cell, x0_ + (i + 1) * now.cell, y0_ + (j + 1) * now.cell);
+    }
+  return out;
+}
+
 float DensityGrid::spacing_at(double x, double y) const {
   if (levels_.empty()) return 0;
   uint32_t n = 0;

@@ -133,7 +133,7 @@ bool region_contains(const EditRegion& region, double x, double y, double z) {
   return inside;
 }
 
-PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report) {
+PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report, PointList* removed) {
   validate_edit(edit);
   EditReport rep;
   std::optional<BeamBins> beams;
@@ -167,6 +167,7 @@ PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* r
       }
     }
     if (!drop) out.push_back(p);
+    else if (removed) removed->push_back(p);
   }
   out.insert(out.end(), edit.add.begin(), edit.add.end());
   rep.added = edit.add.size();

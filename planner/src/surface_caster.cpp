@@ -1,4 +1,4 @@
-// Embree is used here alone: one scene of disc points per map, vertical rays against it.
+// Embree is used here alone: one scene of disc points per tile, vertical rays against them.
 #include "muons/surface_caster.hpp"
 
 #include <cmath>
@@ -12,47 +12,94 @@
 
 namespace muons {
 
-struct SurfaceCaster::Scene {
+struct SurfaceCaster::Device {
   RTCDevice device = nullptr;
+  Device() : device(rtcNewDevice(nullptr)) {
+    if (!device) throw std::runtime_error("Embree: cannot create a device (error " +
+                                          std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  }
+  ~Device() { rtcReleaseDevice(device); }
+};
+
+struct SurfaceCaster::Tile {
+  std::shared_ptr<Device> device;  // outlives the scene
   RTCScene scene = nullptr;
-  ~Scene() {
+  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // where its discs reach (centres +- radius)
+  ~Tile() {
     if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
   }
 };
 
-SurfaceCaster::SurfaceCaster(const PointList& points, float disc_radius)
-    : SurfaceCaster(points, std::vector<float>(points.size(), disc_radius)) {
-  radius_ = disc_radius;
+SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, const std::vector<float>& radii) {
+  build_tiles(grid, radii, nullptr, nullptr);
 }
 
-SurfaceCaster::SurfaceCaster(const PointList& points, const std::vector<float>& radii)
-    : scene_(std::make_unique<Scene>()), radius_(radii.empty() ? 0.0f : *std::max_element(radii.begin(), radii.end())) {
-  if (radii.size() != points.size()) throw std::invalid_argument("SurfaceCaster: one disc radius per point");
-  scene_->device = rtcNewDevice(nullptr);
-  if (!scene_->device) throw std::runtime_error("Embree: cannot create a device (error " +
-                                                std::to_string(rtcGetDeviceError(nullptr)) + ")");
-  scene_->scene = rtcNewScene(scene_->device);
-  rtcSetSceneBuildQuality(scene_->scene, RTC_BUILD_QUALITY_MEDIUM);
-  if (!points.empty()) {
-    RTCGeometry geom = rtcNewGeometry(scene_->device, RTC_GEOMETRY_TYPE_DISC_POINT);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
-                                                          4 * sizeof(float), points.size()));
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      v[4 * i + 0] = points[i].x();
-      v[4 * i + 1] = points[i].y();
-      v[4 * i + 2] = points[i].z();
-      v[4 * i + 3] = radii[i];
-    }
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(scene_->scene, geom);
-    rtcReleaseGeometry(geom);
-  }
-  rtcCommitScene(scene_->scene);
-  if (rtcGetDeviceError(scene_->device) != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed");
+SurfaceCaster::SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, const std::vector<float>& radii,
+                             const std::vector<uint8_t>& rebuild) {
+  build_tiles(grid, radii, &before, &rebuild);
 }
 
 SurfaceCaster::~SurfaceCaster() = default;
+
+void SurfaceCaster::build_tiles(const ColumnGrid& grid, const std::vector<float>& radii, const SurfaceCaster* before,
+                                const std::vector<uint8_t>* rebuild) {
+  if (radii.size() != grid.size()) throw std::invalid_argument("SurfaceCaster: one disc radius per point");
+  device_ = before ? before->device_ : std::make_shared<Device>();
+  lattice_ = grid.lattice();
+  tiles_x_ = (lattice_.nx + kTileColumns - 1) / kTileColumns;
+  tiles_y_ = (lattice_.ny + kTileColumns - 1) / kTileColumns;
+  tiles_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, nullptr);
+  if (rebuild && rebuild->size() != tiles_.size()) throw std::invalid_argument("SurfaceCaster: one rebuild flag per tile");
+  radius_ = radii.empty() ? 0.0f : *std::max_element(radii.begin(), radii.end());
+  for (int tj = 0; tj < tiles_y_; ++tj)
+    for (int ti = 0; ti < tiles_x_; ++ti) {
+      const std::size_t t = static_cast<std::size_t>(tj) * tiles_x_ + ti;
+      if (before && !(*rebuild)[t]) {  // unchanged: the same tile of the version before
+        if (ti < before->tiles_x_ && tj < before->tiles_y_)
+          tiles_[t] = before->tiles_[static_cast<std::size_t>(tj) * before->tiles_x_ + ti];
+        continue;
+      }
+      const int i0 = ti * kTileColumns, i1 = std::min(lattice_.nx, i0 + kTileColumns);
+      const int j0 = tj * kTileColumns, j1 = std::min(lattice_.ny, j0 + kTileColumns);
+      std::size_t n = 0;
+      for (int j = j0; j < j1; ++j) {
+        const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
+        n += grid.column(row + i1 - 1).second - grid.column(row + i0).first;
+      }
+      if (n == 0) continue;
+      auto tile = std::make_shared<Tile>();
+      tile->device = device_;
+      tile->scene = rtcNewScene(device_->device);
+      rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_MEDIUM);
+      RTCGeometry geom = rtcNewGeometry(device_->device, RTC_GEOMETRY_TYPE_DISC_POINT);
+      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                                            4 * sizeof(float), n));
+      float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = -x0, y1 = -x0;
+      std::size_t out = 0;
+      for (int j = j0; j < j1; ++j) {
+        const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
+        for (uint32_t k = grid.column(row + i0).first, e = grid.column(row + i1 - 1).second; k < e; ++k, ++out) {
+          const Point& p = grid.points()[k];
+          v[4 * out + 0] = p.x();
+          v[4 * out + 1] = p.y();
+          v[4 * out + 2] = p.z();
+          v[4 * out + 3] = radii[k];
+          x0 = std::min(x0, p.x() - radii[k]), x1 = std::max(x1, p.x() + radii[k]);
+          y0 = std::min(y0, p.y() - radii[k]), y1 = std::max(y1, p.y() + radii[k]);
+        }
+      }
+      // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
+      const float slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
+      tile->x0 = x0 - slack, tile->y0 = y0 - slack, tile->x1 = x1 + slack, tile->y1 = y1 + slack;
+      rtcCommitGeometry(geom);
+      rtcAttachGeometry(tile->scene, geom);
+      rtcReleaseGeometry(geom);
+      rtcCommitScene(tile->scene);
+      if (rtcGetDeviceError(device_->device) != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed");
+      tiles_[t] = std::move(tile);
+      ++built_;
+    }
+}
 
 std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_from, double max_depth) const {
   // Embree asserts (and aborts) on rays it calls invalid: an origin beyond 1.8e18 or not a
@@ -61,25 +108,46 @@ std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_f
   constexpr double kFarthest = 1e17;
   if (!(std::abs(x) < kFarthest && std::abs(y) < kFarthest && std::abs(z_from) < kFarthest && max_depth >= 0))
     return std::nullopt;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRayHit rh;
-  rh.ray.org_x = static_cast<float>(x);
-  rh.ray.org_y = static_cast<float>(y);
-  rh.ray.org_z = static_cast<float>(z_from);
-  rh.ray.dir_x = 0.0f;
-  rh.ray.dir_y = 0.0f;
-  rh.ray.dir_z = -1.0f;
-  rh.ray.tnear = 0.0f;
-  rh.ray.tfar = static_cast<float>(max_depth);
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.flags = 0;
-  rh.ray.time = 0.0f;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(scene_->scene, &context, &rh);
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-  return static_cast<float>(z_from - rh.ray.tfar);
+  if (tiles_.empty()) return std::nullopt;
+  // The tiles whose discs may cover (x, y): the one it lies in and, near its sides, neighbours.
+  const double tile = static_cast<double>(lattice_.cell) * kTileColumns;
+  const auto range = [&](double v, double origin, int n, int& lo, int& hi) {
+    lo = static_cast<int>(std::clamp(std::floor((v - radius_ - origin) / tile) - 1, 0.0, n - 1.0));
+    hi = static_cast<int>(std::clamp(std::floor((v + radius_ - origin) / tile) + 1, 0.0, n - 1.0));
+  };
+  int ti0, ti1, tj0, tj1;
+  range(x, lattice_.x0, tiles_x_, ti0, ti1);
+  range(y, lattice_.y0, tiles_y_, tj0, tj1);
+  const float fx = static_cast<float>(x), fy = static_cast<float>(y);
+  float best = static_cast<float>(max_depth);
+  bool hit = false;
+  for (int tj = tj0; tj <= tj1; ++tj)
+    for (int ti = ti0; ti <= ti1; ++ti) {
+      const Tile* t = tiles_[static_cast<std::size_t>(tj) * tiles_x_ + ti].get();
+      if (!t || fx < t->x0 || fx > t->x1 || fy < t->y0 || fy > t->y1) continue;
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      RTCRayHit rh;
+      rh.ray.org_x = fx;
+      rh.ray.org_y = fy;
+      rh.ray.org_z = static_cast<float>(z_from);
+      rh.ray.dir_x = 0.0f;
+      rh.ray.dir_y = 0.0f;
+      rh.ray.dir_z = -1.0f;
+      rh.ray.tnear = 0.0f;
+      rh.ray.tfar = best;  // only nearer hits than the best so far
+      rh.ray.mask = 0xFFFFFFFFu;
+      rh.ray.flags = 0;
+      rh.ray.time = 0.0f;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(t->scene, &context, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+      best = rh.ray.tfar;
+      hit = true;
+    }
+  if (!hit) return std::nullopt;
+  return static_cast<float>(z_from - best);
 }
 
 }  // namespace muons

@@ -299,7 +299,9 @@ MapRecord MapUpload::commit() {
   if (cloud.points.size() > store_.limits_.max_points)
     throw LimitError("map has " + std::to_string(cloud.points.size()) + " points, more than the server's limit of " +
                      std::to_string(store_.limits_.max_points));
-  const PointList points = cloud.points;  // stored in upload order; the map reorders its copy
+  // Stored in upload order; the map reorders its copy. Kept in memory with the map: the next
+  // update edits these and redoes the map only where the edit reached.
+  auto points = std::make_shared<const PointList>(cloud.points);
   std::shared_ptr<const TerrainMap> map;
   try {
     MapOptions mo;
@@ -309,9 +311,13 @@ MapRecord MapUpload::commit() {
   } catch (const InputError& e) {
     throw InputError("map '" + header_.name + "'", e.what());
   }
-  MapRecord r = store_.store_ingested(header_, id_, points, *map, bytes_, cloud.report);
+  MapRecord r = store_.store_ingested(header_, id_, *points, *map, bytes_, cloud.report);
   committed_ = true;
   std::lock_guard<std::mutex> lock(store_.mu_);
+  if (auto it = store_.entries_.find(id_); it != store_.entries_.end()) {
+    it->second.raw = points;
+    it->second.raw_version = r.version;
+  }
   store_.add_loaded_locked(id_, map);
   r.loaded = true;
   return r;
@@ -634,7 +640,7 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
 }
 
 MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
-                           const std::function<MapEdit(const MapRecord&)>& make_edit, EditReport* report) {
+                           const std::function<MapEdit(const MapRecord&)>& make_edit, UpdateReport* report) {
   std::string id;
   std::shared_ptr<std::mutex> serial;
   {
@@ -654,7 +660,7 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
   UpdateLogWriter writer(log_path(id), dir_ + "/maps/" + id + ".lock");  // and one across servers
   MapRecord current;
   std::shared_ptr<const PointList> raw;
-  uint64_t log_end = 0;
+  std::shared_ptr<const TerrainMap> before;  // the current version's map, when in memory
   {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = entries_.find(id);
@@ -665,7 +671,10 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
     writer.read_new(e.log_end, end);
     e.log_end = end;
     current = e.record;
-    if (e.raw && e.raw_version == current.version) raw = e.raw;
+    if (e.raw && e.raw_version == current.version) {
+      raw = e.raw;
+      before = e.map;
+    }
   }
   if (expected_version != 0 && expected_version != current.version)
     throw ConflictError("map " + id + " is at version " + std::to_string(current.version) + ", the update expected " +
@@ -673,7 +682,10 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
   if (!raw) raw = std::make_shared<const PointList>(points_at(id, current.version));
   UpdateRecord rec;
   rec.edit = make_edit(current);
-  auto points = std::make_shared<const PointList>(apply_edit(*raw, rec.edit, report));
+  PointList changed;  // removed, then added: where the map is redone
+  EditReport edit_report;
+  auto points = std::make_shared<const PointList>(apply_edit(*raw, rec.edit, &edit_report, &changed));
+  changed.insert(changed.end(), rec.edit.add.begin(), rec.edit.add.end());
   if (points->size() > limits_.max_points)
     throw LimitError("the update makes " + std::to_string(points->size()) + " points, more than the server's limit of " +
                      std::to_string(limits_.max_points));
@@ -681,9 +693,19 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
   options.max_extent = limits_.max_extent_m;
   std::shared_ptr<const TerrainMap> map;
   try {
-    map = TerrainMap::build(*points, options, current.origin);
+    // Redone where the edit reached when the version before is in memory (the same map as a
+    // whole build, bit for bit), else built whole.
+    map = before ? TerrainMap::update(*before, *points, changed, options, current.origin)
+                 : TerrainMap::build(*points, options, current.origin);
   } catch (const InputError& e) {
     throw InputError("map '" + current.name + "'", std::string("the update would leave a map that cannot be used: ") + e.what());
+  }
+  if (report) {
+    report->edit = edit_report;
+    report->incremental = map->stats().incremental;
+    report->rebuilt_whole_because = before ? map->stats().rebuilt_whole_because : "the version before was not in memory";
+    report->recomputed_points = map->stats().recomputed_points;
+    report->ingest_ms = map->stats().total_ms;
   }
   rec.version = current.version + 1;
   rec.time_unix_ms = now_unix_ms();

@@ -77,6 +77,15 @@ struct UploadHeader {
 class MapStore;
 struct UpdateRecord;  // map_log.hpp
 
+// What an update did: the edit's counts, and how the new version's map was made.
+struct UpdateReport {
+  EditReport edit;
+  bool incremental = false;           // redone where the edit reached (else built whole)
+  std::string rebuilt_whole_because;  // when not (empty: the version before was not in memory)
+  uint64_t recomputed_points = 0;     // normals and roughness computed anew
+  double ingest_ms = 0;
+};
+
 // One upload in progress. Destroying it without commit() removes every trace of it.
 class MapUpload {
  public:
@@ -122,7 +131,7 @@ class MapStore {
   // directory. `expected_version` (0: any) refuses the update when the map is elsewhere
   // (ConflictError). A bad edit, or one whose map would not build, changes nothing.
   MapRecord update(const std::string& key, uint64_t expected_version,
-                   const std::function<MapEdit(const MapRecord&)>& make_edit, EditReport* report = nullptr);
+                   const std::function<MapEdit(const MapRecord&)>& make_edit, UpdateReport* report = nullptr);
   // Folds versions before `version` into the map's file: they can no longer be asked for.
   MapRecord drop_versions_before(const std::string& key, uint64_t version);
   // A path for a temporary file of this server's (removed at start).

@@ -202,7 +202,7 @@ grpc::Status PlanningService::UpdateMap(grpc::ServerContext* ctx, grpc::ServerRe
                                                             : "chunks were sent but add_format names no format for them");
     }
     if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "update interrupted; nothing was changed"};
-    EditReport report;
+    UpdateReport report;
     // In the map's local coordinates, which only the store knows (its origin).
     const auto make_edit = [&](const MapRecord& map) {
       MapEdit e;
@@ -229,13 +229,20 @@ grpc::Status PlanningService::UpdateMap(grpc::ServerContext* ctx, grpc::ServerRe
     };
     const MapRecord r = store_.update(h.map(), h.expected_version(), make_edit, &report);
     to_proto(r, response->mutable_map());
-    response->set_removed_in_regions(report.removed_in_regions);
-    response->set_cleared_by_beams(report.cleared_by_beams);
-    response->set_added(report.added);
+    response->set_removed_in_regions(report.edit.removed_in_regions);
+    response->set_cleared_by_beams(report.edit.cleared_by_beams);
+    response->set_added(report.edit.added);
+    response->set_ingest_ms(report.ingest_ms);
+    response->set_incremental(report.incremental);
+    response->set_rebuilt_whole_because(report.rebuilt_whole_because);
+    response->set_recomputed_points(report.recomputed_points);
     call.map = r.id;
-    call.outcome = "version " + std::to_string(r.version) + ": " + std::to_string(report.removed_in_regions) +
-                   " removed, " + std::to_string(report.cleared_by_beams) + " cleared, " +
-                   std::to_string(report.added) + " added";
+    call.outcome = "version " + std::to_string(r.version) + ": " + std::to_string(report.edit.removed_in_regions) +
+                   " removed, " + std::to_string(report.edit.cleared_by_beams) + " cleared, " +
+                   std::to_string(report.edit.added) + " added, " +
+                   (report.incremental ? std::to_string(report.recomputed_points) + " points redone"
+                                       : "built whole (" + report.rebuilt_whole_because + ")") +
+                   " in " + std::to_string(static_cast<int64_t>(report.ingest_ms)) + " ms";
     update_map_gauges();
     return grpc::Status::OK;
   });

@@ -122,6 +122,12 @@ TEST_F(MapUpdateTest, AScanAndARemovedBoxAreNewVersionsThatPlanAsTheSamePointsUp
   v1::UpdateMapResponse r3;
   st = update(api, rm, &r3);
   ASSERT_TRUE(st.ok()) << st.error_message();
+  // Both versions were made from the one before, in memory, only where the edit reached.
+  for (const v1::UpdateMapResponse* r : {&r2, &r3}) {
+    EXPECT_TRUE(r->incremental()) << r->rebuilt_whole_because();
+    EXPECT_GT(r->recomputed_points(), 0u);
+    EXPECT_LT(r->recomputed_points(), r->map().point_count() / 2);
+  }
   EXPECT_EQ(r3.map().version(), 3u);
 
   // The same edits in the library on the same points give the same points, in the same order.

@@ -13,24 +13,49 @@
 
 namespace muons {
 
+// Where the columns lie: column (i, j) covers x in [x0 + i cell, x0 + (i+1) cell), likewise y;
+// queries beyond the grid clamp to its edge columns.
+struct ColumnLattice {
+  float x0 = 0, y0 = 0, cell = 1;
+  int nx = 0, ny = 0;
+  // Column of a coordinate, clamped to the grid.
+  int col(float v, float origin, int n) const {
+    return std::clamp(static_cast<int>(std::floor((v - origin) / cell)), 0, n - 1);
+  }
+  int i(float x) const { return col(x, x0, nx); }
+  int j(float y) const { return col(y, y0, ny); }
+  std::size_t columns() const { return static_cast<std::size_t>(nx) * ny; }
+  // The same columns (origin and size; the grid may have grown or shrunk at its far sides).
+  bool same_columns(const ColumnLattice& o) const { return x0 == o.x0 && y0 == o.y0 && cell == o.cell; }
+};
+
 class ColumnGrid {
  public:
   ColumnGrid() = default;
-  // Takes the points and reorders them into column-major, z-sorted order.
+  // Takes the points and reorders them into column-major, z-sorted order, on a lattice with
+  // its origin at the points' least x and y.
   ColumnGrid(PointList points, float cell_size);
+  // The lattice the first constructor uses: origin at the bounds' least x and y, columns of
+  // cell_size, doubled until the table stays bounded for n points.
+  static ColumnLattice lattice_for(const Bounds& bounds, float cell_size, std::size_t n);
+  // The same on a given lattice (every point must fall inside it).
+  ColumnGrid(PointList points, const ColumnLattice& lattice);
+  // Points already in column-major, z-sorted order, start.size() == lattice.columns() + 1.
+  ColumnGrid(PointList points, std::vector<uint32_t> start, const ColumnLattice& lattice);
 
   const PointList& points() const { return points_; }
   std::size_t size() const { return points_.size(); }
   float cell_size() const { return cell_; }
   const Bounds& bounds() const { return bounds_; }
+  const ColumnLattice& lattice() const { return lattice_; }
   std::size_t occupied_columns() const { return occupied_; }
 
   // Calls f(index) for every point with x in [x0, x1], y in [y0, y1], z in [z0, z1].
   template <class F>
   void for_each_in_box(float x0, float y0, float x1, float y1, float z0, float z1, F&& f) const {
     if (points_.empty()) return;
-    const int i0 = clamp_col(x0, bounds_.min.x(), nx_), i1 = clamp_col(x1, bounds_.min.x(), nx_);
-    const int j0 = clamp_col(y0, bounds_.min.y(), ny_), j1 = clamp_col(y1, bounds_.min.y(), ny_);
+    const int i0 = lattice_.i(x0), i1 = lattice_.i(x1);
+    const int j0 = lattice_.j(y0), j1 = lattice_.j(y1);
     for (int j = j0; j <= j1; ++j) {
       for (int i = i0; i <= i1; ++i) {
         const std::size_t c = static_cast<std::size_t>(j) * nx_ + i;
@@ -67,10 +92,10 @@ class ColumnGrid {
         if ((points_[k] - c).squaredNorm() <= r2 && ++found >= n) return true;
       return false;
     };
-    const int ci = clamp_col(c.x(), bounds_.min.x(), nx_), cj = clamp_col(c.y(), bounds_.min.y(), ny_);
+    const int ci = lattice_.i(c.x()), cj = lattice_.j(c.y());
     if (visit(ci, cj)) return true;
-    const int i0 = clamp_col(c.x() - r, bounds_.min.x(), nx_), i1 = clamp_col(c.x() + r, bounds_.min.x(), nx_);
-    const int j0 = clamp_col(c.y() - r, bounds_.min.y(), ny_), j1 = clamp_col(c.y() + r, bounds_.min.y(), ny_);
+    const int i0 = lattice_.i(c.x() - r), i1 = lattice_.i(c.x() + r);
+    const int j0 = lattice_.j(c.y() - r), j1 = lattice_.j(c.y() + r);
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i)
         if ((i != ci || j != cj) && visit(i, j)) return true;
@@ -81,8 +106,8 @@ class ColumnGrid {
   // an upper bound of the box's count, in O(columns)).
   std::size_t count_in_columns(float x0, float y0, float x1, float y1) const {
     if (points_.empty()) return 0;
-    const int i0 = clamp_col(x0, bounds_.min.x(), nx_), i1 = clamp_col(x1, bounds_.min.x(), nx_);
-    const int j0 = clamp_col(y0, bounds_.min.y(), ny_), j1 = clamp_col(y1, bounds_.min.y(), ny_);
+    const int i0 = lattice_.i(x0), i1 = lattice_.i(x1);
+    const int j0 = lattice_.j(y0), j1 = lattice_.j(y1);
     std::size_t n = 0;
     for (int j = j0; j <= j1; ++j) {
       const std::size_t row = static_cast<std::size_t>(j) * nx_;
@@ -96,10 +121,6 @@ class ColumnGrid {
   std::pair<uint32_t, uint32_t> column(std::size_t c) const { return {start_[c], start_[c + 1]}; }
 
  private:
-  int clamp_col(float v, float origin, int n) const {
-    const int i = static_cast<int>(std::floor((v - origin) / cell_));
-    return std::clamp(i, 0, n - 1);
-  }
   std::pair<uint32_t, uint32_t> z_range(std::size_t c, float z0, float z1) const {
     const auto first = points_.begin() + start_[c], last = points_.begin() + start_[c + 1];
     auto b = std::lower_bound(first, last, z0, [](const Point& p, float z) { return p.z() < z; });
@@ -110,6 +131,7 @@ class ColumnGrid {
   PointList points_;
   std::vector<uint32_t> start_;  // column c holds points [start_[c], start_[c+1])
   Bounds bounds_;
+  ColumnLattice lattice_;
   float cell_ = 1.0f;
   int nx_ = 0, ny_ = 0;
   std::size_t occupied_ = 0;

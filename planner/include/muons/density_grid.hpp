@@ -24,6 +24,21 @@ class DensityGrid {
   // The share of occupied base cells (the map's area) whose spacing exceeds s.
   double sparse_fraction(float s) const;
 
+  // The base level cell by cell: cell (i, j) covers [x0 + i cell, x0 + (i+1) cell) x ...
+  struct BaseCells {
+    float x0 = 0, y0 = 0, cell = 0;
+    int nx = 0, ny = 0;
+    std::vector<float> spacing;     // what spacing_at gives inside the cell
+    std::vector<uint8_t> occupied;  // whether a point was counted in it
+  };
+  BaseCells base_cells() const;
+
+  // Whether the base cells lie where `o`'s do (origin and size), so cells can be compared.
+  bool same_cells(const DensityGrid& o) const;
+  // The base cells (x0, y0, x1, y1) whose spacing differs from `before`'s there: where
+  // an edit changed the spacing its points see (same_cells(before) must hold).
+  std::vector<Eigen::Vector4f> cells_changed_since(const DensityGrid& before) const;
+
  private:
   struct Level {
     float cell = 0;

@@ -47,7 +47,9 @@ bool region_contains(const EditRegion& region, double x, double y, double z);
 
 // `points` with the edit applied: points in any removal region dropped, then points the new
 // scan's beams passed through (when it has a sensor origin), then the scan appended. The
-// order of the points kept is theirs. Validates first.
-PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report = nullptr);
+// order of the points kept is theirs. Validates first. `removed` (if given) receives the points
+// dropped, in their order: with edit.add, what TerrainMap::update needs to know was changed.
+PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report = nullptr,
+                     PointList* removed = nullptr);
 
 }  // namespace muons

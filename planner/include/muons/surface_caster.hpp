@@ -1,19 +1,31 @@
 #pragma once
 // Ray casts against the map's points through Embree: each point is a horizontal-facing
 // disc (RTC_GEOMETRY_TYPE_DISC_POINT) whose radius covers the gap to its neighbours, so the
-// discs together form the terrain surface. Thread-safe once built.
+// discs together form the terrain surface. One Embree scene per tile of the column grid (a
+// square of kTileColumns x kTileColumns columns), so that an update of the map rebuilds the
+// tiles it touches and shares the others with the version before it. A cast asks only the
+// tiles whose discs can reach it; the hit is the same as one scene of all discs would give.
+// Thread-safe once built.
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
 
+#include "muons/column_grid.hpp"
 #include "muons/geometry.hpp"
 
 namespace muons {
 
 class SurfaceCaster {
  public:
-  SurfaceCaster(const PointList& points, float disc_radius);
-  SurfaceCaster(const PointList& points, const std::vector<float>& disc_radii);  // one per point
+  static constexpr int kTileColumns = 128;  // 32 m at the usual 0.25 m columns
+
+  // radii: one per point of the grid, in its order.
+  SurfaceCaster(const ColumnGrid& grid, const std::vector<float>& radii);
+  // `before`'s scenes for the tiles whose points and radii did not change (rebuild[t] == 0,
+  // t = tj * tiles_x + ti on this grid's tiles), new ones for the rest.
+  SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, const std::vector<float>& radii,
+                const std::vector<uint8_t>& rebuild);
   ~SurfaceCaster();
   SurfaceCaster(const SurfaceCaster&) = delete;
   SurfaceCaster& operator=(const SurfaceCaster&) = delete;
@@ -23,11 +35,21 @@ class SurfaceCaster {
   std::optional<float> surface_below(double x, double y, double z_from, double max_depth) const;
 
   float disc_radius() const { return radius_; }  // the largest
+  int tiles_x() const { return tiles_x_; }
+  int tiles_y() const { return tiles_y_; }
+  std::size_t tiles_built() const { return built_; }  // by this constructor (not shared)
 
  private:
-  struct Scene;
-  std::unique_ptr<Scene> scene_;
-  float radius_;
+  struct Device;
+  struct Tile;
+  void build_tiles(const ColumnGrid& grid, const std::vector<float>& radii, const SurfaceCaster* before,
+                   const std::vector<uint8_t>* rebuild);
+  std::shared_ptr<Device> device_;
+  std::vector<std::shared_ptr<const Tile>> tiles_;  // tiles_y_ x tiles_x_, null where empty
+  ColumnLattice lattice_;
+  int tiles_x_ = 0, tiles_y_ = 0;
+  float radius_ = 0;
+  std::size_t built_ = 0;
 };
 
 }  // namespace muons

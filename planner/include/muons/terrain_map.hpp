@@ -50,6 +50,11 @@ struct MapStats {
   std::size_t outliers_removed = 0;  // stray returns (MapOptions::remove_outliers)
   std::size_t thinned = 0;           // points beyond one per thin_voxel cube
   double index_ms = 0, normals_ms = 0, embree_ms = 0, total_ms = 0;
+  // Made by TerrainMap::update from the version before (false: built whole), and why not.
+  bool incremental = false;
+  std::string rebuilt_whole_because;
+  std::size_t recomputed_points = 0;  // normals and roughness computed anew (all, when whole)
+  std::size_t tiles_built = 0;        // Embree scenes built (the others shared with the version before)
 };
 
 struct SurfaceSample {
@@ -65,6 +70,16 @@ class TerrainMap {
   // the map works in these local coordinates and plan() translates requests and results.
   static std::shared_ptr<const TerrainMap> build(PointList points, const MapOptions& options = {},
                                                  const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
+
+  // The map of `points` after an edit of `before`'s (map_edit.hpp): `changed` holds the points
+  // the edit removed and added. The same map, bit for bit, as build(points, options, origin),
+  // made in time that follows the area the edit touched (outliers, normals, roughness and
+  // Embree tiles redone there; a few passes over the points elsewhere). Built whole instead
+  // (stats().rebuilt_whole_because says why) when the edit moves what the whole map's layout
+  // rests on: its least x or y, the column size, thinning, or other options.
+  static std::shared_ptr<const TerrainMap> update(const TerrainMap& before, PointList points, const PointList& changed,
+                                                  const MapOptions& options = {},
+                                                  const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
 
   const ColumnGrid& grid() const { return grid_; }
   const PointList& points() const { return grid_.points(); }
@@ -92,9 +107,18 @@ class TerrainMap {
 
  private:
   TerrainMap() = default;
+  static std::shared_ptr<const TerrainMap> build_whole(PointList points, const MapOptions& options,
+                                                       const Eigen::Vector3d& origin, const std::string& why);
   ColumnGrid grid_;
   std::vector<Point> normals_;
   std::vector<float> roughness_;
+  // What an update needs of the version before: each point's local spacing and whether it is
+  // isolated, the options and the layout it was built with.
+  std::vector<float> local_spacing_;
+  std::vector<uint8_t> isolated_;
+  MapOptions options_;
+  ColumnLattice stray_lattice_;  // of the points before outliers were removed
+  bool thinned_ = false, resorted_ = false;
   DensityGrid density_;
   std::unique_ptr<SurfaceCaster> caster_;
   MapStats stats_;

@@ -1,0 +1,195 @@
+#include "map_ingest.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <unordered_set>
+
+#include "muons/error.hpp"
+
+namespace muons::ingest {
+namespace {
+
+struct Voxel {
+  int64_t i, j, k;
+  bool operator==(const Voxel& o) const { return i == o.i && j == o.j && k == o.k; }
+};
+struct VoxelHash {
+  std::size_t operator()(const Voxel& v) const {
+    const auto u = [](int64_t x) { return static_cast<uint64_t>(x); };  // wraps, never overflows
+    return std::hash<uint64_t>()(u(v.i) * 73856093u ^ u(v.j) * 19349663u ^ u(v.k) * 83492791u);
+  }
+};
+
+// Neighbourhoods widened beyond this many times the roughness radius measure roughness from a
+// quadric (curvature removed), not a plane: at default settings, where posts are over 0.2 m apart.
+constexpr float kCurvedNeighbourhood = 2.0f;
+
+}  // namespace
+
+void check_input(const PointList& points, const MapOptions& opt) {
+  if (!(opt.roughness_radius > 0)) throw InputError("roughness_radius", "must be > 0");
+  if (!(opt.roughness_half_height > 0)) throw InputError("roughness_half_height", "must be > 0");
+  if (!(opt.disc_radius_factor > 0)) throw InputError("disc_radius_factor", "must be > 0");
+  if (!(opt.thin_voxel >= 0) || !std::isfinite(opt.thin_voxel)) throw InputError("thin_voxel", "must be a finite number >= 0");
+  if (!(opt.max_extent > 0)) throw InputError("max_extent", "must be > 0");
+  if (points.size() < std::max<std::size_t>(opt.min_points, 3))
+    throw InputError("points", "too few points: " + std::to_string(points.size()) + " (need at least " +
+                                   std::to_string(std::max<std::size_t>(opt.min_points, 3)) + ")");
+  for (const Point& p : points)
+    if (!p.allFinite()) throw InputError("points", "non-finite coordinates in the map");
+}
+
+Bounds bounds_of(const PointList& points) {
+  Bounds b{points[0], points[0]};
+  for (const Point& p : points) {
+    b.min = b.min.cwiseMin(p);
+    b.max = b.max.cwiseMax(p);
+  }
+  return b;
+}
+
+PointList thinned(PointList pts, float voxel) {
+  std::unordered_set<Voxel, VoxelHash> seen;
+  seen.reserve(pts.size());
+  std::size_t kept = 0;
+  for (const Point& p : pts) {
+    const auto cell = [&](float v) { return static_cast<int64_t>(std::floor(v / voxel)); };
+    if (seen.insert({cell(p.x()), cell(p.y()), cell(p.z())}).second) pts[kept++] = p;
+  }
+  pts.resize(kept);
+  return pts;
+}
+
+// Refuses points that span no area (all at one spot or on one line: 5,000 copies of a point
+// are not a map) or an absurd one (a stray point at 1e30 m).
+void check_extent(const PointList& pts, const Bounds& b, double max_extent) {
+  const double w = double(b.max.x()) - b.min.x(), h = double(b.max.y()) - b.min.y();
+  char msg[300];
+  if (w > max_extent || h > max_extent) {
+    std::snprintf(msg, sizeof msg, "the points span %.4g x %.4g m in x and y, more than the %.0f m limit "
+                  "(a stray point far away? wrong units?)", w, h, max_extent);
+    throw InputError("points", msg);
+  }
+  // The narrowest width of the xy cloud, from its covariance (a uniform strip of width d has
+  // a standard deviation of d / sqrt(12) across it).
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const Point& p : pts) mean += p.head<2>().cast<double>();
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const Point& p : pts) {
+    const Eigen::Vector2d d = p.head<2>().cast<double>() - mean;
+    cov += d * d.transpose();
+  }
+  cov /= static_cast<double>(pts.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+  const double narrow = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(0)));
+  const double wide = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(1)));
+  if (narrow < 0.5) {
+    std::snprintf(msg, sizeof msg, "the points lie %s: %.3g x %.3g m across their principal directions, no area a "
+                  "vehicle fits on", wide < 0.5 ? "at one spot" : "on a line", wide, narrow);
+    throw InputError("points", msg);
+  }
+}
+
+void check_precision(const Bounds& b, float s) {
+  const double far = std::max({std::abs(b.min.x()), std::abs(b.max.x()), std::abs(b.min.y()), std::abs(b.max.y())});
+  const double ulp = far * std::pow(2.0, -23);
+  if (ulp > s / 4) {
+    char msg[300];
+    std::snprintf(msg, sizeof msg, "coordinates reach %.4g m, where float32 steps are %.3g m, more than a quarter of "
+                  "the %.3g m point spacing: subtract an offset (e.g. %.0f, %.0f) before upload, or upload LAS, whose "
+                  "local origin muons keeps", far, ulp, s, std::floor(b.min.x() / 1000) * 1000, std::floor(b.min.y() / 1000) * 1000);
+    throw InputError("points", msg);
+  }
+}
+
+float median_spacing(const PointList& pts, const DensityGrid& density) {
+  std::vector<float> s;
+  s.reserve(pts.size() / 16 + 1);
+  for (std::size_t k = 0; k < pts.size(); k += 16) s.push_back(density.spacing_at(pts[k].x(), pts[k].y()));
+  std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+  return s[s.size() / 2];
+}
+
+bool thins(const MapOptions& opt, const DensityGrid& density) {
+  return opt.thin_voxel > 0 && density.min_spacing() < 1.5f * opt.thin_voxel;
+}
+
+// A stray is nearly alone within r in 3D, yet the columns around it hold a surface (three
+// times the neighbours it lacks, at any height): a return above or below the ground, not a
+// point of a sparse part of the map, whose columns are as empty as its neighbourhood.
+bool is_stray(const ColumnGrid& grid, const Point& p, float r, int min_neighbours) {
+  if (grid.has_neighbours(p, r, min_neighbours)) return false;  // almost every point: stops early
+  const std::size_t column = grid.count_in_columns(p.x() - r, p.y() - r, p.x() + r, p.y() + r);
+  return column >= static_cast<std::size_t>(3 * min_neighbours);
+}
+
+PointShape shape_at(const ColumnGrid& grid, uint32_t k, float r, const MapOptions& opt, std::vector<uint32_t>& nb) {
+  const PointList& pts = grid.points();
+  const Point& p = pts[k];
+  PointShape out;
+  nb.clear();
+  grid.for_each_in_cylinder(p, r, opt.roughness_half_height, [&](uint32_t q) { nb.push_back(q); });
+  if (nb.size() < 3) {
+    out.isolated = true;
+    return out;
+  }
+  Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+  Eigen::Matrix3f sq = Eigen::Matrix3f::Zero();
+  for (uint32_t q : nb) {
+    const Eigen::Vector3f d = pts[q] - p;
+    sum += d;
+    sq.noalias() += d * d.transpose();
+  }
+  const float n = static_cast<float>(nb.size());
+  const Eigen::Vector3f mean = sum / n;
+  const Eigen::Matrix3f cov = sq / n - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> es;
+  es.computeDirect(cov);
+  Eigen::Vector3f normal = es.eigenvectors().col(0);
+  if (normal.z() < 0) normal = -normal;
+  float lo = 0, hi = 0;
+  if (r > kCurvedNeighbourhood * opt.roughness_radius && nb.size() >= 10) {
+    // A neighbourhood widened for a sparse map (a DTM's 2 m posts: 5 m) spans the
+    // terrain's own curvature, which is shape (TA's plane fit judges it), not roughness:
+    // the step is measured from a quadric fitted along the normal instead of the plane.
+    const Eigen::Vector3f t1 = es.eigenvectors().col(2), t2 = normal.cross(t1);
+    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+    const auto basis = [&](const Eigen::Vector3f& d) {
+      const double u = t1.dot(d), v = t2.dot(d);
+      Eigen::Matrix<double, 6, 1> phi;
+      phi << 1, u, v, u * u, u * v, v * v;
+      return phi;
+    };
+    for (uint32_t q : nb) {
+      const Eigen::Vector3f d = pts[q] - p;
+      const Eigen::Matrix<double, 6, 1> phi = basis(d);
+      a.noalias() += phi * phi.transpose();
+      rhs += phi * static_cast<double>(normal.dot(d));
+    }
+    const Eigen::Matrix<double, 6, 1> coef = a.ldlt().solve(rhs);
+    bool first = true;
+    for (uint32_t q : nb) {
+      const Eigen::Vector3f d = pts[q] - p;
+      const float s = static_cast<float>(normal.dot(d) - basis(d).dot(coef));
+      lo = first ? s : std::min(lo, s);
+      hi = first ? s : std::max(hi, s);
+      first = false;
+    }
+  } else {
+    for (uint32_t q : nb) {
+      const float s = normal.dot(pts[q] - p);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+    }
+  }
+  out.normal = normal;
+  out.roughness = hi - lo;
+  return out;
+}
+
+}  // namespace muons::ingest

@@ -1,0 +1,53 @@
+#pragma once
+// The steps that make a TerrainMap of points, shared by a whole build (terrain_map.cpp) and an
+// update that redoes them only where an edit reached (terrain_map_update.cpp), so that both
+// give the same map, bit for bit.
+#include <cmath>
+#include <cstdint>
+
+#include "muons/column_grid.hpp"
+#include "muons/density_grid.hpp"
+#include "muons/terrain_map.hpp"
+
+namespace muons::ingest {
+
+// Refuses options and points that make no map (InputError naming the field).
+void check_input(const PointList& points, const MapOptions& options);
+// Refuses points that span no area or an absurd one.
+void check_extent(const PointList& points, const Bounds& bounds, double max_extent);
+// Refuses coordinates whose float32 steps exceed a quarter of the spacing s.
+void check_precision(const Bounds& bounds, float spacing);
+Bounds bounds_of(const PointList& points);
+// At most one point per cube of side `voxel` (the first in the list); the rest dropped.
+PointList thinned(PointList points, float voxel);
+// The median of the local spacing over the points (every 16th: a fair sample).
+float median_spacing(const PointList& points, const DensityGrid& density);
+// Whether thinning applies: only where the map is denser than the voxel.
+bool thins(const MapOptions& options, const DensityGrid& density);
+
+// A point's neighbourhood radius: the roughness radius, wider where the map is sparse.
+inline float radius_at(const MapOptions& o, float local_spacing) {
+  return std::max(o.roughness_radius, o.density_radius_factor * local_spacing);
+}
+
+// The column grid's cell for a map whose typical neighbourhood radius is `radius`: the
+// options' radius times the nearest power of two, so that an edit which moves the median
+// spacing a little keeps the columns (and TerrainMap::update its work local). Typical
+// spacings (0.1, 0.2, 0.5, 1, 2 m) lie well inside a step, far from where it changes.
+inline float column_size(const MapOptions& o, float radius) {
+  return o.roughness_radius * std::exp2(std::round(std::log2(radius / o.roughness_radius)));
+}
+
+// A stray return: nearly alone within r in 3D while the columns around it hold a surface.
+bool is_stray(const ColumnGrid& grid, const Point& p, float r, int min_neighbours);
+
+// A point's normal and roughness (the paper's: the largest step along the normal between
+// neighbours in its cylinder); isolated when fewer than 3 neighbours (normal up, roughness 0).
+struct PointShape {
+  Point normal{0, 0, 1};
+  float roughness = 0;
+  bool isolated = false;
+};
+PointShape shape_at(const ColumnGrid& grid, uint32_t k, float r, const MapOptions& o, std::vector<uint32_t>& scratch);
+
+}  // namespace muons::ingest

@@ -1,0 +1,280 @@
+// TerrainMap::update: a map after an edit, redone only where the edit reached. Every step of
+// a whole build (terrain_map.cpp) is local to a point's neighbourhood once the layout is fixed
+// (the column lattice, the density cells): so the columns an edit changed are marked, widened
+// by the farthest a neighbourhood reaches once for outliers and once more for normals and
+// roughness, and everything outside is copied from the version before, in the same order a
+// whole build gives it.
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "map_ingest.hpp"
+#include "muons/error.hpp"
+#include "muons/terrain_map.hpp"
+
+namespace muons {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool same_options(const MapOptions& a, const MapOptions& b) {
+  return a.roughness_radius == b.roughness_radius && a.roughness_half_height == b.roughness_half_height &&
+         a.density_radius_factor == b.density_radius_factor && a.disc_radius_factor == b.disc_radius_factor &&
+         a.remove_outliers == b.remove_outliers && a.thin_voxel == b.thin_voxel &&
+         a.outlier_min_neighbours == b.outlier_min_neighbours && a.min_points == b.min_points;
+}
+
+bool same_lattice(const ColumnLattice& a, const ColumnLattice& b) {
+  return a.same_columns(b) && a.nx == b.nx && a.ny == b.ny;
+}
+
+// Marks `to` every column with points whose neighbourhoods (reach columns) see a column marked
+// `from`, and every `from` column: one summed-area table, one O(1) question a column.
+void spread(std::vector<uint8_t>& mark, const std::vector<int>& reach, const ColumnLattice& l, uint8_t from, uint8_t to) {
+  const std::size_t w = static_cast<std::size_t>(l.nx) + 1;
+  std::vector<uint32_t> sum(w * (l.ny + 1), 0);  // sum[(j+1) w + i+1]: `from` columns in [0, i] x [0, j]
+  for (int j = 0; j < l.ny; ++j) {
+    uint32_t row = 0;
+    for (int i = 0; i < l.nx; ++i) {
+      row += (mark[static_cast<std::size_t>(j) * l.nx + i] & from) != 0;
+      sum[(j + 1) * w + i + 1] = sum[j * w + i + 1] + row;
+    }
+  }
+  for (int j = 0; j < l.ny; ++j)
+    for (int i = 0; i < l.nx; ++i) {
+      const std::size_t c = static_cast<std::size_t>(j) * l.nx + i;
+      if (mark[c] & from) {
+        mark[c] |= to;
+        continue;
+      }
+      const int r = reach[c];
+      if (!r) continue;
+      const std::size_t i0 = std::max(0, i - r), i1 = std::min(l.nx - 1, i + r) + 1;
+      const std::size_t j0 = std::max(0, j - r), j1 = std::min(l.ny - 1, j + r) + 1;
+      if (sum[j1 * w + i1] - sum[j0 * w + i1] - sum[j1 * w + i0] + sum[j0 * w + i0]) mark[c] |= to;
+    }
+}
+
+}  // namespace
+
+std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, PointList points, const PointList& changed,
+                                                     const MapOptions& opt, const Eigen::Vector3d& origin) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ingest::check_input(points, opt);
+  if (!origin.allFinite()) throw InputError("origin", "must be finite");
+  const auto whole = [&](const char* why) { return build_whole(std::move(points), opt, origin, why); };
+  if (!same_options(before.options_, opt) || before.origin_ != origin)
+    return whole("other map options or origin than the version before's");
+  if (before.thinned_) return whole("the version before was thinned");
+  if (!same_lattice(before.grid_.lattice(), before.stray_lattice_))
+    return whole("the version before lost a point at its edge as an outlier");
+
+  std::unique_ptr<tbb::global_control> limit;
+  if (opt.threads > 0)
+    limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
+  auto map = std::shared_ptr<TerrainMap>(new TerrainMap());
+  map->origin_ = origin;
+  map->options_ = opt;
+  MapStats& st = map->stats_;
+
+  // The layout, exactly as a whole build computes it; where it moved, only a whole build works.
+  const Bounds b = ingest::bounds_of(points);
+  ingest::check_extent(points, b, opt.max_extent);
+  map->density_ = DensityGrid(points, b);
+  const DensityGrid& density = map->density_;
+  st.spacing = ingest::median_spacing(points, density);
+  ingest::check_precision(b, st.spacing);
+  if (ingest::thins(opt, density)) return whole("the edit makes the map dense enough to thin");
+  st.roughness_radius = std::max(opt.roughness_radius, opt.density_radius_factor * st.spacing);
+  const ColumnLattice lat = ColumnGrid::lattice_for(b, ingest::column_size(opt, st.roughness_radius), points.size());
+  if (!lat.same_columns(before.stray_lattice_)) return whole("the edit moves the map's least x or y, or its column size");
+  if (!density.same_cells(before.density_)) return whole("the edit moves the map's density cells");
+  const ColumnLattice& old_lat = before.grid_.lattice();
+
+  // Columns where points changed or see another spacing (kChanged); where outliers are redone
+  // and points may come or go (kRedo: a neighbourhood sees a changed column); where normals and
+  // roughness are redone (kReshape: a neighbourhood sees a kRedo column); and the points the
+  // outlier test of kRedo columns looks at (kWindow).
+  enum : uint8_t { kChanged = 1, kRedo = 2, kReshape = 4, kWindow = 8 };
+  std::vector<uint8_t> mark(lat.columns(), 0);
+  const auto column_of = [&](const Point& p) { return static_cast<std::size_t>(lat.j(p.y())) * lat.nx + lat.i(p.x()); };
+  for (const Point& p : changed) mark[column_of(p)] |= kChanged;
+  constexpr float kRounding = 1e-3f;  // a point on a cell's side may look up the next cell
+  for (const Eigen::Vector4f& cell : density.cells_changed_since(before.density_))
+    for (int j = lat.j(cell[1] - kRounding); j <= lat.j(cell[3] + kRounding); ++j)
+      for (int i = lat.i(cell[0] - kRounding); i <= lat.i(cell[2] + kRounding); ++i)
+        mark[static_cast<std::size_t>(j) * lat.nx + i] |= kChanged;
+  // How many columns the neighbourhoods of a column's points reach: from the widest spacing of
+  // the density cells it overlaps (0 where no point was counted).
+  const DensityGrid::BaseCells cells = density.base_cells();
+  std::vector<int> reach(lat.columns(), 0);
+  tbb::parallel_for(0, lat.ny, [&](int j) {
+    const auto cell_index = [&](float v, float origin, int n) {
+      return std::clamp(static_cast<int>(std::floor((v - origin) / cells.cell)), 0, n - 1);
+    };
+    const float y0 = lat.y0 + j * lat.cell;
+    const int cj0 = cell_index(y0 - kRounding, cells.y0, cells.ny), cj1 = cell_index(y0 + lat.cell + kRounding, cells.y0, cells.ny);
+    for (int i = 0; i < lat.nx; ++i) {
+      const float x0 = lat.x0 + i * lat.cell;
+      const int ci0 = cell_index(x0 - kRounding, cells.x0, cells.nx), ci1 = cell_index(x0 + lat.cell + kRounding, cells.x0, cells.nx);
+      float widest = 0;
+      bool occupied = false;
+      for (int cj = cj0; cj <= cj1; ++cj)
+        for (int ci = ci0; ci <= ci1; ++ci) {
+          const std::size_t c = static_cast<std::size_t>(cj) * cells.nx + ci;
+          widest = std::max(widest, cells.spacing[c]);
+          occupied = occupied || cells.occupied[c];
+        }
+      if (occupied)
+        reach[static_cast<std::size_t>(j) * lat.nx + i] = static_cast<int>(std::ceil(ingest::radius_at(opt, widest) / lat.cell)) + 1;
+    }
+  });
+  spread(mark, reach, lat, kChanged, kRedo);
+  spread(mark, reach, lat, kRedo, kReshape);
+  for (std::size_t c = 0; c < mark.size(); ++c) {
+    if (!(mark[c] & kRedo)) continue;
+    const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx), r = reach[c];
+    for (int jj = std::max(0, j - r); jj <= std::min(lat.ny - 1, j + r); ++jj)
+      for (int ii = std::max(0, i - r); ii <= std::min(lat.nx - 1, i + r); ++ii)
+        mark[static_cast<std::size_t>(jj) * lat.nx + ii] |= kWindow;
+  }
+
+  // The points there before outliers are removed, in the order a whole build sees them.
+  PointList near;
+  for (const Point& p : points)
+    if (mark[column_of(p)] & kWindow) near.push_back(p);
+  const ColumnGrid window(std::move(near), lat);
+  std::vector<std::size_t> redo;  // columns whose points may change
+  for (std::size_t c = 0; c < mark.size(); ++c)
+    if (mark[c] & kRedo) redo.push_back(c);
+  std::vector<uint8_t> stray(window.size(), 0);
+  if (opt.remove_outliers) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, redo.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t n = r.begin(); n != r.end(); ++n) {
+        const auto [kb, ke] = window.column(redo[n]);
+        for (uint32_t k = kb; k < ke; ++k) {
+          const Point& p = window.points()[k];
+          stray[k] = ingest::is_stray(window, p, ingest::radius_at(opt, density.spacing_at(p.x(), p.y())),
+                                      opt.outlier_min_neighbours);
+        }
+      }
+    });
+  }
+  const auto old_column = [&](std::size_t c) -> std::pair<uint32_t, uint32_t> {
+    const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx);
+    if (i >= old_lat.nx || j >= old_lat.ny) return {0, 0};
+    return before.grid_.column(static_cast<std::size_t>(j) * old_lat.nx + i);
+  };
+  std::size_t kept_total = before.grid_.size();
+  for (std::size_t c : redo) {
+    const auto [ob, oe] = old_column(c);
+    kept_total -= oe - ob;
+    const auto [kb, ke] = window.column(c);
+    for (uint32_t k = kb; k < ke; ++k) kept_total += !stray[k];
+  }
+  st.outliers_removed = points.size() - kept_total;
+  const bool resorted = st.outliers_removed > 0;
+  if (resorted != before.resorted_)
+    return whole(resorted ? "the edit makes the map's first outliers" : "the edit removes the map's last outliers");
+
+  // The new columns: copied where nothing reached, remade from the window elsewhere.
+  std::vector<uint32_t> start(lat.columns() + 1, 0);
+  for (std::size_t c = 0; c < lat.columns(); ++c) {
+    std::size_t n = 0;
+    if (mark[c] & kRedo) {
+      const auto [kb, ke] = window.column(c);
+      for (uint32_t k = kb; k < ke; ++k) n += !stray[k];
+    } else {
+      const auto [ob, oe] = old_column(c);
+      n = oe - ob;
+    }
+    start[c + 1] = start[c] + static_cast<uint32_t>(n);
+  }
+  PointList pts(start.back());
+  map->normals_.assign(pts.size(), Point(0, 0, 1));
+  map->roughness_.assign(pts.size(), 0.0f);
+  map->isolated_.assign(pts.size(), 0);
+  map->local_spacing_.assign(pts.size(), 0.0f);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, lat.columns(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t c = r.begin(); c != r.end(); ++c) {
+      uint32_t out = start[c];
+      if (mark[c] & kRedo) {
+        const auto [kb, ke] = window.column(c);
+        for (uint32_t k = kb; k < ke; ++k)
+          if (!stray[k]) pts[out++] = window.points()[k];
+        // A whole build sorts the columns again after removing outliers: the same here.
+        if (resorted && start[c + 1] - start[c] > 1)
+          std::sort(pts.begin() + start[c], pts.begin() + start[c + 1], [](const Point& a, const Point& q) { return a.z() < q.z(); });
+        continue;
+      }
+      const auto [ob, oe] = old_column(c);
+      std::copy(before.grid_.points().begin() + ob, before.grid_.points().begin() + oe, pts.begin() + out);
+      std::copy(before.normals_.begin() + ob, before.normals_.begin() + oe, map->normals_.begin() + out);
+      std::copy(before.roughness_.begin() + ob, before.roughness_.begin() + oe, map->roughness_.begin() + out);
+      std::copy(before.isolated_.begin() + ob, before.isolated_.begin() + oe, map->isolated_.begin() + out);
+      std::copy(before.local_spacing_.begin() + ob, before.local_spacing_.begin() + oe, map->local_spacing_.begin() + out);
+    }
+  });
+  map->grid_ = ColumnGrid(std::move(pts), std::move(start), lat);
+  map->stray_lattice_ = lat;
+  map->resorted_ = resorted;
+  if (resorted && !same_lattice(ColumnGrid::lattice_for(map->grid_.bounds(), ingest::column_size(opt, st.roughness_radius), map->grid_.size()), lat))
+    return whole("the edit makes an outlier of a point at the map's edge");
+  st.points = map->grid_.size();
+  st.bounds = map->grid_.bounds();
+  st.index_ms = ms_since(t0);
+
+  // Normals and roughness where a neighbourhood may have changed.
+  const auto t1 = std::chrono::steady_clock::now();
+  const ColumnGrid& grid = map->grid_;
+  std::vector<std::size_t> reshape;
+  for (std::size_t c = 0; c < mark.size(); ++c)
+    if (mark[c] & kReshape) reshape.push_back(c);
+  std::vector<std::size_t> done(reshape.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, reshape.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<uint32_t> nb;
+    for (std::size_t n = r.begin(); n != r.end(); ++n) {
+      const auto [kb, ke] = grid.column(reshape[n]);
+      for (uint32_t k = kb; k < ke; ++k) {
+        const Point& p = grid.points()[k];
+        const float local = density.spacing_at(p.x(), p.y());
+        map->local_spacing_[k] = local;
+        const ingest::PointShape s = ingest::shape_at(grid, k, ingest::radius_at(opt, local), opt, nb);
+        map->normals_[k] = s.normal;
+        map->roughness_[k] = s.roughness;
+        map->isolated_[k] = s.isolated;
+      }
+      done[n] = ke - kb;
+    }
+  });
+  for (std::size_t n : done) st.recomputed_points += n;
+  for (uint8_t v : map->isolated_) st.isolated_points += v;
+  st.normals_ms = ms_since(t1);
+
+  // Embree: new scenes for the tiles whose points or radii changed (kRedo), the rest shared.
+  const auto t2 = std::chrono::steady_clock::now();
+  std::vector<float> radii(map->local_spacing_);
+  for (float& s : radii) s *= opt.disc_radius_factor;
+  const int tiles_x = (lat.nx + SurfaceCaster::kTileColumns - 1) / SurfaceCaster::kTileColumns;
+  const int tiles_y = (lat.ny + SurfaceCaster::kTileColumns - 1) / SurfaceCaster::kTileColumns;
+  std::vector<uint8_t> rebuild(static_cast<std::size_t>(tiles_x) * tiles_y, 0);
+  for (std::size_t c : redo) {
+    const int ti = static_cast<int>(c % lat.nx) / SurfaceCaster::kTileColumns;
+    const int tj = static_cast<int>(c / lat.nx) / SurfaceCaster::kTileColumns;
+    rebuild[static_cast<std::size_t>(tj) * tiles_x + ti] = 1;
+  }
+  map->caster_ = std::make_unique<SurfaceCaster>(*before.caster_, grid, radii, rebuild);
+  st.tiles_built = map->caster_->tiles_built();
+  st.embree_ms = ms_since(t2);
+  st.incremental = true;
+  st.total_ms = ms_since(t0);
+  return map;
+}
+
+}  // namespace muons

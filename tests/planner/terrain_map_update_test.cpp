@@ -1,0 +1,207 @@
+// TerrainMap::update: a map after an edit, redone only where the edit reached, is the map a
+// whole build of the same points gives, bit for bit (points, normals, roughness, spacing, casts,
+// plans), whatever the edit: a scan added (denser than the map, beyond its edge, with stray
+// returns), regions removed, updates chained; and where the layout moves it is built whole.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "muons/map_edit.hpp"
+#include "muons/planner.hpp"
+#include "muons/random.hpp"
+#include "muons/synthetic_terrain.hpp"
+#include "muons/terrain_map.hpp"
+#include "muons/vehicle_profile.hpp"
+
+namespace muons {
+namespace {
+
+PointList base_points(double size = 60, double spacing = 0.1) {
+  synthetic::RoughTerrainOptions o;
+  o.size = size;
+  o.spacing = spacing;
+  o.seed = 3;
+  o.keep_clear = {{-20, -20}, {20, 20}};
+  PointList pts = synthetic::rough_terrain(o);
+  const auto height = synthetic::rough_terrain_height(o);
+  // A few stray returns (dust above the ground), so the map has outliers to begin with.
+  Rng rng(11);
+  for (int k = 0; k < 20; ++k) {
+    const float x = static_cast<float>(rng.uniform(-25, 25)), y = static_cast<float>(rng.uniform(-25, 25));
+    pts.emplace_back(x, y, static_cast<float>(height(x, y) + 2.5));
+  }
+  return pts;
+}
+
+// A scan of the ground: points every `spacing` m over a square, on the terrain, jittered.
+PointList scan(double cx, double cy, double half, double spacing, uint64_t seed, double size = 60) {
+  synthetic::RoughTerrainOptions o;
+  o.size = size;
+  o.seed = 3;
+  o.keep_clear = {{-20, -20}, {20, 20}};
+  const auto h = synthetic::rough_terrain_height(o);
+  return synthetic::sample_heightfield(cx - half, cy - half, cx + half, cy + half, spacing, h, seed, 0.4);
+}
+
+EditRegion box(double x0, double y0, double x1, double y1) { return {{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, {}, {}}; }
+
+bool same_bits(const void* a, const void* b, std::size_t n) { return std::memcmp(a, b, n) == 0; }
+
+void expect_same_map(const TerrainMap& got, const TerrainMap& want) {
+  ASSERT_EQ(got.points().size(), want.points().size());
+  EXPECT_TRUE(same_bits(got.points().data(), want.points().data(), want.points().size() * sizeof(Point))) << "points";
+  EXPECT_TRUE(same_bits(got.normals().data(), want.normals().data(), want.normals().size() * sizeof(Point))) << "normals";
+  EXPECT_TRUE(same_bits(got.roughness().data(), want.roughness().data(), want.roughness().size() * sizeof(float)))
+      << "roughness";
+  EXPECT_EQ(got.stats().outliers_removed, want.stats().outliers_removed);
+  EXPECT_EQ(got.stats().isolated_points, want.stats().isolated_points);
+  EXPECT_EQ(got.stats().spacing, want.stats().spacing);
+  EXPECT_EQ(got.stats().roughness_radius, want.stats().roughness_radius);
+  EXPECT_TRUE(same_bits(&got.bounds(), &want.bounds(), sizeof(Bounds)));
+  // Casts and spacing everywhere, including off the map and at its edges.
+  Rng rng(5);
+  const Bounds& b = want.bounds();
+  int differ = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const double x = rng.uniform(b.min.x() - 1, b.max.x() + 1), y = rng.uniform(b.min.y() - 1, b.max.y() + 1);
+    differ += got.surface_z(x, y) != want.surface_z(x, y);
+    differ += got.spacing_at(x, y) != want.spacing_at(x, y);
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(got.sparse_fraction(0.3f), want.sparse_fraction(0.3f));
+}
+
+// Applies the edit to `raw` both ways; returns the updated map (and checks it against whole).
+std::shared_ptr<const TerrainMap> check_update(const TerrainMap& before, PointList& raw, const MapEdit& edit,
+                                               bool expect_incremental = true) {
+  PointList changed;
+  PointList next = apply_edit(raw, edit, nullptr, &changed);
+  changed.insert(changed.end(), edit.add.begin(), edit.add.end());
+  const auto updated = TerrainMap::update(before, next, changed);
+  const auto whole = TerrainMap::build(next);
+  EXPECT_EQ(updated->stats().incremental, expect_incremental) << updated->stats().rebuilt_whole_because;
+  expect_same_map(*updated, *whole);
+  if (expect_incremental) EXPECT_LT(updated->stats().recomputed_points, whole->points().size() / 2);
+  raw = std::move(next);
+  return updated;
+}
+
+class TerrainMapUpdate : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    raw_ = new PointList(base_points());
+    map_ = new std::shared_ptr<const TerrainMap>(TerrainMap::build(*raw_));
+  }
+  static void TearDownTestSuite() {
+    delete raw_;
+    delete map_;
+  }
+  static PointList* raw_;
+  static std::shared_ptr<const TerrainMap>* map_;
+};
+PointList* TerrainMapUpdate::raw_ = nullptr;
+std::shared_ptr<const TerrainMap>* TerrainMapUpdate::map_ = nullptr;
+
+TEST_F(TerrainMapUpdate, BaseMapHasOutliersSoTheyAreTested) { EXPECT_GT((*map_)->stats().outliers_removed, 0u); }
+
+TEST_F(TerrainMapUpdate, ADenserScanWithItsSensorOriginIsTheWholeBuildsMap) {
+  PointList raw = *raw_;
+  MapEdit e;
+  // Twice as dense as the map (the spacing changes there), inside one 32 m tile of the four.
+  e.add = scan(14, -14, 4, 0.05, 21);
+  e.sensor_origin = Eigen::Vector3d(14, -14, 20);
+  const auto m = check_update(**map_, raw, e);
+  EXPECT_GT(m->stats().recomputed_points, e.add.size());
+  EXPECT_EQ(m->stats().tiles_built, 1u);
+}
+
+TEST_F(TerrainMapUpdate, RemovedBoxesAndPolygonsWithHeightsAreTheWholeBuildsMap) {
+  PointList raw = *raw_;
+  MapEdit e;
+  e.remove.push_back(box(-10, -10, 0, 0));
+  e.remove.push_back({{{10, 10}, {18, 11}, {12, 19}}, -100.0, 0.5});
+  check_update(**map_, raw, e);
+}
+
+TEST_F(TerrainMapUpdate, APileDumpedWhereTheGroundWasChangesNeighboursButNotTheSpacing) {
+  // The same points raised by 40 cm, off the columns' sides: the density cells keep their
+  // counts, so only the neighbourhoods' reach says which normals change around the pile.
+  PointList raw = *raw_;
+  MapEdit e;
+  e.remove.push_back(box(-7.13, 4.07, -3.11, 8.09));
+  for (const Point& p : raw)
+    if (region_contains(e.remove[0], p.x(), p.y(), p.z())) e.add.emplace_back(p.x(), p.y(), p.z() + 0.4f);
+  const auto m = check_update(**map_, raw, e);
+  EXPECT_GT(m->stats().recomputed_points, e.add.size() + 1000);
+}
+
+TEST_F(TerrainMapUpdate, ScansBeyondTheFarEdgesAndStrayReturnsAreTheWholeBuildsMap) {
+  PointList raw = *raw_;
+  MapEdit e;
+  e.add = scan(31, 31, 3, 0.1, 22, 80);  // past x = 30 and y = 30: the grid grows
+  for (int k = 0; k < 5; ++k) e.add.emplace_back(2.0f * k, 3.0f, 40.0f);  // strays high above
+  check_update(**map_, raw, e);
+}
+
+TEST_F(TerrainMapUpdate, ChainedUpdatesStayTheWholeBuildsMap) {
+  PointList raw = *raw_;
+  std::shared_ptr<const TerrainMap> m = *map_;
+  Rng rng(9);
+  for (int step = 0; step < 4; ++step) {
+    MapEdit e;
+    const double x = rng.uniform(-20, 20), y = rng.uniform(-20, 20);
+    if (step % 2) e.remove.push_back(box(x - 2, y - 2, x + 2, y + 2));
+    e.add = scan(x, y, 2.5, 0.08, 30 + step);
+    m = check_update(*m, raw, e);
+  }
+}
+
+TEST_F(TerrainMapUpdate, PlansOnTheUpdatedMapEqualPlansOnTheWholeBuild) {
+  PointList raw = *raw_;
+  MapEdit e;
+  e.remove.push_back(box(-2, -2, 2, 2));
+  e.add = scan(-5, 5, 3, 0.07, 40);
+  PointList changed;
+  PointList next = apply_edit(raw, e, nullptr, &changed);
+  changed.insert(changed.end(), e.add.begin(), e.add.end());
+  const auto updated = TerrainMap::update(**map_, next, changed);
+  const auto whole = TerrainMap::build(next);
+  ASSERT_TRUE(updated->stats().incremental);
+  for (int seed = 1; seed <= 3; ++seed) {
+    PlanRequest r;
+    find_builtin_profile("husky")->apply_to(r);
+    r.params = *find_parameter_set("PS3");
+    r.seed = static_cast<uint64_t>(seed);
+    r.start = {-20, -20};
+    r.goal = {20, 20};
+    const PlanResult a = plan(updated, r), b = plan(whole, r);
+    EXPECT_EQ(a.outcome, b.outcome);
+    ASSERT_EQ(a.waypoints.size(), b.waypoints.size());
+    for (std::size_t k = 0; k < a.waypoints.size(); ++k) {
+      EXPECT_EQ(a.waypoints[k].x, b.waypoints[k].x);
+      EXPECT_EQ(a.waypoints[k].y, b.waypoints[k].y);
+      EXPECT_EQ(a.waypoints[k].z, b.waypoints[k].z);
+    }
+  }
+}
+
+TEST_F(TerrainMapUpdate, PointsWestOfTheMapMoveItsLayoutAndBuildItWhole) {
+  PointList raw = *raw_;
+  MapEdit e;
+  e.add = scan(-31, 0, 2, 0.1, 50, 80);  // past x = -30: the least x moves
+  const auto m = check_update(**map_, raw, e, false);
+  EXPECT_NE(m->stats().rebuilt_whole_because.find("least x"), std::string::npos) << m->stats().rebuilt_whole_because;
+}
+
+TEST(TerrainMapUpdateSparse, ADtmWithABoxRemovedIsTheWholeBuildsMap) {
+  PointList raw = base_points(200, 1.0);  // 1 m posts: widened, curved neighbourhoods
+  const auto before = TerrainMap::build(raw);
+  MapEdit e;
+  e.remove.push_back(box(-30, -30, -20, -20));
+  e.add = scan(40, 40, 10, 1.0, 60, 200);
+  check_update(*before, raw, e);
+}
+
+}  // namespace
+}  // namespace muons
