@@ -35,7 +35,13 @@ std::string pcd_bytes(const PointList& pts, const std::string& path) {
 struct Timed {
   double ms = 0;
   v1::MapInfo info;
+  v1::UpdateMapResponse update;  // for updates: how the new version was made
 };
+
+std::string how(const Timed& t) {
+  if (!t.update.incremental()) return "whole (" + t.update.rebuilt_whole_because() + ")";
+  return std::to_string(t.update.recomputed_points()) + " points redone";
+}
 
 Timed upload(v1::PlanningService::Stub& stub, const std::string& name, const std::string& bytes) {
   grpc::ClientContext ctx;
@@ -77,6 +83,7 @@ Timed update(v1::PlanningService::Stub& stub, const v1::MapUpdateHeader& header,
   if (!st.ok()) throw std::runtime_error("update failed: " + st.error_message());
   t.ms = ms_since(t0);
   t.info = resp.map();
+  t.update = resp;
   return t;
 }
 
@@ -176,13 +183,13 @@ int main(int argc, char** argv) {
        << " hardware threads. Map: procedural rough terrain " << size << " x " << size << " m at 0.1 m, "
        << pts.size() << " points; muons-server over loopback.\n\n"
        << "| change | UpdateMap (until plannable) | the same points uploaded whole | ratio | of which ingest (update / whole) | "
-          "plans equal |\n|---|---:|---:|---:|---:|---|\n"
+          "how the update made the map | plans equal |\n|---|---:|---:|---:|---:|---|---|\n"
        << "| add a " << scan.size() << "-point scan | **" << fmt(added.ms, 0) << " ms** | " << fmt(whole2.ms, 0) << " ms | "
-       << fmt(added.ms / whole2.ms, 2) << " | " << fmt(added.info.ingest_ms(), 0) << " / " << fmt(whole2.info.ingest_ms(), 0)
-       << " ms | " << (equal_add ? "yes" : "NO") << " |\n"
+       << fmt(added.ms / whole2.ms, 3) << " | " << fmt(added.update.ingest_ms(), 0) << " / " << fmt(whole2.info.ingest_ms(), 0)
+       << " ms | " << how(added) << " | " << (equal_add ? "yes" : "NO") << " |\n"
        << "| remove a " << box << " x " << box << " m box | **" << fmt(removed.ms, 0) << " ms** | " << fmt(whole3.ms, 0)
-       << " ms | " << fmt(removed.ms / whole3.ms, 2) << " | " << fmt(removed.info.ingest_ms(), 0) << " / "
-       << fmt(whole3.info.ingest_ms(), 0) << " ms | " << (equal_rm ? "yes" : "NO") << " |\n\n"
+       << " ms | " << fmt(removed.ms / whole3.ms, 3) << " | " << fmt(removed.update.ingest_ms(), 0) << " / "
+       << fmt(whole3.info.ingest_ms(), 0) << " ms | " << how(removed) << " | " << (equal_rm ? "yes" : "NO") << " |\n\n"
        << "First plan after the scan (35 m, PS3, husky-paper): " << fmt(first_plan_add, 0) << " ms. Initial upload: "
        << fmt(base.ms, 0) << " ms.\n";
     std::fputs(md.str().c_str(), stdout);

@@ -1,5 +1,7 @@
 #include "map_ingest.hpp"
 
+#include <sys/mman.h>
+
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +30,14 @@ struct VoxelHash {
 constexpr float kCurvedNeighbourhood = 2.0f;
 
 }  // namespace
+
+void advise_huge_pages(const void* data, std::size_t bytes) {
+  constexpr std::size_t kHuge = 2u << 20;
+  if (bytes < 4 * kHuge) return;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a hint: failure is harmless
+}
 
 void check_input(const PointList& points, const MapOptions& opt) {
   if (!(opt.roughness_radius > 0)) throw InputError("roughness_radius", "must be > 0");

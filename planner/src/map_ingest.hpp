@@ -11,6 +11,19 @@
 
 namespace muons::ingest {
 
+// Sizes v to n elements on memory the kernel may back with huge pages: a map's arrays are
+// hundreds of MB, and faulting them in 4 KB pages costs more than filling them (an update
+// makes them anew while the version before stays in use).
+void advise_huge_pages(const void* data, std::size_t bytes);
+template <class V>
+void allocate(V& v, std::size_t n) {
+  v.clear();
+  v.shrink_to_fit();
+  v.reserve(n);
+  advise_huge_pages(v.data(), n * sizeof(typename V::value_type));
+  v.resize(n);
+}
+
 // Refuses options and points that make no map (InputError naming the field).
 void check_input(const PointList& points, const MapOptions& options);
 // Refuses points that span no area or an absurd one.

@@ -25,32 +25,32 @@ struct SurfaceCaster::Tile {
   std::shared_ptr<Device> device;  // outlives the scene
   RTCScene scene = nullptr;
   float x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // where its discs reach (centres +- radius)
+  float radius = 0;                      // its largest disc
   ~Tile() {
     if (scene) rtcReleaseScene(scene);
   }
 };
 
-SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, const std::vector<float>& radii) {
-  build_tiles(grid, radii, nullptr, nullptr);
+SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, const std::vector<float>& spacing, float factor) {
+  build_tiles(grid, spacing, factor, nullptr, nullptr);
 }
 
-SurfaceCaster::SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, const std::vector<float>& radii,
-                             const std::vector<uint8_t>& rebuild) {
-  build_tiles(grid, radii, &before, &rebuild);
+SurfaceCaster::SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, const std::vector<float>& spacing,
+                             float factor, const std::vector<uint8_t>& rebuild) {
+  build_tiles(grid, spacing, factor, &before, &rebuild);
 }
 
 SurfaceCaster::~SurfaceCaster() = default;
 
-void SurfaceCaster::build_tiles(const ColumnGrid& grid, const std::vector<float>& radii, const SurfaceCaster* before,
-                                const std::vector<uint8_t>* rebuild) {
-  if (radii.size() != grid.size()) throw std::invalid_argument("SurfaceCaster: one disc radius per point");
+void SurfaceCaster::build_tiles(const ColumnGrid& grid, const std::vector<float>& spacing, float factor,
+                                const SurfaceCaster* before, const std::vector<uint8_t>* rebuild) {
+  if (spacing.size() != grid.size()) throw std::invalid_argument("SurfaceCaster: one spacing per point");
   device_ = before ? before->device_ : std::make_shared<Device>();
   lattice_ = grid.lattice();
   tiles_x_ = (lattice_.nx + kTileColumns - 1) / kTileColumns;
   tiles_y_ = (lattice_.ny + kTileColumns - 1) / kTileColumns;
   tiles_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, nullptr);
   if (rebuild && rebuild->size() != tiles_.size()) throw std::invalid_argument("SurfaceCaster: one rebuild flag per tile");
-  radius_ = radii.empty() ? 0.0f : *std::max_element(radii.begin(), radii.end());
   for (int tj = 0; tj < tiles_y_; ++tj)
     for (int ti = 0; ti < tiles_x_; ++ti) {
       const std::size_t t = static_cast<std::size_t>(tj) * tiles_x_ + ti;
@@ -83,9 +83,11 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, const std::vector<float>
           v[4 * out + 0] = p.x();
           v[4 * out + 1] = p.y();
           v[4 * out + 2] = p.z();
-          v[4 * out + 3] = radii[k];
-          x0 = std::min(x0, p.x() - radii[k]), x1 = std::max(x1, p.x() + radii[k]);
-          y0 = std::min(y0, p.y() - radii[k]), y1 = std::max(y1, p.y() + radii[k]);
+          const float r = spacing[k] * factor;
+          v[4 * out + 3] = r;
+          tile->radius = std::max(tile->radius, r);
+          x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
+          y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
         }
       }
       // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
@@ -99,6 +101,9 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, const std::vector<float>
       tiles_[t] = std::move(tile);
       ++built_;
     }
+  radius_ = 0;
+  for (const auto& t : tiles_)
+    if (t) radius_ = std::max(radius_, t->radius);
 }
 
 std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_from, double max_depth) const {

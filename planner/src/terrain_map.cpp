@@ -94,11 +94,11 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   const auto t1 = std::chrono::steady_clock::now();
   const ColumnGrid& grid = map->grid_;
   const PointList& pts = grid.points();
-  map->normals_.assign(pts.size(), Point(0, 0, 1));
-  map->roughness_.assign(pts.size(), 0.0f);
-  map->isolated_.assign(pts.size(), 0);
+  ingest::allocate(map->normals_, pts.size());  // every element written below
+  ingest::allocate(map->roughness_, pts.size());
+  ingest::allocate(map->isolated_, pts.size());
   std::vector<float>& local = map->local_spacing_;  // each point's, for its neighbourhood and its disc
-  local.resize(pts.size());
+  ingest::allocate(local, pts.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
     for (std::size_t k = range.begin(); k != range.end(); ++k) local[k] = density.spacing_at(pts[k].x(), pts[k].y());
   });
@@ -125,9 +125,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
 
   const auto t2 = std::chrono::steady_clock::now();
   // Each disc covers the gap to its neighbours at its own local spacing.
-  std::vector<float> radii(local);
-  for (float& s : radii) s *= opt.disc_radius_factor;
-  map->caster_ = std::make_unique<SurfaceCaster>(grid, radii);
+  map->caster_ = std::make_unique<SurfaceCaster>(grid, local, opt.disc_radius_factor);
   st.tiles_built = map->caster_->tiles_built();
   st.embree_ms = ms_since(t2);
   st.total_ms = ms_since(t0);

@@ -196,11 +196,13 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, P
     }
     start[c + 1] = start[c] + static_cast<uint32_t>(n);
   }
-  PointList pts(start.back());
-  map->normals_.assign(pts.size(), Point(0, 0, 1));
-  map->roughness_.assign(pts.size(), 0.0f);
-  map->isolated_.assign(pts.size(), 0);
-  map->local_spacing_.assign(pts.size(), 0.0f);
+  // Every element is written below: copied, or (kRedo columns) computed with the normals.
+  PointList pts;
+  ingest::allocate(pts, start.back());
+  ingest::allocate(map->normals_, pts.size());
+  ingest::allocate(map->roughness_, pts.size());
+  ingest::allocate(map->isolated_, pts.size());
+  ingest::allocate(map->local_spacing_, pts.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, lat.columns(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t c = r.begin(); c != r.end(); ++c) {
       uint32_t out = start[c];
@@ -259,8 +261,6 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, P
 
   // Embree: new scenes for the tiles whose points or radii changed (kRedo), the rest shared.
   const auto t2 = std::chrono::steady_clock::now();
-  std::vector<float> radii(map->local_spacing_);
-  for (float& s : radii) s *= opt.disc_radius_factor;
   const int tiles_x = (lat.nx + SurfaceCaster::kTileColumns - 1) / SurfaceCaster::kTileColumns;
   const int tiles_y = (lat.ny + SurfaceCaster::kTileColumns - 1) / SurfaceCaster::kTileColumns;
   std::vector<uint8_t> rebuild(static_cast<std::size_t>(tiles_x) * tiles_y, 0);
@@ -269,7 +269,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, P
     const int tj = static_cast<int>(c / lat.nx) / SurfaceCaster::kTileColumns;
     rebuild[static_cast<std::size_t>(tj) * tiles_x + ti] = 1;
   }
-  map->caster_ = std::make_unique<SurfaceCaster>(*before.caster_, grid, radii, rebuild);
+  map->caster_ = std::make_unique<SurfaceCaster>(*before.caster_, grid, map->local_spacing_, opt.disc_radius_factor, rebuild);
   st.tiles_built = map->caster_->tiles_built();
   st.embree_ms = ms_since(t2);
   st.incremental = true;

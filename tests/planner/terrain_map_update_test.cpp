@@ -82,7 +82,9 @@ std::shared_ptr<const TerrainMap> check_update(const TerrainMap& before, PointLi
   const auto whole = TerrainMap::build(next);
   EXPECT_EQ(updated->stats().incremental, expect_incremental) << updated->stats().rebuilt_whole_because;
   expect_same_map(*updated, *whole);
-  if (expect_incremental) EXPECT_LT(updated->stats().recomputed_points, whole->points().size() / 2);
+  if (expect_incremental) {
+    EXPECT_LT(updated->stats().recomputed_points, whole->points().size() / 2);
+  }
   raw = std::move(next);
   return updated;
 }
