@@ -5,18 +5,6 @@
 #include <stdexcept>
 
 namespace muons {
-namespace {
-
-Bounds bounds_of(const PointList& points) {
-  Bounds b{points[0], points[0]};
-  for (const Point& p : points) {
-    b.min = b.min.cwiseMin(p);
-    b.max = b.max.cwiseMax(p);
-  }
-  return b;
-}
-
-}  // namespace
 
 ColumnGrid::ColumnGrid(PointList points, float cell_size) : cell_(cell_size) {
   if (points.empty()) return;

@@ -1,11 +1,15 @@
 #include "muons/map_edit.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
 #include <unordered_map>
 
+#include "map_ingest.hpp"
 #include "muons/error.hpp"
 
 namespace muons {
@@ -140,36 +144,57 @@ PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* r
   // Bins as wide as the clearing angle at 10 m: a beam or two each, a few searched per point.
   if (edit.sensor_origin) beams.emplace(edit.add, *edit.sensor_origin, std::clamp(edit.clear_radius / 10.0, 1e-3, 0.05));
   const double r2 = edit.clear_radius * edit.clear_radius;
-  PointList out;
-  out.reserve(points.size() + edit.add.size());
-  for (const Point& p : points) {
-    bool drop = false;
-    for (const EditRegion& r : edit.remove)
-      if (region_contains(r, p.x(), p.y(), p.z())) {
-        drop = true;
-        ++rep.removed_in_regions;
-        break;
-      }
-    if (!drop && beams) {
-      const Eigen::Vector3d d = p.cast<double>() - *edit.sensor_origin;
-      const double range = d.norm();
-      if (range > 1e-6 && range < beams->max_range() + edit.clear_radius) {
-        const double angle = std::asin(std::min(1.0, edit.clear_radius / range));
-        beams->for_each_near(d, angle, [&](uint32_t k) {
-          if (drop) return;
-          const Eigen::Vector3d beam = edit.add[k].cast<double>() - *edit.sensor_origin;
-          const double len = beam.norm();
-          const double t = d.dot(beam) / len;  // how far along the beam p lies
-          if (t <= 0 || t >= len - edit.clear_margin) return;
-          if (range * range - t * t <= r2) drop = true;
-        });
-        if (drop) ++rep.cleared_by_beams;
-      }
-    }
-    if (!drop) out.push_back(p);
-    else if (removed) removed->push_back(p);
+  // Each region's xy box: almost every point of a large map lies outside all of them.
+  std::vector<Eigen::Vector4d> boxes;
+  for (const EditRegion& r : edit.remove) {
+    Eigen::Vector4d b(r.polygon[0].x(), r.polygon[0].y(), r.polygon[0].x(), r.polygon[0].y());
+    for (const Eigen::Vector2d& v : r.polygon) b << std::min(b[0], v.x()), std::min(b[1], v.y()), std::max(b[2], v.x()), std::max(b[3], v.y());
+    boxes.push_back(b);
   }
-  out.insert(out.end(), edit.add.begin(), edit.add.end());
+  // 0: kept, 1: in a region, 2: cleared by a beam. Decided in parallel, then kept in order.
+  std::vector<uint8_t> fate(points.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1 << 14), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t k = range.begin(); k != range.end(); ++k) {
+      const Point& p = points[k];
+      for (std::size_t i = 0; i < edit.remove.size(); ++i) {
+        const Eigen::Vector4d& b = boxes[i];
+        if (p.x() < b[0] || p.y() < b[1] || p.x() > b[2] || p.y() > b[3]) continue;
+        if (region_contains(edit.remove[i], p.x(), p.y(), p.z())) {
+          fate[k] = 1;
+          break;
+        }
+      }
+      if (fate[k] || !beams) continue;
+      const Eigen::Vector3d d = p.cast<double>() - *edit.sensor_origin;
+      const double range_to = d.norm();
+      if (!(range_to > 1e-6 && range_to < beams->max_range() + edit.clear_radius)) continue;
+      const double angle = std::asin(std::min(1.0, edit.clear_radius / range_to));
+      bool drop = false;
+      beams->for_each_near(d, angle, [&](uint32_t b) {
+        if (drop) return;
+        const Eigen::Vector3d beam = edit.add[b].cast<double>() - *edit.sensor_origin;
+        const double len = beam.norm();
+        const double t = d.dot(beam) / len;  // how far along the beam p lies
+        if (t <= 0 || t >= len - edit.clear_margin) return;
+        if (range_to * range_to - t * t <= r2) drop = true;
+      });
+      if (drop) fate[k] = 2;
+    }
+  });
+  std::size_t kept = 0;
+  for (uint8_t f : fate) {
+    kept += f == 0;
+    rep.removed_in_regions += f == 1;
+    rep.cleared_by_beams += f == 2;
+  }
+  PointList out;
+  ingest::allocate(out, kept + edit.add.size());
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    if (!fate[k]) out[n++] = points[k];
+    else if (removed) removed->push_back(points[k]);
+  }
+  std::copy(edit.add.begin(), edit.add.end(), out.begin() + n);
   rep.added = edit.add.size();
   if (report) *report = rep;
   return out;

@@ -52,15 +52,6 @@ void check_input(const PointList& points, const MapOptions& opt) {
     if (!p.allFinite()) throw InputError("points", "non-finite coordinates in the map");
 }
 
-Bounds bounds_of(const PointList& points) {
-  Bounds b{points[0], points[0]};
-  for (const Point& p : points) {
-    b.min = b.min.cwiseMin(p);
-    b.max = b.max.cwiseMax(p);
-  }
-  return b;
-}
-
 PointList thinned(PointList pts, float voxel) {
   std::unordered_set<Voxel, VoxelHash> seen;
   seen.reserve(pts.size());

@@ -30,7 +30,6 @@ void check_input(const PointList& points, const MapOptions& options);
 void check_extent(const PointList& points, const Bounds& bounds, double max_extent);
 // Refuses coordinates whose float32 steps exceed a quarter of the spacing s.
 void check_precision(const Bounds& bounds, float spacing);
-Bounds bounds_of(const PointList& points);
 // At most one point per cube of side `voxel` (the first in the list); the rest dropped.
 PointList thinned(PointList points, float voxel);
 // The median of the local spacing over the points (every 16th: a fair sample).

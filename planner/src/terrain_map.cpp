@@ -44,7 +44,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   MapStats& st = map->stats_;
   st.rebuilt_whole_because = why;
   {
-    const Bounds b = ingest::bounds_of(points);
+    const Bounds b = bounds_of(points);
     ingest::check_extent(points, b, opt.max_extent);
     map->density_ = DensityGrid(points, b);
     ingest::check_precision(b, ingest::median_spacing(points, map->density_));  // before voxel indices are computed

@@ -63,12 +63,12 @@ void spread(std::vector<uint8_t>& mark, const std::vector<int>& reach, const Col
 
 }  // namespace
 
-std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, PointList points, const PointList& changed,
+std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, const PointList& points, const PointList& changed,
                                                      const MapOptions& opt, const Eigen::Vector3d& origin) {
   const auto t0 = std::chrono::steady_clock::now();
   ingest::check_input(points, opt);
   if (!origin.allFinite()) throw InputError("origin", "must be finite");
-  const auto whole = [&](const char* why) { return build_whole(std::move(points), opt, origin, why); };
+  const auto whole = [&](const char* why) { return build_whole(points, opt, origin, why); };
   if (!same_options(before.options_, opt) || before.origin_ != origin)
     return whole("other map options or origin than the version before's");
   if (before.thinned_) return whole("the version before was thinned");
@@ -84,7 +84,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, P
   MapStats& st = map->stats_;
 
   // The layout, exactly as a whole build computes it; where it moved, only a whole build works.
-  const Bounds b = ingest::bounds_of(points);
+  const Bounds b = bounds_of(points);
   ingest::check_extent(points, b, opt.max_extent);
   map->density_ = DensityGrid(points, b);
   const DensityGrid& density = map->density_;

@@ -25,6 +25,16 @@ struct Bounds {
   }
 };
 
+// The bounds of a non-empty point list.
+inline Bounds bounds_of(const PointList& points) {
+  Bounds b{points[0], points[0]};
+  for (const Point& p : points) {
+    b.min = b.min.cwiseMin(p);
+    b.max = b.max.cwiseMax(p);
+  }
+  return b;
+}
+
 // Bounds in the map file's own coordinates (which may be projected, e.g. UTM: doubles).
 struct WorldBounds {
   Eigen::Vector3d min{0, 0, 0};

@@ -77,7 +77,7 @@ class TerrainMap {
   // Embree tiles redone there; a few passes over the points elsewhere). Built whole instead
   // (stats().rebuilt_whole_because says why) when the edit moves what the whole map's layout
   // rests on: its least x or y, the column size, thinning, or other options.
-  static std::shared_ptr<const TerrainMap> update(const TerrainMap& before, PointList points, const PointList& changed,
+  static std::shared_ptr<const TerrainMap> update(const TerrainMap& before, const PointList& points, const PointList& changed,
                                                   const MapOptions& options = {},
                                                   const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
 
