@@ -196,6 +196,42 @@ TEST_F(TerrainMapUpdate, PointsWestOfTheMapMoveItsLayoutAndBuildItWhole) {
   EXPECT_NE(m->stats().rebuilt_whole_because.find("least x"), std::string::npos) << m->stats().rebuilt_whole_because;
 }
 
+TEST(TerrainMapUpdateRandom, RandomEditsInAChainAreTheWholeBuildsMapEveryTime) {
+  // Random boxes and polygons (some with heights), scans of random density anywhere (past the
+  // edges too), stray returns and sensor origins: 12 edits in a chain, each checked.
+  PointList raw = base_points(30, 0.1);
+  std::shared_ptr<const TerrainMap> m = TerrainMap::build(raw);
+  Rng rng(2026);
+  int incremental = 0;
+  for (int step = 0; step < 12; ++step) {
+    MapEdit e;
+    const int regions = static_cast<int>(rng.index(3));
+    for (int k = 0; k < regions; ++k) {
+      const double x = rng.uniform(-16, 16), y = rng.uniform(-16, 16), w = rng.uniform(0.3, 6), h = rng.uniform(0.3, 6);
+      EditRegion r = rng.uniform() < 0.5 ? box(x, y, x + w, y + h) : EditRegion{{{x, y}, {x + w, y + 0.3 * h}, {x + 0.4 * w, y + h}}, {}, {}};
+      if (rng.uniform() < 0.3) r.z_min = rng.uniform(-1, 1);
+      e.remove.push_back(r);
+    }
+    if (regions == 0 || rng.uniform() < 0.6) {
+      const double x = rng.uniform(-14, 16), y = rng.uniform(-14, 16);
+      e.add = scan(x, y, rng.uniform(0.5, 3), rng.uniform(0.04, 0.2), 100 + step, 30);
+      for (int k = 0; k < static_cast<int>(rng.index(4)); ++k)
+        e.add.emplace_back(static_cast<float>(x + rng.uniform(-2, 2)), static_cast<float>(y + rng.uniform(-2, 2)), 30.0f);
+      if (rng.uniform() < 0.4) e.sensor_origin = Eigen::Vector3d(x, y, 15);
+    }
+    SCOPED_TRACE("edit " + std::to_string(step));
+    PointList changed;
+    PointList next = apply_edit(raw, e, nullptr, &changed);
+    changed.insert(changed.end(), e.add.begin(), e.add.end());
+    auto updated = TerrainMap::update(*m, next, changed);
+    expect_same_map(*updated, *TerrainMap::build(next));
+    incremental += updated->stats().incremental;
+    raw = std::move(next);
+    m = std::move(updated);
+  }
+  EXPECT_GE(incremental, 6) << "most random edits keep the layout";
+}
+
 TEST(TerrainMapUpdateSparse, ADtmWithABoxRemovedIsTheWholeBuildsMap) {
   PointList raw = base_points(200, 1.0);  // 1 m posts: widened, curved neighbourhoods
   const auto before = TerrainMap::build(raw);
