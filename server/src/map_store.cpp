@@ -671,10 +671,8 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
     writer.read_new(e.log_end, end);
     e.log_end = end;
     current = e.record;
-    if (e.raw && e.raw_version == current.version) {
-      raw = e.raw;
-      before = e.map;
-    }
+    if (e.raw && e.raw_version == current.version) raw = e.raw;
+    before = e.map;  // the latest version's (sync_log_locked drops it when another server moved on)
   }
   if (expected_version != 0 && expected_version != current.version)
     throw ConflictError("map " + id + " is at version " + std::to_string(current.version) + ", the update expected " +
