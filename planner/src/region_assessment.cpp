@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "muons/error.hpp"
@@ -39,11 +40,17 @@ void validate_region(const RegionSpec& s) {
   for (double h : s.headings)
     if (!std::isfinite(h)) throw InputError("headings", "every heading must be a finite number (rad)");
   const auto [cols, rows] = grid_size(s);
-  if (cols * rows > static_cast<double>(kMaxRegionCells))
-    throw InputError("resolution", "the box at " + std::to_string(s.resolution) + " m is " +
-                                       std::to_string(static_cast<int64_t>(cols)) + " x " +
-                                       std::to_string(static_cast<int64_t>(rows)) + " cells, more than " +
-                                       std::to_string(kMaxRegionCells) + ": coarsen it or split the box");
+  if (cols * rows > static_cast<double>(kMaxRegionCells)) {
+    // Counts beyond any integer type (a 1e60 m box at 1 m cells) are written as such.
+    const auto count = [](double v) {
+      char b[40];
+      std::snprintf(b, sizeof b, v < 1e15 ? "%.0f" : "%.3g", v);
+      return std::string(b);
+    };
+    throw InputError("resolution", "the box at " + std::to_string(s.resolution) + " m is " + count(cols) + " x " +
+                                       count(rows) + " cells, more than " + std::to_string(kMaxRegionCells) +
+                                       ": coarsen it or split the box");
+  }
   if (cols * rows * static_cast<double>(s.headings.size()) > static_cast<double>(kMaxRegionEvaluations))
     throw InputError("headings", std::to_string(static_cast<int64_t>(cols * rows)) + " cells x " +
                                      std::to_string(s.headings.size()) + " headings is more than " +

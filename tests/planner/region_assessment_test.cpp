@@ -118,6 +118,15 @@ TEST(RegionAssessment, BadSpecsNameTheField) {
   s.resolution = 1e-4;  // 20,000 x 20,000 cells
   EXPECT_EQ(field_of(s), "resolution");
   s = ok;
+  s.min_x = -1e57, s.max_x = 1e57;  // more cells than any integer holds (found by fuzzing AssessRegion)
+  try {
+    validate_region(s);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "resolution");
+    EXPECT_NE(std::string(e.what()).find("4e+57 x 4 cells"), std::string::npos) << e.what();
+  }
+  s = ok;
   s.headings.clear();
   EXPECT_EQ(field_of(s), "headings");
   s = ok;
