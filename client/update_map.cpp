@@ -67,7 +67,8 @@ int cmd_update(Client& c, const cli::Args& a, const std::string& map) {
   }
   progress.done();
   writer->WritesDone();
-  // The server ingests the whole map again before it answers (seconds for millions of points).
+  // The server makes the new version before it answers: near the edit only when the version
+  // before is in memory (well under a second), else the whole map (seconds for millions of points).
   const std::string next =
       h->expected_version() ? "version " + std::to_string(h->expected_version() + 1) : std::string("the next version");
   std::fprintf(stderr, "muons-client: the server is making %s of %s...\n", next.c_str(), map.c_str());
@@ -78,12 +79,15 @@ int cmd_update(Client& c, const cli::Args& a, const std::string& map) {
     return 0;
   }
   const v1::MapInfo& m = resp.map();
+  const std::string how = resp.incremental()
+                              ? "redone near the edit: " + std::to_string(resp.recomputed_points()) + " points"
+                              : "made whole: " + resp.rebuilt_whole_because();
   std::printf("%s version %llu: %llu points (%llu removed in regions, %llu cleared by the scan's beams, %llu added), "
-              "ingest %.0f ms; versions kept %llu to %llu\n",
+              "ingest %.0f ms (%s); versions kept %llu to %llu\n",
               m.id().c_str(), static_cast<unsigned long long>(m.version()),
               static_cast<unsigned long long>(m.point_count()), static_cast<unsigned long long>(resp.removed_in_regions()),
               static_cast<unsigned long long>(resp.cleared_by_beams()), static_cast<unsigned long long>(resp.added()),
-              m.ingest_ms(), static_cast<unsigned long long>(m.oldest_version()),
+              resp.ingest_ms(), how.c_str(), static_cast<unsigned long long>(m.oldest_version()),
               static_cast<unsigned long long>(m.version()));
   return 0;
 }

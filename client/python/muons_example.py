@@ -117,8 +117,11 @@ def main():
                             yield pb.UpdateMapRequest(chunk=chunk)
 
             up = stub.UpdateMap(update(), metadata=metadata, timeout=600)
-            print("updated %s to version %d: %d points (%d removed, %d cleared, %d added)" % (
-                up.map.id, up.map.version, up.map.point_count, up.removed_in_regions, up.cleared_by_beams, up.added))
+            how = ("redone near the edit: %d points" % up.recomputed_points if up.incremental
+                   else "made whole: " + up.rebuilt_whole_because)
+            print("updated %s to version %d: %d points (%d removed, %d cleared, %d added), %.0f ms, %s" % (
+                up.map.id, up.map.version, up.map.point_count, up.removed_in_regions, up.cleared_by_beams, up.added,
+                up.ingest_ms, how))
             resp = stub.Plan(pb.PlanRequest(map=info.id, start=endpoint(args.start), goal=endpoint(args.goal),
                                             preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle),
                              metadata=metadata, timeout=600)
