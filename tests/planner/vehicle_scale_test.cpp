@@ -43,28 +43,11 @@ TEST_P(RoverOnDtm, PlansNinetyPercentOfGentlePairsAndNeverCrossesWhatTheTruthFor
 // from a quadric, not a plane.
 INSTANTIATE_TEST_SUITE_P(Grids, RoverOnDtm, ::testing::Values(0.5, 1.0));
 
-// A terrestrial scan: 2 cm posts near the scanner at the origin, sparser with distance (as a
-// scanner's beams spread), on gentle ground with rocks; a 0.5 x 0.4 m robot.
+// A terrestrial scan (2 cm near the scanner, sparser with distance) and a 0.5 x 0.4 m robot.
 TEST(SmallRobot, PlansOnATerrestrialScanLikeMap) {
   Scenario s;
-  s.half = 14;
-  synthetic::RoughTerrainOptions o;
-  o.size = 2 * s.half;
-  o.relief = 1.5;
-  o.mounds = 2;
-  o.seed = 5;
-  s.truth = synthetic::rough_terrain_height(o);
-  Rng keep(3);
-  PointList pts;
-  for (const auto& p : synthetic::sample_heightfield(-s.half, -s.half, s.half, s.half, 0.02, s.truth, 2)) {
-    const double r = std::hypot(p.x(), p.y());
-    const double share = 1.0 / ((1 + r / 2) * (1 + r / 2));  // spacing 2 cm x (1 + r / 2 m)
-    if (keep.uniform(0, 1) < share) pts.push_back(p);
-  }
-  s.map = TerrainMap::build(std::move(pts));
-  const VehicleProfile robot = parse_vehicle_profile(R"({"name": "small",
-      "vehicle": {"length": 0.5, "width": 0.4, "roughness_limit": 0.08, "body_height": 0.3, "patch_band": 0.4},
-      "planner": {"refine_evaluations": 0}})", "small.json");
+  s.map = TerrainMap::build(terrestrial_scan(s));
+  const VehicleProfile robot = small_robot();
   std::printf("scan: %zu points, spacing %.3f m at the scanner, %.3f m at 10 m\n", s.map->points().size(),
               s.map->spacing_at(0.5, 0.5), s.map->spacing_at(10, 0));
   const int planned = plan_and_check(s, robot.vehicle, in_process(s.map, robot), 10, 12, 0.08, 2 * 0.1);

@@ -47,25 +47,28 @@ std::vector<Pose> plan_json_waypoints(const std::string& json) {
   return out;
 }
 
-class RoverThroughTheTools : public ::testing::TestWithParam<double> {};
-
-TEST_P(RoverThroughTheTools, PlansNinetyPercentOfGentlePairsThroughMuonsPlanAndMuonsClient) {
-  const double post = GetParam();
+// A vehicle named by its profile and nothing else, on a map file, through muons-plan and through
+// muons-client: the pairs planned (each path judged by the truth) by each tool.
+struct ThroughTheTools {
+  int by_plan = 0, by_client = 0;
+};
+ThroughTheTools plan_through_the_tools(const Scenario& s, const PointList& map_points, const std::string& profile_json,
+                                       const std::string& profile_name, int n, double distance, double tolerance,
+                                       double hole_margin) {
   TempDir dir;
-  Scenario s;
-  const std::string dtm = dir.file("dtm.pcd"), profile = dir.file("rover.json");
-  save_point_cloud(dtm, rover_dtm(s, post));
-  std::ofstream(profile) << kRoverProfileJson;
-  const VehicleModel v = rover().vehicle;
-  const int n = 10;
+  const std::string map = dir.file("map.pcd"), profile = dir.file(profile_name + ".json");
+  save_point_cloud(map, map_points);
+  std::ofstream(profile) << profile_json;
+  const VehicleModel v = parse_vehicle_profile(profile_json, profile).vehicle;
+  ThroughTheTools out;
 
   // muons-plan: the map file and the profile file.
   const PlanPair muons_plan = [&](const PlanEndpoint& a, const PlanEndpoint& b, uint64_t seed) -> std::optional<std::vector<Pose>> {
-    const std::string out = dir.file("plan.json");
-    const int st = run(std::string(MUONS_PLAN_BIN) + " --map " + dtm + " --vehicle " + profile + " --start=" + xy(a) +
-                           " --goal=" + xy(b) + " --seed " + std::to_string(seed) + " --out " + out,
+    const std::string plan = dir.file("plan.json");
+    const int st = run(std::string(MUONS_PLAN_BIN) + " --map " + map + " --vehicle " + profile + " --start=" + xy(a) +
+                           " --goal=" + xy(b) + " --seed " + std::to_string(seed) + " --out " + plan,
                        dir.file("plan.log"));
-    std::ifstream in(out);
+    std::ifstream in(plan);
     const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     if (st != 0 || json.find("\"outcome\": \"success\"") == std::string::npos) {
       std::printf("  muons-plan mission %llu: exit %d\n", static_cast<unsigned long long>(seed), st);
@@ -73,21 +76,19 @@ TEST_P(RoverThroughTheTools, PlansNinetyPercentOfGentlePairsThroughMuonsPlanAndM
     }
     return plan_json_waypoints(json);
   };
-  const int by_plan = plan_and_check(s, v, muons_plan, n, 40, 0.05 + 0.05 * post, 2 * post);
-  std::printf("%.1f m posts, muons-plan: %d of %d gentle pairs planned\n", post, by_plan, n);
-  EXPECT_GE(by_plan, 9);
+  out.by_plan = plan_and_check(s, v, muons_plan, n, distance, tolerance, hole_margin);
 
-  // muons-client: the DTM uploaded, the profile stored on the server, then named.
+  // muons-client: the map uploaded, the profile stored on the server, then named.
   ServerProcess server(dir.file("data"));
   const std::string client = std::string(MUONS_CLIENT_BIN) + " --server " + server.address();
-  ASSERT_EQ(run(client + " upload " + dtm + " --name dtm", dir.file("upload.log")), 0);
-  ASSERT_EQ(run(client + " put-profile " + profile, dir.file("put.log")), 0);
+  EXPECT_EQ(run(client + " upload " + map + " --name site", dir.file("upload.log")), 0);
+  EXPECT_EQ(run(client + " put-profile " + profile, dir.file("put.log")), 0);
   const PlanPair muons_client = [&](const PlanEndpoint& a, const PlanEndpoint& b, uint64_t seed) -> std::optional<std::vector<Pose>> {
-    const std::string out = dir.file("client.json");
-    const int st = run(client + " plan dtm --vehicle rover --start=" + xy(a) + " --goal=" + xy(b) + " --seed " +
-                           std::to_string(seed) + " --out " + out,
+    const std::string plan = dir.file("client.json");
+    const int st = run(client + " plan site --vehicle " + profile_name + " --start=" + xy(a) + " --goal=" + xy(b) +
+                           " --seed " + std::to_string(seed) + " --out " + plan,
                        dir.file("client.log"));
-    std::ifstream in(out);
+    std::ifstream in(plan);
     const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     v1::PlanResponse r;
     google::protobuf::util::JsonParseOptions o;
@@ -105,13 +106,34 @@ TEST_P(RoverThroughTheTools, PlansNinetyPercentOfGentlePairsThroughMuonsPlanAndM
     }
     return path;
   };
-  const int by_client = plan_and_check(s, v, muons_client, n, 40, 0.05 + 0.05 * post, 2 * post);
-  std::printf("%.1f m posts, muons-client: %d of %d gentle pairs planned\n", post, by_client, n);
-  EXPECT_GE(by_client, 9);
+  out.by_client = plan_and_check(s, v, muons_client, n, distance, tolerance, hole_margin);
+  return out;
+}
+
+class RoverThroughTheTools : public ::testing::TestWithParam<double> {};
+
+TEST_P(RoverThroughTheTools, PlansNinetyPercentOfGentlePairsThroughMuonsPlanAndMuonsClient) {
+  const double post = GetParam();
+  Scenario s;
+  const PointList posts = rover_dtm(s, post);
+  const ThroughTheTools r = plan_through_the_tools(s, posts, kRoverProfileJson, "rover", 10, 40, 0.05 + 0.05 * post, 2 * post);
+  std::printf("%.1f m posts: %d of 10 gentle pairs planned by muons-plan, %d by muons-client\n", post, r.by_plan,
+              r.by_client);
+  EXPECT_GE(r.by_plan, 9);
+  EXPECT_GE(r.by_client, 9);
 }
 
 // 2 m posts are not yet (docs/VEHICLES.md, "Not yet"; tests/planner/vehicle_scale_test.cpp).
 INSTANTIATE_TEST_SUITE_P(Grids, RoverThroughTheTools, ::testing::Values(0.5, 1.0));
+
+TEST(SmallRobotThroughTheTools, PlansNinetyPercentOfGentlePairsOnATerrestrialScanThroughMuonsPlanAndMuonsClient) {
+  Scenario s;
+  const PointList scan = terrestrial_scan(s);
+  const ThroughTheTools r = plan_through_the_tools(s, scan, kSmallRobotProfileJson, "small", 10, 12, 0.08, 2 * 0.1);
+  std::printf("terrestrial scan: %d of 10 gentle pairs planned by muons-plan, %d by muons-client\n", r.by_plan, r.by_client);
+  EXPECT_GE(r.by_plan, 9);
+  EXPECT_GE(r.by_client, 9);
+}
 
 }  // namespace
 }  // namespace muons

@@ -147,4 +147,30 @@ inline constexpr const char* kRoverProfileJson = R"({"name": "rover", "descripti
       "planner": {"refine_evaluations": 0}})";
 inline VehicleProfile rover() { return parse_vehicle_profile(kRoverProfileJson, "rover.json"); }
 
+// A terrestrial scan: 2 cm posts near the scanner at the origin, sparser with distance (as a
+// scanner's beams spread), on gentle ground with rocks, 28 x 28 m. Returns the points.
+inline PointList terrestrial_scan(Scenario& s) {
+  s.half = 14;
+  synthetic::RoughTerrainOptions o;
+  o.size = 2 * s.half;
+  o.relief = 1.5;
+  o.mounds = 2;
+  o.seed = 5;
+  s.truth = synthetic::rough_terrain_height(o);
+  Rng keep(3);
+  PointList pts;
+  for (const auto& p : synthetic::sample_heightfield(-s.half, -s.half, s.half, s.half, 0.02, s.truth, 2)) {
+    const double r = std::hypot(p.x(), p.y());
+    const double share = 1.0 / ((1 + r / 2) * (1 + r / 2));  // spacing 2 cm x (1 + r / 2 m)
+    if (keep.uniform(0, 1) < share) pts.push_back(p);
+  }
+  return pts;
+}
+
+// A 0.5 x 0.4 m robot's profile as a file holds it.
+inline constexpr const char* kSmallRobotProfileJson = R"({"name": "small",
+      "vehicle": {"length": 0.5, "width": 0.4, "roughness_limit": 0.08, "body_height": 0.3, "patch_band": 0.4},
+      "planner": {"refine_evaluations": 0}})";
+inline VehicleProfile small_robot() { return parse_vehicle_profile(kSmallRobotProfileJson, "small.json"); }
+
 }  // namespace muons::test
