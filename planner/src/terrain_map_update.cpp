@@ -171,19 +171,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     if (i >= old_lat.nx || j >= old_lat.ny) return {0, 0};
     return before.grid_.column(static_cast<std::size_t>(j) * old_lat.nx + i);
   };
-  std::size_t kept_total = before.grid_.size();
-  for (std::size_t c : redo) {
-    const auto [ob, oe] = old_column(c);
-    kept_total -= oe - ob;
-    const auto [kb, ke] = window.column(c);
-    for (uint32_t k = kb; k < ke; ++k) kept_total += !stray[k];
-  }
-  st.outliers_removed = points.size() - kept_total;
-  const bool resorted = st.outliers_removed > 0;
-  if (resorted != before.resorted_)
-    return whole(resorted ? "the edit makes the map's first outliers" : "the edit removes the map's last outliers");
-
-  // The new columns: copied where nothing reached, remade from the window elsewhere.
+  // The new columns: copied where nothing reached, remade from the window elsewhere. (Old
+  // columns past the new grid's far sides held only points the edit removed.)
   std::vector<uint32_t> start(lat.columns() + 1, 0);
   for (std::size_t c = 0; c < lat.columns(); ++c) {
     std::size_t n = 0;
@@ -196,6 +185,11 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     }
     start[c + 1] = start[c] + static_cast<uint32_t>(n);
   }
+  st.outliers_removed = points.size() - start.back();
+  const bool resorted = st.outliers_removed > 0;
+  if (resorted != before.resorted_)
+    return whole(resorted ? "the edit makes the map's first outliers" : "the edit removes the map's last outliers");
+
   // Every element is written below: copied, or (kRedo columns) computed with the normals.
   PointList pts;
   ingest::allocate(pts, start.back());

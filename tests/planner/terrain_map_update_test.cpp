@@ -146,6 +146,14 @@ TEST_F(TerrainMapUpdate, ScansBeyondTheFarEdgesAndStrayReturnsAreTheWholeBuildsM
   check_update(**map_, raw, e);
 }
 
+TEST_F(TerrainMapUpdate, AStripRemovedAlongTheFarEdgesShrinksTheGridAndIsTheWholeBuildsMap) {
+  PointList raw = *raw_;
+  MapEdit e;
+  e.remove.push_back(box(28, -40, 40, 40));  // every point past x = 28, and past y = 27
+  e.remove.push_back(box(-40, 27, 40, 40));
+  check_update(**map_, raw, e);
+}
+
 TEST_F(TerrainMapUpdate, ChainedUpdatesStayTheWholeBuildsMap) {
   PointList raw = *raw_;
   std::shared_ptr<const TerrainMap> m = *map_;
