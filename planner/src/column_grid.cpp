@@ -6,7 +6,8 @@
 
 namespace muons {
 
-ColumnGrid::ColumnGrid(PointList points, float cell_size) : cell_(cell_size) {
+ColumnGrid::ColumnGrid(PointList points, float cell_size) {
+  lattice_.cell = cell_size;
   if (points.empty()) return;
   const ColumnLattice l = lattice_for(bounds_of(points), cell_size, points.size());
   *this = ColumnGrid(std::move(points), l);
@@ -28,14 +29,13 @@ ColumnLattice ColumnGrid::lattice_for(const Bounds& b, float cell_size, std::siz
 }
 
 ColumnGrid::ColumnGrid(PointList points, const ColumnLattice& lattice) : lattice_(lattice) {
-  cell_ = lattice.cell, nx_ = lattice.nx, ny_ = lattice.ny;
   if (points.empty()) return;
   bounds_ = bounds_of(points);
   const std::size_t ncol = lattice_.columns();
   std::vector<uint32_t> col(points.size());
   start_.assign(ncol + 1, 0);
   for (std::size_t k = 0; k < points.size(); ++k) {
-    col[k] = static_cast<uint32_t>(static_cast<std::size_t>(lattice_.j(points[k].y())) * nx_ + lattice_.i(points[k].x()));
+    col[k] = static_cast<uint32_t>(static_cast<std::size_t>(lattice_.j(points[k].y())) * lattice_.nx + lattice_.i(points[k].x()));
     ++start_[col[k] + 1];
   }
   for (std::size_t c = 0; c < ncol; ++c) {
@@ -54,7 +54,6 @@ ColumnGrid::ColumnGrid(PointList points, const ColumnLattice& lattice) : lattice
 
 ColumnGrid::ColumnGrid(PointList points, std::vector<uint32_t> start, const ColumnLattice& lattice)
     : points_(std::move(points)), start_(std::move(start)), lattice_(lattice) {
-  cell_ = lattice.cell, nx_ = lattice.nx, ny_ = lattice.ny;
   if (start_.size() != lattice_.columns() + 1 || start_.back() != points_.size())
     throw std::invalid_argument("ColumnGrid: one start per column, the last one the number of points");
   if (points_.empty()) return;

@@ -79,15 +79,14 @@ DensityGrid::BaseCells DensityGrid::base_cells() const {
   return out;
 }
 
-std::vector<Eigen::Vector4f> DensityGrid::cells_changed_since(const DensityGrid& before) const {
+std::vector<Eigen::Vector4f> DensityGrid::BaseCells::changed_since(const BaseCells& old) const {
   std::vector<Eigen::Vector4f> out;
-  const BaseCells now = base_cells(), old = before.base_cells();
-  for (int j = 0; j < now.ny; ++j)
-    for (int i = 0; i < now.nx; ++i) {
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
       if (i < old.nx && j < old.ny &&
-          now.spacing[static_cast<std::size_t>(j) * now.nx + i] == old.spacing[static_cast<std::size_t>(j) * old.nx + i])
+          spacing[static_cast<std::size_t>(j) * nx + i] == old.spacing[static_cast<std::size_t>(j) * old.nx + i])
         continue;
-      out.emplace_back(x0_ + i * now.cell, y0_ + j * now.cell, x0_ + (i + 1) * now.cell, y0_ + (j + 1) * now.cell);
+      out.emplace_back(x0 + i * cell, y0 + j * cell, x0 + (i + 1) * cell, y0 + (j + 1) * cell);
     }
   return out;
 }

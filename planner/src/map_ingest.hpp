@@ -2,6 +2,7 @@
 // The steps that make a TerrainMap of points, shared by a whole build (terrain_map.cpp) and an
 // update that redoes them only where an edit reached (terrain_map_update.cpp), so that both
 // give the same map, bit for bit.
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 
@@ -10,6 +11,11 @@
 #include "muons/terrain_map.hpp"
 
 namespace muons::ingest {
+
+// Milliseconds since t0, for MapStats' phase times.
+inline double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
 
 // Sizes v to n elements on memory the kernel may back with huge pages: a map's arrays are
 // hundreds of MB, and faulting them in 4 KB pages costs more than filling them (an update

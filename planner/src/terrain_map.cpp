@@ -13,13 +13,8 @@
 #include "muons/error.hpp"
 
 namespace muons {
-namespace {
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
+using ingest::ms_since;
 
 WorldBounds TerrainMap::world_bounds() const {
   return {bounds().min.cast<double>() + origin_, bounds().max.cast<double>() + origin_};

@@ -17,11 +17,10 @@
 #include "muons/terrain_map.hpp"
 
 namespace muons {
-namespace {
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
+using ingest::ms_since;
+
+namespace {
 
 bool same_options(const MapOptions& a, const MapOptions& b) {
   return a.roughness_radius == b.roughness_radius && a.roughness_half_height == b.roughness_half_height &&
@@ -106,13 +105,13 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   const auto column_of = [&](const Point& p) { return static_cast<std::size_t>(lat.j(p.y())) * lat.nx + lat.i(p.x()); };
   for (const Point& p : changed) mark[column_of(p)] |= kChanged;
   constexpr float kRounding = 1e-3f;  // a point on a cell's side may look up the next cell
-  for (const Eigen::Vector4f& cell : density.cells_changed_since(before.density_))
+  const DensityGrid::BaseCells cells = density.base_cells();
+  for (const Eigen::Vector4f& cell : cells.changed_since(before.density_.base_cells()))
     for (int j = lat.j(cell[1] - kRounding); j <= lat.j(cell[3] + kRounding); ++j)
       for (int i = lat.i(cell[0] - kRounding); i <= lat.i(cell[2] + kRounding); ++i)
         mark[static_cast<std::size_t>(j) * lat.nx + i] |= kChanged;
   // How many columns the neighbourhoods of a column's points reach: from the widest spacing of
   // the density cells it overlaps (0 where no point was counted).
-  const DensityGrid::BaseCells cells = density.base_cells();
   std::vector<int> reach(lat.columns(), 0);
   tbb::parallel_for(0, lat.ny, [&](int j) {
     const auto cell_index = [&](float v, float origin, int n) {

@@ -62,8 +62,9 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   const PlanningClient::Plan husky = client.plan(id, m1, bare);
   bare.server_profile = "husky-paper";
   const PlanningClient::Plan paper = client.plan(id, m1, bare);
-  if (husky.outcome == "SUCCESS" && paper.outcome == "SUCCESS")
-    EXPECT_GT(husky.planning_ms, paper.planning_ms) << "husky refines (200,000 TA evaluations), husky-paper does not";
+  if (husky.outcome == "SUCCESS" && paper.outcome == "SUCCESS") {
+    EXPECT_GT(husky.planning_ms, paper.planning_ms) << "husky refines (100,000 TA evaluations), husky-paper does not";
+  }
   if (paper.outcome == "SUCCESS") {  // a field set in the request overrides the profile's
     bare.vehicle_fields = {{"roll_limit", 0.001}, {"pitch_max", 0.001}, {"pitch_min", -0.001}};
     EXPECT_NE(client.plan(id, m1, bare).outcome, "SUCCESS") << "no ground is that flat";

@@ -45,7 +45,7 @@ class ColumnGrid {
 
   const PointList& points() const { return points_; }
   std::size_t size() const { return points_.size(); }
-  float cell_size() const { return cell_; }
+  float cell_size() const { return lattice_.cell; }
   const Bounds& bounds() const { return bounds_; }
   const ColumnLattice& lattice() const { return lattice_; }
   std::size_t occupied_columns() const { return occupied_; }
@@ -58,7 +58,7 @@ class ColumnGrid {
     const int j0 = lattice_.j(y0), j1 = lattice_.j(y1);
     for (int j = j0; j <= j1; ++j) {
       for (int i = i0; i <= i1; ++i) {
-        const std::size_t c = static_cast<std::size_t>(j) * nx_ + i;
+        const std::size_t c = static_cast<std::size_t>(j) * lattice_.nx + i;
         auto [b, e] = z_range(c, z0, z1);
         for (uint32_t k = b; k < e; ++k) {
           const Point& p = points_[k];
@@ -86,7 +86,7 @@ class ColumnGrid {
     const float r2 = r * r;
     int found = -1;  // c is among the points
     const auto visit = [&](int i, int j) {
-      const std::size_t col = static_cast<std::size_t>(j) * nx_ + i;
+      const std::size_t col = static_cast<std::size_t>(j) * lattice_.nx + i;
       auto [b, e] = z_range(col, c.z() - r, c.z() + r);
       for (uint32_t k = b; k < e; ++k)
         if ((points_[k] - c).squaredNorm() <= r2 && ++found >= n) return true;
@@ -110,7 +110,7 @@ class ColumnGrid {
     const int j0 = lattice_.j(y0), j1 = lattice_.j(y1);
     std::size_t n = 0;
     for (int j = j0; j <= j1; ++j) {
-      const std::size_t row = static_cast<std::size_t>(j) * nx_;
+      const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
       n += start_[row + i1 + 1] - start_[row + i0];
     }
     return n;
@@ -132,8 +132,6 @@ class ColumnGrid {
   std::vector<uint32_t> start_;  // column c holds points [start_[c], start_[c+1])
   Bounds bounds_;
   ColumnLattice lattice_;
-  float cell_ = 1.0f;
-  int nx_ = 0, ny_ = 0;
   std::size_t occupied_ = 0;
 };
 

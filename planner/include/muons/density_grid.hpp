@@ -30,14 +30,14 @@ class DensityGrid {
     int nx = 0, ny = 0;
     std::vector<float> spacing;     // what spacing_at gives inside the cell
     std::vector<uint8_t> occupied;  // whether a point was counted in it
+    // The cells (x0, y0, x1, y1) whose spacing differs from `before`'s there, or that `before`
+    // does not have: where an edit changed the spacing points see (the grids' same_cells holds).
+    std::vector<Eigen::Vector4f> changed_since(const BaseCells& before) const;
   };
   BaseCells base_cells() const;
 
   // Whether the base cells lie where `o`'s do (origin and size), so cells can be compared.
   bool same_cells(const DensityGrid& o) const;
-  // The base cells (x0, y0, x1, y1) whose spacing differs from `before`'s there: where
-  // an edit changed the spacing its points see (same_cells(before) must hold).
-  std::vector<Eigen::Vector4f> cells_changed_since(const DensityGrid& before) const;
 
  private:
   struct Level {
