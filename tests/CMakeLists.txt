@@ -28,6 +28,10 @@ target_compile_definitions(muons_planner_tests PRIVATE MUONS_REALMAPS_DIR="${MUO
   MUONS_FUZZ_REGRESSIONS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions")
 gtest_discover_tests(muons_planner_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# Not a test: the train screen behind TA's sparse-map choices (docs/VEHICLES.md).
+add_executable(muons_vehicle_screen planner/vehicle_screen.cpp)
+target_link_libraries(muons_vehicle_screen PRIVATE muons_planner GTest::gtest Threads::Threads)
+
 # The command-line tools, end to end: generate a terrain, plan across it, check the JSON.
 add_test(NAME cli.terrain_and_plan
          COMMAND ${CMAKE_COMMAND} -DTERRAIN=$<TARGET_FILE:muons-terrain> -DPLAN=$<TARGET_FILE:muons-plan>

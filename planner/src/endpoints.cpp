@@ -155,7 +155,7 @@ std::optional<PlanOutcome> resolve_endpoints(TerrainAssessor& ta, const PlanRequ
       // one footprint diagonal) pass; anything beyond is checked. With no surface right under
       // it (the lidar's blind spot) the path begins at the nearest surface under its footprint.
       const Eigen::Vector3d at = z ? Eigen::Vector3d(ep.x, ep.y, *z) : *z_near;
-      ta.forgive_footprint({ep.x, ep.y, at.z()}, forgive_radius);
+      ta.forgive_footprint({ep.x, ep.y, at.z()}, forgive_radius, a);
       ends[e] = at;
       res.start_forgiven = true;
       res.message = why + "; allowed (allow_untraversable_start): its footprint is not checked";

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <functional>
 #include <string>
+#include <tuple>
 #include <unordered_set>
 
 #include "muons/error.hpp"
@@ -26,8 +27,50 @@ struct VoxelHash {
 };
 
 // Neighbourhoods widened beyond this many times the roughness radius measure roughness from a
-// quadric (curvature removed), not a plane: at default settings, where posts are over 0.2 m apart.
+// smooth surface (the terrain's shape removed), not a plane: at default settings, where posts
+// are over 0.2 m apart.
 constexpr float kCurvedNeighbourhood = 2.0f;
+// On such neighbourhoods a step is measured between a point and its direct neighbours: those
+// within this share of the radius (1.25 local spacings at the default 2.5).
+constexpr float kStepReach = 0.5f;
+
+// The steps along `normal` from p to its neighbours within `reach`, less a polynomial surface
+// over the whole neighbourhood (cubic where it holds 15 points or more, else quadric): what the
+// map resolves of the terrain's shape (a DTM's 2 m posts span mounds) is not roughness.
+template <int kTerms>
+std::pair<float, float> steps_from_surface(const PointList& pts, const Point& p, const std::vector<uint32_t>& nb,
+                                           const Eigen::Vector3f& normal, const Eigen::Vector3f& t1, float r,
+                                           float reach) {
+  using Vec = Eigen::Matrix<double, kTerms, 1>;
+  const Eigen::Vector3f t2 = normal.cross(t1);
+  const auto basis = [&](const Eigen::Vector3f& d) {
+    const double u = t1.dot(d) / r, v = t2.dot(d) / r;  // scaled: a well-conditioned system
+    Vec phi;
+    if constexpr (kTerms == 10) phi << 1, u, v, u * u, u * v, v * v, u * u * u, u * u * v, u * v * v, v * v * v;
+    else phi << 1, u, v, u * u, u * v, v * v;
+    return phi;
+  };
+  Eigen::Matrix<double, kTerms, kTerms> a = Eigen::Matrix<double, kTerms, kTerms>::Zero();
+  Vec rhs = Vec::Zero();
+  for (uint32_t q : nb) {
+    const Eigen::Vector3f d = pts[q] - p;
+    const Vec phi = basis(d);
+    a.noalias() += phi * phi.transpose();
+    rhs += phi * static_cast<double>(normal.dot(d));
+  }
+  const Vec coef = a.ldlt().solve(rhs);
+  float lo = 0, hi = 0;
+  bool first = true;
+  for (uint32_t q : nb) {
+    const Eigen::Vector3f d = pts[q] - p;
+    if (d.head<2>().squaredNorm() > reach * reach) continue;
+    const float s = static_cast<float>(normal.dot(d) - basis(d).dot(coef));
+    lo = first ? s : std::min(lo, s);
+    hi = first ? s : std::max(hi, s);
+    first = false;
+  }
+  return {lo, hi};
+}
 
 }  // namespace
 
@@ -154,33 +197,12 @@ PointShape shape_at(const ColumnGrid& grid, uint32_t k, float r, const MapOption
   if (normal.z() < 0) normal = -normal;
   float lo = 0, hi = 0;
   if (r > kCurvedNeighbourhood * opt.roughness_radius && nb.size() >= 10) {
-    // A neighbourhood widened for a sparse map (a DTM's 2 m posts: 5 m) spans the
-    // terrain's own curvature, which is shape (TA's plane fit judges it), not roughness:
-    // the step is measured from a quadric fitted along the normal instead of the plane.
-    const Eigen::Vector3f t1 = es.eigenvectors().col(2), t2 = normal.cross(t1);
-    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
-    const auto basis = [&](const Eigen::Vector3f& d) {
-      const double u = t1.dot(d), v = t2.dot(d);
-      Eigen::Matrix<double, 6, 1> phi;
-      phi << 1, u, v, u * u, u * v, v * v;
-      return phi;
-    };
-    for (uint32_t q : nb) {
-      const Eigen::Vector3f d = pts[q] - p;
-      const Eigen::Matrix<double, 6, 1> phi = basis(d);
-      a.noalias() += phi * phi.transpose();
-      rhs += phi * static_cast<double>(normal.dot(d));
-    }
-    const Eigen::Matrix<double, 6, 1> coef = a.ldlt().solve(rhs);
-    bool first = true;
-    for (uint32_t q : nb) {
-      const Eigen::Vector3f d = pts[q] - p;
-      const float s = static_cast<float>(normal.dot(d) - basis(d).dot(coef));
-      lo = first ? s : std::min(lo, s);
-      hi = first ? s : std::max(hi, s);
-      first = false;
-    }
+    // A neighbourhood widened for a sparse map (a DTM's 2 m posts: 5 m) spans the terrain's
+    // own shape, which TA's plane fit judges: the steps are those between a point and its
+    // direct neighbours, above what a smooth surface over the neighbourhood explains.
+    const Eigen::Vector3f t1 = es.eigenvectors().col(2);
+    std::tie(lo, hi) = nb.size() >= 15 ? steps_from_surface<10>(pts, p, nb, normal, t1, r, kStepReach * r)
+                                       : steps_from_surface<6>(pts, p, nb, normal, t1, r, kStepReach * r);
   } else {
     for (uint32_t q : nb) {
       const float s = normal.dot(pts[q] - p);

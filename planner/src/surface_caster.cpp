@@ -11,6 +11,10 @@
 #include <string>
 
 namespace muons {
+namespace {
+// EMBREE_CURVE_SELF_INTERSECTION_AVOIDANCE_FACTOR: discs nearer the origin than this many radii are skipped.
+constexpr double kSelfIntersection = 2.0;
+}  // namespace
 
 struct SurfaceCaster::Device {
   RTCDevice device = nullptr;
@@ -124,32 +128,53 @@ std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_f
   range(x, lattice_.x0, tiles_x_, ti0, ti1);
   range(y, lattice_.y0, tiles_y_, tj0, tj1);
   const float fx = static_cast<float>(x), fy = static_cast<float>(y);
-  float best = static_cast<float>(max_depth);
+  double best = max_depth;
   bool hit = false;
+  const auto cast = [&](RTCScene scene, float org_z, float tnear, float tfar) -> std::optional<float> {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh;
+    rh.ray.org_x = fx;
+    rh.ray.org_y = fy;
+    rh.ray.org_z = org_z;
+    rh.ray.dir_x = 0.0f;
+    rh.ray.dir_y = 0.0f;
+    rh.ray.dir_z = -1.0f;
+    rh.ray.tnear = tnear;
+    rh.ray.tfar = tfar;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.flags = 0;
+    rh.ray.time = 0.0f;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene, &context, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+    return rh.ray.tfar;
+  };
   for (int tj = tj0; tj <= tj1; ++tj)
     for (int ti = ti0; ti <= ti1; ++ti) {
       const Tile* t = tiles_[static_cast<std::size_t>(tj) * tiles_x_ + ti].get();
       if (!t || fx < t->x0 || fx > t->x1 || fy < t->y0 || fy > t->y1) continue;
-      RTCIntersectContext context;
-      rtcInitIntersectContext(&context);
-      RTCRayHit rh;
-      rh.ray.org_x = fx;
-      rh.ray.org_y = fy;
-      rh.ray.org_z = static_cast<float>(z_from);
-      rh.ray.dir_x = 0.0f;
-      rh.ray.dir_y = 0.0f;
-      rh.ray.dir_z = -1.0f;
-      rh.ray.tnear = 0.0f;
-      rh.ray.tfar = best;  // only nearer hits than the best so far
-      rh.ray.mask = 0xFFFFFFFFu;
-      rh.ray.flags = 0;
-      rh.ray.time = 0.0f;
-      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-      rtcIntersect1(t->scene, &context, &rh);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
-      best = rh.ray.tfar;
-      hit = true;
+      if (const auto d = cast(t->scene, static_cast<float>(z_from), 0.0f, static_cast<float>(best))) {
+        best = *d;
+        hit = true;
+      }
+      // Embree ignores a disc closer to the ray's origin than twice its radius (its
+      // self-intersection avoidance, on in Debian's build): a DTM's 2 m discs under a cast from
+      // 1 m above read as a hole. The stretch just below the origin is cast again from high
+      // enough above; a hit there is nearer than any the first cast found.
+      const double zone = kSelfIntersection * t->radius * 1.001 + 1e-4;
+      const float org = static_cast<float>(z_from + zone);
+      const double above = static_cast<double>(org) - z_from;  // the origin's own rounding
+      // Short of the first hit by a few float steps: the same disc found again (in other
+      // rounding) must not replace it, so a cast that needed no second look keeps its bits.
+      const double margin = 8.0 * std::numeric_limits<float>::epsilon() * (std::abs(z_from) + zone) + 1e-6;
+      const double reach = std::min(best - margin, zone);
+      if (reach <= 0) continue;
+      if (const auto d = cast(t->scene, org, static_cast<float>(above), static_cast<float>(above + reach))) {
+        best = std::max(0.0, *d - above);
+        hit = true;
+      }
     }
   if (!hit) return std::nullopt;
   return static_cast<float>(z_from - best);

@@ -28,15 +28,14 @@ TerrainAssessor::TerrainAssessor(std::shared_ptr<const TerrainMap> map, VehicleM
   }
   // TA needs 2.5 spacings across the patch (every line across it holds two points or more).
   // The patch is the footprint, grown to that much of the map's own median spacing where the
-  // map is coarser than the vehicle (a DTM's posts); where the map is locally sparser still a
-  // footprint is not assessed (Sparse); a map too sparse on 95 % of its area or more is
-  // refused, saying how sparse and where.
+  // map is coarser than the vehicle (a DTM's posts), and per footprint to the local spacing,
+  // up to twice the footprint; where the map is sparser still a footprint is not assessed
+  // (Sparse); a map too sparse on 95 % of its area or more is refused, saying how sparse.
   const double resolved = kSpacingsAcross * map_->stats().spacing;
   const bool grow = resolved <= kMaxPatchGrowth * std::min(vehicle_.length, vehicle_.width);
   patch_length_ = grow ? std::max(vehicle_.length, resolved) : vehicle_.length;
   patch_width_ = grow ? std::max(vehicle_.width, resolved) : vehicle_.width;
-  const double across = std::min(patch_length_, patch_width_);
-  max_spacing_ = across / kSpacingsAcross;
+  max_spacing_ = kMaxPatchGrowth * std::min(vehicle_.length, vehicle_.width) / kSpacingsAcross;
   const double sparse = map_->sparse_fraction(static_cast<float>(max_spacing_));
   if (sparse >= 0.95) {
     const double s = map_->stats().spacing;
@@ -132,13 +131,6 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   a.pose.y = y;
   a.pose.z = zs;
   a.pose.yaw = yaw;
-  const double c = std::cos(yaw), s = std::sin(yaw);
-  const double hl = patch_length_ / 2, hw = patch_width_ / 2;
-  const double cw = hw + vehicle_.tracking_margin;  // half the corridor's width
-  const double ex = std::abs(c) * hl + std::abs(s) * cw, ey = std::abs(s) * hl + std::abs(c) * cw;
-  const double band_top = zs + vehicle_.patch_band;
-  const PointList& pts = map_->points();
-  const std::vector<float>& rough = map_->roughness();
   // The criteria's demands follow the map's local spacing; where it is too sparse for this
   // footprint the ground is unknown, not judged.
   const double sp = map_->spacing_at(x, y);
@@ -147,11 +139,20 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
     forgive(a);
     return a;
   }
+  const double resolved = kSpacingsAcross * sp;  // the least patch the local spacing carries a plane on
+  const double patch_length = std::max(patch_length_, resolved), patch_width = std::max(patch_width_, resolved);
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const double hl = patch_length / 2, hw = patch_width / 2;
+  const double cw = hw + vehicle_.tracking_margin;  // half the corridor's width
+  const double ex = std::abs(c) * hl + std::abs(s) * cw, ey = std::abs(s) * hl + std::abs(c) * cw;
+  const double band_top = zs + vehicle_.patch_band;
+  const PointList& pts = map_->points();
+  const std::vector<float>& rough = map_->roughness();
   // The footprint's points in the vehicle frame, and what the corridor beside it adds.
   // The coverage grid: cells of about two spacings (an empty one is a hole or the map edge).
   const double cover_cell = std::max(2.0 * sp, 0.15);
-  const int cover_nx = coverage_cells(patch_length_, cover_cell);
-  const int cover_ny = coverage_cells(patch_width_, cover_cell);
+  const int cover_nx = coverage_cells(patch_length, cover_cell);
+  const int cover_ny = coverage_cells(patch_width, cover_cell);
   uint64_t covered = 0;
   thread_local std::vector<FootprintPoint> under;  // only when a criterion reads the points
   under.clear();
@@ -179,14 +180,14 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
         sum += d;
         sq.noalias() += d * d.transpose();
         if (gather) under.push_back({u, v, d, rough[k]});
-        const int ci = std::min(cover_nx - 1, static_cast<int>((u + hl) / patch_length_ * cover_nx));
-        const int cj = std::min(cover_ny - 1, static_cast<int>((v + hw) / patch_width_ * cover_ny));
+        const int ci = std::min(cover_nx - 1, static_cast<int>((u + hl) / patch_length * cover_nx));
+        const int cj = std::min(cover_ny - 1, static_cast<int>((v + hw) / patch_width * cover_ny));
         covered |= uint64_t{1} << (cj * cover_nx + ci);
       });
   a.points = n;
   a.roughness = max_rough;
   Footprint f{vehicle_, x, y, zs, yaw, sp, n, under, above, max_rough, cover_nx, cover_ny, covered, nullptr,
-              patch_length_, patch_width_};
+              patch_length, patch_width};
   const auto first_failing = [&](const TaCriteria& list) -> const TaCriterion* {
     for (const auto& criterion : list)
       if (criterion->fails(f)) return criterion.get();
@@ -222,13 +223,20 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   return a;
 }
 
-void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double radius) {
+namespace {
+// The angle between a pose's up axis and the vertical: the same whatever its heading.
+double tilt(const Pose& p) { return std::acos(std::clamp(std::cos(p.roll) * std::cos(p.pitch), -1.0, 1.0)); }
+}  // namespace
+
+void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double radius, const Assessment& start) {
   forgiven_centre_ = centre;
   forgiven_radius_ = radius;
+  forgiven_tilt_ = tilt(start.pose);
 }
 
 void TerrainAssessor::forgive(Assessment& a) const {
   if (a.traversable || !forgiven_centre_) return;
+  if ((a.reason == TaReason::Roll || a.reason == TaReason::Pitch) && tilt(a.pose) > forgiven_tilt_) return;
   const Eigen::Vector3d& c = *forgiven_centre_;
   if (std::hypot(a.pose.x - c.x(), a.pose.y - c.y()) <= forgiven_radius_ && std::abs(a.pose.z - c.z()) <= vehicle_.patch_band)
     a.traversable = a.forgiven = true;

@@ -59,6 +59,57 @@ TEST(TerrainAssessment, RollAndPitchLimitsAndTheirSigns) {
   EXPECT_NEAR(std::abs(side.pose.roll), std::atan(0.8), 1e-3);
 }
 
+TEST(TerrainAssessment, AForgivenStartExcusesNoSteeperGround) {
+  // Level for x < 0, then steepening (z = 0.255 x^2: 0.57 rad at x = 1.25, 0.80 at 2).
+  auto map = test::heightfield_map(-3, -3, 4, 3, [](double x, double) { return x < 0 ? 0.0 : 0.255 * x * x; });
+  const auto across = [&](const TerrainAssessor& ta, double x) { return ta.assess(x, 0, M_PI / 2); };
+  {
+    // A start at the foot: the slope within its forgiven radius is still too steep.
+    TerrainAssessor ta = assessor(map);
+    const Assessment foot = across(ta, 0.2);
+    ASSERT_LT(std::abs(foot.pose.roll), 0.2);
+    ta.forgive_footprint({0.2, 0, foot.pose.z}, 1.2, foot);
+    const Assessment steep = across(ta, 1.3);
+    EXPECT_EQ(steep.reason, TaReason::Roll);
+    EXPECT_FALSE(steep.traversable);
+  }
+  {
+    // A start on the slope (0.67 rad): ground as steep or less is forgiven, steeper is not.
+    TerrainAssessor ta = assessor(map);
+    const Assessment start = across(ta, 1.6);
+    ASSERT_EQ(start.reason, TaReason::Roll);
+    ta.forgive_footprint({1.6, 0, start.pose.z}, 1.2, start);
+    const Assessment below = across(ta, 1.3), above = across(ta, 2.1);
+    EXPECT_EQ(below.reason, TaReason::Roll);
+    EXPECT_TRUE(below.traversable && below.forgiven);
+    EXPECT_EQ(above.reason, TaReason::Roll);
+    EXPECT_FALSE(above.traversable);
+  }
+}
+
+TEST(TerrainAssessment, AHolesRimOnADtmGrowsThePatchInsteadOfReadingSparse) {
+  // Level 2 m posts with a 5 m hole: the density reads the cells it cuts sparser than the
+  // median, and a 3 x 2.7 m footprint there is judged on a patch grown to that spacing.
+  PointList posts;
+  for (const Point& p : synthetic::sample_heightfield(-40, -40, 40, 40, 2.0, [](double, double) { return 0.0; }, 1, 0.0))
+    if (std::hypot(p.x() - 5, p.y() - 5) > 5) posts.push_back(p);
+  const auto map = TerrainMap::build(std::move(posts));
+  VehicleModel rover;
+  rover.length = 3.0;
+  rover.width = 2.7;
+  const TerrainAssessor ta(map, rover);
+  int rims = 0;
+  for (double x = -15; x <= 25; x += 1)
+    for (double y = -15; y <= 25; y += 1) {
+      const double sp = map->spacing_at(x, y), gap = std::hypot(x - 5, y - 5) - 5;
+      if (sp <= map->stats().spacing * 1.01 || gap < 4) continue;  // rims only, the footprint clear of the hole
+      ++rims;
+      const Assessment a = ta.assess(x, y, 0);
+      EXPECT_TRUE(a.traversable) << x << ", " << y << " (spacing " << sp << "): " << ta_reason_name(a.reason);
+    }
+  EXPECT_GT(rims, 10);
+}
+
 TEST(TerrainAssessment, A25cmStepIsRoughA10cmStepIsNot) {
   for (double h : {0.25, 0.10}) {
     auto map = test::heightfield_map(-3, -3, 3, 3, [&](double x, double) { return x > 0 ? h : 0.0; });

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "muons/error.hpp"
+#include "muons/synthetic_terrain.hpp"
 #include "test_maps.hpp"
 
 namespace muons {
@@ -94,6 +95,26 @@ TEST(TerrainMap, RayCastsFindEachLevelOfAMultiLevelMap) {
   EXPECT_NEAR(*map->surface_z(0, 0, 1.0), 0.0, 1e-4);  // from under the deck: the ground
   EXPECT_NEAR(*map->surface_z(5, 0), 0.0, 1e-4);
   EXPECT_FALSE(map->surface_z(11, 0));  // off the map
+}
+
+TEST(TerrainMap, RayCastsFindGroundUnderDiscsWiderThanTheirHeightAboveIt) {
+  // Embree skips a disc nearer the ray's origin than twice its radius: on level 2 m posts
+  // (2 m discs) a cast from 1 m above found nothing at a third of the places.
+  for (const double post : {2.0, 3.0}) {
+    const auto map =
+        TerrainMap::build(synthetic::sample_heightfield(-30, -30, 30, 30, post, [](double, double) { return 5.0; }, 1, 0.0));
+    int missed = 0, near_missed = 0;
+    for (double x = -25; x <= 25; x += 0.37)
+      for (double y = -25; y <= 25; y += 0.41) {
+        missed += !map->surface_z(x, y);
+        const auto z = map->caster().surface_below(x, y, 5.5, 2.0);  // from 0.5 m above
+        near_missed += !z;
+        if (z) EXPECT_NEAR(*z, 5.0, 1e-5);
+      }
+    EXPECT_EQ(missed, 0) << post << " m posts";
+    EXPECT_EQ(near_missed, 0) << post << " m posts";
+    EXPECT_FALSE(map->caster().surface_below(0, 0, 4.9, 2.0)) << "nothing above the ground counts";
+  }
 }
 
 TEST(TerrainMap, ProfileFollowsOneLevelAndShowsHoles) {

@@ -1,5 +1,5 @@
 // One TA for any vehicle and map: a 3.0 x 2.7 m rover profile, named and nothing else, plans
-// on a regular 0.5 m DTM grid of fractal terrain with holes, and a 0.5 m robot on a terrestrial-scan-like map
+// on regular 0.5, 1 and 2 m DTM grids of fractal terrain with holes, and a 0.5 m robot on a terrestrial-scan-like map
 // (2 cm near the scanner, ten times sparser at the edge). The generator's truth checks every
 // path: no footprint over a hole, no pose steeper than the vehicle's limits.
 #include <gtest/gtest.h>
@@ -38,10 +38,10 @@ TEST_P(RoverOnDtm, PlansNinetyPercentOfGentlePairsAndNeverCrossesWhatTheTruthFor
   EXPECT_GE(planned, 9);
 }
 
-// 2 m posts are not yet here: on this terrain the goals read rough and hole rims sparse
-// (docs/VEHICLES.md, "Not yet"); 1 m posts plan since roughness on sparse maps is measured
-// from a quadric, not a plane.
-INSTANTIATE_TEST_SUITE_P(Grids, RoverOnDtm, ::testing::Values(0.5, 1.0));
+// 1 and 2 m posts plan since roughness on sparse maps is the step to a post's direct
+// neighbours above a smooth surface (not a plane over 2.5 posts), and a footprint's patch grows
+// with the local spacing at hole rims (docs/VEHICLES.md).
+INSTANTIATE_TEST_SUITE_P(Grids, RoverOnDtm, ::testing::Values(0.5, 1.0, 2.0));
 
 // A terrestrial scan (2 cm near the scanner, sparser with distance) and a 0.5 x 0.4 m robot.
 TEST(SmallRobot, PlansOnATerrestrialScanLikeMap) {

@@ -123,8 +123,7 @@ TEST_P(RoverThroughTheTools, PlansNinetyPercentOfGentlePairsThroughMuonsPlanAndM
   EXPECT_GE(r.by_client, 9);
 }
 
-// 2 m posts are not yet (docs/VEHICLES.md, "Not yet"; tests/planner/vehicle_scale_test.cpp).
-INSTANTIATE_TEST_SUITE_P(Grids, RoverThroughTheTools, ::testing::Values(0.5, 1.0));
+INSTANTIATE_TEST_SUITE_P(Grids, RoverThroughTheTools, ::testing::Values(0.5, 1.0, 2.0));
 
 TEST(SmallRobotThroughTheTools, PlansNinetyPercentOfGentlePairsOnATerrestrialScanThroughMuonsPlanAndMuonsClient) {
   Scenario s;

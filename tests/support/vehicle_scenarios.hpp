@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "muons/planner.hpp"
@@ -99,9 +100,13 @@ inline int plan_and_check(const Scenario& s, const VehicleModel& v, const PlanPa
           EXPECT_FALSE(in_hole(s.holes, p.x + c * du - sn * dv, p.y + sn * du + c * dv, -hole_margin))
               << "mission " << i << " waypoint " << k << " over a hole at " << p.x << "," << p.y;
       const auto [roll, pitch] = true_attitude(s.truth, p.x, p.y, p.yaw, v.length, v.width);
-      EXPECT_LT(std::abs(roll), v.roll_limit + tolerance) << "mission " << i << " waypoint " << k;
-      EXPECT_GT(pitch, v.pitch_min - tolerance) << "mission " << i << " waypoint " << k;
-      EXPECT_LT(pitch, v.pitch_max + tolerance) << "mission " << i << " waypoint " << k;
+      const auto where = [&] {
+        return "mission " + std::to_string(i) + " waypoint " + std::to_string(k) + " at " + std::to_string(p.x) + ", " +
+               std::to_string(p.y) + " (TA: roll " + std::to_string(p.roll) + ", pitch " + std::to_string(p.pitch) + ")";
+      };
+      EXPECT_LT(std::abs(roll), v.roll_limit + tolerance) << where();
+      EXPECT_GT(pitch, v.pitch_min - tolerance) << where();
+      EXPECT_LT(pitch, v.pitch_max + tolerance) << where();
     }
   }
   return planned;
@@ -125,15 +130,23 @@ inline PlanPair in_process(const std::shared_ptr<const TerrainMap>& map, const V
 }
 
 // The rover on a DTM of `post` m posts: fractal terrain of 6 m relief over 160 x 160 m, four
-// holes (no posts inside them). Returns the scenario and the posts.
-inline PointList rover_dtm(Scenario& s, double post) {
+// holes (no posts inside them). Seed 21 is the tests' terrain and holes; any other seed draws
+// its own (the train terrains TA's sparse-map choices were made on: vehicle_screen.cpp).
+// Returns the scenario and the posts.
+inline PointList rover_dtm(Scenario& s, double post, uint64_t seed = 21) {
   s.half = 80;
   synthetic::RoughTerrainOptions o;
   o.size = 2 * s.half;
   o.relief = 6;
-  o.seed = 21;
+  o.seed = seed;
   s.truth = synthetic::rough_terrain_height(o);
-  s.holes = {{20, 10, 5}, {-30, -25, 6}, {-10, 40, 4}, {45, -35, 5}};
+  if (seed == 21) {
+    s.holes = {{20, 10, 5}, {-30, -25, 6}, {-10, 40, 4}, {45, -35, 5}};
+  } else {
+    Rng rng(seed * 7 + 1);
+    s.holes.clear();
+    for (int h = 0; h < 4; ++h) s.holes.push_back({rng.uniform(-60, 60), rng.uniform(-60, 60), rng.uniform(4, 6)});
+  }
   PointList posts;
   for (const auto& p : synthetic::sample_heightfield(-s.half, -s.half, s.half, s.half, post, s.truth, 1, 0.0))
     if (!in_hole(s.holes, p.x(), p.y())) posts.push_back(p);

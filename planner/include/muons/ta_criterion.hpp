@@ -34,7 +34,8 @@ class TaReason {
   static const TaReason LevelChange;  // an edge arrives on another level than its end vertex
   static const TaReason Clearance;    // ground under the chassis reaches above its belly
   static const TaReason Sparse;       // the map is too sparse here to assess the footprint
-                                      // (local spacing above a quarter of the vehicle's width)
+                                      // (local spacing above 0.8 x the footprint's width:
+                                      // a patch twice its size holds fewer than 2.5 across)
 
  private:
   const char* name_;
@@ -82,7 +83,7 @@ struct Footprint {
   uint64_t occupied = 0;
   const PlaneFit* fit = nullptr;  // null for Patch-stage criteria
   // The patch judged (m): the footprint, or more where the map is coarser than the vehicle
-  // (at least 2.5 of the map's median spacings across: TerrainAssessor::patch_length).
+  // (2.5 local spacings across at least, and no less than TerrainAssessor::patch_length).
   double patch_length = 0, patch_width = 0;
 };
 

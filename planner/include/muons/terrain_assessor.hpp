@@ -79,10 +79,12 @@ class TerrainAssessor {
   bool same_level(double z1, double z2) const { return std::abs(z1 - z2) <= vehicle_.roughness_limit; }
 
   // Lets poses whose centre lies within `radius` of `centre` (and within the patch band of its
-  // height) pass whatever TA says: the vehicle is already there (PlanRequest's
+  // height) pass what TA says: the vehicle is already there (PlanRequest's
   // allow_untraversable_start). Their Assessment keeps its reason and has forgiven set. A
-  // sample with no surface under it at all still fails.
-  void forgive_footprint(const Eigen::Vector3d& centre, double radius);
+  // sample with no surface under it at all still fails, and so does a pose too steep (roll,
+  // pitch) that tilts more than the start (`start`, its assessment): standing on a slope
+  // excuses no steeper one, standing level none at all.
+  void forgive_footprint(const Eigen::Vector3d& centre, double radius, const Assessment& start);
 
   // The height a ray should start at to find the surface `distance` m away from a point at
   // height z, given the vehicle can climb no steeper than its pitch limit.
@@ -94,10 +96,11 @@ class TerrainAssessor {
   const TerrainMap& map() const { return *map_; }
   const VehicleModel& vehicle() const { return vehicle_; }
   uint64_t evaluations() const { return evaluations_; }
-  // The patch TA judges: the footprint, grown to 2.5 of the map's median point spacings
-  // across where the map is coarser (a 3 m rover on a 2 m DTM is judged on 5 x 5 m, the
-  // least ground the map resolves a plane on), up to twice the footprint's size (a map
+  // The patch TA judges at the map's median spacing: the footprint, grown to 2.5 median point
+  // spacings across where the map is coarser (a 3 m rover on a 2 m DTM is judged on 5 x 5 m,
+  // the least ground the map resolves a plane on), up to twice the footprint's size (a map
   // coarser still is refused as too sparse); on a map as fine as the vehicle, the footprint.
+  // A footprint where the map is locally sparser grows its own patch further, to the same bound.
   double patch_length() const { return patch_length_; }
   double patch_width() const { return patch_width_; }
 
@@ -113,6 +116,7 @@ class TerrainAssessor {
   bool gather_points_ = false;                  // some criterion reads Footprint::points
   std::optional<Eigen::Vector3d> forgiven_centre_;
   double forgiven_radius_ = 0;
+  double forgiven_tilt_ = 0;  // the start's tilt (rad): steeper poses are not forgiven
   mutable uint64_t evaluations_ = 0;
 };
 
