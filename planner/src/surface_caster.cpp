@@ -9,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace muons {
 namespace {
@@ -30,6 +31,20 @@ struct SurfaceCaster::Tile {
   RTCScene scene = nullptr;
   float x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // where its discs reach (centres +- radius)
   float radius = 0;                      // its largest disc
+  // The tops of the discs that reach each cell of a coarse grid over (x0, y0)-(x1, y1), and
+  // the largest radius among them: where a cast starts higher above every disc than Embree's
+  // blind stretch, one ray is enough (see surface_below).
+  struct Reach {
+    float top = -std::numeric_limits<float>::infinity(), radius = 0;
+  };
+  float cell = 1;
+  int nx = 0, ny = 0;
+  std::vector<Reach> reach;
+  const Reach& reach_at(float x, float y) const {
+    const int i = std::clamp(static_cast<int>((x - x0) / cell), 0, nx - 1);
+    const int j = std::clamp(static_cast<int>((y - y0) / cell), 0, ny - 1);
+    return reach[static_cast<std::size_t>(j) * nx + i];
+  }
   ~Tile() {
     if (scene) rtcReleaseScene(scene);
   }
@@ -97,6 +112,24 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, const std::vector<float>
       // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
       const float slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
       tile->x0 = x0 - slack, tile->y0 = y0 - slack, tile->x1 = x1 + slack, tile->y1 = y1 + slack;
+      tile->cell = std::max({1.0f, (tile->x1 - tile->x0) / 64, (tile->y1 - tile->y0) / 64});
+      tile->nx = std::max(1, static_cast<int>(std::ceil((tile->x1 - tile->x0) / tile->cell)));
+      tile->ny = std::max(1, static_cast<int>(std::ceil((tile->y1 - tile->y0) / tile->cell)));
+      tile->reach.assign(static_cast<std::size_t>(tile->nx) * tile->ny, {});
+      for (std::size_t q = 0; q < n; ++q) {
+        const float px = v[4 * q], py = v[4 * q + 1], pz = v[4 * q + 2], r = v[4 * q + 3];
+        const auto cell_of = [&](float u, float origin, int count) {
+          return std::clamp(static_cast<int>((u - origin) / tile->cell), 0, count - 1);
+        };
+        const int ia = cell_of(px - r - slack, tile->x0, tile->nx), ib = cell_of(px + r + slack, tile->x0, tile->nx);
+        const int ja = cell_of(py - r - slack, tile->y0, tile->ny), jb = cell_of(py + r + slack, tile->y0, tile->ny);
+        for (int j = ja; j <= jb; ++j)
+          for (int i = ia; i <= ib; ++i) {
+            Tile::Reach& c = tile->reach[static_cast<std::size_t>(j) * tile->nx + i];
+            c.top = std::max(c.top, pz);
+            c.radius = std::max(c.radius, r);
+          }
+      }
       rtcCommitGeometry(geom);
       rtcAttachGeometry(tile->scene, geom);
       rtcReleaseGeometry(geom);
@@ -163,7 +196,9 @@ std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_f
       // self-intersection avoidance, on in Debian's build): a DTM's 2 m discs under a cast from
       // 1 m above read as a hole. The stretch just below the origin is cast again from high
       // enough above; a hit there is nearer than any the first cast found.
-      const double zone = kSelfIntersection * t->radius * 1.001 + 1e-4;
+      const Tile::Reach& near = t->reach_at(fx, fy);
+      const double zone = kSelfIntersection * near.radius * 1.001 + 1e-4;
+      if (z_from - zone > static_cast<double>(near.top)) continue;  // no disc top in the blind stretch
       const float org = static_cast<float>(z_from + zone);
       const double above = static_cast<double>(org) - z_from;  // the origin's own rounding
       // Short of the first hit by a few float steps: the same disc found again (in other
