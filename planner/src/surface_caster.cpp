@@ -204,9 +204,9 @@ std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_f
       // Short of the first hit by a few float steps: the same disc found again (in other
       // rounding) must not replace it, so a cast that needed no second look keeps its bits.
       const double margin = 8.0 * std::numeric_limits<float>::epsilon() * (std::abs(z_from) + zone) + 1e-6;
-      const double reach = std::min(best - margin, zone);
-      if (reach <= 0) continue;
-      if (const auto d = cast(t->scene, org, static_cast<float>(above), static_cast<float>(above + reach))) {
+      const double stretch = std::min(best - margin, zone);
+      if (stretch <= 0) continue;
+      if (const auto d = cast(t->scene, org, static_cast<float>(above), static_cast<float>(above + stretch))) {
         best = std::max(0.0, *d - above);
         hit = true;
       }

@@ -85,7 +85,8 @@ struct PlanRequest {
   // When the goal fails TA: plan to the nearest pose within this many metres (same level)
   // that passes; 0: none, the plan ends goal_untraversable.
   double goal_tolerance = 0;
-  // When the start fails TA (but has a surface): let poses within its footprint pass.
+  // When the start fails TA (but has a surface): let poses within its footprint pass, unless
+  // they tilt more than the start (TerrainAssessor::forgive_footprint).
   bool allow_untraversable_start = false;
   // What TA checks, in order (in-process callers; null: standard_ta_criteria()). A list with
   // a criterion of the caller's own plans around what it refuses.
