@@ -234,6 +234,12 @@ void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double ra
   forgiven_tilt_ = tilt(start.pose);
 }
 
+void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double radius) {
+  forgiven_centre_ = centre;
+  forgiven_radius_ = radius;
+  forgiven_tilt_ = M_PI;
+}
+
 void TerrainAssessor::forgive(Assessment& a) const {
   if (a.traversable || !forgiven_centre_) return;
   if ((a.reason == TaReason::Roll || a.reason == TaReason::Pitch) && tilt(a.pose) > forgiven_tilt_) return;

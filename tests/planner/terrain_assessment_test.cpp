@@ -85,6 +85,12 @@ TEST(TerrainAssessment, AForgivenStartExcusesNoSteeperGround) {
     EXPECT_EQ(above.reason, TaReason::Roll);
     EXPECT_FALSE(above.traversable);
   }
+  {
+    // A start of unknown attitude forgives everything within the radius.
+    TerrainAssessor ta = assessor(map);
+    ta.forgive_footprint({1.6, 0, across(ta, 1.6).pose.z}, 1.2);
+    EXPECT_TRUE(across(ta, 2.1).forgiven);
+  }
 }
 
 TEST(TerrainAssessment, AHolesRimOnADtmGrowsThePatchInsteadOfReadingSparse) {

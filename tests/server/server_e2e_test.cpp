@@ -776,7 +776,13 @@ TEST_F(ServerTest, DeadlineAndCancellationStopPlanningWithin50ms) {
   v1::PlanResponse resp;
   const auto t0 = Clock::now();
   const grpc::Status st = api.plan(slow_request(id), &resp, 0.3);
-  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  // The planner stops at the deadline; its reply (TIMED_OUT) may still beat the client's own
+  // clock when the machine is loaded: either answer says planning stopped.
+  if (st.ok()) {
+    EXPECT_EQ(resp.outcome(), v1::PLAN_OUTCOME_TIMED_OUT);
+  } else {
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  }
   EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 1.0);
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_TRUE(api.plan(plan_request(id), &resp).ok()) << "the worker is still busy with the expired plan";

@@ -85,6 +85,8 @@ class TerrainAssessor {
   // pitch) that tilts more than the start (`start`, its assessment): standing on a slope
   // excuses no steeper one, standing level none at all.
   void forgive_footprint(const Eigen::Vector3d& centre, double radius, const Assessment& start);
+  // The same for a start of unknown attitude: every failure is forgiven, steep poses too.
+  void forgive_footprint(const Eigen::Vector3d& centre, double radius);
 
   // The height a ray should start at to find the surface `distance` m away from a point at
   // height z, given the vehicle can climb no steeper than its pitch limit.
