@@ -17,8 +17,8 @@ using namespace muons::test;
 int main(int argc, char** argv) {
   int first = 1, last = 12, pairs = 10;
   std::vector<double> posts = {0.5, 1.0, 2.0};
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i], value = argv[i + 1];
+  for (int i = 1; i < argc; i += 2) {
+    const std::string flag = argv[i], value = i + 1 < argc ? argv[i + 1] : "(missing)";
     if (flag == "--seeds" && std::sscanf(value.c_str(), "%d-%d", &first, &last) == 2 && first <= last) continue;
     if (flag == "--pairs" && (pairs = std::atoi(value.c_str())) > 0) continue;
     if (flag == "--posts") {
