@@ -51,6 +51,7 @@ commands:
        [--refine-time S]               after the three phases, refine for at most S s
        [--refine-evaluations N]        ... or for at most N TA evaluations (the same path anywhere)
        [--w-turn W]                    the refinement's turn cost (m per rad of heading change)
+       [--w-terrain W]                 the refinement's terrain cost (a metre costs 1 + W x its TA cost)
        [--good-enough M]               with --stream: stop at the first path no longer than M m
        [--geojson FILE]                the path as GeoJSON (the map's coordinates and CRS)
   assess MAP --pose X,Y[,YAW] [--pose ...]   terrain assessment at poses
@@ -84,10 +85,11 @@ void print_profile(const v1::VehicleProfile& p) {
   std::printf("    %.2f x %.2f m  roll %.3f  pitch [%.3f, %.3f]  roughness %.3f m  clearance %.3f m  tracking %.2f m\n",
               v.length(), v.width(), v.roll_limit(), v.pitch_min(), v.pitch_max(), v.roughness_limit(),
               v.ground_clearance(), v.tracking_margin());
-  std::printf("    partial extensions %s  Bi-RRT cap %d  refinement %lld TA evaluations  start forgiven %s  goal tolerance %.2f m\n",
+  std::printf("    partial extensions %s  Bi-RRT cap %d  refinement %lld TA evaluations  turn cost %.2f  terrain cost %.2f"
+              "  start forgiven %s  goal tolerance %.2f m\n",
               pl.partial_extensions() ? "on" : "off", pl.birrt_max_iterations(),
-              static_cast<long long>(pl.refine_evaluations()), pl.allow_untraversable_start() ? "on" : "off",
-              pl.goal_tolerance_m());
+              static_cast<long long>(pl.refine_evaluations()), pl.w_turn(), pl.w_terrain(),
+              pl.allow_untraversable_start() ? "on" : "off", pl.goal_tolerance_m());
 }
 
 void print_map(const v1::MapInfo& m) {
@@ -245,6 +247,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     req.set_birrt_max_iterations(pl.birrt_max_iterations());
     req.set_refine_evaluations(pl.refine_evaluations());
     req.set_w_turn(pl.w_turn());
+    req.set_w_terrain(pl.w_terrain());
     req.set_allow_untraversable_start(pl.allow_untraversable_start());
     req.set_goal_tolerance_m(pl.goal_tolerance_m());
   }
@@ -258,6 +261,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   if (auto v = a.get("refine-evaluations"))  // the server checks the range and names the field
     req.set_refine_evaluations(muons::cli::parse_int("--refine-evaluations", *v));
   if (auto v = a.get("w-turn")) req.set_w_turn(muons::cli::parse_double("--w-turn", *v));
+  if (auto v = a.get("w-terrain")) req.set_w_terrain(muons::cli::parse_double("--w-terrain", *v));
   if (auto v = a.get("birrt-iterations"))  // the server checks the range and names the field
     req.set_birrt_max_iterations(static_cast<int32_t>(muons::cli::parse_int("--birrt-iterations", *v, 1, INT32_MAX)));
   grpc::ClientContext ctx;
@@ -379,7 +383,7 @@ int main(int argc, char** argv) {
                                         "name", "format", "frame", "start", "goal", "start-z", "goal-z", "params",
                                         "param-values", "seed", "time-budget", "out", "pose", "goal-tolerance",
                                         "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
-                                        "w-turn", "units", "box", "res", "heading", "headings", "z-from", "layer",
+                                        "w-turn", "w-terrain", "units", "box", "res", "heading", "headings", "z-from", "layer",
                                         "plan", "png", "geotiff", "geojson", "add", "origin", "remove-box", "remove-polygon",
                                         "expect-version", "versions-before"};
     value_options.merge(muons::cli::vehicle_options());

@@ -34,7 +34,6 @@ PhaseOutput run_lto(const PhaseContext& ctx, const Path3& initial) {
   const uint64_t ta0 = ctx.ta.evaluations();
   const PlanOptions& opt = ctx.request.options;
   const PlannerParameters& prm = ctx.request.params;
-  const VehicleModel& veh = ctx.ta.vehicle();
 
   PhaseOutput out;
   out.stats.name = "lto";
@@ -44,11 +43,7 @@ PhaseOutput run_lto(const PhaseContext& ctx, const Path3& initial) {
   std::vector<Layer> layers(m);
   for (int i = 0; i < m; ++i) layers[i].cand[0] = path[i];
 
-  const auto trav_cost = [&](const Assessment& a) {
-    const double pitch_lim = a.pose.pitch < 0 ? -veh.pitch_min : veh.pitch_max;
-    return (std::abs(a.pose.roll) / veh.roll_limit + std::abs(a.pose.pitch) / pitch_lim +
-            a.roughness / veh.roughness_limit) / 3.0;
-  };
+  const auto trav_cost = [&](const Assessment& a) { return ctx.ta.ta_cost(a); };
   // Places layer i's sub-vertices around its current centre at its current offset.
   const auto place = [&](int i) {
     Layer& L = layers[i];

@@ -39,8 +39,9 @@ struct PhaseContext {
   // checked in the driven direction), or nullopt when that is closer to q than min_len.
   std::optional<Eigen::Vector3d> steer(const Eigen::Vector3d& q, const Eigen::Vector2d& n, bool forward,
                                        double min_len) const;
-  // Driving a -> b with both heights known.
-  bool edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
+  // Driving a -> b with both heights known; when it passes and `ta_cost` is given, the mean
+  // TA cost of its samples (TerrainAssessor::ta_cost) goes there.
+  bool edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double* ta_cost = nullptr) const;
 };
 
 enum class PhaseEnd { Done, Stopped, Failed };

@@ -43,6 +43,13 @@ void PlanOptions::validate() const {
   validate_refine_time(refine_time_s, "options.refine_time_s");
   validate_refine_evaluations(refine_evaluations, "options.refine_evaluations");
   validate_turn_weight(w_turn, "options.w_turn");
+  validate_terrain_weight(w_terrain, "options.w_terrain");
+}
+
+void PlanOptions::validate_terrain_weight(double w, const std::string& field) {
+  if (!std::isfinite(w) || w < 0 || w > kMaxTerrainWeight)
+    throw InputError(field, "must be a finite number in [0, " + std::to_string(static_cast<int>(kMaxTerrainWeight)) +
+                                "] (a metre costs 1 + w x its TA cost)");
 }
 
 void PlanOptions::validate_turn_weight(double w, const std::string& field) {
@@ -122,7 +129,7 @@ std::optional<Eigen::Vector3d> PhaseContext::steer(const Eigen::Vector3d& q, con
   std::vector<double> z{q.z()};  // surface height of every sample that passed
   const TerrainAssessor::Walk walk = ta.walk_edge(Pose{q.x(), q.y(), q.z(), 0, 0, yaw}, n.x(), n.y(),
                                                   request.options.edge_spacing, yaw, 1,
-                                                  [&](int, double h) { z.push_back(h); });
+                                                  [&](int, double h, const Assessment&) { z.push_back(h); });
   const int steps = walk.steps;
   const double step = len / steps;
   // Stop a vehicle length short of the first failing pose: a vertex right against an obstacle
@@ -137,13 +144,17 @@ std::optional<Eigen::Vector3d> PhaseContext::steer(const Eigen::Vector3d& q, con
   return v;
 }
 
-bool PhaseContext::edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+bool PhaseContext::edge_ok(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double* ta_cost) const {
   const PlanOptions& o = request.options;
-  if ((b - a).head<2>().norm() < 1e-9) return ta.same_level(a.z(), b.z());
+  if ((b - a).head<2>().norm() < 1e-9) {
+    if (ta_cost) *ta_cost = 0;
+    return ta.same_level(a.z(), b.z());
+  }
   // Both modes follow the surface from a and must arrive on b's level; the paper's mode
   // assesses only b, ours every edge_spacing m.
   const EdgeCheck e = ta.check_edge(Pose{a.x(), a.y(), a.z(), 0, 0, 0}, b.x(), b.y(), o.edge_spacing, o.check_edges, b.z());
   if (!e.ok && blocked) ++(*blocked)[e.failure.reason];
+  if (ta_cost) *ta_cost = e.ta_cost;
   return e.ok;
 }
 

@@ -1,12 +1,14 @@
 // Phase 4, anytime refinement (not the paper's): when the request's time budget outlasts the
 // three phases, the path is shortened until the budget ends or nothing shorter is found.
-// Two moves; every new edge is checked like any other, in the direction it is driven:
+// Two moves (three with a terrain cost); every new edge is checked like any other, in the direction it is driven:
 //  - shortcuts: two random points along the path (partial shortcuts, Hauser and
 //    Ng-Thow-Hing 2010), or two of its corners, joined straight when that is shorter and
 //    passes. They pull the path taut along its route;
 //  - informed restarts: a Bi-RRT with long steps that samples only the ellipse in which any
 //    shorter path must lie (Gammell et al. 2014), its path then shortened the same way. It
-//    replaces the best path when shorter: restarts find other routes (round the other side).
+//    replaces the best path when shorter: restarts find other routes (round the other side);
+//  - with a terrain cost only, nudges: a corner, or a new one, moved sideways, so the path can
+//    leave costly ground it crosses straight (a shortcut only pulls it taut).
 // A path is kept as its corners and returned with points every lto_segment m on the surface
 // between them (as LTO's output), so a long straight edge over a bump costs what driving it
 // does, not its chord. A change is taken when it shortens the path along the surface sampled
@@ -14,7 +16,9 @@
 // With a turn cost (w_turn m/rad > 0) a change is taken when it lowers that surface length
 // plus w_turn times the heading changes at the corners, whatever it does to the length: a
 // pure-pursuit tracker cuts every corner and the drives of the paper-scale study failed
-// twice as often near one (docs/SIMULATION.md).
+// twice as often near one (docs/SIMULATION.md). With a terrain cost (w_terrain > 0) each
+// edge's surface length is weighted by 1 + w_terrain x the mean TA cost of its samples, as
+// LTO weighs its segments: shortening alone pulls a path taut against what TA just passes.
 // Every random choice comes from the plan's generator and nothing but when to stop depends
 // on the clock: a larger budget runs the same iterations further and never returns a longer
 // (costlier) path.
@@ -33,13 +37,16 @@ constexpr double kMinGain = 1e-4;        // m: a shortcut must save at least thi
 constexpr double kSnap = 0.05;           // m: a shortcut end this close to a corner is the corner
 constexpr int kRestartsToConverge = 40;  // restarts in a row that find nothing shorter: done
 constexpr int kRestartIterations = 2000;
+constexpr double kNudgeShare = 1.0 / 3;  // with a terrain cost: the share of attempts that nudge
+constexpr double kNudgeMin = 0.25, kNudgeMax = 8;  // a nudge's reach, in vehicle lengths
 
-// Two measures of a path between corners: the length of the path returned (points every
-// lto_segment m) and its length along the surface sampled every edge_spacing m.
+// Measures of a path between corners: the length of the path returned (points every
+// lto_segment m), its length along the surface sampled every edge_spacing m, and that
+// surface length weighted by the terrain cost (the surface length itself without one).
 struct Length {
-  double returned = 0, surface = 0;
-  Length operator+(const Length& o) const { return {returned + o.returned, surface + o.surface}; }
-  Length operator-(const Length& o) const { return {returned - o.returned, surface - o.surface}; }
+  double returned = 0, surface = 0, cost = 0;
+  Length operator+(const Length& o) const { return {returned + o.returned, surface + o.surface, cost + o.cost}; }
+  Length operator-(const Length& o) const { return {returned - o.returned, surface - o.surface, cost - o.cost}; }
 };
 
 // The heading change (rad, in the xy plane) at corner k of `p`; 0 at its ends.
@@ -69,12 +76,14 @@ struct Route {
 
 class Shortener {
  public:
-  explicit Shortener(const PhaseContext& ctx) : ctx_(ctx), w_turn_(ctx.request.options.w_turn) {}
+  explicit Shortener(const PhaseContext& ctx)
+      : ctx_(ctx), w_turn_(ctx.request.options.w_turn), w_terrain_(ctx.request.options.w_terrain) {}
 
-  // Without a turn cost a route is better when shorter along the surface and not longer as
-  // returned; with one, when cheaper, whatever its length.
-  bool costed() const { return w_turn_ > 0; }
-  double cost(const Route& r) const { return r.length().surface + w_turn_ * turning(r.corners, 1, r.corners.size()); }
+  // Without a turn or terrain cost a route is better when shorter along the surface and not
+  // longer as returned; with one, when cheaper, whatever its length.
+  bool costed() const { return w_turn_ > 0 || terrain(); }
+  bool terrain() const { return w_terrain_ > 0; }
+  double cost(const Route& r) const { return r.length().cost + w_turn_ * turning(r.corners, 1, r.corners.size()); }
   bool better(const Route& n, const Route& o) const {
     return costed() ? cost(n) < cost(o) - kMinGain : shorter(n.length(), o.length());
   }
@@ -86,24 +95,40 @@ class Shortener {
     Path3 pieces;
     Length length;
   };
+  // Its cost is its surface length until drivable() has assessed it: a lower bound of the
+  // cost with a terrain cost, the cost itself without one.
   Edge measure(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
     Edge e{densify(ctx_, {a, b}, ctx_.request.options.lto_segment), {}};
-    e.length = {path_length(e.pieces), path_length(densify(ctx_, e.pieces, ctx_.request.options.edge_spacing))};
+    e.length = {path_length(e.pieces), path_length(densify(ctx_, e.pieces, ctx_.request.options.edge_spacing)), 0};
+    e.length.cost = e.length.surface;
     return e;
   }
   // Each piece passes the edge check, as first_invalid_segment will check it: the pieces'
   // samples are not the long edge's, so near an obstacle one can fail where the other passed.
-  bool drivable(const Edge& e) const {
-    for (std::size_t k = 0; k + 1 < e.pieces.size(); ++k)
-      if (!ctx_.edge_ok(e.pieces[k], e.pieces[k + 1])) return false;
+  // With a terrain cost, a drivable edge's cost is set from its pieces' TA costs.
+  bool drivable(Edge& e) const {
+    double weighted = 0, length = 0;
+    for (std::size_t k = 0; k + 1 < e.pieces.size(); ++k) {
+      double ta_cost = 0;
+      if (!ctx_.edge_ok(e.pieces[k], e.pieces[k + 1], terrain() ? &ta_cost : nullptr)) return false;
+      const double piece = (e.pieces[k + 1] - e.pieces[k]).head<2>().norm();
+      weighted += ta_cost * piece;
+      length += piece;
+    }
+    if (terrain()) e.length.cost = e.length.surface * (1 + w_terrain_ * (length > 0 ? weighted / length : 0.0));
     return true;
   }
-  // The route through `corners`, or nullopt when one of its edges is not drivable as returned.
+  // The route through `corners`, or nullopt when `check` and one of its edges is not
+  // drivable as returned. Unchecked edges (LTO's, already checked) are still assessed for
+  // their terrain cost; one that fails costs as if at every limit.
   std::optional<Route> route(const Path3& corners, bool check) const {
     Route r{corners, {}};
     for (std::size_t i = 0; i + 1 < corners.size(); ++i) {
-      const Edge e = measure(corners[i], corners[i + 1]);
-      if (check && !drivable(e)) return std::nullopt;
+      Edge e = measure(corners[i], corners[i + 1]);
+      if ((check || terrain()) && !drivable(e)) {
+        if (check) return std::nullopt;
+        e.length.cost = e.length.surface * (1 + w_terrain_);
+      }
       r.seg.push_back(e.length);
     }
     return r;
@@ -113,7 +138,7 @@ class Shortener {
   // the stop condition says stop. Adds the attempts to `attempts`; true when it stalled.
   bool shorten(Route& r, int stall, int gains, int& attempts) const {
     for (int fails = 0; !ctx_.stop.should_stop(); ++attempts) {
-      if (fails >= stall || r.corners.size() <= 2) return true;
+      if (fails >= stall || (r.corners.size() <= 2 && !terrain())) return true;
       if (!attempt(r)) {
         ++fails;
       } else if (--gains == 0) {
@@ -128,25 +153,35 @@ class Shortener {
 
  private:
   const PhaseContext& ctx_;
-  const double w_turn_;
+  const double w_turn_, w_terrain_;
 
   static bool shorter(const Length& n, const Length& o) {
     return n.surface < o.surface - kMinGain && n.returned <= o.returned + 1e-9;
   }
   // Applies `splice_into` to r when that makes r better and the change is drivable: the
-  // change turns `old`, a stretch of r, into `n` (all that is compared without a turn cost).
-  template <typename Splice>
-  bool take(Route& r, const Length& n, const Length& old, Splice&& splice_into,
+  // change turns `old`, a stretch of r, into `n()` (all that is compared without a cost).
+  template <typename NewLength, typename Splice>
+  bool take(Route& r, NewLength&& n, const Length& old, Splice&& splice_into,
             const std::function<bool()>& drivable_change) const {
     if (!costed()) {
-      if (!shorter(n, old) || !drivable_change()) return false;
+      if (!shorter(n(), old) || !drivable_change()) return false;
       splice_into(r);
       return true;
     }
-    // A turn cost compares whole routes: the turns at the corners next to the change change too.
+    // A cost compares whole routes: the turns at the corners next to the change change too.
+    // A terrain cost is known once the new edges are assessed: first the bound their surface
+    // lengths give, then the assessment, then the cost.
     Route candidate = r;
     splice_into(candidate);
-    if (!(cost(candidate) < cost(r) - kMinGain) || !drivable_change()) return false;
+    if (!(cost(candidate) < cost(r) - kMinGain)) return false;
+    if (terrain()) {
+      if (!drivable_change()) return false;
+      candidate = r;
+      splice_into(candidate);
+      if (!(cost(candidate) < cost(r) - kMinGain)) return false;
+    } else if (!drivable_change()) {
+      return false;
+    }
     r = std::move(candidate);
     return true;
   }
@@ -174,7 +209,41 @@ class Shortener {
     r.seg = std::move(seg);
   }
 
-  // One shortcut attempt; true when the route got shorter.
+  // A corner, or a new one at a random point of the path, moved sideways by a quarter to eight
+  // vehicle lengths (with a terrain cost only): shortcuts only pull a path taut and cannot move it off
+  // costly ground it crosses straight; LTO's sideways moves end before the refinement.
+  bool nudge(Route& r, const std::vector<Length>& cum) const {
+    const Path3& p = r.corners;
+    const std::size_t m = p.size();
+    const bool move_corner = m > 2 && ctx_.rng.uniform() < 0.5;
+    std::size_t k;  // the new corner replaces p[k + 1] (move_corner) or goes between p[k] and p[k + 1]
+    Eigen::Vector3d at;
+    if (move_corner) {
+      k = ctx_.rng.index(m - 2);
+      at = p[k + 1];
+    } else {
+      k = ctx_.rng.index(m - 1);
+      at = p[k] + ctx_.rng.uniform() * (p[k + 1] - p[k]);
+    }
+    const std::size_t next = move_corner ? k + 2 : k + 1;
+    const Eigen::Vector2d along = (p[next] - p[k]).head<2>();
+    if (along.squaredNorm() < 1e-12) return false;
+    const Eigen::Vector2d side = Eigen::Vector2d(-along.y(), along.x()).normalized();
+    // Log-uniform reach: small steps fit the path to the ground, large ones jump off a
+    // plateau of costly ground (rough or steep all across) that no small step leaves.
+    const double reach = ctx_.ta.vehicle().length * kNudgeMin * std::pow(kNudgeMax / kNudgeMin, ctx_.rng.uniform());
+    const Eigen::Vector2d xy = at.head<2>() + (ctx_.rng.uniform() < 0.5 ? -reach : reach) * side;
+    const std::optional<double> z = ctx_.ta.surface_near(xy.x(), xy.y(), at.z());
+    if (!z) return false;
+    const Eigen::Vector3d v(xy.x(), xy.y(), *z);
+    Edge into = measure(p[k], v), out = measure(v, p[next]);
+    return take(
+        r, [&] { return into.length + out.length; }, cum[next] - cum[k],
+        [&](Route& route) { splice(route, k, next - 1, {{v, into.length}}, out.length); },
+        [&] { return drivable(into) && drivable(out); });
+  }
+
+  // One shortcut attempt; true when the route got shorter (cheaper).
   bool attempt(Route& r) const {
     const Path3& p = r.corners;
     const std::size_t m = p.size();
@@ -184,15 +253,16 @@ class Shortener {
     // With a turn cost the change may also save the turns at corners from..to - 1.
     const auto may_improve = [&](double chord, const Length& old, std::size_t from, std::size_t to) {
       if (!costed()) return chord < old.returned + 1e-9;
-      return chord < old.surface + w_turn_ * turning(p, from, to) + 1e-9;
+      return chord < old.cost + w_turn_ * turning(p, from, to) + 1e-9;
     };
+    if (terrain() && (m <= 2 || ctx_.rng.uniform() < kNudgeShare)) return nudge(r, cum);
     if (ctx_.rng.uniform() < 0.3) {  // two corners, every corner between them dropped
       const std::size_t i = ctx_.rng.index(m - 2), j = i + 2 + ctx_.rng.index(m - i - 2);
       const Length old = cum[j] - cum[i];
       if (!may_improve((p[j] - p[i]).norm(), old, i, j + 1)) return false;
-      const Edge e = measure(p[i], p[j]);
+      Edge e = measure(p[i], p[j]);
       return take(
-          r, e.length, old, [&](Route& into) { splice(into, i, j - 1, {}, e.length); },
+          r, [&] { return e.length; }, old, [&](Route& into) { splice(into, i, j - 1, {}, e.length); },
           [&] { return drivable(e); });
     }
     // Two points along the path, chosen by distance travelled.
@@ -220,7 +290,10 @@ class Shortener {
     if (!a || !b) return false;
     const Length old = cum[j + 1] - cum[i];
     if (!may_improve((*a - p[i]).norm() + (*b - *a).norm() + (p[j + 1] - *b).norm(), old, i, j + 2)) return false;
-    const Edge into_a = measure(p[i], *a), across = measure(*a, *b), out_of_b = measure(*b, p[j + 1]);
+    Edge into_a = measure(p[i], *a), across = measure(*a, *b), out_of_b = measure(*b, p[j + 1]);
+    // An end snapped to a corner makes its edge a whole one of the path: its cost is known.
+    if (terrain() && *a == p[i + 1]) into_a.length = r.seg[i];
+    if (terrain() && *b == p[j]) out_of_b.length = r.seg[j];
     // The long new edge first: it is the one most likely to fail. The others lie along edges
     // of the path, and need no check where they are whole ones.
     const auto drivable_change = [&] {
@@ -230,7 +303,7 @@ class Shortener {
       return true;
     };
     return take(
-        r, into_a.length + across.length + out_of_b.length, old,
+        r, [&] { return into_a.length + across.length + out_of_b.length; }, old,
         [&](Route& into) { splice(into, i, j, {{*a, into_a.length}, {*b, across.length}}, out_of_b.length); },
         drivable_change);
   }

@@ -249,7 +249,8 @@ void TerrainAssessor::forgive(Assessment& a) const {
 }
 
 TerrainAssessor::Walk TerrainAssessor::walk_edge(const Pose& a, double bx, double by, double spacing, double yaw,
-                                                 int first, const std::function<void(int, double)>& passed) const {
+                                                 int first,
+                                                 const std::function<void(int, double, const Assessment&)>& passed) const {
   Walk w;
   const double len = std::hypot(bx - a.x, by - a.y);
   w.steps = std::max(1, static_cast<int>(std::ceil(len / spacing)));
@@ -277,9 +278,16 @@ TerrainAssessor::Walk TerrainAssessor::walk_edge(const Pose& a, double bx, doubl
       return w;
     }
     z = w.end_z = *hit;
-    if (passed) passed(i, z);
+    if (passed) passed(i, z, s);
   }
   return w;
+}
+
+double TerrainAssessor::ta_cost(const Assessment& a) const {
+  const double pitch_limit = a.pose.pitch < 0 ? -vehicle_.pitch_min : vehicle_.pitch_max;
+  return (std::abs(a.pose.roll) / vehicle_.roll_limit + std::abs(a.pose.pitch) / pitch_limit +
+          a.roughness / vehicle_.roughness_limit) /
+         3.0;
 }
 
 EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, double spacing, bool check_between,
@@ -288,8 +296,12 @@ EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, doubl
   const double len = std::hypot(bx - a.x, by - a.y);
   const double yaw = len > 1e-9 ? std::atan2(by - a.y, bx - a.x) : a.yaw;
   // Without checks between, b alone: one step the whole length.
+  double cost = 0;
   const Walk w = walk_edge(a, bx, by, check_between ? spacing : std::max(len, 1e-300), yaw, check_between ? 0 : 1,
-                           [&](int, double) { ++out.samples; });
+                           [&](int, double, const Assessment& s) {
+                             ++out.samples;
+                             cost += ta_cost(s);
+                           });
   if (w.failure) {
     ++out.samples;
     if (w.missed) ++evaluations_;  // a sample without surface is a hole verdict
@@ -297,6 +309,7 @@ EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, doubl
     out.failure = *w.failure;
     return out;
   }
+  out.ta_cost = out.samples > 0 ? cost / out.samples : 0.0;
   // The surface followed reached b on another level than b's own (e.g. under a deck).
   out.end_z = w.end_z;
   if (end_z && !same_level(w.end_z, *end_z)) {

@@ -163,11 +163,12 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
     f.integer("birrt_max_iterations", p.planner.birrt_max_iterations);
     f.integer("refine_evaluations", p.planner.refine_evaluations);
     f.number("w_turn", p.planner.w_turn);
+    f.number("w_terrain", p.planner.w_terrain);
     f.boolean("allow_untraversable_start", p.planner.allow_untraversable_start);
     f.number("goal_tolerance_m", p.planner.goal_tolerance);
     f.no_others(
-        "partial_extensions, birrt_max_iterations, refine_evaluations, w_turn, allow_untraversable_start, "
-        "goal_tolerance_m");
+        "partial_extensions, birrt_max_iterations, refine_evaluations, w_turn, w_terrain, "
+        "allow_untraversable_start, goal_tolerance_m");
   }
   top.no_others("name, description, vehicle, planner");
   if (p.name.empty()) throw InputError(source + ": name", "is required");
@@ -187,6 +188,7 @@ void ProfilePlanner::validate(const std::string& prefix) const {
                      "must be in [1, " + std::to_string(PlanOptions::kMaxBirrtIterations) + "]");
   PlanOptions::validate_refine_evaluations(refine_evaluations, prefix + "refine_evaluations");
   PlanOptions::validate_turn_weight(w_turn, prefix + "w_turn");
+  PlanOptions::validate_terrain_weight(w_terrain, prefix + "w_terrain");
   if (!std::isfinite(goal_tolerance) || goal_tolerance < 0 || goal_tolerance > 100)
     throw InputError(prefix + "goal_tolerance_m", "must be a finite number in [0, 100] (m)");
 }
@@ -213,6 +215,7 @@ void VehicleProfile::apply_to(PlanRequest& r) const {
   r.options.birrt_max_iterations = planner.birrt_max_iterations;
   r.options.refine_evaluations = planner.refine_evaluations;
   r.options.w_turn = planner.w_turn;
+  r.options.w_terrain = planner.w_terrain;
   r.allow_untraversable_start = planner.allow_untraversable_start;
   r.goal_tolerance = planner.goal_tolerance;
 }
@@ -269,6 +272,7 @@ std::string vehicle_profile_json(const VehicleProfile& p) {
     << (p.planner.partial_extensions ? "true" : "false")
     << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
     << ", \"refine_evaluations\": " << p.planner.refine_evaluations << ", \"w_turn\": " << p.planner.w_turn
+    << ", \"w_terrain\": " << p.planner.w_terrain
     << ", \"allow_untraversable_start\": " << (p.planner.allow_untraversable_start ? "true" : "false")
     << ", \"goal_tolerance_m\": " << p.planner.goal_tolerance << "}\n}\n";
   return o.str();

@@ -35,6 +35,7 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --refine-time S       after the three phases, however long they took, refine for at most S s
   --refine-evaluations N  refine for at most N TA evaluations: the same path on any machine
   --w-turn W            the refinement's turn cost: W m per rad of heading change (default 0)
+  --w-terrain W         the refinement's terrain cost: a metre costs 1 + W x its TA cost (default 0)
   --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
   --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
   --seed N              random seed; the same seed gives the same path (default 0)
@@ -79,7 +80,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values",
                                         "seed", "time-budget", "edge-spacing", "out", "goal-tolerance",
-                                        "birrt-iterations", "refine-time", "refine-evaluations", "w-turn", "units"};
+                                        "birrt-iterations", "refine-time", "refine-evaluations", "w-turn", "w-terrain", "units"};
     value_options.merge(cli::vehicle_options());
     cli::Args args(argc, argv, value_options,
                    {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
@@ -128,6 +129,10 @@ int main(int argc, char** argv) {
     if (auto v = args.get("w-turn")) {
       req.options.w_turn = cli::parse_double("--w-turn", *v);
       PlanOptions::validate_turn_weight(req.options.w_turn, "--w-turn");
+    }
+    if (auto v = args.get("w-terrain")) {
+      req.options.w_terrain = cli::parse_double("--w-terrain", *v);
+      PlanOptions::validate_terrain_weight(req.options.w_terrain, "--w-terrain");
     }
     if (auto v = args.get("birrt-iterations")) req.options.birrt_max_iterations = static_cast<int>(
         cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));

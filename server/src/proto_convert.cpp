@@ -53,6 +53,7 @@ VehicleProfile to_profile(const v1::VehicleProfile& in) {
   if (pl.has_birrt_max_iterations()) p.planner.birrt_max_iterations = pl.birrt_max_iterations();
   if (pl.has_refine_evaluations()) p.planner.refine_evaluations = pl.refine_evaluations();
   if (pl.has_w_turn()) p.planner.w_turn = pl.w_turn();
+  if (pl.has_w_terrain()) p.planner.w_terrain = pl.w_terrain();
   if (pl.has_allow_untraversable_start()) p.planner.allow_untraversable_start = pl.allow_untraversable_start();
   if (pl.has_goal_tolerance_m()) p.planner.goal_tolerance = pl.goal_tolerance_m();
   return p;
@@ -86,6 +87,7 @@ void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
   pl->set_birrt_max_iterations(in.planner.birrt_max_iterations);
   pl->set_refine_evaluations(in.planner.refine_evaluations);
   pl->set_w_turn(in.planner.w_turn);
+  pl->set_w_terrain(in.planner.w_terrain);
   pl->set_allow_untraversable_start(in.planner.allow_untraversable_start);
   pl->set_goal_tolerance_m(in.planner.goal_tolerance);
 }
@@ -139,6 +141,10 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
   if (in.has_w_turn()) {
     PlanOptions::validate_turn_weight(in.w_turn(), "w_turn");
     r.options.w_turn = in.w_turn();
+  }
+  if (in.has_w_terrain()) {
+    PlanOptions::validate_terrain_weight(in.w_terrain(), "w_terrain");
+    r.options.w_terrain = in.w_terrain();
   }
   if (in.birrt_max_iterations() < 0 || in.birrt_max_iterations() > PlanOptions::kMaxBirrtIterations)
     throw InputError("birrt_max_iterations", "must be in [0, " + std::to_string(PlanOptions::kMaxBirrtIterations) +

@@ -174,6 +174,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.refine_evaluations = c.refine_evaluations();
   PlanOptions::validate_turn_weight(c.w_turn(), "w_turn");
   plan.w_turn = c.w_turn();
+  PlanOptions::validate_terrain_weight(c.w_terrain(), "w_terrain");
+  plan.w_terrain = c.w_terrain();
   TrialRequest::validate_dry_run_plans(c.dry_run_plans(), "dry_run_plans");
   plan.dry_run_plans = c.dry_run_plans();
   TrialRequest::validate_weak_friction(c.dry_run_weak_friction(), "dry_run_weak_friction");
@@ -434,6 +436,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.refine_time_s = plan.refine_time_s;
     req.refine_evaluations = plan.refine_evaluations;
     req.w_turn = plan.w_turn;
+    req.w_terrain = plan.w_terrain;
     req.allow_untraversable_start = plan.allow_untraversable_start;
     req.dry_run_plans = plan.dry_run_plans;
     req.server_profile = plan.server_profile;

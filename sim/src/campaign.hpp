@@ -43,6 +43,7 @@ struct CampaignPlan {
   double refine_time_s = 0;      // plan requests refine this long after the three phases
   int64_t refine_evaluations = 0;  // ... or for this many TA evaluations (the same rows anywhere)
   double w_turn = 0;             // the refinement's turn cost
+  double w_terrain = 0;          // the refinement's terrain cost
   int dry_run_plans = 0;         // dry runs before each drive: up to this many plans (0: none)
   double dry_run_weak_friction = 0;  // the weaker twin's friction (0: dry_run.hpp's default)
   std::string server_profile;    // plan requests name this server profile and carry only what is set

@@ -88,6 +88,7 @@ trial:
   --refine-time S         after the three phases, however long they took, refine for at most S s
   --refine-evaluations N  refine for at most N TA evaluations (the same path on any machine)
   --w-turn W              the refinement's turn cost: W m per rad of heading change (default 0)
+  --w-terrain W           the refinement's terrain cost: a metre costs 1 + W x its TA cost (default 0)
   --dry-run-plans N       dry-run each plan on the map (the Husky and a weaker twin) and ask for
                           up to N plans until one passes (default 0: drive the first plan as it comes)
   --dry-run-friction F    the weaker twin's tyre-ground friction in the dry runs (default 0.8)
@@ -141,7 +142,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "dry-run-plans", "dry-run-friction", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -314,6 +315,10 @@ int main(int argc, char** argv) {
       if (auto v = a.get("w-turn")) {
         req.w_turn = cli::parse_double("--w-turn", *v);
         PlanOptions::validate_turn_weight(req.w_turn, "--w-turn");
+      }
+      if (auto v = a.get("w-terrain")) {
+        req.w_terrain = cli::parse_double("--w-terrain", *v);
+        PlanOptions::validate_terrain_weight(req.w_terrain, "--w-terrain");
       }
       if (auto v = a.get("dry-run-plans"))
         req.dry_run_plans = static_cast<int>(cli::parse_int("--dry-run-plans", *v, 0, TrialRequest::kMaxDryRunPlans));

@@ -165,6 +165,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     if (request.refine_time_s > 0) req.set_refine_time_s(request.refine_time_s);
     if (request.refine_evaluations > 0) req.set_refine_evaluations(request.refine_evaluations);
     if (request.w_turn > 0) req.set_w_turn(request.w_turn);
+    if (request.w_terrain > 0) req.set_w_terrain(request.w_terrain);
     if (request.allow_untraversable_start) req.set_allow_untraversable_start(true);
     v1::VehicleLimits* limits = req.mutable_vehicle();
     for (const auto& [name, value] : request.vehicle_fields) {
@@ -184,6 +185,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_refine_time_s(request.refine_time_s);
   req.set_refine_evaluations(request.refine_evaluations);
   req.set_w_turn(request.w_turn);
+  req.set_w_terrain(request.w_terrain);
   req.set_allow_untraversable_start(request.allow_untraversable_start);
   if (request.vehicle) {
     auto* v = req.mutable_vehicle();

@@ -56,6 +56,7 @@ struct TrialRequest {
   double refine_time_s = 0;         // the plan request's (refinement after the three phases)
   int64_t refine_evaluations = 0;   // the plan request's (the refinement's work bound)
   double w_turn = 0;                // the plan request's (the refinement's turn cost)
+  double w_terrain = 0;             // the plan request's (the refinement's terrain cost)
   bool allow_untraversable_start = false;  // the plan request's (the vehicle stands at the start)
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
   // Non-empty: the request names this server profile and carries only the options above that

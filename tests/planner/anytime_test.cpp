@@ -217,6 +217,81 @@ TEST(Anytime, ATurnCostTakesTheLongerWayThatTurnsLess) {
   }
 }
 
+// A smooth mound 2 m high (slopes up to 0.49 rad: TA passes all of it) on the straight
+// line between start and goal. Shortening alone crosses it; a terrain cost goes round.
+std::shared_ptr<const TerrainMap> mound_map() {
+  static auto map = test::heightfield_map(-30, -20, 30, 20, [](double x, double y) {
+    return 2.0 * std::exp(-(x * x + y * y) / (2 * 2.5 * 2.5));
+  });
+  return map;
+}
+
+// Length and mean TA cost along a path, as the refinement weighs them (every 0.25 m).
+struct TerrainCost {
+  double length = 0, mean = 0;
+};
+TerrainCost terrain_cost(const TerrainAssessor& ta, const std::vector<Pose>& path) {
+  TerrainCost c;
+  double weighted = 0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const EdgeCheck e = ta.check_edge(path[i], path[i + 1].x, path[i + 1].y, 0.25);
+    EXPECT_TRUE(e.ok) << "edge " << i;
+    const double len = std::hypot(path[i + 1].x - path[i].x, path[i + 1].y - path[i].y);
+    weighted += e.ta_cost * len;
+    c.length += len;
+  }
+  c.mean = c.length > 0 ? weighted / c.length : 0;
+  return c;
+}
+
+TEST(Anytime, ATerrainCostKeepsThePathOffGroundTaOnlyJustPasses) {
+  auto map = mound_map();
+  const TerrainAssessor ta(map, VehicleModel{});
+  const PlanRequest base = [] {
+    PlanRequest r;
+    r.start = {-25, 0};
+    r.goal = {25, 0};
+    r.params = *find_parameter_set("PS3");
+    r.options.refine_evaluations = 100000;
+    return r;
+  }();
+  const double w = 3;
+  for (uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    PlanRequest r = base;
+    r.seed = seed;
+    const PlanResult shortest = plan(map, r);
+    r.options.w_terrain = w;
+    const PlanResult gentle = plan(map, r);
+    ASSERT_EQ(shortest.outcome, PlanOutcome::Success) << shortest.message;
+    ASSERT_EQ(gentle.outcome, PlanOutcome::Success) << gentle.message;
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(gentle.phases[i].iterations, shortest.phases[i].iterations);
+    EXPECT_EQ(first_invalid_segment(ta, gentle.waypoints, 0.25), -1);
+    const TerrainCost s = terrain_cost(ta, shortest.waypoints), g = terrain_cost(ta, gentle.waypoints);
+    const double nearest = [&] {
+      double d = 1e9;
+      for (const Pose& p : gentle.waypoints) d = std::min(d, std::hypot(p.x, p.y));
+      return d;
+    }();
+    std::printf("seed %d: shortest %.2f m at mean TA cost %.3f; terrain cost %g: %.2f m at %.3f, %.1f m from the top\n",
+                static_cast<int>(seed), s.length, s.mean, w, g.length, g.mean, nearest);
+    EXPECT_LT(g.mean, 0.5 * s.mean);                                  // off the slopes
+    EXPECT_LT(g.length * (1 + w * g.mean), s.length * (1 + w * s.mean));  // and cheaper
+    EXPECT_GT(g.length, s.length);                                   // for some length
+    EXPECT_GT(nearest, 5.0);                                         // round the mound, not over it
+  }
+  PlanRequest bad = base;
+  for (double v : {-0.5, 101.0, std::nan("")}) {
+    bad.options.w_terrain = v;
+    try {
+      plan(map, bad);
+      ADD_FAILURE() << "no error for " << v;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "options.w_terrain");
+    }
+  }
+}
+
 // Improvements, like the result, are in the map file's frame when the map keeps a local origin.
 TEST(Anytime, ImprovementsAreInTheMapFilesFrame) {
   const Eigen::Vector3d origin(512000, 5376000, 300);

@@ -91,12 +91,13 @@ TEST(VehicleProfile, BadProfilesNameTheField) {
 TEST(VehicleProfile, AFileHoldsOneProfileOrAList) {
   test::TempDir dir;
   std::ofstream(dir.file("one.json")) << R"({"name": "a", "vehicle": {"length": 1.2}})";
-  std::ofstream(dir.file("many.json")) << R"({"profiles": [{"name": "a"}, {"name": "b", "planner": {"w_turn": 3}}]})";
+  std::ofstream(dir.file("many.json")) << R"({"profiles": [{"name": "a"}, {"name": "b", "planner": {"w_turn": 3, "w_terrain": 0.5}}]})";
   std::ofstream(dir.file("bad.json")) << R"({"profiles": [{"name": "a"}, {"name": "b", "planner": {"w_turn": -3}}]})";
   EXPECT_EQ(load_vehicle_profiles(dir.file("one.json")).at(0).vehicle.length, 1.2);
   const auto many = load_vehicle_profiles(dir.file("many.json"));
   ASSERT_EQ(many.size(), 2u);
   EXPECT_EQ(many[1].planner.w_turn, 3);
+  EXPECT_EQ(many[1].planner.w_terrain, 0.5);
   try {
     load_vehicle_profiles(dir.file("bad.json"));
     FAIL() << "accepted";

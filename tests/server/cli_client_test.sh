@@ -95,6 +95,10 @@ expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2
 grep -q '"name": "refine"' "$work/out" || fail "plan --w-turn: $(cat "$work/out")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2 --w-turn -1   # INVALID_ARGUMENT
 grep -q "w_turn" "$work/err" || fail "plan --w-turn -1 names no field: $(cat "$work/err")"
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-evaluations 3000 --w-terrain 1 --json
+grep -q '"name": "refine"' "$work/out" || fail "plan --w-terrain: $(cat "$work/out")"
+expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-evaluations 3000 --w-terrain 500   # INVALID_ARGUMENT
+grep -q "w_terrain" "$work/err" || fail "plan --w-terrain 500 names no field: $(cat "$work/err")"
 las=$src/../shared/realmaps/las/4_6_crop.las
 if [ -f "$las" ]; then  # a LAS file written by other software (PDAL's test data)
   expect_status 0 "${c[@]}" upload "$las" --name crop --ground-only

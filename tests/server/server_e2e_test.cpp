@@ -446,6 +446,7 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     put.mutable_profile()->set_name("cart");
     put.mutable_profile()->mutable_vehicle()->set_width(0.5);
     put.mutable_profile()->mutable_vehicle()->set_roughness_limit(0.1);
+    put.mutable_profile()->mutable_planner()->set_w_terrain(1.5);
     v1::VehicleProfile stored;
     grpc::ClientContext pctx;
     api.prepare(pctx);
@@ -453,6 +454,7 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     EXPECT_DOUBLE_EQ(stored.vehicle().width(), 0.5);
     EXPECT_DOUBLE_EQ(stored.vehicle().length(), VehicleModel{}.length);   // unset: the paper's vehicle
     EXPECT_TRUE(stored.planner().partial_extensions());                  // unset: the measured planner
+    EXPECT_DOUBLE_EQ(stored.planner().w_terrain(), 1.5);
     const auto refused_put = [&](const std::function<void(v1::VehicleProfile&)>& edit, const std::string& field) {
       v1::PutVehicleProfileRequest bad = put;
       edit(*bad.mutable_profile());
@@ -466,6 +468,7 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     refused_put([](v1::VehicleProfile& p) { p.mutable_vehicle()->set_roll_limit(2); }, "profile.vehicle.roll_limit");
     refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_birrt_max_iterations(-5); },
                 "profile.planner.birrt_max_iterations");
+    refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_w_terrain(-1); }, "profile.planner.w_terrain");
     refused_put([](v1::VehicleProfile& p) { p.set_name("Cart!"); }, "profile.name");
     refused_put([](v1::VehicleProfile& p) { p.set_name("husky"); }, "profile.name");
   }
@@ -627,6 +630,19 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   EXPECT_EQ(costed.phases(3).name(), "refine");
   refused([](v1::PlanRequest& r) { r.set_w_turn(-1); }, "w_turn");
   refused([](v1::PlanRequest& r) { r.set_w_turn(101); }, "w_turn");
+  // So is its terrain cost: a work-bounded refinement that weighs TA's cost (same seed, same path).
+  req.set_w_turn(0);
+  req.set_refine_time_s(0);
+  req.set_refine_evaluations(5000);
+  req.set_w_terrain(2);
+  v1::PlanResponse gentle, gentle_again;
+  ASSERT_TRUE(api.plan(req, &gentle).ok());
+  ASSERT_TRUE(api.plan(req, &gentle_again).ok());
+  ASSERT_EQ(gentle.outcome(), v1::PLAN_OUTCOME_SUCCESS) << gentle.message();
+  ASSERT_EQ(gentle.phases_size(), 4);
+  EXPECT_EQ(gentle.path_length_m(), gentle_again.path_length_m());
+  refused([](v1::PlanRequest& r) { r.set_w_terrain(-1); }, "w_terrain");
+  refused([](v1::PlanRequest& r) { r.set_w_terrain(101); }, "w_terrain");
   // A tracking margin is part of the vehicle: assessed, and refused when negative.
   req = base;
   req.mutable_vehicle()->set_tracking_margin(0.2);

@@ -82,6 +82,7 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("refine_evaluations": -5})"), "refine_evaluations");
   EXPECT_EQ(field(ok + R"("tracking_margin_m": -0.1})"), "tracking_margin_m");
   EXPECT_EQ(field(ok + R"("w_turn": 1000})"), "w_turn");
+  EXPECT_EQ(field(ok + R"("w_terrain": -1})"), "w_terrain");
   EXPECT_EQ(field(ok + R"("dry_run_plans": -1})"), "dry_run_plans");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 21})"), "dry_run_plans");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_weak_friction": 1.5})"), "dry_run_weak_friction");
@@ -135,7 +136,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   const CampaignPlan p = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
     "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000,
-    "dry_run_weak_friction": 0.6})", "c.json");
+    "dry_run_weak_friction": 0.6, "w_terrain": 1.5})", "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
   EXPECT_DOUBLE_EQ(p.dry_run_weak_friction, 0.6);
   EXPECT_EQ(p.refine_evaluations, 200000);
@@ -143,6 +144,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_DOUBLE_EQ(p.drift_margin_m, 0.3);
   EXPECT_EQ(p.birrt_max_iterations, 200000);
   EXPECT_DOUBLE_EQ(p.w_turn, 1);
+  EXPECT_DOUBLE_EQ(p.w_terrain, 1.5);
   EXPECT_DOUBLE_EQ(p.refine_time_s, 1.5);
   EXPECT_DOUBLE_EQ(p.tracking_margin_m, 0.2);
   EXPECT_TRUE(p.partial_extensions);
@@ -152,6 +154,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.refine_evaluations, 0);
   EXPECT_EQ(paper.tracking_margin_m, 0);
   EXPECT_EQ(paper.w_turn, 0);
+  EXPECT_EQ(paper.w_terrain, 0);
   EXPECT_EQ(paper.dry_run_plans, 0);  // the paper's trial: the first plan driven as it comes
   EXPECT_EQ(paper.dry_run_weak_friction, 0);  // dry runs' default twin (0.8)
   EXPECT_FALSE(paper.allow_untraversable_start);

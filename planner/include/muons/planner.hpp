@@ -65,6 +65,12 @@ struct PlanOptions {
   // for fewer, gentler turns. See docs/PLANNER.md.
   double w_turn = 0;
   static constexpr double kMaxTurnWeight = 100;
+  // Terrain cost of the refinement (0: none, it only shortens; not the paper's): a metre of
+  // path costs 1 + w_terrain x the mean TA cost of its samples (TerrainAssessor::ta_cost, as
+  // LTO weighs it), so the refinement stops pulling paths taut against TA's limits: rough
+  // ground just passing, steep climbs, a drop's rim. See docs/PLANNER.md.
+  double w_terrain = 0;
+  static constexpr double kMaxTerrainWeight = 100;
 
   void validate() const;
   // InputError naming `field` unless `seconds` is a refinement time in [0, kMaxRefineTimeS]:
@@ -74,6 +80,8 @@ struct PlanOptions {
   static void validate_refine_evaluations(int64_t n, const std::string& field);
   // InputError naming `field` unless `w` is a turn cost in [0, kMaxTurnWeight] (m/rad).
   static void validate_turn_weight(double w, const std::string& field);
+  // InputError naming `field` unless `w` is a terrain cost in [0, kMaxTerrainWeight].
+  static void validate_terrain_weight(double w, const std::string& field);
 };
 
 struct PlanRequest {

@@ -32,6 +32,7 @@ struct EdgeCheck {
   Assessment failure;  // the first failing sample when !ok
   double end_z = 0;    // surface height found at b when ok
   int samples = 0;
+  double ta_cost = 0;  // mean TerrainAssessor::ta_cost of the samples assessed, when ok
 };
 
 class TerrainAssessor {
@@ -64,7 +65,7 @@ class TerrainAssessor {
   // exactly there), each on the surface found below the previous sample's height (a's before
   // the first) and assessed with heading `yaw`. It stops at the first sample with no surface
   // or failing TA (failure set; end_z the last passing height); `passed` gets each passing
-  // sample's index and surface height.
+  // sample's index, surface height and assessment.
   struct Walk {
     int steps = 0;            // n
     bool missed = false;      // the walk stopped where no surface was found
@@ -72,7 +73,12 @@ class TerrainAssessor {
     double end_z = 0;
   };
   Walk walk_edge(const Pose& a, double bx, double by, double spacing, double yaw, int first,
-                 const std::function<void(int i, double z)>& passed = {}) const;
+                 const std::function<void(int i, double z, const Assessment& a)>& passed = {}) const;
+
+  // How hard a pose is to drive, for costs that keep paths off TA's limits (LTO's
+  // traversability, the refinement's terrain cost): the mean of |roll|, |pitch| and
+  // roughness over their limits; 0 on level, smooth ground, about 1 at the limits.
+  double ta_cost(const Assessment& a) const;
 
   // Two surface heights at one xy belong to the same level: they differ by less than a step
   // the tyres climb (roughness_limit). Casts of one level from different heights agree exactly.

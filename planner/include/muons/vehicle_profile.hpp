@@ -22,6 +22,7 @@ struct ProfilePlanner {
   int birrt_max_iterations = 20000;
   int64_t refine_evaluations = 0;   // the refinement's work bound (0: no refinement)
   double w_turn = 0;
+  double w_terrain = 0;             // the refinement's terrain cost
   bool allow_untraversable_start = false;
   double goal_tolerance = 0;        // m
 
