@@ -48,6 +48,7 @@ commands:
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
        [--birrt-iterations N]          Bi-RRT's iteration cap (default: the profile's)
+       [--birrt-fixed-cap]             keep that cap on maps larger than 100 m x 100 m (husky: it grows)
        [--refine-time S]               after the three phases, refine for at most S s
        [--refine-evaluations N]        ... or for at most N TA evaluations (the same path anywhere)
        [--w-turn W]                    the refinement's turn cost (m per rad of heading change)
@@ -85,9 +86,10 @@ void print_profile(const v1::VehicleProfile& p) {
   std::printf("    %.2f x %.2f m  roll %.3f  pitch [%.3f, %.3f]  roughness %.3f m  clearance %.3f m  tracking %.2f m\n",
               v.length(), v.width(), v.roll_limit(), v.pitch_min(), v.pitch_max(), v.roughness_limit(),
               v.ground_clearance(), v.tracking_margin());
-  std::printf("    partial extensions %s  Bi-RRT cap %d  refinement %lld TA evaluations  turn cost %.2f  terrain cost %.2f"
+  std::printf("    partial extensions %s  Bi-RRT cap %d%s  refinement %lld TA evaluations  turn cost %.2f  terrain cost %.2f"
               "  start forgiven %s  goal tolerance %.2f m\n",
               pl.partial_extensions() ? "on" : "off", pl.birrt_max_iterations(),
+              pl.birrt_scale_with_map() ? " (grows with the map)" : "",
               static_cast<long long>(pl.refine_evaluations()), pl.w_turn(), pl.w_terrain(),
               pl.allow_untraversable_start() ? "on" : "off", pl.goal_tolerance_m());
 }
@@ -245,6 +247,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     const v1::ProfilePlanner& pl = file->planner();
     req.set_partial_extensions(pl.partial_extensions());
     req.set_birrt_max_iterations(pl.birrt_max_iterations());
+    req.set_birrt_scale_with_map(pl.birrt_scale_with_map());
     req.set_refine_evaluations(pl.refine_evaluations());
     req.set_w_turn(pl.w_turn());
     req.set_w_terrain(pl.w_terrain());
@@ -257,6 +260,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   if (auto v = a.get("goal-tolerance")) req.set_goal_tolerance_m(muons::cli::parse_double("--goal-tolerance", *v));
   if (a.flag("allow-untraversable-start")) req.set_allow_untraversable_start(true);
   if (a.flag("partial-extensions")) req.set_partial_extensions(true);
+  if (a.flag("birrt-fixed-cap")) req.set_birrt_scale_with_map(false);
   if (auto v = a.get("refine-time")) req.set_refine_time_s(muons::cli::parse_double("--refine-time", *v));
   if (auto v = a.get("refine-evaluations"))  // the server checks the range and names the field
     req.set_refine_evaluations(muons::cli::parse_int("--refine-evaluations", *v));
@@ -388,7 +392,7 @@ int main(int argc, char** argv) {
                                         "expect-version", "versions-before"};
     value_options.merge(muons::cli::vehicle_options());
     muons::cli::Args a(argc, argv, value_options,
-                       {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions"}, true);
+                       {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions", "birrt-fixed-cap"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, update, plan, assess, assess-map, presets, profiles, put-profile, delete-profile, health)");
     const std::string cmd = pos[0];

@@ -77,7 +77,7 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
   const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
   BiRrtSetup paper;
   paper.step = ctx.request.params.r_exp_birrt;
-  paper.max_iterations = ctx.request.options.birrt_max_iterations;
+  paper.max_iterations = ctx.request.options.birrt_cap(b, ctx.ta.vehicle());
   paper.report_frontier = true;  // the plan's own search: a failure is explained (not the refinement's restarts)
   paper.sample = [&] {  // one expression as before, so the seed's sequence of draws is today's
     return Eigen::Vector2d(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),

@@ -46,6 +46,16 @@ void PlanOptions::validate() const {
   validate_terrain_weight(w_terrain, "options.w_terrain");
 }
 
+int PlanOptions::birrt_cap(const Bounds& map, const VehicleModel& vehicle) const {
+  if (!birrt_scale_with_map) return birrt_max_iterations;
+  const VehicleModel husky;
+  const double area = static_cast<double>(map.max.x() - map.min.x()) * static_cast<double>(map.max.y() - map.min.y());
+  const double footprints = area / (vehicle.length * vehicle.width);
+  const double reference = 100.0 * 100.0 / (husky.length * husky.width);
+  if (!(footprints > reference)) return birrt_max_iterations;  // small maps (and NaN) keep the cap
+  return static_cast<int>(std::min<double>(kMaxBirrtIterations, std::round(birrt_max_iterations * (footprints / reference))));
+}
+
 void PlanOptions::validate_terrain_weight(double w, const std::string& field) {
   if (!std::isfinite(w) || w < 0 || w > kMaxTerrainWeight)
     throw InputError(field, "must be a finite number in [0, " + std::to_string(static_cast<int>(kMaxTerrainWeight)) +
@@ -273,7 +283,8 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
     return finish(stopped_outcome());
   }
   if (bi.end == PhaseEnd::Failed) {
-    res.message = "bi-rrt found no path within " + std::to_string(req.options.birrt_max_iterations) + " iterations" +
+    res.message = "bi-rrt found no path within " + std::to_string(req.options.birrt_cap(ta.map().bounds(), req.vehicle)) +
+                  " iterations" +
                   frontier_summary(*res.frontier);
     return finish(PlanOutcome::NoPath);
   }

@@ -41,6 +41,7 @@ ProfilePlanner measured_planner() {
   ProfilePlanner p;
   p.partial_extensions = true;
   p.birrt_max_iterations = 200000;
+  p.birrt_scale_with_map = true;
   p.refine_evaluations = 100000;
   p.allow_untraversable_start = true;
   p.goal_tolerance = 1.0;
@@ -161,14 +162,15 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
     Fields f(*v, "planner.", source);
     f.boolean("partial_extensions", p.planner.partial_extensions);
     f.integer("birrt_max_iterations", p.planner.birrt_max_iterations);
+    f.boolean("birrt_scale_with_map", p.planner.birrt_scale_with_map);
     f.integer("refine_evaluations", p.planner.refine_evaluations);
     f.number("w_turn", p.planner.w_turn);
     f.number("w_terrain", p.planner.w_terrain);
     f.boolean("allow_untraversable_start", p.planner.allow_untraversable_start);
     f.number("goal_tolerance_m", p.planner.goal_tolerance);
     f.no_others(
-        "partial_extensions, birrt_max_iterations, refine_evaluations, w_turn, w_terrain, "
-        "allow_untraversable_start, goal_tolerance_m");
+        "partial_extensions, birrt_max_iterations, birrt_scale_with_map, refine_evaluations, w_turn, "
+        "w_terrain, allow_untraversable_start, goal_tolerance_m");
   }
   top.no_others("name, description, vehicle, planner");
   if (p.name.empty()) throw InputError(source + ": name", "is required");
@@ -213,6 +215,7 @@ void VehicleProfile::apply_to(PlanRequest& r) const {
   r.vehicle = vehicle;
   r.options.partial_extensions = planner.partial_extensions;
   r.options.birrt_max_iterations = planner.birrt_max_iterations;
+  r.options.birrt_scale_with_map = planner.birrt_scale_with_map;
   r.options.refine_evaluations = planner.refine_evaluations;
   r.options.w_turn = planner.w_turn;
   r.options.w_terrain = planner.w_terrain;
@@ -271,6 +274,7 @@ std::string vehicle_profile_json(const VehicleProfile& p) {
     << ", \"body_height\": " << v.body_height << "},\n  \"planner\": {\"partial_extensions\": "
     << (p.planner.partial_extensions ? "true" : "false")
     << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
+    << ", \"birrt_scale_with_map\": " << (p.planner.birrt_scale_with_map ? "true" : "false")
     << ", \"refine_evaluations\": " << p.planner.refine_evaluations << ", \"w_turn\": " << p.planner.w_turn
     << ", \"w_terrain\": " << p.planner.w_terrain
     << ", \"allow_untraversable_start\": " << (p.planner.allow_untraversable_start ? "true" : "false")

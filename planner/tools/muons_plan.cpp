@@ -32,6 +32,8 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --partial-extensions  Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's;
                         husky: on)
   --birrt-iterations N  Bi-RRT's iteration cap before no_path (husky 200000, husky-paper 20000; at most 1000000)
+  --birrt-fixed-cap     keep that cap whatever the map's size (husky: it grows with maps holding more
+                        footprints than 100 m x 100 m holds Husky footprints)
   --refine-time S       after the three phases, however long they took, refine for at most S s
   --refine-evaluations N  refine for at most N TA evaluations: the same path on any machine
   --w-turn W            the refinement's turn cost: W m per rad of heading change (default 0)
@@ -84,7 +86,7 @@ int main(int argc, char** argv) {
     value_options.merge(cli::vehicle_options());
     cli::Args args(argc, argv, value_options,
                    {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
-                    "partial-extensions"});
+                    "partial-extensions", "birrt-fixed-cap"});
     if (args.flag("list-presets")) {
       list_presets();
       return 0;
@@ -134,6 +136,7 @@ int main(int argc, char** argv) {
       req.options.w_terrain = cli::parse_double("--w-terrain", *v);
       PlanOptions::validate_terrain_weight(req.options.w_terrain, "--w-terrain");
     }
+    if (args.flag("birrt-fixed-cap")) req.options.birrt_scale_with_map = false;
     if (auto v = args.get("birrt-iterations")) req.options.birrt_max_iterations = static_cast<int>(
         cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
     req.params.validate();

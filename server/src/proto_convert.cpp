@@ -51,6 +51,7 @@ VehicleProfile to_profile(const v1::VehicleProfile& in) {
   const v1::ProfilePlanner& pl = in.planner();
   if (pl.has_partial_extensions()) p.planner.partial_extensions = pl.partial_extensions();
   if (pl.has_birrt_max_iterations()) p.planner.birrt_max_iterations = pl.birrt_max_iterations();
+  if (pl.has_birrt_scale_with_map()) p.planner.birrt_scale_with_map = pl.birrt_scale_with_map();
   if (pl.has_refine_evaluations()) p.planner.refine_evaluations = pl.refine_evaluations();
   if (pl.has_w_turn()) p.planner.w_turn = pl.w_turn();
   if (pl.has_w_terrain()) p.planner.w_terrain = pl.w_terrain();
@@ -85,6 +86,7 @@ void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
   v1::ProfilePlanner* pl = out->mutable_planner();
   pl->set_partial_extensions(in.planner.partial_extensions);
   pl->set_birrt_max_iterations(in.planner.birrt_max_iterations);
+  pl->set_birrt_scale_with_map(in.planner.birrt_scale_with_map);
   pl->set_refine_evaluations(in.planner.refine_evaluations);
   pl->set_w_turn(in.planner.w_turn);
   pl->set_w_terrain(in.planner.w_terrain);
@@ -132,6 +134,7 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
   }
   if (in.has_allow_untraversable_start()) r.allow_untraversable_start = in.allow_untraversable_start();
   if (in.has_partial_extensions()) r.options.partial_extensions = in.partial_extensions();
+  if (in.has_birrt_scale_with_map()) r.options.birrt_scale_with_map = in.birrt_scale_with_map();
   PlanOptions::validate_refine_time(in.refine_time_s(), "refine_time_s");
   r.options.refine_time_s = in.refine_time_s();
   if (in.has_refine_evaluations()) {

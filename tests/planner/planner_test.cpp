@@ -133,6 +133,47 @@ TEST(Planner, ReportsNoPathInBoundedTimeWhenARidgeBlocksTheWay) {
   EXPECT_FALSE(plan(wall_map(2.0, 4.5), request(-8, -3, 8, -3)).frontier);
 }
 
+// The cap is for a map the size of the study's (100 m x 100 m) and a Husky-sized footprint;
+// with birrt_scale_with_map a map holding more footprints gets proportionally more.
+TEST(Planner, TheBiRrtCapGrowsWithMapsThatHoldMoreFootprints) {
+  PlanOptions o;
+  o.birrt_max_iterations = 2000;
+  const VehicleModel husky, rover = [] {
+    VehicleModel v;
+    v.length = 3.0;
+    v.width = 2.7;
+    return v;
+  }();
+  const auto square = [](float side) { return Bounds{{0, 0, 0}, {side, side, 1}}; };
+  EXPECT_EQ(o.birrt_cap(square(1000), husky), 2000);  // the paper's: fixed
+  o.birrt_scale_with_map = true;
+  EXPECT_EQ(o.birrt_cap(square(100), husky), 2000);
+  EXPECT_EQ(o.birrt_cap(square(40), husky), 2000);     // never fewer
+  EXPECT_EQ(o.birrt_cap(Bounds{{0, 0, 0}, {200, 100, 1}}, husky), 4000);
+  EXPECT_EQ(o.birrt_cap(square(300), husky), 18000);
+  // A rover's footprint is 12 Husky footprints: a 300 m map holds fewer of them than 100 m
+  // holds Husky footprints.
+  EXPECT_EQ(o.birrt_cap(square(300), rover), 2000);
+  EXPECT_EQ(o.birrt_cap(square(1000), rover), static_cast<int>(std::round(2000 * 100 * (0.99 * 0.68) / (3.0 * 2.7))));
+  o.birrt_max_iterations = 200000;
+  EXPECT_EQ(o.birrt_cap(square(1000), husky), PlanOptions::kMaxBirrtIterations);
+
+  // In a plan: a 140 x 80 m map cut by a wall reports the grown cap.
+  auto map = test::heightfield_map(
+      -70, -40, 70, 40, [](double x, double) { return std::abs(x) < 0.6 ? 1.2 : 0.0; }, 0.25);
+  PlanRequest req = request(-8, 0, 8, 0);
+  req.options.birrt_max_iterations = 2000;
+  req.options.birrt_scale_with_map = true;
+  const Bounds& b = map->bounds();
+  const int grown = static_cast<int>(std::round(2000 * (b.max.x() - b.min.x()) * (b.max.y() - b.min.y()) / 1e4));
+  ASSERT_GT(grown, 2000);
+  const PlanResult res = plan(map, req);
+  EXPECT_EQ(res.outcome, PlanOutcome::NoPath) << res.message;
+  ASSERT_EQ(res.phases.size(), 1u);
+  EXPECT_EQ(res.phases[0].iterations, grown);
+  EXPECT_NE(res.message.find("within " + std::to_string(grown) + " iterations"), std::string::npos) << res.message;
+}
+
 // A field strewn with rocks (0.4 m, on a jittered 1.7 m lattice): short edges find their way
 // between them, but an edge as long as PS14's 2.83 m step rarely misses them all.
 double rock_field(double x, double y) {

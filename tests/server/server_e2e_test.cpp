@@ -424,6 +424,8 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     EXPECT_TRUE(list.profiles(0).builtin());
     EXPECT_EQ(list.profiles(1).name(), "husky-paper");
     EXPECT_DOUBLE_EQ(list.profiles(1).vehicle().roughness_limit(), VehicleModel{}.roughness_limit);
+    EXPECT_TRUE(list.profiles(0).planner().birrt_scale_with_map());   // the measured planner's cap grows
+    EXPECT_FALSE(list.profiles(1).planner().birrt_scale_with_map());  // the paper's does not
 
     // No profile named: husky, its measured planner (refined) on its measured limits.
     v1::PlanRequest req = plan_request(id);
@@ -455,6 +457,7 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     EXPECT_DOUBLE_EQ(stored.vehicle().length(), VehicleModel{}.length);   // unset: the paper's vehicle
     EXPECT_TRUE(stored.planner().partial_extensions());                  // unset: the measured planner
     EXPECT_DOUBLE_EQ(stored.planner().w_terrain(), 1.5);
+    EXPECT_TRUE(stored.planner().birrt_scale_with_map());
     const auto refused_put = [&](const std::function<void(v1::VehicleProfile&)>& edit, const std::string& field) {
       v1::PutVehicleProfileRequest bad = put;
       edit(*bad.mutable_profile());

@@ -33,6 +33,13 @@ struct PlanOptions {
   // The largest cap a request over the network or the command line may ask for (minutes of
   // work on a large map); in-process callers may go further and bound the time instead.
   static constexpr int kMaxBirrtIterations = 1000000;
+  // The cap above is for a map of up to 100 m x 100 m and a Husky-sized footprint; a map
+  // holding more footprints gets proportionally more iterations (at most
+  // kMaxBirrtIterations): the trees must cover the map to join across it. Not the paper's
+  // (false): see docs/PLANNER.md.
+  bool birrt_scale_with_map = false;
+  // The cap Bi-RRT runs with on a map of these bounds for this vehicle.
+  int birrt_cap(const Bounds& map, const VehicleModel& vehicle) const;
   // Bi-RRT keeps the drivable beginning of a blocked extension (up to a vehicle length before
   // its first failing TA sample, if at least a quarter of r_exp^bi-rrt long) instead of
   // discarding it, so trees grow into passages narrower than their step. Not the paper's
