@@ -37,7 +37,7 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --refine-time S       after the three phases, however long they took, refine for at most S s
   --refine-evaluations N  refine for at most N TA evaluations: the same path on any machine
   --w-turn W            the refinement's turn cost: W m per rad of heading change (default 0)
-  --w-terrain W         the refinement's terrain cost: a metre costs 1 + W x its TA cost (default 0)
+  --w-terrain W         the refinement's terrain cost: a metre costs 1 + W x its TA cost (husky 1, husky-paper 0)
   --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
   --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
   --seed N              random seed; the same seed gives the same path (default 0)
