@@ -1,6 +1,7 @@
 // Phase 4, anytime refinement (not the paper's): when the request's time budget outlasts the
 // three phases, the path is shortened until the budget ends or nothing shorter is found.
-// Two moves (three with a terrain cost); every new edge is checked like any other, in the direction it is driven:
+// Two moves (three with a terrain cost); every new edge is checked like any other, in the
+// direction it is driven:
 //  - shortcuts: two random points along the path (partial shortcuts, Hauser and
 //    Ng-Thow-Hing 2010), or two of its corners, joined straight when that is shorter and
 //    passes. They pull the path taut along its route;
@@ -209,9 +210,10 @@ class Shortener {
     r.seg = std::move(seg);
   }
 
-  // A corner, or a new one at a random point of the path, moved sideways by a quarter to eight
-  // vehicle lengths (with a terrain cost only): shortcuts only pull a path taut and cannot move it off
-  // costly ground it crosses straight; LTO's sideways moves end before the refinement.
+  // A corner, or a new one at a random point of the path, moved sideways by a quarter to
+  // eight vehicle lengths (with a terrain cost only): shortcuts only pull a path taut and
+  // cannot move it off costly ground it crosses straight; LTO's sideways moves end before
+  // the refinement.
   bool nudge(Route& r, const std::vector<Length>& cum) const {
     const Path3& p = r.corners;
     const std::size_t m = p.size();
