@@ -43,12 +43,11 @@ PhaseOutput run_lto(const PhaseContext& ctx, const Path3& initial) {
   std::vector<Layer> layers(m);
   for (int i = 0; i < m; ++i) layers[i].cand[0] = path[i];
 
-  const auto trav_cost = [&](const Assessment& a) { return ctx.ta.ta_cost(a); };
   // Places layer i's sub-vertices around its current centre at its current offset.
   const auto place = [&](int i) {
     Layer& L = layers[i];
     const Eigen::Vector3d c = L.cand[0];
-    L.trav[0] = trav_cost(ctx.ta.assess_at(c.x(), c.y(), c.z(), L.heading));
+    L.trav[0] = ctx.ta.ta_cost(ctx.ta.assess_at(c.x(), c.y(), c.z(), L.heading));
     for (int j = 1; j < 3; ++j) {
       const Eigen::Vector2d xy = c.head<2>() + (j == 1 ? 1.0 : -1.0) * L.delta * L.lateral;
       const double from = ctx.ta.cast_height(c.z(), L.delta);
@@ -58,7 +57,7 @@ PhaseOutput run_lto(const PhaseContext& ctx, const Path3& initial) {
       L.cand[j] = {xy.x(), xy.y(), *hit};
       const Assessment a = ctx.ta.assess_at(xy.x(), xy.y(), *hit, L.heading);
       L.valid[j] = a.traversable;
-      L.trav[j] = trav_cost(a);
+      L.trav[j] = ctx.ta.ta_cost(a);
     }
   };
   for (int i = 1; i + 1 < m; ++i) {
