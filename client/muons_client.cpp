@@ -192,6 +192,15 @@ void print_plan(const v1::PlanResponse& r) {
     std::printf("path        %.2f m over %d waypoints (straight line %.2f m, excess %.2f m)\n", r.path_length_m(),
                 r.waypoints_size(), straight, r.path_length_m() - straight);
   }
+  if (r.has_path_terrain()) {
+    const auto& t = r.path_terrain();
+    const auto& h = t.hardest();
+    std::printf("terrain     TA cost mean %.2f, max %.2f at (%.2f, %.2f): roll %.3f, pitch %.3f rad, roughness %.3f m",
+                t.mean_ta_cost(), t.max_ta_cost(), h.pose().x(), h.pose().y(), h.pose().roll(), h.pose().pitch(),
+                h.roughness());
+    if (t.failing_edges() > 0) std::printf(", %d edges fail TA between waypoints", t.failing_edges());
+    std::printf("\n");
+  }
   std::printf("planning    %.1f ms on the server, %llu TA evaluations\n", r.planning_time_ms(),
               static_cast<unsigned long long>(r.ta_evaluations()));
   for (const auto& p : r.phases())

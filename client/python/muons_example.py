@@ -136,6 +136,9 @@ def report(pb, args, resp):
     print("outcome %s on version %d: %.2f m over %d waypoints (excess %.2f m), planned in %.1f ms" % (
         pb.PlanOutcome.Name(resp.outcome), resp.map_version, resp.path_length_m, len(resp.waypoints),
         resp.path_length_m - straight, resp.planning_time_ms))
+    if resp.HasField("path_terrain"):  # how near the vehicle's limits the path drives
+        t = resp.path_terrain
+        print("  TA cost along the path: mean %.2f, max %.2f" % (t.mean_ta_cost, t.max_ta_cost))
     for phase in resp.phases:
         print("  %-7s %7.1f ms  %s" % (phase.name, phase.time_ms, phase.exit))
 

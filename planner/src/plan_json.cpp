@@ -79,6 +79,13 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
   assessment("goal_assessment", r.goal_assessment);
   if (r.goal_substitute) o << ",\n  \"goal_substitute\": " << pose_json(*r.goal_substitute);
   if (r.nearest_passing) o << ",\n  \"nearest_passing\": " << pose_json(*r.nearest_passing);
+  if (r.path_terrain) {
+    const PathTerrain& t = *r.path_terrain;
+    o << ",\n  \"path_terrain\": {\"samples\": " << t.samples << ", \"failing_edges\": " << t.failing_edges
+      << ", \"mean_ta_cost\": " << num(t.mean_ta_cost) << ", \"max_ta_cost\": " << num(t.max_ta_cost);
+    o << ", \"hardest\": {\"roughness\": " << num(t.hardest.roughness) << ", \"pose\": " << pose_json(t.hardest.pose)
+      << "}}";
+  }
   if (r.frontier) {
     const SearchFrontier& f = *r.frontier;
     o << ",\n  \"frontier\": {\"nearest_to_goal\": " << pose_json(f.nearest_to_goal)

@@ -83,6 +83,32 @@ double path_length(const Path3& path) {
   return len;
 }
 
+namespace {
+
+// PlanResult::path_terrain of `path`.
+PathTerrain assess_path(const TerrainAssessor& ta, const Path3& path, double spacing) {
+  PathTerrain out;
+  double sum = 0;
+  const auto take = [&](const Assessment& s) {
+    const double c = ta.ta_cost(s);
+    sum += c;
+    if (out.samples++ == 0 || c > out.max_ta_cost) out.max_ta_cost = c, out.hardest = s;
+  };
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector3d &a = path[i - 1], &b = path[i];
+    if ((b - a).head<2>().norm() < 1e-9) continue;
+    const double yaw = std::atan2(b.y() - a.y(), b.x() - a.x());
+    const TerrainAssessor::Walk w = ta.walk_edge(Pose{a.x(), a.y(), a.z(), 0, 0, yaw}, b.x(), b.y(), spacing, yaw,
+                                                 out.samples == 0 ? 0 : 1,
+                                                 [&](int, double, const Assessment& s) { take(s); });
+    if (w.failure) ++out.failing_edges;
+  }
+  out.mean_ta_cost = out.samples > 0 ? sum / out.samples : 0.0;
+  return out;
+}
+
+}  // namespace
+
 Path3 densify(const PhaseContext& ctx, const Path3& in, double segment) {
   Path3 out{in.front()};
   for (std::size_t i = 1; i < in.size(); ++i) {
@@ -236,9 +262,12 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
   PlanResult res;
   Path3 latest;  // the newest phase's path: the result's waypoints
   const auto finish = [&](PlanOutcome outcome) -> PlanResult& {
-    if (!latest.empty()) res.waypoints = to_poses(ta, latest, req.goal.yaw);
     res.outcome = outcome;
     res.ta_evaluations = ta.evaluations();
+    if (!latest.empty()) {
+      res.waypoints = to_poses(ta, latest, req.goal.yaw);
+      res.path_terrain = assess_path(ta, latest, req.options.edge_spacing);
+    }
     res.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return res;
   };
@@ -367,6 +396,7 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
   }
   if (res.start_assessment) shift(res.start_assessment->pose, origin);
   if (res.goal_assessment) shift(res.goal_assessment->pose, origin);
+  if (res.path_terrain) shift(res.path_terrain->hardest.pose, origin);
   return res;
 }
 

@@ -191,6 +191,15 @@ int main(int argc, char** argv) {
       if (!res.waypoints.empty())
         std::printf("path        %.2f m over %zu waypoints (straight line %.2f m, excess %.2f m)\n", res.path_length,
                     res.waypoints.size(), straight, res.path_length - straight);
+      if (res.path_terrain) {
+        const PathTerrain& t = *res.path_terrain;
+        std::printf("terrain     TA cost mean %.2f, max %.2f at (%.2f, %.2f): roll %.3f, pitch %.3f rad, "
+                    "roughness %.3f m%s\n",
+                    t.mean_ta_cost, t.max_ta_cost, t.hardest.pose.x, t.hardest.pose.y, t.hardest.pose.roll,
+                    t.hardest.pose.pitch, t.hardest.roughness,
+                    t.failing_edges ? (", " + std::to_string(t.failing_edges) + " edges fail TA between waypoints").c_str()
+                                    : "");
+      }
       std::printf("planning    %.1f ms, %llu TA evaluations\n", res.time_ms,
                   static_cast<unsigned long long>(res.ta_evaluations));
       for (const auto& p : res.phases)

@@ -268,6 +268,15 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
   if (in.goal_substitute) to_proto(*in.goal_substitute, out->mutable_goal_substitute());
   out->set_start_forgiven(in.start_forgiven);
   if (in.nearest_passing) to_proto(*in.nearest_passing, out->mutable_nearest_passing());
+  if (in.path_terrain) {
+    const PathTerrain& t = *in.path_terrain;
+    auto* o = out->mutable_path_terrain();
+    o->set_samples(t.samples);
+    o->set_failing_edges(t.failing_edges);
+    o->set_mean_ta_cost(t.mean_ta_cost);
+    o->set_max_ta_cost(t.max_ta_cost);
+    to_proto(t.hardest, o->mutable_hardest());
+  }
   if (in.frontier) {
     const SearchFrontier& f = *in.frontier;
     auto* o = out->mutable_frontier();

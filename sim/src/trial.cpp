@@ -131,6 +131,10 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     out.planning_ms = resp.planning_time_ms();
     out.length = resp.path_length_m();
     out.start_forgiven = resp.start_forgiven();
+    if (resp.has_path_terrain()) {
+      out.mean_ta_cost = resp.path_terrain().mean_ta_cost();
+      out.max_ta_cost = resp.path_terrain().max_ta_cost();
+    }
     const auto& p = resp.parameters();
     out.params = {p.r_exp_birrt(), p.k(), p.r_exp_rrtstar(), p.alpha(), p.n_max_avg(), p.delta_max(), p.delta_min()};
     return out;
@@ -312,6 +316,8 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
       r.failure_reason = p.outcome + (p.message.empty() ? "" : ": " + p.message);
       return r;
     }
+    r.planned_mean_ta_cost = p.mean_ta_cost;
+    r.planned_max_ta_cost = p.max_ta_cost;
   }
   const auto t0 = Clock::now();
   Husky husky(world.terrain);
@@ -355,6 +361,8 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track
     << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
     << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms << ", \"start_forgiven\": " << (r.start_forgiven ? "true" : "false");
+  if (r.planned_max_ta_cost)
+    o << ", \"planned_mean_ta_cost\": " << *r.planned_mean_ta_cost << ", \"planned_max_ta_cost\": " << *r.planned_max_ta_cost;
   if (r.failure.set) {
     const auto& f = r.failure;
     o << ", \"failure\": {\"x\": " << f.x << ", \"y\": " << f.y << ", \"ta_reason\": \"" << f.ta_reason

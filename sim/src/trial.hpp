@@ -31,6 +31,8 @@ class PlanningClient {
     double planning_ms = 0, length = 0, wall_ms = 0;
     PlannerParameters params;
     bool start_forgiven = false;  // the start failed TA and allow_untraversable_start let it pass
+    // TA along the path on the map (PlanResponse.path_terrain), when the plan has one.
+    std::optional<double> mean_ta_cost, max_ta_cost;
   };
   // Plans mission m as `request` says (preset or values, seed, budget, mode, tolerance).
   // Throws std::runtime_error with the status on an RPC error.
@@ -106,6 +108,9 @@ struct TrialRecord {
   // The start failed TA on the map and the plan left it anyway (allow_untraversable_start):
   // without that option the trial would have ended START_UNTRAVERSABLE.
   bool start_forgiven = false;
+  // The planned path's TA on the map (mean and largest TA cost of its samples): how near the
+  // limits the driven plan runs. Unset for the straight line and failed plans.
+  std::optional<double> planned_mean_ta_cost, planned_max_ta_cost;
   std::vector<Eigen::Vector3d> planned, trajectory;
   double max_cross_track = 0;  // m: the driven trajectory's largest distance from the planned path
   // Why a drive failed, in numbers: where it ended, what TA says of the map there (the

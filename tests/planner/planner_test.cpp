@@ -361,12 +361,49 @@ TEST(Planner, EdgeChecksKeepPathsOffTerrainBetweenWaypoints) {
     const PlanResult checked = plan(map, req);
     ASSERT_EQ(checked.outcome, PlanOutcome::Success) << "seed " << seed << ": " << checked.message;
     expect_valid(map, checked);
+    ASSERT_TRUE(checked.path_terrain);
+    EXPECT_EQ(checked.path_terrain->failing_edges, 0);
     req.options.check_edges = false;
     const PlanResult paper = plan(map, req);
-    if (paper.outcome == PlanOutcome::Success && first_invalid_segment(ta, paper.waypoints, 0.25) >= 0)
+    if (paper.outcome == PlanOutcome::Success && first_invalid_segment(ta, paper.waypoints, 0.25) >= 0) {
       ++paper_crossings;
+      ASSERT_TRUE(paper.path_terrain);
+      EXPECT_GE(paper.path_terrain->failing_edges, 1) << "seed " << seed << ": the path's TA must see the crossing";
+    }
   }
   EXPECT_GE(paper_crossings, 2) << "waypoint-only checks should let edges cross kerbs";
+}
+
+// The path's TA (PlanResult::path_terrain) measures the ground the path drives: across a
+// plane tilted 0.2 rad sideways a path heading along the contour has roll 0.2 at every sample.
+TEST(Planner, ThePathsTerrainSaysHowNearTheLimitsItDrives) {
+  constexpr double kTilt = 0.2;
+  auto map = test::heightfield_map(-12, -6, 12, 6, [](double, double y) { return std::tan(kTilt) * y; });
+  const PlanResult res = plan(map, request(-8, 0, 8, 0));
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  ASSERT_TRUE(res.path_terrain);
+  const PathTerrain& t = *res.path_terrain;
+  const VehicleModel v;
+  // Every edge_spacing m of a path at least as long as its 16 m straight line, both ends.
+  EXPECT_GE(t.samples, static_cast<int>(res.path_length / 0.25));
+  EXPECT_LE(t.samples, static_cast<int>(res.path_length / 0.25) + 2 * static_cast<int>(res.waypoints.size()));
+  EXPECT_EQ(t.failing_edges, 0);
+  // A heading psi off the contour turns roll into pitch (roll ~ tilt cos psi, pitch ~ tilt
+  // sin psi), and near the contour that costs more: the contour's cost is the least a sample
+  // may have, and paths keep near the line.
+  const double contour = kTilt / v.roll_limit / 3;
+  EXPECT_GE(t.mean_ta_cost, 0.99 * contour);
+  EXPECT_GE(t.max_ta_cost, t.mean_ta_cost);
+  EXPECT_LE(t.max_ta_cost, 1.2 * contour);
+  const Pose& h = t.hardest.pose;
+  EXPECT_NEAR(std::abs(h.roll), kTilt * std::abs(std::cos(h.yaw)), 0.005);
+  EXPECT_NEAR(std::abs(h.pitch), kTilt * std::abs(std::sin(h.yaw)), 0.005);
+  EXPECT_LT(t.hardest.roughness, 0.01);
+  // On level ground nothing is near a limit.
+  const PlanResult flat = plan(test::heightfield_map(-12, -6, 12, 6, [](double, double) { return 0.0; }),
+                               request(-8, 0, 8, 0));
+  ASSERT_TRUE(flat.path_terrain);
+  EXPECT_LT(flat.path_terrain->max_ta_cost, 0.01);
 }
 
 }  // namespace

@@ -190,6 +190,13 @@ TEST_F(ServerTest, UtmLasMapsPlanInTheirOwnCoordinates) {
   EXPECT_NEAR(resp.path_length_m(), near_zero.path_length_m(), 0.02 * near_zero.path_length_m());
   EXPECT_NEAR(resp.waypoints(0).x(), ux - 12, 1e-6);
   EXPECT_NEAR(resp.waypoints(0).z(), 1200, 0.05);
+  // The path's TA comes back in the file's coordinates too, and says what it said near zero.
+  ASSERT_TRUE(resp.has_path_terrain());
+  EXPECT_GT(resp.path_terrain().samples(), 24 / 0.25);
+  EXPECT_NEAR(resp.path_terrain().hardest().pose().x(), ux, 12.5);
+  EXPECT_NEAR(resp.path_terrain().hardest().pose().y(), uy, 10);
+  EXPECT_NEAR(resp.path_terrain().hardest().pose().z(), 1200, 1.0);
+  EXPECT_NEAR(resp.path_terrain().mean_ta_cost(), near_zero.path_terrain().mean_ta_cost(), 0.05);
   grpc::ClientContext ctx;
   api.prepare(ctx);
   v1::AssessTerrainRequest areq;

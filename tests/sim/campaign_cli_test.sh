@@ -67,6 +67,12 @@ planned = {r["map_checksum"] for r in rows if r["straight_line"] == "0"}
 assert len(planned) == 1 and re.fullmatch(r"[0-9a-f]{16}", planned.pop()), "one map, one checksum"
 assert all(r["terrain_seed"] == "1" for r in rows)
 assert all(float(r["reference_length_m"]) >= float(r["distance_m"]) - 0.75 for r in rows), "reference shorter than the line"
+# The driven plan's TA on the map: set exactly where a plan was driven.
+for r in rows:
+    driven = r["straight_line"] == "0" and r["outcome"] != "plan_failed"
+    assert (r["planned_max_ta_cost"] != "") == driven, r["key"]
+    if driven:
+        assert 0 < float(r["planned_mean_ta_cost"]) <= float(r["planned_max_ta_cost"]) < 1, r["key"]
 PY
 # A campaign of straight lines only, on two terrain seeds, needs no map and no server.
 cat >"$work/b.json" <<JSON

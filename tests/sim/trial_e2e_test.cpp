@@ -49,6 +49,11 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
       EXPECT_NEAR(r.excess, r.tpl - r.distance, 1e-9);
       EXPECT_GT(r.trajectory.size(), 20u);
       EXPECT_DOUBLE_EQ(r.params.r_exp_birrt, 1.84);
+      // The driven plan's TA on the map: it passed TA, so no sample reached a limit.
+      ASSERT_TRUE(r.planned_max_ta_cost && r.planned_mean_ta_cost);
+      EXPECT_GT(*r.planned_mean_ta_cost, 0);
+      EXPECT_GE(*r.planned_max_ta_cost, *r.planned_mean_ta_cost);
+      EXPECT_LT(*r.planned_max_ta_cost, 1);
     } else {
       EXPECT_FALSE(r.failure_reason.empty()) << "mission " << m;
     }
@@ -82,6 +87,7 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   const TrialRecord b = run_trial(client, world, id, 1, straight);
   EXPECT_EQ(b.preset, "straight-line");
   EXPECT_FALSE(b.outcome.empty());
+  EXPECT_FALSE(b.planned_max_ta_cost) << "the straight line has no plan";
   const std::string json = trial_json(b, true);
   EXPECT_NE(json.find("\"trajectory\": [["), std::string::npos);
   write_terrain_png(dir.file("t.png"), world.terrain, world.missions, {b.planned, b.trajectory}, 0.2);

@@ -146,6 +146,18 @@ struct SearchFrontier {
   std::vector<std::pair<std::string, long>> blocked_by;  // TA reason, steps it blocked
 };
 
+// TA along a returned path, every edge_spacing m, each sample heading along its edge: how
+// near the vehicle's limits the path drives. An edge-checked path passes at every sample; a
+// paper_mode path (waypoints checked only) may not: such an edge is summed up to its first
+// failing sample, and `failing_edges` counts them.
+struct PathTerrain {
+  int samples = 0;            // passing samples summed
+  int failing_edges = 0;
+  double mean_ta_cost = 0;    // TerrainAssessor::ta_cost: 0 level and smooth, ~1 at the limits
+  double max_ta_cost = 0;
+  Assessment hardest;         // the sample of max_ta_cost
+};
+
 struct PlanResult {
   PlanOutcome outcome = PlanOutcome::NoPath;
   std::string message;              // human-readable detail (e.g. the TA reason at the start)
@@ -162,6 +174,8 @@ struct PlanResult {
   // nearest pose on its level within kNearestPassingRadius that passes, if any.
   std::optional<Pose> nearest_passing;
   static constexpr double kNearestPassingRadius = 3.0;  // m
+  // Set whenever waypoints are (not counted in ta_evaluations: assessed after the plan).
+  std::optional<PathTerrain> path_terrain;
 };
 
 // A phase starting (done = false) or ending (done = true, stats filled in).
