@@ -27,6 +27,7 @@ add_library(muons_planner
   src/criteria/roughness.cpp
   src/criteria/clearance.cpp
   src/criteria/rough_climb.cpp
+  src/criteria/ta_cost.cpp
   src/criteria/standard.cpp
   src/parameters.cpp
   src/vertex_grid.cpp

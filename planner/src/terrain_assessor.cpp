@@ -284,10 +284,7 @@ TerrainAssessor::Walk TerrainAssessor::walk_edge(const Pose& a, double bx, doubl
 }
 
 double TerrainAssessor::ta_cost(const Assessment& a) const {
-  const double pitch_limit = a.pose.pitch < 0 ? -vehicle_.pitch_min : vehicle_.pitch_max;
-  return (std::abs(a.pose.roll) / vehicle_.roll_limit + std::abs(a.pose.pitch) / pitch_limit +
-          a.roughness / vehicle_.roughness_limit) /
-         3.0;
+  return muons::ta_cost(vehicle_, a.pose.roll, a.pose.pitch, a.roughness);
 }
 
 EdgeCheck TerrainAssessor::check_edge(const Pose& a, double bx, double by, double spacing, bool check_between,

@@ -51,6 +51,9 @@ void VehicleModel::validate() const {
   if (!std::isfinite(rough_climb_loss) || rough_climb_loss < 0)
     throw InputError("vehicle.rough_climb_loss", "must be a finite number >= 0 (rad per m of roughness)");
   at_most("rough_climb_loss", rough_climb_loss, 1000);
+  if (!std::isfinite(ta_cost_limit) || ta_cost_limit < 0 || ta_cost_limit > 1)
+    throw InputError("vehicle.ta_cost_limit", "must be in [0, 1] (the mean of roll, pitch and roughness over their "
+                                              "limits; 0: off), got " + std::to_string(ta_cost_limit));
   // The wheel layout is read only with a clearance check, but a profile stores it: never a
   // number that cannot be written and read back.
   positive("wheelbase", wheelbase);
@@ -65,6 +68,11 @@ void VehicleModel::validate() const {
     if (wheelbase > length) throw InputError("vehicle.wheelbase", "must not exceed the footprint length");
     if (track > width) throw InputError("vehicle.track", "the wheel centres must lie inside the footprint width");
   }
+}
+
+double ta_cost(const VehicleModel& v, double roll, double pitch, double roughness) {
+  const double pitch_limit = pitch < 0 ? -v.pitch_min : v.pitch_max;
+  return (std::abs(roll) / v.roll_limit + std::abs(pitch) / pitch_limit + roughness / v.roughness_limit) / 3.0;
 }
 
 }  // namespace muons

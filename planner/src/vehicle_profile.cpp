@@ -153,12 +153,12 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
                              {"tyre_width", &m.tyre_width}, {"tracking_margin", &m.tracking_margin},
                              {"drift_margin", &m.drift_margin}, {"rough_climb_base", &m.rough_climb_base},
                              {"rough_climb_loss", &m.rough_climb_loss}, {"patch_band", &m.patch_band},
-                             {"body_height", &m.body_height}})
+                             {"body_height", &m.body_height}, {"ta_cost_limit", &m.ta_cost_limit}})
       f.number(key, *slot);
     f.no_others(
         "length, width, roll_limit, pitch_min, pitch_max, roughness_limit, ground_clearance, wheelbase, track, "
         "tyre_radius, tyre_width, tracking_margin, drift_margin, rough_climb_base, rough_climb_loss, patch_band, "
-        "body_height");
+        "body_height, ta_cost_limit");
   }
   if (const json::Value* v = top.find("planner")) {
     Fields f(*v, "planner.", source);
@@ -273,7 +273,7 @@ std::string vehicle_profile_json(const VehicleProfile& p) {
     << ", \"tyre_width\": " << v.tyre_width << ", \"tracking_margin\": " << v.tracking_margin
     << ", \"drift_margin\": " << v.drift_margin << ", \"rough_climb_base\": " << v.rough_climb_base
     << ", \"rough_climb_loss\": " << v.rough_climb_loss << ", \"patch_band\": " << v.patch_band
-    << ", \"body_height\": " << v.body_height << "},\n  \"planner\": {\"partial_extensions\": "
+    << ", \"body_height\": " << v.body_height << ", \"ta_cost_limit\": " << v.ta_cost_limit << "},\n  \"planner\": {\"partial_extensions\": "
     << (p.planner.partial_extensions ? "true" : "false")
     << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
     << ", \"birrt_scale_with_map\": " << (p.planner.birrt_scale_with_map ? "true" : "false")

@@ -161,6 +161,7 @@ const std::vector<VehicleFlag>& vehicle_flags() {
       {"drift-margin", &VehicleModel::drift_margin},
       {"patch-band", &VehicleModel::patch_band},
       {"body-height", &VehicleModel::body_height},
+      {"ta-cost-limit", &VehicleModel::ta_cost_limit},
   };
   return all;
 }
@@ -175,7 +176,7 @@ const char* kVehicleUsage = R"(  --vehicle NAME|FILE   vehicle profile: husky (d
                         husky-paper (the paper's), or a JSON profile file (docs/VEHICLES.md)
   --length M --width M --roll-limit RAD --pitch-min RAD --pitch-max RAD --roughness-limit M
   --ground-clearance M --tracking-margin M --drift-margin M --patch-band M --body-height M
-                        override one field of the profile's vehicle
+  --ta-cost-limit C     override one field of the profile's vehicle
 )";
 
 VehicleProfile vehicle_profile_arg(const std::string& value) {

@@ -38,6 +38,7 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel v) {
   if (in.has_rough_climb_loss()) v.rough_climb_loss = in.rough_climb_loss();
   if (in.has_patch_band()) v.patch_band = in.patch_band();
   if (in.has_body_height()) v.body_height = in.body_height();
+  if (in.has_ta_cost_limit()) v.ta_cost_limit = in.ta_cost_limit();
   v.validate();
   return v;
 }
@@ -83,6 +84,7 @@ void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
   l->set_rough_climb_loss(v.rough_climb_loss);
   l->set_patch_band(v.patch_band);
   l->set_body_height(v.body_height);
+  l->set_ta_cost_limit(v.ta_cost_limit);
   v1::ProfilePlanner* pl = out->mutable_planner();
   pl->set_partial_extensions(in.planner.partial_extensions);
   pl->set_birrt_max_iterations(in.planner.birrt_max_iterations);

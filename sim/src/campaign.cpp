@@ -167,6 +167,16 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!std::isfinite(c.drift_margin_m()) || c.drift_margin_m() < 0 || c.drift_margin_m() > 10)
     throw InputError("drift_margin_m", "must be a finite number in [0, 10] (m)");
   plan.drift_margin_m = c.drift_margin_m();
+  {
+    VehicleModel check;  // the vehicle's own bounds and message
+    check.ta_cost_limit = c.ta_cost_limit();
+    try {
+      check.validate();
+    } catch (const InputError&) {
+      throw InputError("ta_cost_limit", "must be in [0, 1] (the mean of roll, pitch and roughness over their limits; 0: off)");
+    }
+    plan.ta_cost_limit = c.ta_cost_limit();
+  }
   plan.allow_untraversable_start = c.allow_untraversable_start();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();
@@ -399,10 +409,11 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   std::optional<VehicleModel> vehicle;  // unset: the planner's defaults, the paper's limits
   if (plan.vehicle_profile == "measured")
     vehicle = measured_vehicle(cached_capability(run.cache_dir), plan.measured_margin, plan.rough_climb);
-  if (plan.tracking_margin_m > 0 || plan.drift_margin_m > 0) {
+  if ((plan.tracking_margin_m > 0 || plan.drift_margin_m > 0 || plan.ta_cost_limit > 0) && plan.server_profile.empty()) {
     if (!vehicle) vehicle = VehicleModel{};
     vehicle->tracking_margin = plan.tracking_margin_m;
     vehicle->drift_margin = plan.drift_margin_m;
+    vehicle->ta_cost_limit = plan.ta_cost_limit;
   }
 
   std::size_t finished = 0, ok = 0;
@@ -442,6 +453,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.server_profile = plan.server_profile;
     if (plan.dry_run_weak_friction != 0) req.dry_run_weak_friction = plan.dry_run_weak_friction;
     req.vehicle = vehicle;
+    if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
     TrialRecord r;
     try {
       const std::string label = terrain_label(tr.terrain, tr.terrain_seed);

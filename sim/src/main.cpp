@@ -85,6 +85,7 @@ trial:
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --drift-margin M        the vehicle displaced M m to either side of each pose must pass TA too
+  --ta-cost-limit C       a pose's mean of roll, pitch and roughness over their limits must not exceed C
   --refine-time S         after the three phases, however long they took, refine for at most S s
   --refine-evaluations N  refine for at most N TA evaluations (the same path on any machine)
   --w-turn W              the refinement's turn cost: W m per rad of heading change (default 0)
@@ -355,7 +356,8 @@ int main(int argc, char** argv) {
           }
       } else {
         for (const cli::VehicleFlag& f : cli::vehicle_flags())
-          if (a.get(f.flag) && std::string(f.flag) != "tracking-margin" && std::string(f.flag) != "drift-margin")
+          if (a.get(f.flag) && std::string(f.flag) != "tracking-margin" && std::string(f.flag) != "drift-margin" &&
+              std::string(f.flag) != "ta-cost-limit")
             throw InputError(std::string("--") + f.flag, "overrides a field of the server's profile: give --vehicle NAME|FILE too");
       }
       const std::string profile = a.get("vehicle-profile").value_or("paper");
@@ -377,6 +379,12 @@ int main(int argc, char** argv) {
         if (!req.vehicle) req.vehicle = VehicleModel{};
         req.vehicle->drift_margin = cli::parse_double("--drift-margin", *v);
         if (!(req.vehicle->drift_margin >= 0)) throw InputError("--drift-margin", "must be >= 0 (m)");
+      }
+      if (auto v = a.get("ta-cost-limit")) {
+        if (!req.vehicle) req.vehicle = VehicleModel{};
+        req.vehicle->ta_cost_limit = cli::parse_double("--ta-cost-limit", *v);
+        if (!(req.vehicle->ta_cost_limit >= 0 && req.vehicle->ta_cost_limit <= 1))
+          throw InputError("--ta-cost-limit", "must be in [0, 1] (0: off)");
       }
     }
     const World world = make_world(spec, cache, progress, {true, cmd != "map"});

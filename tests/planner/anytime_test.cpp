@@ -299,7 +299,9 @@ TEST(Anytime, ImprovementsAreInTheMapFilesFrame) {
     return (std::abs(x) < kHalfThick && !(y > kGapLo && y < kGapHi)) ? 1.0 : 0.0;
   });
   auto map = TerrainMap::build(std::move(points), {}, origin);
-  PlanRequest req = wall_request(10, 0.3);
+  // Refined by work, not time: a time budget under a loaded machine can end during LTO.
+  PlanRequest req = wall_request(10, 0);
+  req.options.refine_evaluations = 20000;
   req.start = {kStart.x() + origin.x(), kStart.y() + origin.y()};
   req.goal = {kGoal.x() + origin.x(), kGoal.y() + origin.y()};
   std::vector<PathImprovement> seen;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
@@ -111,6 +112,44 @@ TEST(TaCriteria, RoughClimbMakesTheSteepestClimbFallWithRoughness) {
     FAIL() << "accepted a negative loss";
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "vehicle.rough_climb_loss");
+  }
+}
+
+// A plane tilted both ways: at heading 0 roll and pitch are each 0.7 of the Husky's limits.
+TEST(TaCriteria, TaCostLimitRefusesPosesNearSeveralLimitsAtOnce) {
+  VehicleModel v;
+  const double roll = 0.7 * v.roll_limit, pitch = 0.7 * v.pitch_max;  // nose down: descending
+  const auto map = test::heightfield_map(-4, -4, 4, 4, [=](double x, double y) {
+    return -std::tan(pitch) * x + std::tan(roll) * y;
+  });
+  const Assessment each = TerrainAssessor(map, v).assess(0, 0, 0);
+  ASSERT_TRUE(each.traversable) << ta_reason_name(each.reason);  // each limit alone passes it
+  EXPECT_NEAR(each.pose.pitch, pitch, 0.02);
+  EXPECT_GT(std::abs(each.pose.roll), 0.55 * v.roll_limit);  // a little less than 0.7 on the tilted axis
+  const double cost = ta_cost(v, each.pose.roll, each.pose.pitch, each.roughness);
+  EXPECT_GT(cost, 0.4);
+  v.ta_cost_limit = cost - 0.01;
+  const Assessment together = TerrainAssessor(map, v).assess(0, 0, 0);
+  EXPECT_STREQ(ta_reason_name(together.reason), "ta_cost");
+  EXPECT_NEAR(together.pose.pitch, each.pose.pitch, 1e-12);  // judged on the same fit
+  v.ta_cost_limit = cost + 0.01;
+  EXPECT_TRUE(TerrainAssessor(map, v).assess(0, 0, 0).traversable);
+  // One limit alone as near: a plane tilted only along the heading, at the same pitch.
+  v.ta_cost_limit = cost - 0.01;
+  const auto one_way = test::heightfield_map(-4, -4, 4, 4, [=](double x, double) { return -std::tan(pitch) * x; });
+  EXPECT_TRUE(TerrainAssessor(one_way, v).assess(0, 0, 0).traversable);
+  // The same formula TerrainAssessor::ta_cost gives (LTO's and the refinement's cost).
+  EXPECT_DOUBLE_EQ(TerrainAssessor(map, VehicleModel{}).ta_cost(each), cost);
+
+  for (double bad : {-0.1, 1.5, std::nan("")}) {
+    VehicleModel b;
+    b.ta_cost_limit = bad;
+    try {
+      b.validate();
+      ADD_FAILURE() << "accepted ta_cost_limit " << bad;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "vehicle.ta_cost_limit");
+    }
   }
 }
 

@@ -679,6 +679,18 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
     r.mutable_vehicle()->set_rough_climb_base(0.5);
     r.mutable_vehicle()->set_rough_climb_loss(-1);
   }, "vehicle.rough_climb_loss");
+  // A TA cost limit below the hardest sample of the plan without one: the path keeps under it.
+  v1::PlanResponse free_path;
+  ASSERT_TRUE(api.plan(base, &free_path).ok());
+  ASSERT_TRUE(free_path.has_path_terrain());
+  const double limit = 0.8 * free_path.path_terrain().max_ta_cost();
+  req = base;
+  req.mutable_vehicle()->set_ta_cost_limit(limit);
+  v1::PlanResponse limited;
+  ASSERT_TRUE(api.plan(req, &limited).ok());
+  ASSERT_EQ(limited.outcome(), v1::PLAN_OUTCOME_SUCCESS) << limited.message();
+  EXPECT_LE(limited.path_terrain().max_ta_cost(), limit);
+  refused([](v1::PlanRequest& r) { r.mutable_vehicle()->set_ta_cost_limit(1.5); }, "vehicle.ta_cost_limit");
 }
 
 TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {

@@ -105,7 +105,7 @@ class TaCriterion {
 using TaCriteria = std::vector<std::shared_ptr<const TaCriterion>>;
 
 // The built-in criteria, in the paper's order: coverage (hole), obstacle, roll, pitch,
-// roughness; then clearance and rough_climb, each only when the vehicle sets it.
+// roughness; then clearance, rough_climb and ta_cost, each only when the vehicle sets it.
 const TaCriteria& standard_ta_criteria();
 
 }  // namespace muons

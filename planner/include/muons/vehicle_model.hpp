@@ -46,9 +46,19 @@ struct VehicleModel {
   // "rough_climb"). The simulated Husky climbs 45.1 deg on a smooth ramp, 29.2 with 8 cm bumps.
   double rough_climb_base = 0;  // rad
   double rough_climb_loss = 0;  // rad per m of roughness
+  // Limits together (not in the paper; 0: off). Each limit alone lets a pose pass with roll,
+  // pitch and roughness all just under theirs; with ta_cost_limit in (0, 1] the pose's TA
+  // cost, the mean of the three over their limits (muons::ta_cost), must not exceed it
+  // either (TA says "ta_cost").
+  double ta_cost_limit = 0;
 
   // Throws InputError naming the field on a bad value.
   void validate() const;
 };
+
+// How hard a pose is to drive: the mean of |roll|, |pitch| (over the limit in its direction)
+// and roughness over the vehicle's limits; 0 on level smooth ground, about 1 at the limits.
+// LTO's traversability cost, the refinement's terrain cost and ta_cost_limit's measure.
+double ta_cost(const VehicleModel& v, double roll, double pitch, double roughness);
 
 }  // namespace muons

@@ -12,11 +12,12 @@ std::shared_ptr<const TaCriterion> pitch_criterion();
 std::shared_ptr<const TaCriterion> roughness_criterion();
 std::shared_ptr<const TaCriterion> clearance_criterion();
 std::shared_ptr<const TaCriterion> rough_climb_criterion();
+std::shared_ptr<const TaCriterion> ta_cost_criterion();
 
 const TaCriteria& standard_ta_criteria() {
   static const TaCriteria criteria = {coverage_criterion(),  obstacle_criterion(),  roll_criterion(),
                                       pitch_criterion(),     roughness_criterion(), clearance_criterion(),
-                                      rough_climb_criterion()};
+                                      rough_climb_criterion(), ta_cost_criterion()};
   return criteria;
 }
 
