@@ -83,3 +83,42 @@ execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--goal-tolerance")
   message(FATAL_ERROR "bad --goal-tolerance: status ${rc}, stderr: ${err}")
 endif()
+# --check-paths: the plan written above passes on its own map, with its TA along it (the same
+# path_terrain its JSON carries); a path off the map's edge fails (exit 1); a file that is no
+# path is bad input naming the line.
+file(READ ${WORK}/p.json plan_json)
+string(JSON planned_max GET "${plan_json}" path_terrain max_ta_cost)
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --check-paths ${WORK}/p.json --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "--check-paths of its own plan: status ${rc}: ${out} ${err}")
+endif()
+string(JSON checked_max GET "${out}" max_ta_cost)
+string(JSON failing GET "${out}" failing_edges)
+if(NOT failing EQUAL 0 OR checked_max GREATER 1 OR checked_max LESS 0)
+  message(FATAL_ERROR "--check-paths of its own plan: ${out}")
+endif()
+# The plan's own figure and the check's agree to the JSON's six digits' worth (waypoint z
+# comes back rounded; the walk is the same).
+execute_process(COMMAND /usr/bin/python3 -c "import sys; a, b = map(float, sys.argv[1:]); sys.exit(abs(a - b) > 0.02)"
+                ${planned_max} ${checked_max} RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "--check-paths max TA cost ${checked_max} against the plan's ${planned_max}")
+endif()
+file(WRITE ${WORK}/off.jsonl "{\"key\": \"inside\", \"waypoints\": [[-15, 0], [-10, 0]]}\n{\"key\": \"off\", \"waypoints\": [[-15, 0], [25, 0]]}\n")
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --check-paths ${WORK}/off.jsonl
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 1 OR NOT out MATCHES "off: 1 edges fail TA" OR NOT err MATCHES "2 paths checked, 1 fail TA")
+  message(FATAL_ERROR "--check-paths off the map: status ${rc}: ${out} ${err}")
+endif()
+file(WRITE ${WORK}/bad.jsonl "{\"key\": \"a\", \"waypoints\": [[-15, 0], [-10, 0]]}\n{\"key\": \"b\", \"waypoints\": [[-15, 0], [\"x\", 0]]}\n")
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --check-paths ${WORK}/bad.jsonl
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "bad.jsonl: line 2: a coordinate must be a finite number")
+  message(FATAL_ERROR "--check-paths of a bad file: status ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --check-paths ${WORK}/off.jsonl --start 0,0
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--start: --check-paths checks given paths")
+  message(FATAL_ERROR "--check-paths with --start: status ${rc}: ${err}")
+endif()

@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <sstream>
 
+#include "json_value.hpp"
+#include "muons/error.hpp"
+
 namespace muons {
 namespace {
 
@@ -99,6 +102,102 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
   }
   o << "\n}\n";
   return o.str();
+}
+
+namespace {
+
+// Reads paths from one JSON value; `first_line` is the file line the value's line 1 is on.
+struct PathReader {
+  const std::string& source;
+  int first_line = 1;
+
+  [[noreturn]] void bad(const json::Value& v, const std::string& what) const {
+    throw InputError(source, "line " + std::to_string(v.line + first_line - 1) + ": " + what);
+  }
+
+  double coordinate(const json::Value& v) const {
+    if (v.kind != json::Value::Kind::Number || !std::isfinite(v.number)) bad(v, "a coordinate must be a finite number");
+    return v.number;
+  }
+
+  Pose waypoint(const json::Value& v) const {
+    Pose p;
+    p.z = std::nan("");
+    if (v.kind == json::Value::Kind::Array) {
+      if (v.array.size() < 2 || v.array.size() > 3) bad(v, "a waypoint array is [x, y] or [x, y, z]");
+      p.x = coordinate(v.array[0]);
+      p.y = coordinate(v.array[1]);
+      if (v.array.size() == 3) p.z = coordinate(v.array[2]);
+      return p;
+    }
+    if (v.kind != json::Value::Kind::Object) bad(v, "a waypoint is [x, y], [x, y, z] or {\"x\": ..., \"y\": ...}");
+    bool has_x = false, has_y = false;
+    for (const auto& [key, value] : v.object) {
+      if (key == "x") p.x = coordinate(value), has_x = true;
+      else if (key == "y") p.y = coordinate(value), has_y = true;
+      else if (key == "z") p.z = coordinate(value);
+    }
+    if (!has_x || !has_y) bad(v, "a waypoint object needs \"x\" and \"y\"");
+    return p;
+  }
+
+  NamedPath path(const json::Value& v, const std::string& fallback_name) const {
+    NamedPath out{fallback_name, {}};
+    const json::Value* points = nullptr;
+    if (v.kind == json::Value::Kind::Array) points = &v;
+    else if (v.kind == json::Value::Kind::Object) {
+      for (const auto& [key, value] : v.object) {
+        if (key == "waypoints") points = &value;
+        else if (key == "key" || key == "name") {
+          if (value.kind != json::Value::Kind::String) bad(value, "\"" + key + "\" must be a string");
+          out.name = value.string;
+        }
+      }
+      if (!points) bad(v, "a path object needs \"waypoints\"");
+    } else {
+      bad(v, "a path is an array of waypoints or an object with \"waypoints\"");
+    }
+    if (points->kind != json::Value::Kind::Array) bad(*points, "\"waypoints\" must be an array");
+    for (const json::Value& w : points->array) out.waypoints.push_back(waypoint(w));
+    return out;
+  }
+};
+
+}  // namespace
+
+std::vector<NamedPath> read_paths_json(const std::string& text, const std::string& source) {
+  std::vector<NamedPath> out;
+  // JSON lines (one path per line) when the text holds more than one value, else one value.
+  std::vector<std::pair<std::string, int>> lines;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0, non_empty = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.find_first_not_of(" \t\r") != std::string::npos) lines.emplace_back(line, n), ++non_empty;
+  }
+  bool json_lines = non_empty > 1;
+  if (json_lines) {  // a pretty-printed single value spans lines too: then its first line alone is no value
+    try {
+      json::parse(lines.front().first, source);
+    } catch (const InputError&) {
+      json_lines = false;
+    }
+  }
+  if (!json_lines) {
+    out.push_back(PathReader{source}.path(json::parse(text, source), "path 1"));
+    return out;
+  }
+  for (const auto& [l, number] : lines) {
+    json::Value v;
+    try {
+      v = json::parse(l, source);
+    } catch (const InputError& e) {
+      throw InputError(source, "line " + std::to_string(number) + ": not a JSON path (" + e.what() + ")");
+    }
+    out.push_back(PathReader{source, number}.path(v, "path " + std::to_string(out.size() + 1)));
+  }
+  return out;
 }
 
 }  // namespace muons

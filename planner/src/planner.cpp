@@ -85,8 +85,8 @@ double path_length(const Path3& path) {
 
 namespace {
 
-// PlanResult::path_terrain of `path`.
-PathTerrain assess_path(const TerrainAssessor& ta, const Path3& path, double spacing) {
+// PlanResult::path_terrain of `path` (local coordinates; a NaN z: no surface there).
+PathTerrain assess_path3(const TerrainAssessor& ta, const Path3& path, double spacing) {
   PathTerrain out;
   double sum = 0;
   const auto take = [&](const Assessment& s) {
@@ -97,6 +97,10 @@ PathTerrain assess_path(const TerrainAssessor& ta, const Path3& path, double spa
   for (std::size_t i = 1; i < path.size(); ++i) {
     const Eigen::Vector3d &a = path[i - 1], &b = path[i];
     if ((b - a).head<2>().norm() < 1e-9) continue;
+    if (std::isnan(a.z())) {
+      ++out.failing_edges;
+      continue;
+    }
     const double yaw = std::atan2(b.y() - a.y(), b.x() - a.x());
     const TerrainAssessor::Walk w = ta.walk_edge(Pose{a.x(), a.y(), a.z(), 0, 0, yaw}, b.x(), b.y(), spacing, yaw,
                                                  out.samples == 0 ? 0 : 1,
@@ -266,7 +270,7 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
     res.ta_evaluations = ta.evaluations();
     if (!latest.empty()) {
       res.waypoints = to_poses(ta, latest, req.goal.yaw);
-      res.path_terrain = assess_path(ta, latest, req.options.edge_spacing);
+      res.path_terrain = assess_path3(ta, latest, req.options.edge_spacing);
     }
     res.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return res;
@@ -398,6 +402,27 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
   if (res.goal_assessment) shift(res.goal_assessment->pose, origin);
   if (res.path_terrain) shift(res.path_terrain->hardest.pose, origin);
   return res;
+}
+
+PathTerrain assess_path(const TerrainAssessor& ta, const std::vector<Pose>& path, double edge_spacing) {
+  if (!std::isfinite(edge_spacing) || edge_spacing <= 0)
+    throw InputError("edge_spacing", "must be a finite number > 0 (m)");
+  double length = 0;
+  for (std::size_t i = 1; i < path.size(); ++i) length += std::hypot(path[i].x - path[i - 1].x, path[i].y - path[i - 1].y);
+  constexpr double kMaxSamples = 1e7;  // beyond, a mistake (a path across a continent at 1 mm), not a check
+  if (!std::isfinite(length) || length / edge_spacing > kMaxSamples)
+    throw InputError("path", "too long for edge_spacing " + std::to_string(edge_spacing) + " m: at most " +
+                                 std::to_string(static_cast<long>(kMaxSamples)) + " samples");
+  const Eigen::Vector3d& origin = ta.map().origin();
+  Path3 local;
+  for (const Pose& p : path) {
+    const double x = p.x - origin.x(), y = p.y - origin.y();
+    const std::optional<double> z = std::isnan(p.z) ? ta.surface_under(x, y) : ta.surface_near(x, y, p.z - origin.z());
+    local.emplace_back(x, y, z.value_or(std::nan("")));
+  }
+  PathTerrain out = assess_path3(ta, local, edge_spacing);
+  shift(out.hardest.pose, origin);
+  return out;
 }
 
 int first_invalid_segment(const TerrainAssessor& ta, const std::vector<Pose>& path, double edge_spacing) {

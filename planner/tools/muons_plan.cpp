@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
+#include <sstream>
 
 #include "cli_args.hpp"
 #include "muons/error.hpp"
@@ -14,7 +16,10 @@
 namespace {
 
 const char* kUsage = R"(usage: muons-plan --map FILE --start X,Y[,YAW] --goal X,Y[,YAW] [options]
-Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT, RRT*, LTO).
+       muons-plan --map FILE --check-paths PATHS [--vehicle ...] [--edge-spacing M] [--json]
+Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT, RRT*, LTO),
+or checks given paths on the map for the vehicle: TA along each (how near its limits), and
+whether every edge passes.
   --map FILE            point-cloud map (.pcd, .ply, or raw float32 .xyz)
   --format F            pcd, ply, las or xyz (default: from the extension)
   --ground-only         LAS: keep only the points classified ground (class 2)
@@ -48,7 +53,11 @@ Plans a path across a point-cloud map with the three-phase MUONS planner (Bi-RRT
   --out FILE            write the result as JSON
   --json                print the result as JSON on stdout instead of the summary
   --list-presets        print the parameter sets and exit
-exit status: 0 success, 1 planning failed (see outcome), 2 bad input, 3 internal error
+  --check-paths PATHS   instead of planning: a muons-plan --out result, a JSON array of [x, y(, z)],
+                        or JSON lines of {"key": ..., "waypoints": [[x, y], ...]} (a campaign's
+                        paths file); one line per path (--json: one JSON object per line)
+exit status: 0 success (--check-paths: every path passes), 1 planning failed (see outcome;
+--check-paths: a path fails TA), 2 bad input, 3 internal error
 )";
 
 void list_presets() {
@@ -70,6 +79,44 @@ muons::PlanEndpoint endpoint(const muons::cli::Args& args, const std::string& na
   return e;
 }
 
+// --check-paths: TA along each path on the map; 0 when every edge of every path passes.
+int check_paths(const std::shared_ptr<const muons::TerrainMap>& map, const muons::PlanRequest& req,
+                const std::string& file, bool json) {
+  using namespace muons;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError("--check-paths", "cannot read " + file);
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::vector<NamedPath> paths = read_paths_json(text.str(), file);
+  const TerrainAssessor ta(map, req.vehicle);
+  int failing = 0, unchecked = 0;
+  for (const NamedPath& p : paths) {
+    if (p.waypoints.size() < 2) {  // a campaign's failed plan, or a lone pose: no edge to check
+      ++unchecked;
+      if (json) std::printf("{\"key\": \"%s\", \"waypoints\": %zu}\n", json_escape(p.name).c_str(), p.waypoints.size());
+      else std::printf("%s: %zu waypoints, nothing to check\n", p.name.c_str(), p.waypoints.size());
+      continue;
+    }
+    const PathTerrain t = assess_path(ta, p.waypoints, req.options.edge_spacing);
+    if (t.failing_edges > 0) ++failing;
+    const Pose& h = t.hardest.pose;
+    if (json)
+      std::printf("{\"key\": \"%s\", \"samples\": %d, \"failing_edges\": %d, \"mean_ta_cost\": %.6g, "
+                  "\"max_ta_cost\": %.6g, \"hardest\": {\"x\": %.6g, \"y\": %.6g, \"roll\": %.6g, \"pitch\": %.6g, "
+                  "\"roughness\": %.6g}}\n",
+                  json_escape(p.name).c_str(), t.samples, t.failing_edges, t.mean_ta_cost, t.max_ta_cost, h.x, h.y,
+                  h.roll, h.pitch, t.hardest.roughness);
+    else
+      std::printf("%s: %s, TA cost mean %.2f, max %.2f at (%.2f, %.2f): roll %.3f, pitch %.3f rad, roughness %.3f m\n",
+                  p.name.c_str(),
+                  t.failing_edges ? (std::to_string(t.failing_edges) + " edges fail TA").c_str() : "passes",
+                  t.mean_ta_cost, t.max_ta_cost, h.x, h.y, h.roll, h.pitch, t.hardest.roughness);
+  }
+  std::fprintf(stderr, "muons-plan: %zu paths checked, %d fail TA%s\n", paths.size() - unchecked, failing,
+               unchecked ? (", " + std::to_string(unchecked) + " with fewer than two waypoints left out").c_str() : "");
+  return failing ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -82,7 +129,8 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values",
                                         "seed", "time-budget", "edge-spacing", "out", "goal-tolerance",
-                                        "birrt-iterations", "refine-time", "refine-evaluations", "w-turn", "w-terrain", "units"};
+                                        "birrt-iterations", "refine-time", "refine-evaluations", "w-turn", "w-terrain", "units",
+                                        "check-paths"};
     value_options.merge(cli::vehicle_options());
     cli::Args args(argc, argv, value_options,
                    {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
@@ -97,8 +145,14 @@ int main(int argc, char** argv) {
     profile.apply_to(req);
     for (const cli::VehicleFlag& f : cli::vehicle_flags())
       if (auto v = args.get(f.flag)) req.vehicle.*f.field = cli::parse_double(std::string("--") + f.flag, *v);
-    req.start = endpoint(args, "start");
-    req.goal = endpoint(args, "goal");
+    const std::optional<std::string> check = args.get("check-paths");
+    if (check) {
+      for (const char* f : {"start", "goal"})
+        if (args.get(f)) throw InputError(std::string("--") + f, "--check-paths checks given paths: give no --start or --goal");
+    } else {
+      req.start = endpoint(args, "start");
+      req.goal = endpoint(args, "goal");
+    }
     std::string params_name = kDefaultParameterSet;
     if (auto v = args.get("param-values")) {
       if (args.get("params")) throw InputError("--param-values", "give either --params or --param-values, not both");
@@ -169,6 +223,7 @@ int main(int argc, char** argv) {
                  "roughness radius %.2f m\n",
                  ms.total_ms, ms.index_ms, ms.normals_ms, ms.embree_ms, ms.spacing, ms.roughness_radius);
 
+    if (check) return check_paths(map, req, *check, args.flag("json"));
     const PlanResult res = plan(map, req);
     const std::string json = plan_result_json(res, req, params_name);
     if (auto out = args.get("out")) {

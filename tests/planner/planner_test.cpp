@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "muons/error.hpp"
+#include "muons/plan_json.hpp"
 #include "test_maps.hpp"
 
 namespace muons {
@@ -404,6 +405,36 @@ TEST(Planner, ThePathsTerrainSaysHowNearTheLimitsItDrives) {
                                request(-8, 0, 8, 0));
   ASSERT_TRUE(flat.path_terrain);
   EXPECT_LT(flat.path_terrain->max_ta_cost, 0.01);
+}
+
+// assess_path checks any path as plans are checked, in the map file's coordinates: the same
+// figures as the plan's own path_terrain, on a map far from the origin too.
+TEST(Planner, AGivenPathIsAssessedAsThePlansOwn) {
+  const Eigen::Vector3d origin(431000, 4512000, 1200);
+  constexpr double kTilt = 0.2;
+  auto points = synthetic::sample_heightfield(-12, -6, 12, 6, 0.1, [](double, double y) { return std::tan(kTilt) * y; }, 1);
+  auto map = TerrainMap::build(std::move(points), {}, origin);
+  PlanRequest req = request(origin.x() - 8, origin.y(), origin.x() + 8, origin.y());
+  const PlanResult res = plan(map, req);
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  const TerrainAssessor ta(map, req.vehicle);
+  const PathTerrain again = assess_path(ta, res.waypoints, req.options.edge_spacing);
+  EXPECT_EQ(again.samples, res.path_terrain->samples);
+  EXPECT_EQ(again.failing_edges, 0);
+  EXPECT_NEAR(again.max_ta_cost, res.path_terrain->max_ta_cost, 1e-9);
+  EXPECT_NEAR(again.hardest.pose.x, res.path_terrain->hardest.pose.x, 1e-6);
+  EXPECT_NEAR(again.hardest.pose.z, origin.z(), 2.0);
+  // A path read from JSON without z (a bare array): the top surface under each waypoint.
+  const std::vector<NamedPath> read = read_paths_json(
+      "[[430992, 4512000], [431004, 4512000], [431030, 4512000]]", "hand.json");
+  ASSERT_EQ(read.size(), 1u);
+  EXPECT_TRUE(std::isnan(read[0].waypoints[0].z));
+  const PathTerrain hand = assess_path(ta, read[0].waypoints, 0.25);
+  EXPECT_EQ(hand.failing_edges, 1) << "the last edge runs off the map";
+  EXPECT_GE(hand.samples, static_cast<int>(12 / 0.25));
+  EXPECT_NEAR(std::abs(hand.hardest.pose.roll), kTilt, 0.01);  // along the contour
+  EXPECT_THROW(assess_path(ta, read[0].waypoints, 0), InputError);
+  EXPECT_THROW(read_paths_json("[[1, 2, 3, 4]]", "four.json"), InputError);
 }
 
 }  // namespace

@@ -212,6 +212,12 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& reques
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& request,
                 const std::atomic<bool>* cancel = nullptr);
 
+// PlanResult::path_terrain for any path in the map file's coordinates, as plans return them
+// (a stored plan on a newer version of its map, a path drawn by hand): each waypoint on the
+// surface near its z (NaN: the top surface), each edge walked from it. A waypoint with no
+// surface counts its edges as failing.
+PathTerrain assess_path(const TerrainAssessor& ta, const std::vector<Pose>& path, double edge_spacing);
+
 // Checks a path (in the map's local coordinates, as TerrainAssessor) as the planner does: TA at every waypoint (heading of its outgoing edge)
 // and the edge check on every segment. Returns the index of the first failing segment or
 // waypoint, or -1 when the whole path passes.
