@@ -495,7 +495,10 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     }
     std::ostringstream pl;
     pl << "{\"key\": \"" << tr.key << "\", \"waypoints\": [";
-    for (std::size_t w = 0; w < r.planned.size(); ++w) pl << (w ? ", " : "") << "[" << num(r.planned[w].x()) << ", " << num(r.planned[w].y()) << "]";
+    // Exact (17 digits): a drive is chaotic, 0.1 mm off a waypoint can turn its outcome, and
+    // `muons-sim drive` replays these paths.
+    for (std::size_t w = 0; w < r.planned.size(); ++w)
+      pl << (w ? ", " : "") << "[" << num(r.planned[w].x(), 17) << ", " << num(r.planned[w].y(), 17) << "]";
     pl << "]}\n";
     const std::string pline = pl.str();
     if (write(pfd, pline.data(), pline.size()) != static_cast<ssize_t>(pline.size())) {

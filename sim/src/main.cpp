@@ -27,6 +27,7 @@
 #include "muons/planner.hpp"
 #include "muons/region_assessment.hpp"
 #include "muons/vehicle_profile.hpp"
+#include "path_drive.hpp"
 #include "picture.hpp"
 #include "trial.hpp"
 #include "world.hpp"
@@ -47,6 +48,8 @@ commands:
   missions  list a terrain's missions
   trial     plan one mission through muons-server and drive it with the Husky
   picture   draw a terrain with its missions (and a trial's paths) as PNG
+  drive     drive given paths (--paths FILE) with the Husky on the terrain (--on-map: on the
+            dry runs' heightmap of the lidar map) and print each outcome; no server
   capability  measure what the simulated Husky drives (steps, bumps, slopes) and print the
             measured vehicle profile beside the paper's limits
   campaign FILE   run a campaign (JSON; see sim/campaigns/ and docs/CAMPAIGNS.md)
@@ -96,6 +99,10 @@ trial:
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
+drive:
+  --paths-file FILE       the paths: a muons-plan --out result, a JSON array of [x, y], or JSON
+                          lines of {"key": ..., "waypoints": [[x, y], ...]} (a campaign's paths file)
+  --on-map                drive on the dry runs' heightmap of the lidar map instead of the terrain
   --json                  print the JSON record instead of a summary
 picture:
   --trial FILE            a trial's JSON (written with --paths) whose paths to draw
@@ -144,11 +151,11 @@ int main(int argc, char** argv) {
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
-                 "ta-vehicle", "ta-resolution"};
+                 "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
-                 "rough-climb", "ta"}, true);
+                 "rough-climb", "ta", "on-map"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
     std::optional<tbb::global_control> threads;
@@ -387,7 +394,12 @@ int main(int argc, char** argv) {
           throw InputError("--ta-cost-limit", "must be in [0, 1] (0: off)");
       }
     }
-    const World world = make_world(spec, cache, progress, {true, cmd != "map"});
+    std::vector<NamedPath> given;  // drive: read before the world is made (a scan takes a while)
+    if (cmd == "drive") {
+      const std::string file = a.require("paths-file");
+      given = read_paths_json(cli::read_file(file, "--paths-file"), file);
+    }
+    const World world = make_world(spec, cache, progress, {true, cmd != "map" && cmd != "drive"});
     if (cmd == "map") {
       const auto cls = classify(world.terrain);
       double f[3] = {0, 0, 0};
@@ -461,7 +473,8 @@ int main(int argc, char** argv) {
       }
       return r.outcome == "success" ? 0 : 1;
     }
-    throw InputError("command", "unknown command '" + cmd + "' (map, missions, trial, picture)");
+    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"));
+    throw InputError("command", "unknown command '" + cmd + "' (map, missions, trial, picture, drive, campaign, merge)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-sim: error: %s\n", e.what());
     return 2;

@@ -74,6 +74,22 @@ for r in rows:
     if driven:
         assert 0 < float(r["planned_mean_ta_cost"]) <= float(r["planned_max_ta_cost"]) < 1, r["key"]
 PY
+# muons-sim drive replays the campaign's paths without a server: the drive is deterministic,
+# so every replayed path ends as its row says.
+"$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" \
+  --paths-file "$work/full.csv.paths.jsonl" --json >"$work/replay.out" 2>"$work/replay.err"
+[ $? -le 1 ] || fail "drive: $(tail -3 "$work/replay.err")"
+/usr/bin/python3 - "$work/full.csv" "$work/replay.out" <<'PY' || fail "replayed drives differ from the rows"
+import csv, json, sys
+rows = {r["key"]: r for r in csv.DictReader(open(sys.argv[1]))}
+replayed = [json.loads(l) for l in open(sys.argv[2])]
+driven = [j for j in replayed if j["outcome"] is not None]
+assert len(driven) >= 6, f"only {len(driven)} paths replayed"
+for j in driven:
+    r = rows[j["key"]]
+    assert j["outcome"] == r["outcome"], (j["key"], j["outcome"], r["outcome"])
+    assert abs(j["tpl_m"] - float(r["tpl_m"])) < 1e-3, (j["key"], j["tpl_m"], r["tpl_m"])
+PY
 # A campaign of straight lines only, on two terrain seeds, needs no map and no server.
 cat >"$work/b.json" <<JSON
 {"name": "b", "terrains": ["T2"], "terrain_seeds": [1, 3], "missions_per_terrain": 2, "terrain_size": 30,

@@ -1,0 +1,43 @@
+#include "path_drive.hpp"
+
+#include <cstdio>
+
+#include "drive.hpp"
+#include "dry_run.hpp"
+#include "husky.hpp"
+#include "muons/error.hpp"
+
+namespace muons::sim {
+
+int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json) {
+  if (on_map && !world.map_ground) throw InputError("--on-map", "the world has no lidar map");
+  const Heightmap& ground = on_map ? *world.map_ground : world.terrain;
+  const DriveOptions options;  // a trial's
+  int reached = 0, driven = 0;
+  for (const NamedPath& p : paths) {
+    std::vector<Eigen::Vector2d> xy;
+    for (const Pose& w : p.waypoints) xy.emplace_back(w.x, w.y);
+    if (xy.size() < 2) {
+      std::printf(json ? "{\"key\": \"%s\", \"outcome\": null}\n" : "%s: fewer than two waypoints, not driven\n",
+                  json_escape(p.name).c_str());
+      continue;
+    }
+    ++driven;
+    Husky husky(ground);
+    place_at_start(husky, xy, options.pursuit);
+    const DriveResult r = drive_path(husky, ground, xy, options);
+    if (r.outcome == DriveOutcome::Success) ++reached;
+    const HuskyState& s = r.final_state;
+    if (json)
+      std::printf("{\"key\": \"%s\", \"outcome\": \"%s\", \"tpl_m\": %.4f, \"drive_time_s\": %.2f, \"end\": [%.3f, %.3f]}\n",
+                  json_escape(p.name).c_str(), drive_outcome_name(r.outcome), r.traversed, r.time_s, s.x, s.y);
+    else
+      std::printf("%s: %s, TPL %.2f m in %.1f s simulated, ending at (%.2f, %.2f)\n", p.name.c_str(),
+                  drive_outcome_name(r.outcome), r.traversed, r.time_s, s.x, s.y);
+  }
+  std::fprintf(stderr, "muons-sim: %d of %d paths reached their goal on %s\n", reached, driven,
+               on_map ? "the lidar map's heightmap" : "the terrain");
+  return reached == driven ? 0 : 1;
+}
+
+}  // namespace muons::sim

@@ -1,0 +1,17 @@
+#pragma once
+// Driving given paths with the simulated Husky, without a server: a plan from muons-plan, a
+// campaign's paths file, a path drawn by hand. On the terrain itself (the trial's drive) or
+// on the dry runs' heightmap of the lidar map (what the robot knows of the ground).
+#include <vector>
+
+#include "muons/plan_json.hpp"
+#include "world.hpp"
+
+namespace muons::sim {
+
+// Drives every path (xy only; muons::read_paths_json reads them) from its first waypoint as
+// a trial does, prints one line per path (JSON lines with `json`) and returns 0 when all
+// reach their goal, 1 otherwise.
+int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json);
+
+}  // namespace muons::sim
