@@ -192,6 +192,10 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (c.dry_run_weak_friction() != 0 && c.dry_run_plans() == 0)
     throw InputError("dry_run_weak_friction", "needs dry_run_plans >= 1 (there are no dry runs)");
   plan.dry_run_weak_friction = c.dry_run_weak_friction();
+  plan.dry_run_start_offsets.assign(c.dry_run_start_offsets().begin(), c.dry_run_start_offsets().end());
+  TrialRequest::validate_start_offsets(plan.dry_run_start_offsets, "dry_run_start_offsets");
+  if (!plan.dry_run_start_offsets.empty() && c.dry_run_plans() == 0)
+    throw InputError("dry_run_start_offsets", "needs dry_run_plans >= 1 (there are no dry runs)");
   if (!c.server_profile().empty()) {
     for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},
                                     {c.measured_margin() != 0, "measured_margin"}, {c.rough_climb(), "rough_climb"},
@@ -452,6 +456,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_plans = plan.dry_run_plans;
     req.server_profile = plan.server_profile;
     if (plan.dry_run_weak_friction != 0) req.dry_run_weak_friction = plan.dry_run_weak_friction;
+    req.dry_run_start_offsets = plan.dry_run_start_offsets;
     req.vehicle = vehicle;
     if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
     TrialRecord r;

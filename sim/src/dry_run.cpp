@@ -67,15 +67,32 @@ void place_at_start(Husky& husky, const std::vector<Eigen::Vector2d>& path, cons
   husky.place(path[0].x(), path[0].y(), std::atan2(d.y(), d.x()));
 }
 
+std::vector<Eigen::Vector2d> offset_start(std::vector<Eigen::Vector2d> path, double offset) {
+  if (path.size() < 2) return path;
+  const Eigen::Vector2d d = path[1] - path[0];
+  const double n = d.norm();
+  if (n > 1e-9) path[0] += offset * Eigen::Vector2d(-d.y(), d.x()) / n;
+  return path;
+}
+
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
-            const DriveOptions& options) {
+            const DriveOptions& options, const std::vector<double>& start_offsets) {
+  const auto drives = [&](const HuskyParams& v, const std::vector<Eigen::Vector2d>& p) {
+    Husky husky(ground, v);
+    place_at_start(husky, p, options.pursuit);
+    return drive_path(husky, ground, p, options).outcome == DriveOutcome::Success;
+  };
   int passed = 0;
   for (const HuskyParams& v : vehicles) {
-    Husky husky(ground, v);
-    place_at_start(husky, path, options.pursuit);
-    if (drive_path(husky, ground, path, options).outcome != DriveOutcome::Success) break;
+    if (!drives(v, path)) return passed;
     ++passed;
   }
+  if (vehicles.empty()) return passed;
+  for (double d : start_offsets)
+    for (double side : {1.0, -1.0}) {
+      if (!drives(vehicles.front(), offset_start(path, side * d))) return passed;
+      ++passed;
+    }
   return passed;
 }
 

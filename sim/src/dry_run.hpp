@@ -24,10 +24,18 @@ Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid);
 // nominal Husky passes by luck is caught too.
 std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal = {}, double weak_friction = 0.8);
 
-// How many of `vehicles` drive `path` to its goal on `ground`, in order, stopping at the
-// first that fails (so a plan that passes all has dry_run(...) == vehicles.size()).
+// How many of `vehicles` drive `path` to its goal on `ground`, in order, then the first of
+// them again from starts moved each of `start_offsets` (m) to either side of the first
+// segment, stopping at the first drive that fails (so a plan that passes all has
+// dry_run(...) == vehicles.size() + 2 x start_offsets.size()). A drive is chaotic where a
+// plan skims a knife edge: the same plan from a start 2 cm aside may stall or tip, and the
+// offsets find such plans (docs/SIMULATION.md, "Dry runs").
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
-            const DriveOptions& options);
+            const DriveOptions& options, const std::vector<double>& start_offsets = {});
+
+// `path` with its first point moved `offset` m to the left of its first segment (negative:
+// right).
+std::vector<Eigen::Vector2d> offset_start(std::vector<Eigen::Vector2d> path, double offset);
 
 // Places the Husky at the path's start facing the point the tracker steers to first (one
 // look-ahead along the path), not along a possibly short first segment.

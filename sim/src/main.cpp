@@ -96,6 +96,8 @@ trial:
   --dry-run-plans N       dry-run each plan on the map (the Husky and a weaker twin) and ask for
                           up to N plans until one passes (default 0: drive the first plan as it comes)
   --dry-run-friction F    the weaker twin's tyre-ground friction in the dry runs (default 0.8)
+  --dry-run-offsets D,... the dry runs also drive from starts D m to either side of the plan's
+                          first segment (each in (0, 0.5]; default none)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -150,7 +152,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -336,6 +338,11 @@ int main(int argc, char** argv) {
         TrialRequest::validate_weak_friction(f, "--dry-run-friction");
         req.dry_run_weak_friction = f;
       }
+      if (auto v = a.get("dry-run-offsets")) {
+        req.dry_run_start_offsets = cli::parse_list("--dry-run-offsets", *v, 1, 8);
+        TrialRequest::validate_start_offsets(req.dry_run_start_offsets, "--dry-run-offsets");
+        if (req.dry_run_plans == 0) throw InputError("--dry-run-offsets", "needs --dry-run-plans N (there are no dry runs)");
+      }
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
       if (auto v = a.get("goal-tolerance")) {
@@ -465,7 +472,7 @@ int main(int argc, char** argv) {
           std::printf("plan        %s in %.1f ms (PT), planned length %.2f m\n", r.plan_outcome.c_str(), r.pt_ms, r.planned_length);
         if (r.dry_runs_passed >= 0)
           std::printf("dry runs    plan %d of %d driven, passed %d of %zu dry runs on the map (%.0f ms)\n", r.driven_plan, r.plans,
-                      r.dry_runs_passed, dry_run_vehicles().size(), r.dry_run_wall_ms);
+                      r.dry_runs_passed, req.dry_runs(), r.dry_run_wall_ms);
         if (r.outcome != "plan_failed")
           std::printf("drive       TPL %.2f m, excess %.2f m over %.1f m straight and %.2f m over the %.1f m reference path, "
                       "%.1f s simulated in %.0f ms\n",

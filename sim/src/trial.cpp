@@ -228,6 +228,17 @@ void TrialRequest::validate_weak_friction(double f, const std::string& field) {
     throw InputError(field, "must be in (0, 1] (the weaker twin's tyre-ground friction; 0: the default 0.8)");
 }
 
+void TrialRequest::validate_start_offsets(const std::vector<double>& offsets, const std::string& field) {
+  for (double d : offsets)
+    if (!std::isfinite(d) || d <= 0 || d > kMaxStartOffset)
+      throw InputError(field, "each offset must be in (0, " + std::to_string(kMaxStartOffset).substr(0, 3) +
+                                  "] m (to either side of the plan's first segment), got " + std::to_string(d));
+}
+
+int TrialRequest::dry_runs() const {
+  return static_cast<int>(dry_run_vehicles().size() + 2 * dry_run_start_offsets.size());
+}
+
 void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
   if (n < 0 || n > kMaxDryRunPlans)
     throw InputError(field, "must be in [0, " + std::to_string(kMaxDryRunPlans) + "] (0: no dry runs, the paper's trial)");
@@ -289,15 +300,20 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.preset = req.values ? "custom" : req.preset;
     TrialRequest::validate_dry_run_plans(req.dry_run_plans, "dry_run_plans");
     if (req.dry_run_plans > 0 && !world.map_ground) throw InputError("dry_run_plans", "the world has no map to dry-run on");
+    TrialRequest::validate_start_offsets(req.dry_run_start_offsets, "dry_run_start_offsets");
+    if (!req.dry_run_start_offsets.empty() && req.dry_run_plans == 0)
+      throw InputError("dry_run_start_offsets", "needs dry_run_plans >= 1 (there are no dry runs)");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     PlanChoice c = choose_plan(
-        req.dry_run_plans, static_cast<int>(vehicles.size()),
+        req.dry_run_plans, req.dry_runs(),
         [&](int k) {
           TrialRequest attempt = req;
           attempt.seed = req.seed + static_cast<uint64_t>(k);
           return client.plan(map_id, m, attempt);
         },
-        [&](const std::vector<Eigen::Vector2d>& xy) { return dry_run(*world.map_ground, xy, vehicles, req.drive); });
+        [&](const std::vector<Eigen::Vector2d>& xy) {
+          return dry_run(*world.map_ground, xy, vehicles, req.drive, req.dry_run_start_offsets);
+        });
     r.plans = c.plans;
     r.driven_plan = c.driven_plan;
     r.dry_runs_passed = c.dry_runs_passed;

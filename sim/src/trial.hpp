@@ -78,6 +78,14 @@ struct TrialRequest {
   static constexpr double kDefaultWeakFriction = 0.8;
   // InputError naming `field` unless f is 0 (the default) or in (0, 1].
   static void validate_weak_friction(double f, const std::string& field);
+  // The dry runs also drive the nominal Husky from starts this far (m) to either side of the
+  // plan's first segment (empty: none): a plan whose drive turns on a centimetre is refused.
+  std::vector<double> dry_run_start_offsets;
+  static constexpr double kMaxStartOffset = 0.5;
+  // InputError naming `field` unless every offset is in (0, kMaxStartOffset] m.
+  static void validate_start_offsets(const std::vector<double>& offsets, const std::string& field);
+  // How many drives a plan's dry runs make: the vehicles', then two per start offset.
+  int dry_runs() const;
   DriveOptions drive;
 };
 

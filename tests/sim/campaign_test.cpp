@@ -87,6 +87,9 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("dry_run_plans": 21})"), "dry_run_plans");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_weak_friction": 1.5})"), "dry_run_weak_friction");
   EXPECT_EQ(field(ok + R"("dry_run_weak_friction": 0.6})"), "dry_run_weak_friction");  // no dry runs
+  EXPECT_EQ(field(ok + R"("dry_run_start_offsets": [0.02]})"), "dry_run_start_offsets");  // no dry runs
+  EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_start_offsets": [0.02, 0.9]})"), "dry_run_start_offsets");
+  EXPECT_EQ(field(ok + R"("ta_cost_limit": 1.5})"), "ta_cost_limit");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "measured_margin": 0.9})"), "measured_margin");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "vehicle_profile": "measured"})"), "vehicle_profile");
   EXPECT_EQ(parse_campaign(ok + R"("server_profile": "husky"})", "c.json").server_profile, "husky");
@@ -136,8 +139,11 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   const CampaignPlan p = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
     "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000,
-    "dry_run_weak_friction": 0.6, "w_terrain": 1.5})", "c.json");
+    "dry_run_weak_friction": 0.6, "w_terrain": 1.5, "dry_run_start_offsets": [0.02, 0.05], "ta_cost_limit": 0.8})",
+                                       "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
+  EXPECT_EQ(p.dry_run_start_offsets, (std::vector<double>{0.02, 0.05}));
+  EXPECT_DOUBLE_EQ(p.ta_cost_limit, 0.8);
   EXPECT_DOUBLE_EQ(p.dry_run_weak_friction, 0.6);
   EXPECT_EQ(p.refine_evaluations, 200000);
   EXPECT_TRUE(p.allow_untraversable_start);
@@ -157,6 +163,8 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.w_terrain, 0);
   EXPECT_EQ(paper.dry_run_plans, 0);  // the paper's trial: the first plan driven as it comes
   EXPECT_EQ(paper.dry_run_weak_friction, 0);  // dry runs' default twin (0.8)
+  EXPECT_TRUE(paper.dry_run_start_offsets.empty());
+  EXPECT_EQ(paper.ta_cost_limit, 0);
   EXPECT_FALSE(paper.allow_untraversable_start);
   EXPECT_EQ(paper.drift_margin_m, 0);
 }

@@ -63,6 +63,32 @@ TEST(DryRun, PassesOpenGroundAndStopsAtAWall) {
   EXPECT_EQ(dry_run(grid(20, 0), path, {HuskyParams{}, stalled}, {}), 1);
 }
 
+// A 1 m deep trench 0.45 m beside the path's start: the plan's own start clears it, a start 0.3 m
+// towards it drops the wheels in. The offset dry runs drive from either side.
+TEST(DryRun, StartOffsetsFindAPlanWhoseDriveTurnsOnWhereItStarts) {
+  const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
+  EXPECT_TRUE(offset_start(path, 0.3)[0].isApprox(Eigen::Vector2d(-6, 0.3)));  // left of the heading
+  EXPECT_TRUE(offset_start(path, -0.3)[0].isApprox(Eigen::Vector2d(-6, -0.3)));
+  EXPECT_TRUE(offset_start(path, 0.3)[1].isApprox(path[1]));
+  const auto trench = [](double side) {
+    Heightmap h = grid(20, 0);
+    for (int j = 0; j < h.ny; ++j)
+      for (int i = 0; i < h.nx; ++i)
+        if (h.x(i) > -7 && h.x(i) < -3 && side * h.y(j) > 0.45 && side * h.y(j) < 1.2) h.at(i, j) = -1.0f;
+    return h;
+  };
+  const std::vector<HuskyParams> vehicles = dry_run_vehicles();
+  EXPECT_EQ(dry_run(grid(20, 0), path, vehicles, {}, {0.3}), 4);  // both vehicles, then both sides
+  EXPECT_EQ(dry_run(trench(1), path, vehicles, {}), 2);           // without offsets it passes
+  EXPECT_EQ(dry_run(trench(1), path, vehicles, {}, {0.3}), 2);    // the left start drops in
+  EXPECT_EQ(dry_run(trench(-1), path, vehicles, {}, {0.3}), 3);   // the right one, after the left
+  TrialRequest r;
+  r.dry_run_start_offsets = {0.02, 0.05};
+  EXPECT_EQ(r.dry_runs(), 6);
+  for (const std::vector<double>& bad : {std::vector<double>{0}, {-0.02}, {0.6}, {std::nan("")}})
+    EXPECT_THROW(TrialRequest::validate_start_offsets(bad, "dry_run_start_offsets"), InputError);
+}
+
 PlanningClient::Plan plan_of(const std::string& outcome, double x, double ms) {
   PlanningClient::Plan p;
   p.outcome = outcome;
