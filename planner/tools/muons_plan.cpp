@@ -99,6 +99,11 @@ int check_paths(const std::shared_ptr<const muons::TerrainMap>& map, const muons
     }
     const PathTerrain t = assess_path(ta, p.waypoints, req.options.edge_spacing);
     if (t.failing_edges > 0) ++failing;
+    if (t.samples == 0) {  // every edge failed at its first sample
+      if (json) std::printf("{\"key\": \"%s\", \"samples\": 0, \"failing_edges\": %d}\n", json_escape(p.name).c_str(), t.failing_edges);
+      else std::printf("%s: %d edges fail TA, no sample passes\n", p.name.c_str(), t.failing_edges);
+      continue;
+    }
     const Pose& h = t.hardest.pose;
     if (json)
       std::printf("{\"key\": \"%s\", \"samples\": %d, \"failing_edges\": %d, \"mean_ta_cost\": %.6g, "

@@ -154,8 +154,8 @@ struct PathTerrain {
   int samples = 0;            // passing samples summed
   int failing_edges = 0;
   double mean_ta_cost = 0;    // TerrainAssessor::ta_cost: 0 level and smooth, ~1 at the limits
-  double max_ta_cost = 0;
-  Assessment hardest;         // the sample of max_ta_cost
+  double max_ta_cost = 0;     // above 1 only inside a forgiven start's footprint
+  Assessment hardest;         // the sample of max_ta_cost (none when samples is 0)
 };
 
 struct PlanResult {
