@@ -82,13 +82,7 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
   assessment("goal_assessment", r.goal_assessment);
   if (r.goal_substitute) o << ",\n  \"goal_substitute\": " << pose_json(*r.goal_substitute);
   if (r.nearest_passing) o << ",\n  \"nearest_passing\": " << pose_json(*r.nearest_passing);
-  if (r.path_terrain) {
-    const PathTerrain& t = *r.path_terrain;
-    o << ",\n  \"path_terrain\": {\"samples\": " << t.samples << ", \"failing_edges\": " << t.failing_edges
-      << ", \"mean_ta_cost\": " << num(t.mean_ta_cost) << ", \"max_ta_cost\": " << num(t.max_ta_cost);
-    o << ", \"hardest\": {\"roughness\": " << num(t.hardest.roughness) << ", \"pose\": " << pose_json(t.hardest.pose)
-      << "}}";
-  }
+  if (r.path_terrain) o << ",\n  \"path_terrain\": " << path_terrain_json(*r.path_terrain);
   if (r.frontier) {
     const SearchFrontier& f = *r.frontier;
     o << ",\n  \"frontier\": {\"nearest_to_goal\": " << pose_json(f.nearest_to_goal)
@@ -102,6 +96,14 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
   }
   o << "\n}\n";
   return o.str();
+}
+
+std::string path_terrain_json(const PathTerrain& t) {
+  std::string s = "{\"samples\": " + std::to_string(t.samples) + ", \"failing_edges\": " + std::to_string(t.failing_edges) +
+                  ", \"mean_ta_cost\": " + num(t.mean_ta_cost) + ", \"max_ta_cost\": " + num(t.max_ta_cost);
+  if (t.samples > 0)
+    s += ", \"hardest\": {\"roughness\": " + num(t.hardest.roughness) + ", \"pose\": " + pose_json(t.hardest.pose) + "}";
+  return s + "}";
 }
 
 namespace {

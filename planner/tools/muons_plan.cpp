@@ -79,6 +79,16 @@ muons::PlanEndpoint endpoint(const muons::cli::Args& args, const std::string& na
   return e;
 }
 
+// One line's worth of a path's TA, for the summaries.
+std::string terrain_summary(const muons::PathTerrain& t) {
+  if (t.samples == 0) return "no sample passes TA";
+  char b[200];
+  std::snprintf(b, sizeof b, "TA cost mean %.2f, max %.2f at (%.2f, %.2f): roll %.3f, pitch %.3f rad, roughness %.3f m",
+                t.mean_ta_cost, t.max_ta_cost, t.hardest.pose.x, t.hardest.pose.y, t.hardest.pose.roll,
+                t.hardest.pose.pitch, t.hardest.roughness);
+  return b;
+}
+
 // --check-paths: TA along each path on the map; 0 when every edge of every path passes.
 int check_paths(const std::shared_ptr<const muons::TerrainMap>& map, const muons::PlanRequest& req,
                 const std::string& file, bool json) {
@@ -99,23 +109,12 @@ int check_paths(const std::shared_ptr<const muons::TerrainMap>& map, const muons
     }
     const PathTerrain t = assess_path(ta, p.waypoints, req.options.edge_spacing);
     if (t.failing_edges > 0) ++failing;
-    if (t.samples == 0) {  // every edge failed at its first sample
-      if (json) std::printf("{\"key\": \"%s\", \"samples\": 0, \"failing_edges\": %d}\n", json_escape(p.name).c_str(), t.failing_edges);
-      else std::printf("%s: %d edges fail TA, no sample passes\n", p.name.c_str(), t.failing_edges);
-      continue;
-    }
-    const Pose& h = t.hardest.pose;
-    if (json)
-      std::printf("{\"key\": \"%s\", \"samples\": %d, \"failing_edges\": %d, \"mean_ta_cost\": %.6g, "
-                  "\"max_ta_cost\": %.6g, \"hardest\": {\"x\": %.6g, \"y\": %.6g, \"roll\": %.6g, \"pitch\": %.6g, "
-                  "\"roughness\": %.6g}}\n",
-                  json_escape(p.name).c_str(), t.samples, t.failing_edges, t.mean_ta_cost, t.max_ta_cost, h.x, h.y,
-                  h.roll, h.pitch, t.hardest.roughness);
+    if (json)  // the plan JSON's path_terrain with the path's name in front
+      std::printf("{\"key\": \"%s\", %s\n", json_escape(p.name).c_str(), path_terrain_json(t).substr(1).c_str());
     else
-      std::printf("%s: %s, TA cost mean %.2f, max %.2f at (%.2f, %.2f): roll %.3f, pitch %.3f rad, roughness %.3f m\n",
-                  p.name.c_str(),
+      std::printf("%s: %s, %s\n", p.name.c_str(),
                   t.failing_edges ? (std::to_string(t.failing_edges) + " edges fail TA").c_str() : "passes",
-                  t.mean_ta_cost, t.max_ta_cost, h.x, h.y, h.roll, h.pitch, t.hardest.roughness);
+                  terrain_summary(t).c_str());
   }
   std::fprintf(stderr, "muons-plan: %zu paths checked, %d fail TA%s\n", paths.size() - unchecked, failing,
                unchecked ? (", " + std::to_string(unchecked) + " with fewer than two waypoints left out").c_str() : "");
@@ -253,10 +252,7 @@ int main(int argc, char** argv) {
                     res.waypoints.size(), straight, res.path_length - straight);
       if (res.path_terrain) {
         const PathTerrain& t = *res.path_terrain;
-        std::printf("terrain     TA cost mean %.2f, max %.2f at (%.2f, %.2f): roll %.3f, pitch %.3f rad, "
-                    "roughness %.3f m%s\n",
-                    t.mean_ta_cost, t.max_ta_cost, t.hardest.pose.x, t.hardest.pose.y, t.hardest.pose.roll,
-                    t.hardest.pose.pitch, t.hardest.roughness,
+        std::printf("terrain     %s%s\n", terrain_summary(t).c_str(),
                     t.failing_edges ? (", " + std::to_string(t.failing_edges) + " edges fail TA between waypoints").c_str()
                                     : "");
       }

@@ -75,12 +75,19 @@ std::vector<Eigen::Vector2d> offset_start(std::vector<Eigen::Vector2d> path, dou
   return path;
 }
 
+DriveResult drive_plan(const Heightmap& ground, const HuskyParams& vehicle, const std::vector<Eigen::Vector2d>& path,
+                       const DriveOptions& options) {
+  Husky husky(ground, vehicle);
+  // A skid-steer vehicle cannot always turn on the spot on rough ground, and a plan's first
+  // few centimetres say little about where it goes: start facing where the tracker steers.
+  place_at_start(husky, path, options.pursuit);
+  return drive_path(husky, ground, path, options);
+}
+
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
             const DriveOptions& options, const std::vector<double>& start_offsets) {
   const auto drives = [&](const HuskyParams& v, const std::vector<Eigen::Vector2d>& p) {
-    Husky husky(ground, v);
-    place_at_start(husky, p, options.pursuit);
-    return drive_path(husky, ground, p, options).outcome == DriveOutcome::Success;
+    return drive_plan(ground, v, p, options).outcome == DriveOutcome::Success;
   };
   int passed = 0;
   for (const HuskyParams& v : vehicles) {

@@ -41,4 +41,10 @@ std::vector<Eigen::Vector2d> offset_start(std::vector<Eigen::Vector2d> path, dou
 // look-ahead along the path), not along a possibly short first segment.
 void place_at_start(Husky& husky, const std::vector<Eigen::Vector2d>& path, const PursuitParams& pursuit);
 
+// A trial's drive: a Husky with `vehicle`'s figures placed at the path's start
+// (place_at_start), then driving the path on `ground`. Trials, dry runs and replays
+// (`muons-sim drive`) all drive this way, so a replay is the trial's drive.
+DriveResult drive_plan(const Heightmap& ground, const HuskyParams& vehicle, const std::vector<Eigen::Vector2d>& path,
+                       const DriveOptions& options);
+
 }  // namespace muons::sim

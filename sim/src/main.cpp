@@ -471,7 +471,7 @@ int main(int argc, char** argv) {
         if (!req.straight_line)
           std::printf("plan        %s in %.1f ms (PT), planned length %.2f m\n", r.plan_outcome.c_str(), r.pt_ms, r.planned_length);
         if (r.dry_runs_passed >= 0)
-          std::printf("dry runs    plan %d of %d driven, passed %d of %zu dry runs on the map (%.0f ms)\n", r.driven_plan, r.plans,
+          std::printf("dry runs    plan %d of %d driven, passed %d of %d dry runs on the map (%.0f ms)\n", r.driven_plan, r.plans,
                       r.dry_runs_passed, req.dry_runs(), r.dry_run_wall_ms);
         if (r.outcome != "plan_failed")
           std::printf("drive       TPL %.2f m, excess %.2f m over %.1f m straight and %.2f m over the %.1f m reference path, "

@@ -4,7 +4,6 @@
 
 #include "drive.hpp"
 #include "dry_run.hpp"
-#include "husky.hpp"
 #include "muons/error.hpp"
 
 namespace muons::sim {
@@ -23,9 +22,7 @@ int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on
       continue;
     }
     ++driven;
-    Husky husky(ground);
-    place_at_start(husky, xy, options.pursuit);
-    const DriveResult r = drive_path(husky, ground, xy, options);
+    const DriveResult r = drive_plan(ground, HuskyParams{}, xy, options);
     if (r.outcome == DriveOutcome::Success) ++reached;
     const HuskyState& s = r.final_state;
     if (json)

@@ -337,11 +337,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.planned_max_ta_cost = p.max_ta_cost;
   }
   const auto t0 = Clock::now();
-  Husky husky(world.terrain);
-  // A skid-steer vehicle cannot always turn on the spot on rough ground, and a plan's first
-  // few centimetres say little about where it goes: start facing where the tracker steers.
-  place_at_start(husky, path, req.drive.pursuit);
-  const DriveResult dr = drive_path(husky, world.terrain, path, req.drive);
+  const DriveResult dr = drive_plan(world.terrain, HuskyParams{}, path, req.drive);
   r.drive_wall_ms = ms_since(t0);
   r.outcome = drive_outcome_name(dr.outcome);
   if (dr.outcome != DriveOutcome::Success) r.failure_reason = r.outcome;

@@ -14,6 +14,10 @@ std::string json_escape(const std::string& s);
 std::string plan_result_json(const PlanResult& result, const PlanRequest& request,
                              const std::string& params_name);
 
+// A path's TA as one JSON object (plan_result_json's "path_terrain"); "hardest" only when a
+// sample passed.
+std::string path_terrain_json(const PathTerrain& terrain);
+
 // Paths to check (muons-plan --check-paths), each with a name: a plan result as
 // plan_result_json writes it ({"waypoints": [{"x", "y", "z"}, ...]}), a bare array of [x, y]
 // or [x, y, z], or JSON lines of {"key": ..., "waypoints": [[x, y], ...]} (a campaign's
