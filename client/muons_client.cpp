@@ -201,6 +201,11 @@ void print_plan(const v1::PlanResponse& r) {
     if (t.failing_edges() > 0) std::printf(", %d edges fail TA between waypoints", t.failing_edges());
     std::printf("\n");
   }
+  if (r.has_vehicle()) {  // the limits the path keeps (the profile's, with the request's overrides)
+    const auto& v = r.vehicle();
+    std::printf("vehicle     %.2f x %.2f m, roll %.3f, pitch %.3f..%.3f rad, roughness %.3f m\n", v.length(), v.width(),
+                v.roll_limit(), v.pitch_min(), v.pitch_max(), v.roughness_limit());
+  }
   std::printf("planning    %.1f ms on the server, %llu TA evaluations\n", r.planning_time_ms(),
               static_cast<unsigned long long>(r.ta_evaluations()));
   for (const auto& p : r.phases())

@@ -139,6 +139,10 @@ def report(pb, args, resp):
     if resp.HasField("path_terrain"):  # how near the vehicle's limits the path drives
         t = resp.path_terrain
         print("  TA cost along the path: mean %.2f, max %.2f" % (t.mean_ta_cost, t.max_ta_cost))
+    if resp.HasField("vehicle"):  # the limits the path keeps: the profile's with the request's overrides
+        v = resp.vehicle
+        print("  vehicle %.2f x %.2f m: roll %.3f, pitch %.3f..%.3f rad, roughness %.3f m" % (
+            v.length, v.width, v.roll_limit, v.pitch_min, v.pitch_max, v.roughness_limit))
     for phase in resp.phases:
         print("  %-7s %7.1f ms  %s" % (phase.name, phase.time_ms, phase.exit))
 

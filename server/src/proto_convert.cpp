@@ -61,12 +61,7 @@ VehicleProfile to_profile(const v1::VehicleProfile& in) {
   return p;
 }
 
-void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
-  out->set_name(in.name);
-  out->set_description(in.description);
-  out->set_builtin(builtin);
-  const VehicleModel& v = in.vehicle;
-  v1::VehicleLimits* l = out->mutable_vehicle();
+void to_proto(const VehicleModel& v, v1::VehicleLimits* l) {
   l->set_roll_limit(v.roll_limit);
   l->set_pitch_min(v.pitch_min);
   l->set_pitch_max(v.pitch_max);
@@ -85,6 +80,13 @@ void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
   l->set_patch_band(v.patch_band);
   l->set_body_height(v.body_height);
   l->set_ta_cost_limit(v.ta_cost_limit);
+}
+
+void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
+  out->set_name(in.name);
+  out->set_description(in.description);
+  out->set_builtin(builtin);
+  to_proto(in.vehicle, out->mutable_vehicle());
   v1::ProfilePlanner* pl = out->mutable_planner();
   pl->set_partial_extensions(in.planner.partial_extensions);
   pl->set_birrt_max_iterations(in.planner.birrt_max_iterations);
@@ -270,6 +272,7 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
   if (in.goal_substitute) to_proto(*in.goal_substitute, out->mutable_goal_substitute());
   out->set_start_forgiven(in.start_forgiven);
   if (in.nearest_passing) to_proto(*in.nearest_passing, out->mutable_nearest_passing());
+  to_proto(request.vehicle, out->mutable_vehicle());
   if (in.path_terrain) {
     const PathTerrain& t = *in.path_terrain;
     auto* o = out->mutable_path_terrain();

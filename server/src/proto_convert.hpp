@@ -16,6 +16,7 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel base);
 // A profile from the API: unset vehicle fields are the paper's Husky's, unset planner
 // settings the measured ones (husky's). Not validated (ProfileStore::put does it).
 VehicleProfile to_profile(const v1::VehicleProfile& in);
+void to_proto(const VehicleModel& in, v1::VehicleLimits* out);
 void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out);
 CloudFormat to_cloud_format(v1::MapFormat f);
 // An update's region in the map file's frame (a box or a polygon), checked; `field` names it.

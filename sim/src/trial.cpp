@@ -40,14 +40,35 @@ double cross_track(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector
   return best;
 }
 
-TrialRecord::Forensics explain_failure(const World& world, const std::vector<Eigen::Vector2d>& path, const DriveResult& dr) {
+// The vehicle a plan response says it was judged for, read through the profile JSON (whose
+// names are VehicleLimits'); none from a server that does not say.
+std::optional<VehicleModel> response_vehicle(const v1::PlanResponse& resp) {
+  if (!resp.has_vehicle()) return std::nullopt;
+  std::string json;
+  google::protobuf::util::JsonPrintOptions o;
+  o.preserve_proto_field_names = true;
+  (void)google::protobuf::util::MessageToJsonString(resp.vehicle(), &json, o);
+  return parse_vehicle_profile(R"({"name": "plan", "vehicle": )" + json + "}", "PlanResponse.vehicle").vehicle;
+}
+
+// The vehicle a straight-line trial's plans would be judged for: the request's, else its
+// server profile's when that is built in, else the paper's (what requests without a profile name).
+VehicleModel request_vehicle(const TrialRequest& req) {
+  if (req.vehicle) return *req.vehicle;
+  if (const VehicleProfile* p = find_builtin_profile(req.server_profile.empty() ? "husky-paper" : req.server_profile))
+    return p->vehicle;
+  return VehicleModel{};
+}
+
+// Where a drive ended and what TA says there, for the vehicle the trial planned for.
+TrialRecord::Forensics explain_failure(const World& world, const std::vector<Eigen::Vector2d>& path, const DriveResult& dr,
+                                       const VehicleModel& vehicle) {
   TrialRecord::Forensics f;
   f.set = true;
   const HuskyState& s = dr.final_state;
   f.x = s.x;
   f.y = s.y;
   f.cross_track = cross_track(path, {s.x, s.y});
-  const VehicleModel vehicle;
   f.in_corridor = f.cross_track <= vehicle.width / 2;
   if (world.map) {
     const TerrainAssessor ta(world.map, vehicle);
@@ -135,6 +156,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
       out.mean_ta_cost = resp.path_terrain().mean_ta_cost();
       out.max_ta_cost = resp.path_terrain().max_ta_cost();
     }
+    out.vehicle = response_vehicle(resp);
     const auto& p = resp.parameters();
     out.params = {p.r_exp_birrt(), p.k(), p.r_exp_rrtstar(), p.alpha(), p.n_max_avg(), p.delta_max(), p.delta_min()};
     return out;
@@ -290,6 +312,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.reference_length = m.reference_length;
   r.seed = req.seed;
   std::vector<Eigen::Vector2d> path;
+  VehicleModel vehicle = request_vehicle(req);
   if (req.straight_line) {
     r.preset = "straight-line";
     r.plan_outcome = "-";
@@ -333,6 +356,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
       r.failure_reason = p.outcome + (p.message.empty() ? "" : ": " + p.message);
       return r;
     }
+    if (p.vehicle) vehicle = *p.vehicle;
     r.planned_mean_ta_cost = p.mean_ta_cost;
     r.planned_max_ta_cost = p.max_ta_cost;
   }
@@ -347,7 +371,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.drive_time_s = dr.time_s;
   r.trajectory = dr.trajectory;
   for (const auto& p : dr.trajectory) r.max_cross_track = std::max(r.max_cross_track, cross_track(path, p.head<2>()));
-  if (dr.outcome != DriveOutcome::Success) r.failure = explain_failure(world, path, dr);
+  if (dr.outcome != DriveOutcome::Success) r.failure = explain_failure(world, path, dr, vehicle);
   return r;
 }
 

@@ -33,6 +33,7 @@ class PlanningClient {
     bool start_forgiven = false;  // the start failed TA and allow_untraversable_start let it pass
     // TA along the path on the map (PlanResponse.path_terrain), when the plan has one.
     std::optional<double> mean_ta_cost, max_ta_cost;
+    std::optional<VehicleModel> vehicle;  // the vehicle it was judged for (PlanResponse.vehicle)
   };
   // Plans mission m as `request` says (preset or values, seed, budget, mode, tolerance).
   // Throws std::runtime_error with the status on an RPC error.
@@ -121,9 +122,10 @@ struct TrialRecord {
   std::optional<double> planned_mean_ta_cost, planned_max_ta_cost;
   std::vector<Eigen::Vector3d> planned, trajectory;
   double max_cross_track = 0;  // m: the driven trajectory's largest distance from the planned path
-  // Why a drive failed, in numbers: where it ended, what TA says of the map there (the
-  // vehicle's heading, its level), how far it was from the planned path, and whether it was
-  // still inside the planned corridor (cross-track <= half the footprint width).
+  // Why a drive failed, in numbers: where it ended, what TA says of the map there (for the
+  // vehicle the plan was judged for, at its heading and level), how far it was from the
+  // planned path, and whether it was still inside the planned corridor (cross-track <= half
+  // the footprint width).
   struct Forensics {
     bool set = false;
     double x = 0, y = 0;

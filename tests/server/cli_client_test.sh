@@ -42,6 +42,7 @@ expect_status 0 "${c[@]}" --json get field
 grep -q '"pointCount": "160801"' "$work/out" || fail "get --json: $(cat "$work/out")"
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --seed 2 --out "$work/plan.json"
 grep -q "outcome     SUCCESS" "$work/out" || fail "plan summary: $(cat "$work/out")"
+grep -q "^vehicle     0.99 x 0.68 m, roll " "$work/out" || fail "plan names no vehicle (the default husky's footprint): $(cat "$work/out")"
 grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/plan.json" || fail "plan --out JSON"
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --stream
 grep -q "lto     done" "$work/err" || fail "plan --stream shows no progress"
@@ -157,6 +158,7 @@ grep -q "^PS18" "$work/out" || fail "presets"
 expect_status 0 /usr/bin/python3 "$src/client/python/muons_example.py" --server "127.0.0.1:$port" "$work/t.pcd" \
   --start=-15,0 --goal=15,0 --add-scan "$work/scan.pcd" --sensor-origin 0,0,2 --remove-box 5,-3,7,3
 grep -q "outcome PLAN_OUTCOME_SUCCESS on version 1" "$work/out" || fail "python example: $(cat "$work/out")"
+grep -q "^  vehicle 0.99 x 0.68 m: roll " "$work/out" || fail "python example names no vehicle: $(cat "$work/out")"
 grep -q "updated .* to version 2: .* ([1-9][0-9]* removed, [0-9]* cleared, 1681 added)" "$work/out" || fail "python example's update: $(cat "$work/out")"
 grep -q "outcome PLAN_OUTCOME_SUCCESS on version 2" "$work/out" || fail "python example's plan after the update: $(cat "$work/out")"
 grep -q "^TA around the mission: traversable" "$work/out" || fail "python example's AssessRegion: $(cat "$work/out")"

@@ -15,6 +15,7 @@
 #include "../planner/test_maps.hpp"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "muons/vehicle_model.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/random.hpp"
 #include "muons/version.hpp"
@@ -305,6 +306,9 @@ TEST_F(ServerTest, APlanThatNamesNoParameterSetGetsThePapersBestPs3) {
     EXPECT_EQ(a.waypoints(i).x(), b.waypoints(i).x());
     EXPECT_EQ(a.waypoints(i).y(), b.waypoints(i).y());
   }
+  // Judged for the default profile's vehicle, which the response names.
+  EXPECT_DOUBLE_EQ(a.vehicle().roughness_limit(), muons::find_builtin_profile("husky")->vehicle.roughness_limit);
+  EXPECT_NE(a.vehicle().roughness_limit(), muons::find_builtin_profile("husky-paper")->vehicle.roughness_limit);
 }
 
 TEST_F(ServerTest, MapsSurviveARestartAndLoadOnDemand) {
@@ -659,6 +663,13 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   v1::PlanResponse tracked;
   ASSERT_TRUE(api.plan(req, &tracked).ok());
   EXPECT_EQ(tracked.outcome(), v1::PLAN_OUTCOME_SUCCESS) << tracked.message();
+  // The response names the vehicle the plan was judged for: the profile's, with the override.
+  const muons::VehicleModel& paper = muons::find_builtin_profile("husky-paper")->vehicle;  // base names it
+  ASSERT_TRUE(tracked.has_vehicle());
+  EXPECT_DOUBLE_EQ(tracked.vehicle().tracking_margin(), 0.2);
+  EXPECT_DOUBLE_EQ(tracked.vehicle().roughness_limit(), paper.roughness_limit);
+  EXPECT_DOUBLE_EQ(tracked.vehicle().pitch_min(), paper.pitch_min);
+  EXPECT_DOUBLE_EQ(tracked.vehicle().length(), paper.length);
   refused([](v1::PlanRequest& r) { r.mutable_vehicle()->set_tracking_margin(-0.2); }, "vehicle.tracking_margin");
   // So is a drift margin.
   req = base;

@@ -67,6 +67,11 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   const PlanningClient::Plan husky = client.plan(id, m1, bare);
   bare.server_profile = "husky-paper";
   const PlanningClient::Plan paper = client.plan(id, m1, bare);
+  // Each plan says which vehicle it was judged for (failure forensics assess with it).
+  ASSERT_TRUE(husky.vehicle && paper.vehicle);
+  EXPECT_EQ(husky.vehicle->roughness_limit, find_builtin_profile("husky")->vehicle.roughness_limit);
+  EXPECT_EQ(paper.vehicle->roughness_limit, find_builtin_profile("husky-paper")->vehicle.roughness_limit);
+  EXPECT_NE(husky.vehicle->roughness_limit, paper.vehicle->roughness_limit);
   if (husky.outcome == "SUCCESS" && paper.outcome == "SUCCESS") {
     EXPECT_GT(husky.planning_ms, paper.planning_ms) << "husky refines (100,000 TA evaluations), husky-paper does not";
   }
