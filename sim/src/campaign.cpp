@@ -232,6 +232,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   for (double g : c.terrain_g_scales())
     if (!(g > 0 && g <= 10)) throw InputError("terrain_g_scales", "each must be a number in (0, 10]");
   plan.terrain_g_scales.assign(c.terrain_g_scales().begin(), c.terrain_g_scales().end());
+  if (!(c.terrain_mask_sharpness() >= 0 && c.terrain_mask_sharpness() <= 50))
+    throw InputError("terrain_mask_sharpness", "must be in (0, 50] (0: the presets' own)");
+  plan.terrain_mask_sharpness = c.terrain_mask_sharpness();
   for (const auto& t : c.terrains())
     if (plan.terrain_g_scales.size() > 1 && plan.terrain_g_scales.size() != terrain_preset(t).layers.size())
       throw InputError("terrain_g_scales", "gives " + std::to_string(plan.terrain_g_scales.size()) + " scales for the " +
@@ -339,14 +342,13 @@ void ensure_results_file(const std::string& path) {
   if (!ok) throw std::runtime_error("cannot write " + path);
 }
 
-// A campaign's world for terrain t in realization `seed`: its size, mission length, number
-// and spread of missions.
-WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_t seed) {
-  WorldSpec spec = world_preset(t, plan.terrain_size, plan.mission_distance, seed);
+WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_t terrain_seed) {
+  WorldSpec spec = world_preset(t, plan.terrain_size, plan.mission_distance, terrain_seed);
   spec.missions.count = plan.missions_per_terrain;
   if (plan.mission_separation_m > 0) spec.missions.min_separation = plan.mission_separation_m;
   const std::vector<double>& g = plan.terrain_g_scales;  // one, or one per layer (parse_campaign checked)
   for (std::size_t i = 0; i < spec.terrain.layers.size() && !g.empty(); ++i) spec.terrain.layers[i].G *= g[g.size() > 1 ? i : 0];
+  if (plan.terrain_mask_sharpness > 0) spec.terrain.mask_sharpness = plan.terrain_mask_sharpness;
   if (plan.mission_seed) spec.missions.seed = fnv1a64(std::to_string(plan.mission_seed) + "/" + std::to_string(spec.terrain.seed));
   return spec;
 }

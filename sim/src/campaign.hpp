@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "muons/parameters.hpp"
+#include "world.hpp"
 
 namespace muons::sim {
 
@@ -55,6 +56,7 @@ struct CampaignPlan {
   uint64_t mission_seed = 0;     // 0: derived from each terrain's seed
   std::string split;             // "train", "test" or empty
   std::vector<double> terrain_g_scales;  // multiply the layers' G: one for all, or one per layer (calibration)
+  double terrain_mask_sharpness = 0;     // the roughness mask's steepness (0: the presets'; calibration)
   std::vector<std::string> terrains;
   std::vector<uint64_t> terrain_seeds = {0};
   std::vector<CampaignSet> sets;
@@ -64,6 +66,10 @@ struct CampaignPlan {
 // Parses and validates a campaign file; throws InputError naming the field.
 CampaignPlan load_campaign(const std::string& path);
 CampaignPlan parse_campaign(const std::string& json, const std::string& source);
+
+// The world a campaign runs terrain t's realization `terrain_seed` on: the preset with the
+// campaign's size, mission length, number and spread of missions and calibration scales.
+WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_t terrain_seed);
 
 // Parameter sets drawn from the paper's distributions: r_exp^bi-rrt ~ U[0.03, 3];
 // k, r_exp^rrt* ~ N(0.1, 0.1) > 0; alpha ~ N(0.25, 0.25) in (0, 1]; N_max ~ U[5, 100];

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -100,6 +102,30 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("terrain_g_scales": [-1]})"), "terrain_g_scales");
   EXPECT_EQ(field(ok + R"("drift_margin_m": -0.1})"), "drift_margin_m");
   EXPECT_EQ(field(ok + R"("terrain_g_scales": [1, 1, 1]})"), "terrain_g_scales");  // the presets have two layers
+  EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": -1})"), "terrain_mask_sharpness");
+  EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": 60})"), "terrain_mask_sharpness");
+}
+
+TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {
+  const std::string base = R"({"terrains": ["T3"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}])";
+  const TerrainSpec preset = terrain_preset("T3", 4);
+  const WorldSpec plain = campaign_world(parse_campaign(base + "}", "c.json"), "T3", 4);
+  EXPECT_EQ(plain.terrain.mask_sharpness, preset.mask_sharpness);
+  EXPECT_EQ(plain.terrain.layers[1].G, preset.layers[1].G);
+  const WorldSpec scaled = campaign_world(
+      parse_campaign(base + R"(, "terrain_g_scales": [1, 1.3], "terrain_mask_sharpness": 6})", "c.json"), "T3", 4);
+  EXPECT_EQ(scaled.terrain.seed, preset.seed);  // the same realization, recalibrated
+  EXPECT_EQ(scaled.terrain.mask_sharpness, 6);
+  EXPECT_DOUBLE_EQ(scaled.terrain.layers[0].G, preset.layers[0].G);
+  EXPECT_DOUBLE_EQ(scaled.terrain.layers[1].G, 1.3 * preset.layers[1].G);
+  // A steeper mask alone makes another surface (the same phases, the patches weighted anew).
+  TerrainSpec a = preset, b = preset;
+  a.size = b.size = 20;
+  b.mask_sharpness = 6;
+  const Heightmap ha = generate_terrain(a), hb = generate_terrain(b);
+  double most = 0;
+  for (std::size_t k = 0; k < ha.z.size(); ++k) most = std::max(most, std::abs(double(ha.z[k]) - hb.z[k]));
+  EXPECT_GT(most, 1e-3);
 }
 
 TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
