@@ -235,6 +235,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (!(c.terrain_mask_sharpness() >= 0 && c.terrain_mask_sharpness() <= 50))
     throw InputError("terrain_mask_sharpness", "must be in (0, 50] (0: the presets' own)");
   plan.terrain_mask_sharpness = c.terrain_mask_sharpness();
+  if (!(std::abs(c.terrain_mask_offset()) <= 3)) throw InputError("terrain_mask_offset", "must be in [-3, 3] (standard deviations)");
+  plan.terrain_mask_offset = c.terrain_mask_offset();
   for (const auto& t : c.terrains())
     if (plan.terrain_g_scales.size() > 1 && plan.terrain_g_scales.size() != terrain_preset(t).layers.size())
       throw InputError("terrain_g_scales", "gives " + std::to_string(plan.terrain_g_scales.size()) + " scales for the " +
@@ -349,6 +351,7 @@ WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_
   const std::vector<double>& g = plan.terrain_g_scales;  // one, or one per layer (parse_campaign checked)
   for (std::size_t i = 0; i < spec.terrain.layers.size() && !g.empty(); ++i) spec.terrain.layers[i].G *= g[g.size() > 1 ? i : 0];
   if (plan.terrain_mask_sharpness > 0) spec.terrain.mask_sharpness = plan.terrain_mask_sharpness;
+  spec.terrain.mask_offset += plan.terrain_mask_offset;
   if (plan.mission_seed) spec.missions.seed = fnv1a64(std::to_string(plan.mission_seed) + "/" + std::to_string(spec.terrain.seed));
   return spec;
 }

@@ -36,6 +36,9 @@ struct TerrainSpec {
   // The mask: a smooth W-M field (D 2.2, wavelength >= size/4) squashed to [0, 1] with this
   // steepness; masked layers are weighted by it.
   double mask_sharpness = 3.0;
+  // Where the mask is 0.5, in the smooth field's standard deviations below its mean: 0 gives
+  // rough patches half the map, 0.25 about 60 %, -0.25 about 40 %.
+  double mask_offset = 0.0;
 };
 
 // The paper's terrains: T1 and T2 share D = 2.45 with different seeds, T3 has D = 2.6.

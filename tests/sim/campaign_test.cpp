@@ -104,6 +104,7 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("terrain_g_scales": [1, 1, 1]})"), "terrain_g_scales");  // the presets have two layers
   EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": -1})"), "terrain_mask_sharpness");
   EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": 60})"), "terrain_mask_sharpness");
+  EXPECT_EQ(field(ok + R"("terrain_mask_offset": 4})"), "terrain_mask_offset");
 }
 
 TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {
@@ -116,6 +117,8 @@ TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {
       parse_campaign(base + R"(, "terrain_g_scales": [1, 1.3], "terrain_mask_sharpness": 6})", "c.json"), "T3", 4);
   EXPECT_EQ(scaled.terrain.seed, preset.seed);  // the same realization, recalibrated
   EXPECT_EQ(scaled.terrain.mask_sharpness, 6);
+  EXPECT_EQ(plain.terrain.mask_offset, 0);
+  EXPECT_EQ(campaign_world(parse_campaign(base + R"(, "terrain_mask_offset": 0.25})", "c.json"), "T3", 4).terrain.mask_offset, 0.25);
   EXPECT_DOUBLE_EQ(scaled.terrain.layers[0].G, preset.layers[0].G);
   EXPECT_DOUBLE_EQ(scaled.terrain.layers[1].G, 1.3 * preset.layers[1].G);
   // A steeper mask alone makes another surface (the same phases, the patches weighted anew).
@@ -126,6 +129,21 @@ TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {
   double most = 0;
   for (std::size_t k = 0; k < ha.z.size(); ++k) most = std::max(most, std::abs(double(ha.z[k]) - hb.z[k]));
   EXPECT_GT(most, 1e-3);
+  // An offset gives the patches more of the map: the surface is rougher on average.
+  TerrainSpec c = preset;
+  c.size = 20;
+  c.mask_offset = 1;
+  const Heightmap hc = generate_terrain(c);
+  const auto bumpiness = [](const Heightmap& h) {  // mean |second difference| along x
+    double sum = 0;
+    for (int y = 0; y < h.ny; ++y)
+      for (int x = 1; x + 1 < h.nx; ++x) {
+        const std::size_t k = static_cast<std::size_t>(y) * h.nx + x;
+        sum += std::abs(double(h.z[k - 1]) - 2 * h.z[k] + h.z[k + 1]);
+      }
+    return sum;
+  };
+  EXPECT_GT(bumpiness(hc), bumpiness(ha));
 }
 
 TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
