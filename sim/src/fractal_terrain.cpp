@@ -140,7 +140,8 @@ Heightmap generate_terrain(const TerrainSpec& s) {
     const double sd = std::sqrt(var / m.z.size()) + 1e-12;
     mask.resize(m.z.size());
     for (std::size_t k = 0; k < m.z.size(); ++k)
-      mask[k] = static_cast<float>(1.0 / (1.0 + std::exp(-s.mask_sharpness * ((m.z[k] - mean) / sd + s.mask_offset))));
+      // At offset 0 this is the expression every earlier surface was made with, to the bit.
+      mask[k] = static_cast<float>(1.0 / (1.0 + std::exp(-s.mask_sharpness * (m.z[k] - mean + s.mask_offset * sd) / sd)));
   }
   for (const WmLayer& l : s.layers) add_layer(h, l, rng, l.masked ? &mask : nullptr);
   return h;
