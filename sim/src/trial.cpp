@@ -51,8 +51,9 @@ std::optional<VehicleModel> response_vehicle(const v1::PlanResponse& resp) {
   return parse_vehicle_profile(R"({"name": "plan", "vehicle": )" + json + "}", "PlanResponse.vehicle").vehicle;
 }
 
-// The vehicle a straight-line trial's plans would be judged for: the request's, else its
-// server profile's when that is built in, else the paper's (what requests without a profile name).
+// The vehicle a trial's plans would be judged for, where no response says (the straight line,
+// an older server): the request's, else its server profile's when that is built in, else the
+// paper's (the profile requests name when the trial names none).
 VehicleModel request_vehicle(const TrialRequest& req) {
   if (req.vehicle) return *req.vehicle;
   if (const VehicleProfile* p = find_builtin_profile(req.server_profile.empty() ? "husky-paper" : req.server_profile))
@@ -312,7 +313,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.reference_length = m.reference_length;
   r.seed = req.seed;
   std::vector<Eigen::Vector2d> path;
-  VehicleModel vehicle = request_vehicle(req);
+  std::optional<VehicleModel> judged_for;  // the driven plan's vehicle, as its response says
   if (req.straight_line) {
     r.preset = "straight-line";
     r.plan_outcome = "-";
@@ -356,7 +357,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
       r.failure_reason = p.outcome + (p.message.empty() ? "" : ": " + p.message);
       return r;
     }
-    if (p.vehicle) vehicle = *p.vehicle;
+    judged_for = p.vehicle;
     r.planned_mean_ta_cost = p.mean_ta_cost;
     r.planned_max_ta_cost = p.max_ta_cost;
   }
@@ -371,7 +372,8 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.drive_time_s = dr.time_s;
   r.trajectory = dr.trajectory;
   for (const auto& p : dr.trajectory) r.max_cross_track = std::max(r.max_cross_track, cross_track(path, p.head<2>()));
-  if (dr.outcome != DriveOutcome::Success) r.failure = explain_failure(world, path, dr, vehicle);
+  if (dr.outcome != DriveOutcome::Success)
+    r.failure = explain_failure(world, path, dr, judged_for ? *judged_for : request_vehicle(req));
   return r;
 }
 

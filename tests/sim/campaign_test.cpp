@@ -134,7 +134,7 @@ TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {
   c.size = 20;
   c.mask_offset = 1;
   const Heightmap hc = generate_terrain(c);
-  const auto bumpiness = [](const Heightmap& h) {  // mean |second difference| along x
+  const auto bumpiness = [](const Heightmap& h) {  // summed |second difference| along x
     double sum = 0;
     for (int y = 0; y < h.ny; ++y)
       for (int x = 1; x + 1 < h.nx; ++x) {
