@@ -431,6 +431,10 @@ class Report:
             self.w()
             return
         missions = sorted(self.df["mission_id"].unique())
+        if not missions:  # a campaign of straight lines only plans nothing
+            self.w("No planned trials, so no planned waypoints.")
+            self.w()
+            return
         cols = min(5, len(missions))
         rows_n = math.ceil(len(missions) / cols)
         fig, axes = plt.subplots(rows_n, cols, figsize=(3 * cols, 2.2 * rows_n), squeeze=False)

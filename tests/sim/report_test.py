@@ -95,6 +95,19 @@ class WholeReport(unittest.TestCase):
         finally:
             shutil.rmtree(out, ignore_errors=True)
 
+    def test_a_campaign_of_straight_lines_only(self):
+        out = tempfile.mkdtemp(prefix="muons-report-")
+        try:
+            df = mr.load(RESULTS)
+            lines = df[df["straight_line"] == 1].copy()
+            self.assertGreater(len(lines), 0)
+            mr.Report(lines, out, mr.load_paths(RESULTS + ".paths.jsonl")).write()
+            text = open(os.path.join(out, "report.md")).read()
+            self.assertIn("No planned trials, so no planned waypoints.", text)
+            self.assertIn("straight-line SR", text)
+        finally:
+            shutil.rmtree(out, ignore_errors=True)
+
     def test_forgiven_starts_count_as_failures_without_the_option(self):
         out = tempfile.mkdtemp(prefix="muons-report-")
         try:
