@@ -137,6 +137,32 @@ class Fields {
   std::vector<std::size_t> used_;
 };
 
+// One table of the fields a profile's "vehicle" and a request's VehicleLimits name.
+struct NamedField {
+  const char* name;
+  double VehicleModel::*member;
+};
+constexpr NamedField kVehicleFields[] = {
+    {"length", &VehicleModel::length},
+    {"width", &VehicleModel::width},
+    {"roll_limit", &VehicleModel::roll_limit},
+    {"pitch_min", &VehicleModel::pitch_min},
+    {"pitch_max", &VehicleModel::pitch_max},
+    {"roughness_limit", &VehicleModel::roughness_limit},
+    {"ground_clearance", &VehicleModel::ground_clearance},
+    {"wheelbase", &VehicleModel::wheelbase},
+    {"track", &VehicleModel::track},
+    {"tyre_radius", &VehicleModel::tyre_radius},
+    {"tyre_width", &VehicleModel::tyre_width},
+    {"tracking_margin", &VehicleModel::tracking_margin},
+    {"drift_margin", &VehicleModel::drift_margin},
+    {"rough_climb_base", &VehicleModel::rough_climb_base},
+    {"rough_climb_loss", &VehicleModel::rough_climb_loss},
+    {"patch_band", &VehicleModel::patch_band},
+    {"body_height", &VehicleModel::body_height},
+    {"ta_cost_limit", &VehicleModel::ta_cost_limit},
+};
+
 VehicleProfile profile_from(const json::Value& root, const std::string& source) {
   VehicleProfile p;  // the vehicle's defaults are the paper's Husky
   p.planner = measured_planner();
@@ -145,20 +171,8 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
   top.string("description", p.description);
   if (const json::Value* v = top.find("vehicle")) {
     Fields f(*v, "vehicle.", source);
-    VehicleModel& m = p.vehicle;
-    for (auto [key, slot] : {std::pair{"length", &m.length}, {"width", &m.width}, {"roll_limit", &m.roll_limit},
-                             {"pitch_min", &m.pitch_min}, {"pitch_max", &m.pitch_max},
-                             {"roughness_limit", &m.roughness_limit}, {"ground_clearance", &m.ground_clearance},
-                             {"wheelbase", &m.wheelbase}, {"track", &m.track}, {"tyre_radius", &m.tyre_radius},
-                             {"tyre_width", &m.tyre_width}, {"tracking_margin", &m.tracking_margin},
-                             {"drift_margin", &m.drift_margin}, {"rough_climb_base", &m.rough_climb_base},
-                             {"rough_climb_loss", &m.rough_climb_loss}, {"patch_band", &m.patch_band},
-                             {"body_height", &m.body_height}, {"ta_cost_limit", &m.ta_cost_limit}})
-      f.number(key, *slot);
-    f.no_others(
-        "length, width, roll_limit, pitch_min, pitch_max, roughness_limit, ground_clearance, wheelbase, track, "
-        "tyre_radius, tyre_width, tracking_margin, drift_margin, rough_climb_base, rough_climb_loss, patch_band, "
-        "body_height, ta_cost_limit");
+    for (const NamedField& field : kVehicleFields) f.number(field.name, p.vehicle.*field.member);
+    f.no_others(vehicle_field_names());
   }
   if (const json::Value* v = top.find("planner")) {
     Fields f(*v, "planner.", source);
@@ -259,6 +273,21 @@ std::vector<VehicleProfile> load_vehicle_profiles(const std::string& path) {
     return out;
   }
   return {profile_from(root, path)};
+}
+
+double* vehicle_field(VehicleModel& vehicle, std::string_view name) {
+  for (const NamedField& field : kVehicleFields)
+    if (name == field.name) return &(vehicle.*field.member);
+  return nullptr;
+}
+
+const std::string& vehicle_field_names() {
+  static const std::string names = [] {
+    std::string s;
+    for (const NamedField& field : kVehicleFields) s += (s.empty() ? "" : ", ") + std::string(field.name);
+    return s;
+  }();
+  return names;
 }
 
 std::string vehicle_profile_json(const VehicleProfile& p) {

@@ -233,10 +233,13 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
     if (!(g > 0 && g <= 10)) throw InputError("terrain_g_scales", "each must be a number in (0, 10]");
   plan.terrain_g_scales.assign(c.terrain_g_scales().begin(), c.terrain_g_scales().end());
   if (!(c.terrain_mask_sharpness() >= 0 && c.terrain_mask_sharpness() <= 50))
-    throw InputError("terrain_mask_sharpness", "must be in (0, 50] (0: the presets' own)");
+    throw InputError("terrain_mask_sharpness", "must be in [0, 50] (0: the presets' own)");
   plan.terrain_mask_sharpness = c.terrain_mask_sharpness();
   if (!(std::abs(c.terrain_mask_offset()) <= 3)) throw InputError("terrain_mask_offset", "must be in [-3, 3] (standard deviations)");
   plan.terrain_mask_offset = c.terrain_mask_offset();
+  if (!(c.terrain_mask_scale() == 0 || (c.terrain_mask_scale() >= 0.05 && c.terrain_mask_scale() <= 1)))
+    throw InputError("terrain_mask_scale", "must be in [0.05, 1] (0: the presets' own, 1)");
+  plan.terrain_mask_scale = c.terrain_mask_scale();
   for (const auto& t : c.terrains())
     if (plan.terrain_g_scales.size() > 1 && plan.terrain_g_scales.size() != terrain_preset(t).layers.size())
       throw InputError("terrain_g_scales", "gives " + std::to_string(plan.terrain_g_scales.size()) + " scales for the " +
@@ -352,6 +355,7 @@ WorldSpec campaign_world(const CampaignPlan& plan, const std::string& t, uint64_
   for (std::size_t i = 0; i < spec.terrain.layers.size() && !g.empty(); ++i) spec.terrain.layers[i].G *= g[g.size() > 1 ? i : 0];
   if (plan.terrain_mask_sharpness > 0) spec.terrain.mask_sharpness = plan.terrain_mask_sharpness;
   spec.terrain.mask_offset += plan.terrain_mask_offset;
+  if (plan.terrain_mask_scale > 0) spec.terrain.mask_scale = plan.terrain_mask_scale;
   if (plan.mission_seed) spec.missions.seed = fnv1a64(std::to_string(plan.mission_seed) + "/" + std::to_string(spec.terrain.seed));
   return spec;
 }

@@ -58,6 +58,7 @@ struct CampaignPlan {
   std::vector<double> terrain_g_scales;  // multiply the layers' G: one for all, or one per layer (calibration)
   double terrain_mask_sharpness = 0;     // the roughness mask's steepness (0: the presets'; calibration)
   double terrain_mask_offset = 0;        // the roughness mask's offset (SDs; > 0: more patches; calibration)
+  double terrain_mask_scale = 0;         // the roughness mask's wavelengths (share; 0: the presets'; calibration)
   std::vector<std::string> terrains;
   std::vector<uint64_t> terrain_seeds = {0};
   std::vector<CampaignSet> sets;

@@ -103,6 +103,7 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
 void validate(const TerrainSpec& s) {
   if (!(s.size > 0) || s.size > 2000) throw InputError("size", "must be in (0, 2000] m");
   if (!(s.resolution >= 0.01) || s.size / s.resolution > 20000) throw InputError("resolution", "must be >= 0.01 m and give at most 20000 cells per side");
+  if (!(s.mask_scale >= 0.05 && s.mask_scale <= 1)) throw InputError("mask_scale", "must be in [0.05, 1]");
   if (s.layers.empty()) throw InputError("layers", "a terrain needs at least one W-M layer");
   for (std::size_t i = 0; i < s.layers.size(); ++i) {
     const WmLayer& l = s.layers[i];
@@ -115,34 +116,45 @@ void validate(const TerrainSpec& s) {
   }
 }
 
-Heightmap generate_terrain(const TerrainSpec& s) {
-  validate(s);
+namespace {
+Heightmap empty_grid(const TerrainSpec& s) {
   Heightmap h;
   h.resolution = s.resolution;
   h.nx = h.ny = static_cast<int>(std::round(s.size / s.resolution)) + 1;
   h.x0 = h.y0 = -s.size / 2;
   h.z.assign(static_cast<std::size_t>(h.nx) * h.ny, 0.0f);
+  return h;
+}
+}  // namespace
+
+Heightmap roughness_mask(const TerrainSpec& s) {
+  validate(s);
+  Heightmap m = empty_grid(s);
+  WmLayer smooth;
+  smooth.D = 2.2;
+  smooth.L = s.size * s.mask_scale;  // at scale 1 the earlier surfaces' bits
+  smooth.G = 1e-3;
+  smooth.min_wavelength = s.size / 4 * s.mask_scale;
+  Rng mask_rng(s.seed ^ 0x9e3779b97f4a7c15ull);
+  add_layer(m, smooth, mask_rng, nullptr);
+  double mean = 0, var = 0;
+  for (float v : m.z) mean += v;
+  mean /= m.z.size();
+  for (float v : m.z) var += (v - mean) * (v - mean);
+  const double sd = std::sqrt(var / m.z.size()) + 1e-12;
+  for (float& v : m.z)
+    // At offset 0 this is the expression every earlier surface was made with, to the bit.
+    v = static_cast<float>(1.0 / (1.0 + std::exp(-s.mask_sharpness * (v - mean + s.mask_offset * sd) / sd)));
+  return m;
+}
+
+Heightmap generate_terrain(const TerrainSpec& s) {
+  validate(s);
+  Heightmap h = empty_grid(s);
   Rng rng(s.seed);
   std::vector<float> mask;
-  if (std::any_of(s.layers.begin(), s.layers.end(), [](const WmLayer& l) { return l.masked; })) {
-    Heightmap m = h;
-    WmLayer smooth;
-    smooth.D = 2.2;
-    smooth.L = s.size;
-    smooth.G = 1e-3;
-    smooth.min_wavelength = s.size / 4;
-    Rng mask_rng(s.seed ^ 0x9e3779b97f4a7c15ull);
-    add_layer(m, smooth, mask_rng, nullptr);
-    double mean = 0, var = 0;
-    for (float v : m.z) mean += v;
-    mean /= m.z.size();
-    for (float v : m.z) var += (v - mean) * (v - mean);
-    const double sd = std::sqrt(var / m.z.size()) + 1e-12;
-    mask.resize(m.z.size());
-    for (std::size_t k = 0; k < m.z.size(); ++k)
-      // At offset 0 this is the expression every earlier surface was made with, to the bit.
-      mask[k] = static_cast<float>(1.0 / (1.0 + std::exp(-s.mask_sharpness * (m.z[k] - mean + s.mask_offset * sd) / sd)));
-  }
+  if (std::any_of(s.layers.begin(), s.layers.end(), [](const WmLayer& l) { return l.masked; }))
+    mask = roughness_mask(s).z;
   for (const WmLayer& l : s.layers) add_layer(h, l, rng, l.masked ? &mask : nullptr);
   return h;
 }

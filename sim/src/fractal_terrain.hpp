@@ -39,6 +39,9 @@ struct TerrainSpec {
   // Where the mask is 0.5, in the smooth field's standard deviations below its mean: 0 gives
   // rough patches half the map, 0.25 about 60 %, -0.25 about 40 %.
   double mask_offset = 0.0;
+  // The mask's wavelengths as a share of the defaults (longest = size, shortest = size/4):
+  // 0.5 gives patches half as wide, so a line meets about twice as many at the same share.
+  double mask_scale = 1.0;
 };
 
 // The paper's terrains: T1 and T2 share D = 2.45 with different seeds, T3 has D = 2.6.
@@ -54,6 +57,8 @@ std::vector<std::string> terrain_preset_names();
 // Throws InputError naming the field on bad values.
 void validate(const TerrainSpec& spec);
 Heightmap generate_terrain(const TerrainSpec& spec);
+// The weight in [0, 1] of the masked (rough-patch) layers per DEM cell.
+Heightmap roughness_mask(const TerrainSpec& spec);
 
 // Fractal dimension estimated from the surface's variogram (structure function) over lags
 // between min_lag and max_lag: gamma(h) ~ h^{2H}, D = 3 - H.

@@ -52,13 +52,16 @@ std::optional<VehicleModel> response_vehicle(const v1::PlanResponse& resp) {
 }
 
 // The vehicle a trial's plans would be judged for, where no response says (the straight line,
-// an older server): the request's, else its server profile's when that is built in, else the
-// paper's (the profile requests name when the trial names none).
+// an older server): the request's, else its server profile's when that is built in with the
+// fields the request overrides, else the paper's (the profile requests name when the trial
+// names none).
 VehicleModel request_vehicle(const TrialRequest& req) {
   if (req.vehicle) return *req.vehicle;
-  if (const VehicleProfile* p = find_builtin_profile(req.server_profile.empty() ? "husky-paper" : req.server_profile))
-    return p->vehicle;
-  return VehicleModel{};
+  const VehicleProfile* p = find_builtin_profile(req.server_profile.empty() ? "husky-paper" : req.server_profile);
+  VehicleModel v = p ? p->vehicle : VehicleModel{};
+  for (const auto& [name, value] : req.vehicle_fields)
+    if (double* slot = vehicle_field(v, name)) *slot = value;
+  return v;
 }
 
 // Where a drive ended and what TA says there, for the vehicle the trial planned for.

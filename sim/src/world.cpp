@@ -25,6 +25,7 @@ std::string describe_terrain(const TerrainSpec& t) {
   o.precision(17);
   o << t.size << " " << t.resolution << " " << t.seed << " " << t.mask_sharpness;
   if (t.mask_offset != 0) o << " offset " << t.mask_offset;  // absent at 0: earlier maps keep their keys
+  if (t.mask_scale != 1) o << " mask scale " << t.mask_scale;  // likewise at 1
   for (const WmLayer& l : t.layers)
     o << " [" << l.D << " " << l.G << " " << l.L << " " << l.gamma << " " << l.M << " " << l.min_wavelength << " " << l.masked << "]";
   return o.str();

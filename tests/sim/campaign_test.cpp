@@ -105,6 +105,8 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": -1})"), "terrain_mask_sharpness");
   EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": 60})"), "terrain_mask_sharpness");
   EXPECT_EQ(field(ok + R"("terrain_mask_offset": 4})"), "terrain_mask_offset");
+  EXPECT_EQ(field(ok + R"("terrain_mask_scale": 0.01})"), "terrain_mask_scale");
+  EXPECT_EQ(field(ok + R"("terrain_mask_scale": 2})"), "terrain_mask_scale");
 }
 
 TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {

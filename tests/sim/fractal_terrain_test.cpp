@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "muons/error.hpp"
+#include "muons/hash.hpp"
 
 namespace muons::sim {
 namespace {
@@ -90,6 +91,44 @@ TEST(FractalTerrain, BadSpecsNameTheField) {
   t.resolution = 0;
   EXPECT_THROW(generate_terrain(t), InputError);
   EXPECT_THROW(terrain_preset("T9"), InputError);
+}
+
+// Every campaign's maps, missions and rows rest on these bits: a change to the generator that
+// moves them (an expression reordered, a new option not neutral at its default) must be seen
+// here, not in a campaign that no longer resumes from its cache. The value is the surface's as
+// every study so far made it (T3s1, 20 m at 0.1 m; its lidar map ecdbcb007c7e1d42 at
+// commit 5749599, the test runs' binaries, and after the mask scale).
+TEST(FractalTerrain, APresetsSurfaceKeepsItsBits) {
+  TerrainSpec t = terrain_preset("T3", 1);
+  t.size = 20;
+  const Heightmap h = generate_terrain(t);
+  EXPECT_EQ(fnv1a64(h.z.data(), h.z.size() * sizeof(float)), 0x195d3e9bbabc812full) << std::hex << fnv1a64(h.z.data(), h.z.size() * sizeof(float));
+}
+
+// Rows of the mask where it crosses 0.5, summed: how many patch edges lines across the map meet.
+long mask_crossings(const Heightmap& m) {
+  long n = 0;
+  for (int j = 0; j < m.ny; ++j)
+    for (int i = 1; i < m.nx; ++i) n += (m.at(i - 1, j) > 0.5f) != (m.at(i, j) > 0.5f);
+  return n;
+}
+
+TEST(FractalTerrain, ASmallerMaskScaleGivesMorePatchesAtTheSameShare) {
+  TerrainSpec t = terrain_preset("T3", 2);
+  t.resolution = 0.5;
+  TerrainSpec fine = t;
+  fine.mask_scale = 0.5;
+  const Heightmap coarse_mask = roughness_mask(t), fine_mask = roughness_mask(fine);
+  EXPECT_GT(mask_crossings(fine_mask), 1.4 * mask_crossings(coarse_mask));
+  const auto share = [](const Heightmap& m) {
+    long n = 0;
+    for (float v : m.z) n += v > 0.5f;
+    return double(n) / m.z.size();
+  };
+  EXPECT_NEAR(share(fine_mask), 0.5, 0.15);
+  EXPECT_NEAR(share(coarse_mask), 0.5, 0.15);
+  fine.mask_scale = 0;
+  EXPECT_THROW(generate_terrain(fine), InputError);
 }
 
 }  // namespace

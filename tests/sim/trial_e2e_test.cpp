@@ -194,6 +194,7 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   PlanningClient client(server.address());
   const std::string id = client.ensure_map(world);
   int explained = 0, failed = 0;
+  bool overridden = false;
   for (int m = 1; m <= 12; ++m) {
     TrialRequest straight;
     straight.straight_line = true;
@@ -215,7 +216,19 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
     EXPECT_EQ(r.failure.in_corridor, r.failure.cross_track <= VehicleModel{}.width / 2);
     EXPECT_GE(r.max_cross_track, r.failure.cross_track - 1e-9);
     explained += trial_json(r, false).find("\"failure\": {") != std::string::npos;
+    if (!overridden) {
+      // With a server profile, the fields the request overrides are the vehicle judged: TA
+      // where the drive ended says one thing under limits nothing fails, another under limits
+      // everything fails (unless the map has no ground there for either).
+      TrialRequest named = straight;
+      named.server_profile = "husky";
+      named.vehicle_fields = {{"roll_limit", 1.5}, {"pitch_min", -1.5}, {"pitch_max", 1.5}, {"roughness_limit", 10}};
+      const std::string lenient = run_trial(client, world, id, m, named).failure.ta_reason;
+      named.vehicle_fields = {{"roll_limit", 1e-3}, {"pitch_min", -1e-3}, {"pitch_max", 1e-3}, {"roughness_limit", 1e-3}};
+      overridden = lenient != run_trial(client, world, id, m, named).failure.ta_reason;
+    }
   }
+  EXPECT_TRUE(overridden);
   EXPECT_GT(failed, 0);  // the straight line fails somewhere on this terrain
   EXPECT_EQ(explained, failed);
 }

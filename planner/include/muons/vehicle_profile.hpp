@@ -59,6 +59,11 @@ void validate_profile_name(const std::string& name, const std::string& field);
 VehicleProfile parse_vehicle_profile(const std::string& json, const std::string& source);
 // The same JSON, every field written.
 std::string vehicle_profile_json(const VehicleProfile& profile);
+// The VehicleModel member a VehicleLimits field names ("roll_limit", ...; the names profiles
+// and requests use), nullptr for any other name.
+double* vehicle_field(VehicleModel& vehicle, std::string_view name);
+// Those names, comma-separated, for errors.
+const std::string& vehicle_field_names();
 // A file of one profile, or of {"profiles": [...]}.
 std::vector<VehicleProfile> load_vehicle_profiles(const std::string& path);
 
