@@ -65,8 +65,8 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   TerrainSpec t;
   t.name = n;
   // A rolling base over the whole spectrum, and rougher patches where the mask is high.
-  // G values: calibrated against the paper's straight-line success rates on joined missions
-  // over train seeds 0-9 (docs/campaigns/generalization/calibration; the first calibration,
+  // G values and T3's mask: calibrated against the paper's straight-line success rates on
+  // joined missions over 30 train seeds (docs/campaigns/generalization/calibration; the first calibration,
   // on one surface and missions whose ends passed TA on the map, is in docs/SIMULATION.md).
   const auto layers = [](double D, double g_base, double g_patch) {
     WmLayer base;
@@ -83,13 +83,18 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   };
   if (n == "T1") {
     t.seed = 101;
-    t.layers = layers(2.45, 5.4e-3, 8.1e-3);
+    // Written as the calibration's scale of the earlier G, so the surfaces are its rows' to the bit.
+    t.layers = layers(2.45, 5.4e-3 * 0.94, 8.1e-3 * 0.94);
   } else if (n == "T2") {
     t.seed = 206;
-    t.layers = layers(2.45, 5.4e-3, 8.1e-3);  // T1's: one class over ten surfaces each (generalization/calibration)
+    t.layers = layers(2.45, 5.4e-3 * 0.94, 8.1e-3 * 0.94);  // T1's: one class (generalization/calibration)
   } else if (n == "T3") {
     t.seed = 303;
     t.layers = layers(2.6, 2.34e-2, 4.563e-2);  // rough patches 1.3 x the first calibration's (generalization/calibration)
+    // Patches 0.7 x as wide, with sharper edges: a line meets more of them, the ground between
+    // stays smooth enough for 30 starts per surface (straight line 0.50 over 30 train surfaces).
+    t.mask_sharpness = 6;
+    t.mask_scale = 0.7;
   } else {
     throw InputError("terrain", "unknown terrain preset '" + name + "' (T1, T2 or T3)");
   }

@@ -116,9 +116,12 @@ TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {
   EXPECT_EQ(plain.terrain.mask_sharpness, preset.mask_sharpness);
   EXPECT_EQ(plain.terrain.layers[1].G, preset.layers[1].G);
   const WorldSpec scaled = campaign_world(
-      parse_campaign(base + R"(, "terrain_g_scales": [1, 1.3], "terrain_mask_sharpness": 6})", "c.json"), "T3", 4);
+      parse_campaign(base + R"(, "terrain_g_scales": [1, 1.3], "terrain_mask_sharpness": 3, "terrain_mask_scale": 1})", "c.json"),
+      "T3", 4);
   EXPECT_EQ(scaled.terrain.seed, preset.seed);  // the same realization, recalibrated
-  EXPECT_EQ(scaled.terrain.mask_sharpness, 6);
+  EXPECT_EQ(scaled.terrain.mask_sharpness, 3);  // T3's mask before its calibration is still reachable
+  EXPECT_EQ(scaled.terrain.mask_scale, 1);
+  EXPECT_EQ(plain.terrain.mask_scale, preset.mask_scale);
   EXPECT_EQ(plain.terrain.mask_offset, 0);
   EXPECT_EQ(campaign_world(parse_campaign(base + R"(, "terrain_mask_offset": 0.25})", "c.json"), "T3", 4).terrain.mask_offset, 0.25);
   EXPECT_DOUBLE_EQ(scaled.terrain.layers[0].G, preset.layers[0].G);
@@ -126,7 +129,7 @@ TEST(Campaign, CalibrationScalesMakeTheWorldsTerrain) {
   // A steeper mask alone makes another surface (the same phases, the patches weighted anew).
   TerrainSpec a = preset, b = preset;
   a.size = b.size = 20;
-  b.mask_sharpness = 6;
+  b.mask_sharpness = 2 * a.mask_sharpness;
   const Heightmap ha = generate_terrain(a), hb = generate_terrain(b);
   double most = 0;
   for (std::size_t k = 0; k < ha.z.size(); ++k) most = std::max(most, std::abs(double(ha.z[k]) - hb.z[k]));

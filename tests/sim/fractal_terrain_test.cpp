@@ -95,14 +95,25 @@ TEST(FractalTerrain, BadSpecsNameTheField) {
 
 // Every campaign's maps, missions and rows rest on these bits: a change to the generator that
 // moves them (an expression reordered, a new option not neutral at its default) must be seen
-// here, not in a campaign that no longer resumes from its cache. The value is the surface's as
-// every study so far made it (T3s1, 20 m at 0.1 m; its lidar map ecdbcb007c7e1d42 at
-// commit 5749599, the test runs' binaries, and after the mask scale).
-TEST(FractalTerrain, APresetsSurfaceKeepsItsBits) {
-  TerrainSpec t = terrain_preset("T3", 1);
+// here, not in a campaign that no longer resumes from its cache. The spec is written out (a
+// preset may be recalibrated): T3s1 as the studies up to commit 5749599 made it, 20 m at 0.1 m
+// (its lidar map's checksum then and after the mask scale: ecdbcb007c7e1d42).
+TEST(FractalTerrain, TheGeneratorKeepsItsBits) {
+  TerrainSpec t;
   t.size = 20;
+  t.seed = terrain_preset("T3", 1).seed;
+  t.mask_sharpness = 3;
+  WmLayer base, patch;
+  base.D = patch.D = 2.6;
+  base.G = 2.34e-2;
+  base.min_wavelength = 0.6;
+  patch.G = 4.563e-2;
+  patch.L = 12.5;
+  patch.masked = true;
+  t.layers = {base, patch};
   const Heightmap h = generate_terrain(t);
-  EXPECT_EQ(fnv1a64(h.z.data(), h.z.size() * sizeof(float)), 0x195d3e9bbabc812full) << std::hex << fnv1a64(h.z.data(), h.z.size() * sizeof(float));
+  const uint64_t bits = fnv1a64(h.z.data(), h.z.size() * sizeof(float));
+  EXPECT_EQ(bits, 0x195d3e9bbabc812full) << std::hex << bits;
 }
 
 // Rows of the mask where it crosses 0.5, summed: how many patch edges lines across the map meet.
@@ -116,6 +127,7 @@ long mask_crossings(const Heightmap& m) {
 TEST(FractalTerrain, ASmallerMaskScaleGivesMorePatchesAtTheSameShare) {
   TerrainSpec t = terrain_preset("T3", 2);
   t.resolution = 0.5;
+  t.mask_scale = 1;
   TerrainSpec fine = t;
   fine.mask_scale = 0.5;
   const Heightmap coarse_mask = roughness_mask(t), fine_mask = roughness_mask(fine);
