@@ -187,7 +187,7 @@ TEST(SimWorld, MissionsAreJoinedOnTheGroundTruthAndCached) {
 TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   test::TempDir dir;
   test::ServerProcess server(dir.file("data"));
-  WorldSpec spec = world_preset("T2", 40, 15, 1);
+  WorldSpec spec = world_preset("T3", 40, 15, 1);
   spec.missions.min_separation = 3;
   spec.missions.count = 12;
   const World world = make_world(spec, dir.file("cache"));
