@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The main job end to end on built-in defaults: start muons-server, make the fractal terrain
-# T1 and its virtual-lidar map, plan mission M3 through the server (1 m goal tolerance, as the
-# studies plan: a lidar shadow at the goal is planned round) with the paper's best
-# parameter set (PS3), drive the plan with the simulated Husky, and print the result.
+# T1 and its virtual-lidar map, plan mission M3 through the server for its default vehicle
+# profile (husky: the simulated Husky's measured limits and the planner settings chosen for
+# it) with the paper's best parameter set (PS3), drive the plan with the simulated Husky, and
+# print the result.
 # Installs what it needs first (run as root on a fresh Debian 12 machine).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,7 +28,7 @@ sim=("$build_dir/sim/muons-sim" --terrain T1 --cache-dir "$out/cache")
 "${sim[@]}" map
 "${sim[@]}" missions
 status=0
-"${sim[@]}" trial --mission 3 --params PS3 --seed 1 --goal-tolerance 1 --server "127.0.0.1:$port" --paths --out "$out/trial.json" || status=$?
+"${sim[@]}" trial --mission 3 --vehicle husky --params PS3 --seed 1 --server "127.0.0.1:$port" --paths --out "$out/trial.json" || status=$?
 "${sim[@]}" picture --trial "$out/trial.json" --out "$out/T1.png"
 echo "trial record: $out/trial.json; picture: $out/T1.png"
 exit "$status"
