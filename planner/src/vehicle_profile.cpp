@@ -293,16 +293,11 @@ const std::string& vehicle_field_names() {
 std::string vehicle_profile_json(const VehicleProfile& p) {
   std::ostringstream o;
   o.precision(17);
-  const VehicleModel& v = p.vehicle;
   o << "{\n  \"name\": \"" << json_escape(p.name) << "\",\n  \"description\": \"" << json_escape(p.description)
-    << "\",\n  \"vehicle\": {\"length\": " << v.length << ", \"width\": " << v.width
-    << ", \"roll_limit\": " << v.roll_limit << ", \"pitch_min\": " << v.pitch_min << ", \"pitch_max\": " << v.pitch_max
-    << ", \"roughness_limit\": " << v.roughness_limit << ", \"ground_clearance\": " << v.ground_clearance
-    << ", \"wheelbase\": " << v.wheelbase << ", \"track\": " << v.track << ", \"tyre_radius\": " << v.tyre_radius
-    << ", \"tyre_width\": " << v.tyre_width << ", \"tracking_margin\": " << v.tracking_margin
-    << ", \"drift_margin\": " << v.drift_margin << ", \"rough_climb_base\": " << v.rough_climb_base
-    << ", \"rough_climb_loss\": " << v.rough_climb_loss << ", \"patch_band\": " << v.patch_band
-    << ", \"body_height\": " << v.body_height << ", \"ta_cost_limit\": " << v.ta_cost_limit << "},\n  \"planner\": {\"partial_extensions\": "
+    << "\",\n  \"vehicle\": {";
+  for (const NamedField& field : kVehicleFields)
+    o << (&field == kVehicleFields ? "" : ", ") << "\"" << field.name << "\": " << p.vehicle.*field.member;
+  o << "},\n  \"planner\": {\"partial_extensions\": "
     << (p.planner.partial_extensions ? "true" : "false")
     << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
     << ", \"birrt_scale_with_map\": " << (p.planner.birrt_scale_with_map ? "true" : "false")

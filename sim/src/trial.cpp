@@ -59,8 +59,11 @@ VehicleModel request_vehicle(const TrialRequest& req) {
   if (req.vehicle) return *req.vehicle;
   const VehicleProfile* p = find_builtin_profile(req.server_profile.empty() ? "husky-paper" : req.server_profile);
   VehicleModel v = p ? p->vehicle : VehicleModel{};
-  for (const auto& [name, value] : req.vehicle_fields)
-    if (double* slot = vehicle_field(v, name)) *slot = value;
+  for (const auto& [name, value] : req.vehicle_fields) {
+    double* slot = vehicle_field(v, name);
+    if (!slot) throw InputError("vehicle", "no vehicle field named " + name);  // as a plan request says
+    *slot = value;
+  }
   return v;
 }
 
