@@ -196,6 +196,10 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::validate_start_offsets(plan.dry_run_start_offsets, "dry_run_start_offsets");
   if (!plan.dry_run_start_offsets.empty() && c.dry_run_plans() == 0)
     throw InputError("dry_run_start_offsets", "needs dry_run_plans >= 1 (there are no dry runs)");
+  TrialRequest{}.validate_min_progress(c.dry_run_min_progress_m(), "dry_run_min_progress_m");
+  if (c.dry_run_min_progress_m() != 0 && c.dry_run_plans() == 0)
+    throw InputError("dry_run_min_progress_m", "needs dry_run_plans >= 1 (there are no dry runs)");
+  plan.dry_run_min_progress = c.dry_run_min_progress_m();
   if (!c.server_profile().empty()) {
     for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},
                                     {c.measured_margin() != 0, "measured_margin"}, {c.rough_climb(), "rough_climb"},
@@ -466,6 +470,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.server_profile = plan.server_profile;
     if (plan.dry_run_weak_friction != 0) req.dry_run_weak_friction = plan.dry_run_weak_friction;
     req.dry_run_start_offsets = plan.dry_run_start_offsets;
+    req.dry_run_min_progress = plan.dry_run_min_progress;
     req.vehicle = vehicle;
     if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
     TrialRecord r;

@@ -1,5 +1,6 @@
 #include "drive.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 
@@ -39,6 +40,12 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
       next_record += o.record_period;
       window.emplace_back(t, here.head<2>());
       while (!window.empty() && window.front().first < t - o.stuck_seconds) window.pop_front();
+      const double w = std::min(o.progress_window, o.stuck_seconds);  // the window holds stuck_seconds
+      for (auto it = window.rbegin(); it != window.rend(); ++it)
+        if (it->first <= t - w + 0.5 * o.record_period) {  // the newest sample w s old
+          r.least_progress = std::min(r.least_progress, (here.head<2>() - it->second).norm());
+          break;
+        }
     }
     const auto finish = [&](DriveOutcome out) {
       r.traversed += (here - last).norm();

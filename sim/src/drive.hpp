@@ -3,6 +3,7 @@
 // paper's trials do: success within the goal tolerance, or rolled over, stuck, timed out,
 // or off the map.
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,7 @@ struct DriveOptions {
   double min_timeout = 30;      // s
   double rollover_angle = 1.0;  // rad of roll or pitch (57 deg): rolled over
   double record_period = 0.1;   // s between trajectory samples
+  double progress_window = 3;   // s over which DriveResult::least_progress is measured (<= stuck_seconds)
   PursuitParams pursuit;
 };
 
@@ -30,6 +32,9 @@ struct DriveResult {
   double time_s = 0;
   double traversed = 0;  // 3D length of the driven trajectory (TPL), m
   std::vector<Eigen::Vector3d> trajectory;  // base_link every record_period
+  // The least xy distance covered in any progress_window s of the drive (infinity when it
+  // lasted less): how near it came to stalling, since a stall is judged over stuck_seconds.
+  double least_progress = std::numeric_limits<double>::infinity();
   HuskyState final_state;
 };
 

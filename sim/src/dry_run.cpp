@@ -85,9 +85,10 @@ DriveResult drive_plan(const Heightmap& ground, const HuskyParams& vehicle, cons
 }
 
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
-            const DriveOptions& options, const std::vector<double>& start_offsets) {
+            const DriveOptions& options, const std::vector<double>& start_offsets, double min_progress) {
   const auto drives = [&](const HuskyParams& v, const std::vector<Eigen::Vector2d>& p) {
-    return drive_plan(ground, v, p, options).outcome == DriveOutcome::Success;
+    const DriveResult r = drive_plan(ground, v, p, options);
+    return r.outcome == DriveOutcome::Success && r.least_progress >= min_progress;
   };
   int passed = 0;
   for (const HuskyParams& v : vehicles) {

@@ -29,9 +29,12 @@ std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal = {}, doubl
 // segment, stopping at the first drive that fails (so a plan that passes all has
 // dry_run(...) == vehicles.size() + 2 x start_offsets.size()). A drive is chaotic where a
 // plan skims a knife edge: the same plan from a start 2 cm aside may stall or tip, and the
-// offsets find such plans (docs/SIMULATION.md, "Dry runs").
+// offsets find such plans (docs/SIMULATION.md, "Dry runs"). With `min_progress` > 0 a drive
+// passes only if it also covers that many metres in every options.progress_window s: where
+// the vehicle model crawls on the map (a climb or a step at its limit), the real ground,
+// rougher than the map, stops it.
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
-            const DriveOptions& options, const std::vector<double>& start_offsets = {});
+            const DriveOptions& options, const std::vector<double>& start_offsets = {}, double min_progress = 0);
 
 // `path` with its first point moved `offset` m to the left of its first segment (negative:
 // right).

@@ -98,6 +98,8 @@ trial:
   --dry-run-friction F    the weaker twin's tyre-ground friction in the dry runs (default 0.8)
   --dry-run-offsets D,... the dry runs also drive from starts D m to either side of the plan's
                           first segment (each in (0, 0.5]; default none)
+  --dry-run-min-progress M  a dry run also fails where the Husky covers less than M m in some
+                          3 s (in [0, 3); default 0: only a stall fails one)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -152,7 +154,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -342,6 +344,12 @@ int main(int argc, char** argv) {
         req.dry_run_start_offsets = cli::parse_list("--dry-run-offsets", *v, 1, 8);
         TrialRequest::validate_start_offsets(req.dry_run_start_offsets, "--dry-run-offsets");
         if (req.dry_run_plans == 0) throw InputError("--dry-run-offsets", "needs --dry-run-plans N (there are no dry runs)");
+      }
+      if (auto v = a.get("dry-run-min-progress")) {
+        req.dry_run_min_progress = cli::parse_double("--dry-run-min-progress", *v);
+        req.validate_min_progress(req.dry_run_min_progress, "--dry-run-min-progress");
+        if (req.dry_run_plans == 0)
+          throw InputError("--dry-run-min-progress", "needs --dry-run-plans N (there are no dry runs)");
       }
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));

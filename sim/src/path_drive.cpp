@@ -1,5 +1,6 @@
 #include "path_drive.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 #include "drive.hpp"
@@ -25,9 +26,13 @@ int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on
     const DriveResult r = drive_plan(ground, HuskyParams{}, xy, options);
     if (r.outcome == DriveOutcome::Success) ++reached;
     const HuskyState& s = r.final_state;
+    // least_progress_m: what dry_run's min_progress is compared with (null: under 3 s).
+    char least[32] = "null";
+    if (std::isfinite(r.least_progress)) std::snprintf(least, sizeof least, "%.4f", r.least_progress);
     if (json)
-      std::printf("{\"key\": \"%s\", \"outcome\": \"%s\", \"tpl_m\": %.4f, \"drive_time_s\": %.2f, \"end\": [%.3f, %.3f]}\n",
-                  json_escape(p.name).c_str(), drive_outcome_name(r.outcome), r.traversed, r.time_s, s.x, s.y);
+      std::printf("{\"key\": \"%s\", \"outcome\": \"%s\", \"tpl_m\": %.4f, \"drive_time_s\": %.2f, \"end\": [%.3f, %.3f], "
+                  "\"least_progress_m\": %s}\n",
+                  json_escape(p.name).c_str(), drive_outcome_name(r.outcome), r.traversed, r.time_s, s.x, s.y, least);
     else
       std::printf("%s: %s, TPL %.2f m in %.1f s simulated, ending at (%.2f, %.2f)\n", p.name.c_str(),
                   drive_outcome_name(r.outcome), r.traversed, r.time_s, s.x, s.y);

@@ -264,6 +264,16 @@ void TrialRequest::validate_start_offsets(const std::vector<double>& offsets, co
                                   "] m (to either side of the plan's first segment), got " + std::to_string(d));
 }
 
+void TrialRequest::validate_min_progress(double m, const std::string& field) const {
+  const double most = drive.pursuit.speed * drive.progress_window;
+  if (!std::isfinite(m) || m < 0 || m >= most) {
+    std::ostringstream o;
+    o << "must be in [0, " << most << ") m (covered in every " << drive.progress_window << " s of a dry run at the tracker's "
+      << drive.pursuit.speed << " m/s; 0: only a stall fails one), got " << m;
+    throw InputError(field, o.str());
+  }
+}
+
 int TrialRequest::dry_runs() const {
   return static_cast<int>(dry_run_vehicles().size() + 2 * dry_run_start_offsets.size());
 }
@@ -333,6 +343,9 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     TrialRequest::validate_start_offsets(req.dry_run_start_offsets, "dry_run_start_offsets");
     if (!req.dry_run_start_offsets.empty() && req.dry_run_plans == 0)
       throw InputError("dry_run_start_offsets", "needs dry_run_plans >= 1 (there are no dry runs)");
+    req.validate_min_progress(req.dry_run_min_progress, "dry_run_min_progress");
+    if (req.dry_run_min_progress > 0 && req.dry_run_plans == 0)
+      throw InputError("dry_run_min_progress", "needs dry_run_plans >= 1 (there are no dry runs)");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     PlanChoice c = choose_plan(
         req.dry_run_plans, req.dry_runs(),
@@ -342,7 +355,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
           return client.plan(map_id, m, attempt);
         },
         [&](const std::vector<Eigen::Vector2d>& xy) {
-          return dry_run(*world.map_ground, xy, vehicles, req.drive, req.dry_run_start_offsets);
+          return dry_run(*world.map_ground, xy, vehicles, req.drive, req.dry_run_start_offsets, req.dry_run_min_progress);
         });
     r.plans = c.plans;
     r.driven_plan = c.driven_plan;

@@ -85,6 +85,11 @@ struct TrialRequest {
   static constexpr double kMaxStartOffset = 0.5;
   // InputError naming `field` unless every offset is in (0, kMaxStartOffset] m.
   static void validate_start_offsets(const std::vector<double>& offsets, const std::string& field);
+  // A dry run also fails where the drive covers less than this (m) in some
+  // drive.progress_window s (dry_run's min_progress; 0: only a stall fails it).
+  double dry_run_min_progress = 0;
+  // InputError naming `field` unless m is in [0, the tracker's speed x the window).
+  void validate_min_progress(double m, const std::string& field) const;
   // How many drives a plan's dry runs make: the vehicles', then two per start offset.
   int dry_runs() const;
   DriveOptions drive;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "muons/error.hpp"
@@ -22,6 +23,8 @@ Heightmap grid(double size, float fill) {
 }
 
 double plane_z(double x, double y) { return 0.2 * x - 0.1 * y + 3.0; }
+
+constexpr double kRampDeg = 44, kRampRun = 2;  // a climb near the Husky's 45 degrees: it slows
 
 TEST(DryRun, MapHeightmapIsTheMapsSurfaceWithHolesFilled) {
   PointList pts;
@@ -87,6 +90,33 @@ TEST(DryRun, StartOffsetsFindAPlanWhoseDriveTurnsOnWhereItStarts) {
   EXPECT_EQ(r.dry_runs(), 6);
   for (const std::vector<double>& bad : {std::vector<double>{0}, {-0.02}, {0.6}, {std::nan("")}})
     EXPECT_THROW(TrialRequest::validate_start_offsets(bad, "dry_run_start_offsets"), InputError);
+}
+
+// How near a drive came to stalling: on open ground the Husky covers about its speed x 3 s
+// in every 3 s; up a ramp near its limit it slows. A dry run with a least progress between
+// the two passes the first and refuses the second, which a stall (0.25 m in 10 s) would not.
+TEST(DryRun, AMinimumProgressRefusesAPlanOnWhichTheHuskyCrawls) {
+  const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
+  const DriveResult open = drive_plan(grid(20, 0), HuskyParams{}, path, {});
+  ASSERT_EQ(open.outcome, DriveOutcome::Success);
+  EXPECT_GT(open.least_progress, 2.5);
+  EXPECT_LE(open.least_progress, 3.05);
+  Heightmap ramp = grid(20, 0);
+  for (int j = 0; j < ramp.ny; ++j)
+    for (int i = 0; i < ramp.nx; ++i)
+      ramp.at(i, j) = static_cast<float>(std::tan(kRampDeg * M_PI / 180) * std::clamp(ramp.x(i) + 1, 0.0, kRampRun));
+  const DriveResult climb = drive_plan(ramp, HuskyParams{}, path, {});
+  ASSERT_EQ(climb.outcome, DriveOutcome::Success);  // a stall never happens
+  EXPECT_LT(climb.least_progress, open.least_progress - 0.5);
+  const std::vector<HuskyParams> vehicles = dry_run_vehicles();
+  const double between = 0.5 * (climb.least_progress + open.least_progress);
+  EXPECT_EQ(dry_run(grid(20, 0), path, vehicles, {}, {}, between), 2);
+  EXPECT_EQ(dry_run(ramp, path, {HuskyParams{}}, {}, {}, 0), 1);
+  EXPECT_EQ(dry_run(ramp, path, {HuskyParams{}}, {}, {}, between), 0);
+  EXPECT_EQ(dry_run(grid(20, 0), path, vehicles, {}, {}, open.least_progress + 0.01), 0);
+  TrialRequest r;
+  for (double ok : {0.0, 1.0, 2.9}) EXPECT_NO_THROW(r.validate_min_progress(ok, "dry_run_min_progress"));
+  for (double bad : {-0.1, 3.0, std::nan("")}) EXPECT_THROW(r.validate_min_progress(bad, "dry_run_min_progress"), InputError);
 }
 
 PlanningClient::Plan plan_of(const std::string& outcome, double x, double ms) {
