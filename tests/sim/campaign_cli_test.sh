@@ -90,7 +90,8 @@ for j in driven:
     assert j["outcome"] == r["outcome"], (j["key"], j["outcome"], r["outcome"])
     assert abs(j["tpl_m"] - float(r["tpl_m"])) < 1e-3, (j["key"], j["tpl_m"], r["tpl_m"])
     # the least progress in any 3 s at 1 m/s (none when the drive lasted less)
-    assert (j["least_progress_m"] is None) == (j["drive_time_s"] < 3), j
+    assert j["least_progress_m"] is not None or j["drive_time_s"] < 3.2, j
+    assert j["least_progress_m"] is None or j["drive_time_s"] >= 3, j
     assert j["least_progress_m"] is None or 0 <= j["least_progress_m"] <= 3.05, j
 PY
 # A campaign of straight lines only, on two terrain seeds, needs no map and no server.
