@@ -27,6 +27,7 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
   Eigen::Vector3d last(s.x, s.y, s.z);
   r.trajectory.push_back(last);
   std::deque<std::pair<double, Eigen::Vector2d>> window;  // recent positions, for the stuck test
+  const double progress_window = std::min(o.progress_window, o.stuck_seconds);  // the window holds stuck_seconds
   double next_record = t0 + o.record_period;
   for (;;) {
     husky.step(pursuit.command(s.x, s.y, s.yaw));
@@ -40,9 +41,8 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
       next_record += o.record_period;
       window.emplace_back(t, here.head<2>());
       while (!window.empty() && window.front().first < t - o.stuck_seconds) window.pop_front();
-      const double w = std::min(o.progress_window, o.stuck_seconds);  // the window holds stuck_seconds
       for (auto it = window.rbegin(); it != window.rend(); ++it)
-        if (it->first <= t - w + 0.5 * o.record_period) {  // the newest sample w s old
+        if (it->first <= t - progress_window + 0.5 * o.record_period) {  // the newest sample that old
           r.least_progress = std::min(r.least_progress, (here.head<2>() - it->second).norm());
           break;
         }
