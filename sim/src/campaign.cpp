@@ -189,16 +189,16 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::validate_dry_run_plans(c.dry_run_plans(), "dry_run_plans");
   plan.dry_run_plans = c.dry_run_plans();
   TrialRequest::validate_weak_friction(c.dry_run_weak_friction(), "dry_run_weak_friction");
-  if (c.dry_run_weak_friction() != 0 && c.dry_run_plans() == 0)
-    throw InputError("dry_run_weak_friction", "needs dry_run_plans >= 1 (there are no dry runs)");
+  TrialRequest::require_dry_runs(c.dry_run_weak_friction() != 0, c.dry_run_plans(), "dry_run_weak_friction",
+                                 "dry_run_plans");
   plan.dry_run_weak_friction = c.dry_run_weak_friction();
   plan.dry_run_start_offsets.assign(c.dry_run_start_offsets().begin(), c.dry_run_start_offsets().end());
   TrialRequest::validate_start_offsets(plan.dry_run_start_offsets, "dry_run_start_offsets");
-  if (!plan.dry_run_start_offsets.empty() && c.dry_run_plans() == 0)
-    throw InputError("dry_run_start_offsets", "needs dry_run_plans >= 1 (there are no dry runs)");
+  TrialRequest::require_dry_runs(!plan.dry_run_start_offsets.empty(), c.dry_run_plans(), "dry_run_start_offsets",
+                                 "dry_run_plans");
   TrialRequest{}.validate_min_progress(c.dry_run_min_progress_m(), "dry_run_min_progress_m");
-  if (c.dry_run_min_progress_m() != 0 && c.dry_run_plans() == 0)
-    throw InputError("dry_run_min_progress_m", "needs dry_run_plans >= 1 (there are no dry runs)");
+  TrialRequest::require_dry_runs(c.dry_run_min_progress_m() != 0, c.dry_run_plans(), "dry_run_min_progress_m",
+                                 "dry_run_plans");
   plan.dry_run_min_progress = c.dry_run_min_progress_m();
   if (!c.server_profile().empty()) {
     for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},

@@ -338,18 +338,18 @@ int main(int argc, char** argv) {
         const double f = cli::parse_double("--dry-run-friction", *v);
         if (f == 0) throw InputError("--dry-run-friction", "must be in (0, 1]");
         TrialRequest::validate_weak_friction(f, "--dry-run-friction");
+        TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-friction", "--dry-run-plans");
         req.dry_run_weak_friction = f;
       }
       if (auto v = a.get("dry-run-offsets")) {
         req.dry_run_start_offsets = cli::parse_list("--dry-run-offsets", *v, 1, 8);
         TrialRequest::validate_start_offsets(req.dry_run_start_offsets, "--dry-run-offsets");
-        if (req.dry_run_plans == 0) throw InputError("--dry-run-offsets", "needs --dry-run-plans N (there are no dry runs)");
+        TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-offsets", "--dry-run-plans");
       }
       if (auto v = a.get("dry-run-min-progress")) {
         req.dry_run_min_progress = cli::parse_double("--dry-run-min-progress", *v);
         req.validate_min_progress(req.dry_run_min_progress, "--dry-run-min-progress");
-        if (req.dry_run_plans == 0)
-          throw InputError("--dry-run-min-progress", "needs --dry-run-plans N (there are no dry runs)");
+        TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-min-progress", "--dry-run-plans");
       }
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));

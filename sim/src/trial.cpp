@@ -283,6 +283,11 @@ void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
     throw InputError(field, "must be in [0, " + std::to_string(kMaxDryRunPlans) + "] (0: no dry runs, the paper's trial)");
 }
 
+void TrialRequest::require_dry_runs(bool used, int dry_run_plans, const std::string& field,
+                                    const std::string& plans_field) {
+  if (used && dry_run_plans == 0) throw InputError(field, "needs " + plans_field + " >= 1 (there are no dry runs)");
+}
+
 PlanChoice choose_plan(int dry_run_plans, int dry_runs, const std::function<PlanningClient::Plan(int k)>& plan_k,
                        const std::function<int(const std::vector<Eigen::Vector2d>&)>& dry_run) {
   PlanChoice c;
@@ -341,11 +346,11 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     TrialRequest::validate_dry_run_plans(req.dry_run_plans, "dry_run_plans");
     if (req.dry_run_plans > 0 && !world.map_ground) throw InputError("dry_run_plans", "the world has no map to dry-run on");
     TrialRequest::validate_start_offsets(req.dry_run_start_offsets, "dry_run_start_offsets");
-    if (!req.dry_run_start_offsets.empty() && req.dry_run_plans == 0)
-      throw InputError("dry_run_start_offsets", "needs dry_run_plans >= 1 (there are no dry runs)");
+    TrialRequest::require_dry_runs(!req.dry_run_start_offsets.empty(), req.dry_run_plans, "dry_run_start_offsets",
+                                   "dry_run_plans");
     req.validate_min_progress(req.dry_run_min_progress, "dry_run_min_progress");
-    if (req.dry_run_min_progress > 0 && req.dry_run_plans == 0)
-      throw InputError("dry_run_min_progress", "needs dry_run_plans >= 1 (there are no dry runs)");
+    TrialRequest::require_dry_runs(req.dry_run_min_progress > 0, req.dry_run_plans, "dry_run_min_progress",
+                                   "dry_run_plans");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     PlanChoice c = choose_plan(
         req.dry_run_plans, req.dry_runs(),

@@ -75,6 +75,9 @@ struct TrialRequest {
   static constexpr int kMaxDryRunPlans = 20;
   // InputError naming `field` unless n is in [0, kMaxDryRunPlans].
   static void validate_dry_run_plans(int n, const std::string& field);
+  // InputError naming `field` if an option of the dry runs is set (`used`) where
+  // `dry_run_plans` (named `plans_field`) asks for none.
+  static void require_dry_runs(bool used, int dry_run_plans, const std::string& field, const std::string& plans_field);
   double dry_run_weak_friction = kDefaultWeakFriction;  // the dry runs' weaker twin (dry_run_vehicles)
   static constexpr double kDefaultWeakFriction = 0.8;
   // InputError naming `field` unless f is 0 (the default) or in (0, 1].
