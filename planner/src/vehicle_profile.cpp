@@ -37,14 +37,16 @@ VehicleProfile husky_paper() {
 // says otherwise. The refinement's 100,000 TA evaluations (about half a second idle) give
 // SR 0.915-0.922 on the train screens where 200,000 (twice the time) give 0.922-0.933 and
 // 25,000 fall to 0.896: half the time for about 0.01 of SR (docs/VEHICLES.md). Its terrain
-// cost 1 gives 0.937 against 0.917 on 540 train trials (stuck 34 -> 20); 3 no better.
+// cost: 1 gave 0.937 against 0.917 on 540 train trials (stuck 34 -> 20); 3 with the study's
+// shifted-start dry runs 0.954 on the old classes and 0.956 against 0.944 on the recalibrated
+// ones (540 paired train trials each), the configuration the test run of record measures.
 ProfilePlanner measured_planner() {
   ProfilePlanner p;
   p.partial_extensions = true;
   p.birrt_max_iterations = 200000;
   p.birrt_scale_with_map = true;
   p.refine_evaluations = 100000;
-  p.w_terrain = 1.0;
+  p.w_terrain = 3.0;
   p.allow_untraversable_start = true;
   p.goal_tolerance = 1.0;
   return p;
