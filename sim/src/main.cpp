@@ -48,7 +48,7 @@ commands:
   missions  list a terrain's missions
   trial     plan one mission through muons-server and drive it with the Husky
   picture   draw a terrain with its missions (and a trial's paths) as PNG
-  drive     drive given paths (--paths FILE) with the Husky on the terrain (--on-map: on the
+  drive     drive given paths (--paths-file FILE) with the Husky on the terrain (--on-map: on the
             dry runs' heightmap of the lidar map) and print each outcome; no server
   capability  measure what the simulated Husky drives (steps, bumps, slopes) and print the
             measured vehicle profile beside the paper's limits
@@ -108,6 +108,8 @@ drive:
                           lines of {"key": ..., "waypoints": [[x, y], ...]} (a campaign's paths file)
   --on-map                drive on the dry runs' heightmap of the lidar map instead of the terrain
   --json                  print the JSON record instead of a summary
+  --trajectory            with --json: each record also holds the driven trajectory ([x, y, z]
+                          of the Husky's base every 0.1 s)
 picture:
   --trial FILE            a trial's JSON (written with --paths) whose paths to draw
   --ta                    tint the ground TA refuses on the lidar map (worst over 8 headings)
@@ -158,7 +160,7 @@ int main(int argc, char** argv) {
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
-                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "quiet", "worker",
+                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "trajectory", "quiet", "worker",
                  "rough-climb", "ta", "on-map"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
@@ -413,6 +415,7 @@ int main(int argc, char** argv) {
     if (cmd == "drive") {
       const std::string file = a.require("paths-file");
       given = read_paths_json(cli::read_file(file, "--paths-file"), file);
+      if (a.flag("trajectory") && !a.flag("json")) throw InputError("--trajectory", "needs --json (it is a field of the JSON record)");
     }
     const World world = make_world(spec, cache, progress, {true, cmd != "map" && cmd != "drive"});
     if (cmd == "map") {
@@ -488,7 +491,7 @@ int main(int argc, char** argv) {
       }
       return r.outcome == "success" ? 0 : 1;
     }
-    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"));
+    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"), a.flag("trajectory"));
     throw InputError("command", "unknown command '" + cmd + "' (map, missions, trial, picture, drive, campaign, merge)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-sim: error: %s\n", e.what());

@@ -9,7 +9,7 @@
 
 namespace muons::sim {
 
-int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json) {
+int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json, bool trajectory) {
   if (on_map && !world.map_ground) throw InputError("--on-map", "the world has no lidar map");
   const Heightmap& ground = on_map ? *world.map_ground : world.terrain;
   const DriveOptions options;  // a trial's
@@ -29,11 +29,18 @@ int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on
     // least_progress_m: what dry_run's min_progress is compared with (null: under 3 s).
     char least[32] = "null";
     if (std::isfinite(r.least_progress)) std::snprintf(least, sizeof least, "%.4f", r.least_progress);
-    if (json)
+    if (json) {
       std::printf("{\"key\": \"%s\", \"outcome\": \"%s\", \"tpl_m\": %.4f, \"drive_time_s\": %.2f, \"end\": [%.3f, %.3f], "
-                  "\"least_progress_m\": %s}\n",
+                  "\"least_progress_m\": %s",
                   json_escape(p.name).c_str(), drive_outcome_name(r.outcome), r.traversed, r.time_s, s.x, s.y, least);
-    else
+      if (trajectory) {
+        std::printf(", \"trajectory\": [");
+        for (std::size_t k = 0; k < r.trajectory.size(); ++k)
+          std::printf("%s[%.3f, %.3f, %.3f]", k ? ", " : "", r.trajectory[k].x(), r.trajectory[k].y(), r.trajectory[k].z());
+        std::printf("]");
+      }
+      std::printf("}\n");
+    } else
       std::printf("%s: %s, TPL %.2f m in %.1f s simulated, ending at (%.2f, %.2f)\n", p.name.c_str(),
                   drive_outcome_name(r.outcome), r.traversed, r.time_s, s.x, s.y);
   }

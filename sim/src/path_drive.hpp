@@ -10,8 +10,9 @@
 namespace muons::sim {
 
 // Drives every path (xy only; muons::read_paths_json reads them) from its first waypoint as
-// a trial does, prints one line per path (JSON lines with `json`) and returns 0 when all
-// reach their goal, 1 otherwise.
-int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json);
+// a trial does, prints one line per path (JSON lines with `json`, each with the driven
+// trajectory too with `trajectory`) and returns 0 when all reach their goal, 1 otherwise.
+int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json,
+                bool trajectory = false);
 
 }  // namespace muons::sim

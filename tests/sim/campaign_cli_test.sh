@@ -77,7 +77,7 @@ PY
 # muons-sim drive replays the campaign's paths without a server: the drive is deterministic,
 # so every replayed path ends as its row says.
 "$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" \
-  --paths-file "$work/full.csv.paths.jsonl" --json >"$work/replay.out" 2>"$work/replay.err"
+  --paths-file "$work/full.csv.paths.jsonl" --json --trajectory >"$work/replay.out" 2>"$work/replay.err"
 [ $? -le 1 ] || fail "drive: $(tail -3 "$work/replay.err")"
 /usr/bin/python3 - "$work/full.csv" "$work/replay.out" <<'PY' || fail "replayed drives differ from the rows"
 import csv, json, sys
@@ -93,7 +93,17 @@ for j in driven:
     assert j["least_progress_m"] is not None or j["drive_time_s"] < 3.2, j
     assert j["least_progress_m"] is None or j["drive_time_s"] >= 3, j
     assert j["least_progress_m"] is None or 0 <= j["least_progress_m"] <= 3.05, j
+    # the driven trajectory: from the path's start to the drive's end, TPL long
+    t = j["trajectory"]
+    assert len(t) >= 2 and all(len(q) == 3 for q in t), j["key"]
+    assert abs(t[-1][0] - j["end"][0]) < 2e-3 and abs(t[-1][1] - j["end"][1]) < 2e-3, j["key"]
+    length = sum(sum((b - a) ** 2 for a, b in zip(p, q)) ** 0.5 for p, q in zip(t, t[1:]))
+    assert abs(length - j["tpl_m"]) < 0.02 + 0.002 * j["tpl_m"], (j["key"], length, j["tpl_m"])
 PY
+# --trajectory is a field of the JSON record only.
+"$build/sim/muons-sim" drive --terrain T2 --size 30 --paths-file "$work/full.csv.paths.jsonl" --trajectory \
+  >/dev/null 2>"$work/traj.err" && fail "drive --trajectory without --json passed"
+grep -q -- "--trajectory: needs --json" "$work/traj.err" || fail "drive --trajectory without --json: $(cat "$work/traj.err")"
 # A campaign of straight lines only, on two terrain seeds, needs no map and no server.
 cat >"$work/b.json" <<JSON
 {"name": "b", "terrains": ["T2"], "terrain_seeds": [1, 3], "missions_per_terrain": 2, "terrain_size": 30,
