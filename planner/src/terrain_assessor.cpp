@@ -101,11 +101,11 @@ Assessment TerrainAssessor::assess(double x, double y, double yaw, std::optional
 
 Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw) const {
   Assessment a = assess_footprint(x, y, zs, yaw);
-  if (!a.traversable || a.forgiven || vehicle_.drift_margin <= 0) return a;
-  // The vehicle drifted to either side: on the surface there (the level of this pose), it must pass too.
-  const double d = vehicle_.drift_margin, lx = -std::sin(yaw) * d, ly = std::cos(yaw) * d;
-  for (const double side : {1.0, -1.0}) {
-    const double xs = x + side * lx, ys = y + side * ly;
+  if (!a.traversable || a.forgiven) return a;
+  // The vehicle displaced `d` to its left (d < 0: right), on the surface there (the level of
+  // this pose), must pass too; the pose itself stays the footprint's.
+  const auto passes_beside = [&](double d) {
+    const double xs = x - std::sin(yaw) * d, ys = y + std::cos(yaw) * d;
     const auto z = surface_near(xs, ys, zs);
     Assessment b;
     if (z) {
@@ -114,13 +114,20 @@ Assessment TerrainAssessor::assess_at(double x, double y, double zs, double yaw)
       ++evaluations_;
       b.reason = map_->bounds().contains_xy(xs, ys) ? TaReason::Hole : TaReason::OffMap;
     }
-    if (b.traversable) continue;
+    if (b.traversable) return true;
     a.traversable = false;
     a.reason = b.reason;
     a.beside = true;
     forgive(a);
+    return false;
+  };
+  // Drift to either side.
+  if (vehicle_.drift_margin > 0 && !(passes_beside(vehicle_.drift_margin) && passes_beside(-vehicle_.drift_margin)))
     return a;
-  }
+  // A slide downhill: positive roll raises the left side (R = Rz Ry Rx), so the ground falls
+  // to the right.
+  const double slide = vehicle_.slide_per_roll * std::abs(a.pose.roll);
+  if (slide > 1e-3) passes_beside(a.pose.roll > 0 ? -slide : slide);
   return a;
 }
 

@@ -46,6 +46,9 @@ void VehicleModel::validate() const {
   if (!std::isfinite(drift_margin) || drift_margin < 0)
     throw InputError("vehicle.drift_margin", "must be a finite number >= 0 (0: none)");
   at_most("drift_margin", drift_margin, 10);
+  if (!std::isfinite(slide_per_roll) || slide_per_roll < 0)
+    throw InputError("vehicle.slide_per_roll", "must be a finite number >= 0 (m per rad of roll; 0: none)");
+  at_most("slide_per_roll", slide_per_roll, 20);
   if (!std::isfinite(rough_climb_base) || rough_climb_base < 0 || rough_climb_base >= M_PI / 2)
     throw InputError("vehicle.rough_climb_base", "must be in [0, pi/2) (rad; 0: off), got " + std::to_string(rough_climb_base));
   if (!std::isfinite(rough_climb_loss) || rough_climb_loss < 0)

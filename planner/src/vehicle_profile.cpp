@@ -158,6 +158,7 @@ constexpr NamedField kVehicleFields[] = {
     {"tyre_width", &VehicleModel::tyre_width},
     {"tracking_margin", &VehicleModel::tracking_margin},
     {"drift_margin", &VehicleModel::drift_margin},
+    {"slide_per_roll", &VehicleModel::slide_per_roll},
     {"rough_climb_base", &VehicleModel::rough_climb_base},
     {"rough_climb_loss", &VehicleModel::rough_climb_loss},
     {"patch_band", &VehicleModel::patch_band},

@@ -159,6 +159,7 @@ const std::vector<VehicleFlag>& vehicle_flags() {
       {"ground-clearance", &VehicleModel::ground_clearance},
       {"tracking-margin", &VehicleModel::tracking_margin},
       {"drift-margin", &VehicleModel::drift_margin},
+      {"slide-per-roll", &VehicleModel::slide_per_roll},
       {"patch-band", &VehicleModel::patch_band},
       {"body-height", &VehicleModel::body_height},
       {"ta-cost-limit", &VehicleModel::ta_cost_limit},
@@ -175,8 +176,9 @@ std::set<std::string> vehicle_options() {
 const char* kVehicleUsage = R"(  --vehicle NAME|FILE   vehicle profile: husky (default: the measured Husky and planner),
                         husky-paper (the paper's), or a JSON profile file (docs/VEHICLES.md)
   --length M --width M --roll-limit RAD --pitch-min RAD --pitch-max RAD --roughness-limit M
-  --ground-clearance M --tracking-margin M --drift-margin M --patch-band M --body-height M
-  --ta-cost-limit C     override one field of the profile's vehicle
+  --ground-clearance M --tracking-margin M --drift-margin M --slide-per-roll M/RAD
+  --patch-band M --body-height M --ta-cost-limit C
+                        override one field of the profile's vehicle
 )";
 
 VehicleProfile vehicle_profile_arg(const std::string& value) {

@@ -34,6 +34,7 @@ VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel v) {
   if (in.has_tyre_width()) v.tyre_width = in.tyre_width();
   if (in.has_tracking_margin()) v.tracking_margin = in.tracking_margin();
   if (in.has_drift_margin()) v.drift_margin = in.drift_margin();
+  if (in.has_slide_per_roll()) v.slide_per_roll = in.slide_per_roll();
   if (in.has_rough_climb_base()) v.rough_climb_base = in.rough_climb_base();
   if (in.has_rough_climb_loss()) v.rough_climb_loss = in.rough_climb_loss();
   if (in.has_patch_band()) v.patch_band = in.patch_band();
@@ -75,6 +76,7 @@ void to_proto(const VehicleModel& v, v1::VehicleLimits* l) {
   l->set_tyre_width(v.tyre_width);
   l->set_tracking_margin(v.tracking_margin);
   l->set_drift_margin(v.drift_margin);
+  l->set_slide_per_roll(v.slide_per_roll);
   l->set_rough_climb_base(v.rough_climb_base);
   l->set_rough_climb_loss(v.rough_climb_loss);
   l->set_patch_band(v.patch_band);

@@ -177,6 +177,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
     }
     plan.ta_cost_limit = c.ta_cost_limit();
   }
+  if (!std::isfinite(c.slide_per_roll()) || c.slide_per_roll() < 0 || c.slide_per_roll() > 20)
+    throw InputError("slide_per_roll", "must be a finite number in [0, 20] (m per rad of roll; 0: off)");
+  plan.slide_per_roll = c.slide_per_roll();
   plan.allow_untraversable_start = c.allow_untraversable_start();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();
@@ -426,11 +429,13 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   std::optional<VehicleModel> vehicle;  // unset: the planner's defaults, the paper's limits
   if (plan.vehicle_profile == "measured")
     vehicle = measured_vehicle(cached_capability(run.cache_dir), plan.measured_margin, plan.rough_climb);
-  if ((plan.tracking_margin_m > 0 || plan.drift_margin_m > 0 || plan.ta_cost_limit > 0) && plan.server_profile.empty()) {
+  if ((plan.tracking_margin_m > 0 || plan.drift_margin_m > 0 || plan.ta_cost_limit > 0 || plan.slide_per_roll > 0) &&
+      plan.server_profile.empty()) {
     if (!vehicle) vehicle = VehicleModel{};
     vehicle->tracking_margin = plan.tracking_margin_m;
     vehicle->drift_margin = plan.drift_margin_m;
     vehicle->ta_cost_limit = plan.ta_cost_limit;
+    vehicle->slide_per_roll = plan.slide_per_roll;
   }
 
   std::size_t finished = 0, ok = 0;
@@ -473,6 +478,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_min_progress = plan.dry_run_min_progress;
     req.vehicle = vehicle;
     if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
+    if (!plan.server_profile.empty() && plan.slide_per_roll > 0) req.vehicle_fields.emplace_back("slide_per_roll", plan.slide_per_roll);
     TrialRecord r;
     try {
       const std::string label = terrain_label(tr.terrain, tr.terrain_seed);

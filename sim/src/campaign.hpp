@@ -41,6 +41,7 @@ struct CampaignPlan {
   double tracking_margin_m = 0;  // added to the profile's vehicle (0: none)
   double drift_margin_m = 0;     // likewise
   double ta_cost_limit = 0;      // likewise (with server_profile: an override of its field)
+  double slide_per_roll = 0;     // likewise
   bool allow_untraversable_start = false;  // plan requests' (the vehicle stands at the start)
   double refine_time_s = 0;      // plan requests refine this long after the three phases
   int64_t refine_evaluations = 0;  // ... or for this many TA evaluations (the same rows anywhere)

@@ -88,6 +88,7 @@ trial:
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --drift-margin M        the vehicle displaced M m to either side of each pose must pass TA too
+  --slide-per-roll S      ... and displaced S x |roll| m downhill (m per rad; 0: off)
   --ta-cost-limit C       a pose's mean of roll, pitch and roughness over their limits must not exceed C
   --refine-time S         after the three phases, however long they took, refine for at most S s
   --refine-evaluations N  refine for at most N TA evaluations (the same path on any machine)
@@ -381,7 +382,7 @@ int main(int argc, char** argv) {
       } else {
         for (const cli::VehicleFlag& f : cli::vehicle_flags())
           if (a.get(f.flag) && std::string(f.flag) != "tracking-margin" && std::string(f.flag) != "drift-margin" &&
-              std::string(f.flag) != "ta-cost-limit")
+              std::string(f.flag) != "ta-cost-limit" && std::string(f.flag) != "slide-per-roll")
             throw InputError(std::string("--") + f.flag, "overrides a field of the server's profile: give --vehicle NAME|FILE too");
       }
       const std::string profile = a.get("vehicle-profile").value_or("paper");
@@ -403,6 +404,12 @@ int main(int argc, char** argv) {
         if (!req.vehicle) req.vehicle = VehicleModel{};
         req.vehicle->drift_margin = cli::parse_double("--drift-margin", *v);
         if (!(req.vehicle->drift_margin >= 0)) throw InputError("--drift-margin", "must be >= 0 (m)");
+      }
+      if (auto v = a.get("slide-per-roll")) {
+        if (!req.vehicle) req.vehicle = VehicleModel{};
+        req.vehicle->slide_per_roll = cli::parse_double("--slide-per-roll", *v);
+        if (!(req.vehicle->slide_per_roll >= 0 && req.vehicle->slide_per_roll <= 20))
+          throw InputError("--slide-per-roll", "must be in [0, 20] (m per rad of roll; 0: off)");
       }
       if (auto v = a.get("ta-cost-limit")) {
         if (!req.vehicle) req.vehicle = VehicleModel{};

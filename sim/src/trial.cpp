@@ -231,6 +231,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     if (request.vehicle->ground_clearance > 0) v->set_ground_clearance(request.vehicle->ground_clearance);
     if (request.vehicle->tracking_margin > 0) v->set_tracking_margin(request.vehicle->tracking_margin);
     if (request.vehicle->drift_margin > 0) v->set_drift_margin(request.vehicle->drift_margin);
+    if (request.vehicle->slide_per_roll > 0) v->set_slide_per_roll(request.vehicle->slide_per_roll);
     if (request.vehicle->ta_cost_limit > 0) v->set_ta_cost_limit(request.vehicle->ta_cost_limit);
     if (request.vehicle->rough_climb_base > 0) {
       v->set_rough_climb_base(request.vehicle->rough_climb_base);

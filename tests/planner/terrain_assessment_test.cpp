@@ -368,5 +368,43 @@ TEST(TerrainAssessment, DriftMarginKeepsPosesAwayFromADrop) {
   }
 }
 
+TEST(TerrainAssessment, SlideKeepsTiltedPosesAwayFromADropDownhill) {
+  // A 0.2 rad side slope falling towards +y, cut by a 1 m drop at y = 0.75 m: facing +x the
+  // ground falls to the left. Without a slide the footprint on y = 0 passes (0.34 m to its
+  // side and the 0.25 m reach of its points' roughness stay short of the edge).
+  const double tan_slope = std::tan(0.2);
+  auto map = test::heightfield_map(-4, -4, 4, 4, [&](double, double y) { return -tan_slope * y - (y > 0.75 ? 1.0 : 0.0); }, 0.05);
+  VehicleModel plain, sliding;
+  sliding.slide_per_roll = 3.0;  // 0.2 rad: 0.6 m downhill, over the edge
+  const TerrainAssessor p(map, plain), s(map, sliding);
+  const Assessment on_line = p.assess(0, 0, 0.0);
+  ASSERT_TRUE(on_line.traversable) << ta_reason_name(on_line.reason);
+  EXPECT_NEAR(std::abs(on_line.pose.roll), 0.2, 0.02);
+  const Assessment slid = s.assess(0, 0, 0.0);
+  EXPECT_FALSE(slid.traversable);
+  EXPECT_TRUE(slid.beside);
+  EXPECT_NEAR(slid.pose.roll, on_line.pose.roll, 1e-12);  // the pose is the footprint's own
+  // Facing -x the downhill side is the right: the same pose fails.
+  EXPECT_FALSE(s.assess(0, 0, M_PI).traversable);
+  // Only downhill counts: with the drop uphill (a mirror map, falling away from it) it passes,
+  // where a drift margin of the same 0.6 m would fail it.
+  auto uphill = test::heightfield_map(-4, -4, 4, 4, [&](double, double y) { return tan_slope * y - (y > 0.75 ? 1.0 : 0.0); }, 0.05);
+  VehicleModel drifting;
+  drifting.drift_margin = 0.6;
+  EXPECT_TRUE(TerrainAssessor(uphill, sliding).assess(0, 0, 0.0).traversable);
+  EXPECT_FALSE(TerrainAssessor(uphill, drifting).assess(0, 0, 0.0).traversable);
+  // On level ground nothing slides: the drop 0.6 m away leaves the pose alone.
+  auto level = test::heightfield_map(-4, -4, 4, 4, [](double, double y) { return y > 0.6 ? -1.0 : 0.0; }, 0.05);
+  EXPECT_TRUE(TerrainAssessor(level, sliding).assess(0, 0, 0.0).traversable);
+  VehicleModel bad;
+  bad.slide_per_roll = -1;
+  try {
+    TerrainAssessor(map, bad);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "vehicle.slide_per_roll");
+  }
+}
+
 }  // namespace
 }  // namespace muons

@@ -460,6 +460,7 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     put.mutable_profile()->mutable_vehicle()->set_width(0.5);
     put.mutable_profile()->mutable_vehicle()->set_roughness_limit(0.1);
     put.mutable_profile()->mutable_planner()->set_w_terrain(1.5);
+    put.mutable_profile()->mutable_vehicle()->set_slide_per_roll(2.5);
     v1::VehicleProfile stored;
     grpc::ClientContext pctx;
     api.prepare(pctx);
@@ -468,6 +469,7 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     EXPECT_DOUBLE_EQ(stored.vehicle().length(), VehicleModel{}.length);   // unset: the paper's vehicle
     EXPECT_TRUE(stored.planner().partial_extensions());                  // unset: the measured planner
     EXPECT_DOUBLE_EQ(stored.planner().w_terrain(), 1.5);
+    EXPECT_DOUBLE_EQ(stored.vehicle().slide_per_roll(), 2.5);
     EXPECT_TRUE(stored.planner().birrt_scale_with_map());
     const auto refused_put = [&](const std::function<void(v1::VehicleProfile&)>& edit, const std::string& field) {
       v1::PutVehicleProfileRequest bad = put;
@@ -483,6 +485,7 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_birrt_max_iterations(-5); },
                 "profile.planner.birrt_max_iterations");
     refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_w_terrain(-1); }, "profile.planner.w_terrain");
+    refused_put([](v1::VehicleProfile& p) { p.mutable_vehicle()->set_slide_per_roll(-1); }, "profile.vehicle.slide_per_roll");
     refused_put([](v1::VehicleProfile& p) { p.set_name("Cart!"); }, "profile.name");
     refused_put([](v1::VehicleProfile& p) { p.set_name("husky"); }, "profile.name");
   }

@@ -104,6 +104,8 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("sets_per_mission": 2})"), "sets_per_mission");
   EXPECT_EQ(field(ok + R"("terrain_g_scales": [-1]})"), "terrain_g_scales");
   EXPECT_EQ(field(ok + R"("drift_margin_m": -0.1})"), "drift_margin_m");
+  EXPECT_EQ(field(ok + R"("slide_per_roll": -1})"), "slide_per_roll");
+  EXPECT_EQ(field(ok + R"("slide_per_roll": 25})"), "slide_per_roll");
   EXPECT_EQ(field(ok + R"("terrain_g_scales": [1, 1, 1]})"), "terrain_g_scales");  // the presets have two layers
   EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": -1})"), "terrain_mask_sharpness");
   EXPECT_EQ(field(ok + R"("terrain_mask_sharpness": 60})"), "terrain_mask_sharpness");
@@ -192,12 +194,13 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
     "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000,
     "dry_run_weak_friction": 0.6, "w_terrain": 1.5, "dry_run_start_offsets": [0.02, 0.05], "ta_cost_limit": 0.8,
-    "dry_run_min_progress_m": 1.2})",
+    "dry_run_min_progress_m": 1.2, "slide_per_roll": 2.5})",
                                        "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
   EXPECT_DOUBLE_EQ(p.dry_run_min_progress, 1.2);
   EXPECT_EQ(p.dry_run_start_offsets, (std::vector<double>{0.02, 0.05}));
   EXPECT_DOUBLE_EQ(p.ta_cost_limit, 0.8);
+  EXPECT_DOUBLE_EQ(p.slide_per_roll, 2.5);
   EXPECT_DOUBLE_EQ(p.dry_run_weak_friction, 0.6);
   EXPECT_EQ(p.refine_evaluations, 200000);
   EXPECT_TRUE(p.allow_untraversable_start);
@@ -221,6 +224,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.ta_cost_limit, 0);
   EXPECT_FALSE(paper.allow_untraversable_start);
   EXPECT_EQ(paper.drift_margin_m, 0);
+  EXPECT_EQ(paper.slide_per_roll, 0);
 }
 
 TEST(Campaign, TheMeasuredProfilesMarginAndRoughClimbAreReadAndNeedThatProfile) {

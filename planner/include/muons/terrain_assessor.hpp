@@ -24,7 +24,7 @@ struct Assessment {
   double roughness = 0;   // largest per-point roughness in the patch (and its tracking margin)
   int points = 0;         // points in the patch
   bool forgiven = false;  // failed TA (reason says why) but lies in the forgiven start footprint
-  bool beside = false;    // failed at the pose displaced by the vehicle's drift_margin (reason: why there)
+  bool beside = false;    // failed at the pose displaced by the vehicle's drift_margin or slide (reason: why there)
 };
 
 struct EdgeCheck {

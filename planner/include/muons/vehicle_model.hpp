@@ -40,6 +40,11 @@ struct VehicleModel {
   // plane, roll, pitch, roughness, obstacles, coverage): a path may not run along a drop
   // closer than this. Costs two more footprint assessments per pose.
   double drift_margin = 0;
+  // Slide (not in the paper; 0: off). On a side slope a skid-steer vehicle slides downhill,
+  // further the steeper the roll, and its tracker does not win it back at once: the vehicle
+  // displaced slide_per_roll x |roll| (m per rad of the pose's roll) to the downhill side must
+  // pass TA too, as with the drift margin (one more footprint assessment per tilted pose).
+  double slide_per_roll = 0;
   // Climbing on rough ground (not in the paper; rough_climb_base 0: off). Bumps take a
   // climbing vehicle's grip: besides pitch_min, the steepest climb allowed is rough_climb_base
   // minus rough_climb_loss per metre of the footprint's roughness (rad; TA says
