@@ -407,9 +407,14 @@ int main(int argc, char** argv) {
       }
       if (auto v = a.get("slide-per-roll")) {
         if (!req.vehicle) req.vehicle = VehicleModel{};
-        req.vehicle->slide_per_roll = cli::parse_double("--slide-per-roll", *v);
-        if (!(req.vehicle->slide_per_roll >= 0 && req.vehicle->slide_per_roll <= 20))
-          throw InputError("--slide-per-roll", "must be in [0, 20] (m per rad of roll; 0: off)");
+        VehicleModel check;  // the vehicle's own bounds and message
+        check.slide_per_roll = cli::parse_double("--slide-per-roll", *v);
+        try {
+          check.validate();
+        } catch (const InputError& e) {
+          throw InputError("--slide-per-roll", e.problem());
+        }
+        req.vehicle->slide_per_roll = check.slide_per_roll;
       }
       if (auto v = a.get("ta-cost-limit")) {
         if (!req.vehicle) req.vehicle = VehicleModel{};

@@ -255,6 +255,11 @@ TEST(TerrainAssessment, BadVehicleModelsNameTheField) {
   v = {};
   v.patch_band = 1e9;
   EXPECT_EQ(field_of(v), "vehicle.patch_band");
+  v = {};
+  v.slide_per_roll = -1;
+  EXPECT_EQ(field_of(v), "vehicle.slide_per_roll");
+  v.slide_per_roll = 25;
+  EXPECT_EQ(field_of(v), "vehicle.slide_per_roll");
   EXPECT_EQ(field_of(VehicleModel{}), "none");
 }
 
@@ -396,14 +401,6 @@ TEST(TerrainAssessment, SlideKeepsTiltedPosesAwayFromADropDownhill) {
   // On level ground nothing slides: the drop 0.6 m away leaves the pose alone.
   auto level = test::heightfield_map(-4, -4, 4, 4, [](double, double y) { return y > 0.6 ? -1.0 : 0.0; }, 0.05);
   EXPECT_TRUE(TerrainAssessor(level, sliding).assess(0, 0, 0.0).traversable);
-  VehicleModel bad;
-  bad.slide_per_roll = -1;
-  try {
-    TerrainAssessor(map, bad);
-    FAIL() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.field(), "vehicle.slide_per_roll");
-  }
 }
 
 }  // namespace
