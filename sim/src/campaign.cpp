@@ -210,6 +210,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::require_dry_runs(c.dry_run_min_progress_m() != 0, c.dry_run_plans(), "dry_run_min_progress_m",
                                  "dry_run_plans");
   plan.dry_run_min_progress = c.dry_run_min_progress_m();
+  TrialRequest::validate_sharpen(c.dry_run_sharpen(), "dry_run_sharpen");
+  TrialRequest::require_dry_runs(c.dry_run_sharpen() != 0, c.dry_run_plans(), "dry_run_sharpen", "dry_run_plans");
+  plan.dry_run_sharpen = c.dry_run_sharpen();
   if (!c.server_profile().empty()) {
     for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},
                                     {c.measured_margin() != 0, "measured_margin"}, {c.rough_climb(), "rough_climb"},
@@ -483,6 +486,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     if (plan.dry_run_weak_friction != 0) req.dry_run_weak_friction = plan.dry_run_weak_friction;
     req.dry_run_start_offsets = plan.dry_run_start_offsets;
     req.dry_run_min_progress = plan.dry_run_min_progress;
+    req.dry_run_sharpen = plan.dry_run_sharpen;
     req.vehicle = vehicle;
     if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
     if (!plan.server_profile.empty() && plan.slide_per_roll > 0) req.vehicle_fields.emplace_back("slide_per_roll", plan.slide_per_roll);

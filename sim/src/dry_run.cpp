@@ -56,6 +56,24 @@ Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid) {
   return h;
 }
 
+Heightmap sharpened(const Heightmap& map, double amount) {
+  const auto blur = [](const Heightmap& h, int di, int dj) {
+    Heightmap b = h;
+    for (int j = 0; j < h.ny; ++j)
+      for (int i = 0; i < h.nx; ++i) {
+        const int i0 = std::max(0, i - di), j0 = std::max(0, j - dj);
+        const int i1 = std::min(h.nx - 1, i + di), j1 = std::min(h.ny - 1, j + dj);
+        b.at(i, j) = 0.25f * h.at(i0, j0) + 0.5f * h.at(i, j) + 0.25f * h.at(i1, j1);
+      }
+    return b;
+  };
+  const Heightmap b = blur(blur(map, 1, 0), 0, 1);
+  Heightmap out = map;
+  for (std::size_t k = 0; k < out.z.size(); ++k)
+    out.z[k] = static_cast<float>(map.z[k] + amount * (double(map.z[k]) - b.z[k]));
+  return out;
+}
+
 std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal, double weak_friction) {
   HuskyParams weak = nominal;
   weak.friction = weak_friction;
@@ -101,6 +119,19 @@ int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, c
       if (!drives(vehicles.front(), offset_start(path, side * d))) return passed;
       ++passed;
     }
+  return passed;
+}
+
+int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
+            const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
+            const std::vector<double>& start_offsets, double min_progress) {
+  const int per_ground = static_cast<int>(vehicles.size() + 2 * start_offsets.size());
+  int passed = 0;
+  for (const Heightmap* g : grounds) {
+    const int here = dry_run(*g, path, vehicles, options, start_offsets, min_progress);
+    passed += here;
+    if (here < per_ground) break;
+  }
   return passed;
 }
 

@@ -19,6 +19,13 @@ namespace muons::sim {
 // from their neighbours. The sim's terrains have one level, as DART's heightmap does.
 Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid);
 
+// `map` with its blur undone to first order: map + amount x (map - B map), B the [1 2 1] / 4
+// blur along x then y (edges repeated). The lidar map is a blurred view of the ground (the
+// voxel filter and the cell means act like one such pass: over 0.5 m its heights span 0.86 x
+// the truth's on T3's train surfaces), so a dry run on it is kinder than the drive; amount 1
+// is B's first-order inverse. A plane stays as it is (away from the edges).
+Heightmap sharpened(const Heightmap& map, double amount);
+
 // The vehicles a plan must drive in its dry runs: the study's Husky and a weaker twin with
 // less tyre-ground friction (the least known of the model's figures), so that a spot the
 // nominal Husky passes by luck is caught too.
@@ -35,6 +42,12 @@ std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal = {}, doubl
 // rougher than the map, stops it.
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
             const DriveOptions& options, const std::vector<double>& start_offsets = {}, double min_progress = 0);
+
+// dry_run on each of `grounds` in turn (e.g. the map's heightmap, then it sharpened), the next
+// only once every drive on the one before passed; returns the drives passed in all.
+int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
+            const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
+            const std::vector<double>& start_offsets = {}, double min_progress = 0);
 
 // `path` with its first point moved `offset` m to the left of its first segment (negative:
 // right).

@@ -101,6 +101,8 @@ trial:
                           first segment (each in (0, 0.5]; default none)
   --dry-run-min-progress M  a dry run also fails where the Husky covers less than M m in some
                           3 s (in [0, 3); default 0: only a stall fails one)
+  --dry-run-sharpen S     a plan that passes its dry runs drives them again on the map's
+                          heightmap sharpened by S (in [0, 2]; 1: the map's blur undone; default 0)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -108,6 +110,7 @@ drive:
   --paths-file FILE       the paths: a muons-plan --out result, a JSON array of [x, y], or JSON
                           lines of {"key": ..., "waypoints": [[x, y], ...]} (a campaign's paths file)
   --on-map                drive on the dry runs' heightmap of the lidar map instead of the terrain
+                          (with --dry-run-sharpen S: on that heightmap sharpened by S)
   --json                  print the JSON record instead of a summary
   --trajectory            with --json: each record also holds the driven trajectory ([x, y, z]
                           of the Husky's base every 0.1 s)
@@ -157,7 +160,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -354,6 +357,11 @@ int main(int argc, char** argv) {
         req.validate_min_progress(req.dry_run_min_progress, "--dry-run-min-progress");
         TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-min-progress", "--dry-run-plans");
       }
+      if (auto v = a.get("dry-run-sharpen")) {
+        req.dry_run_sharpen = cli::parse_double("--dry-run-sharpen", *v);
+        TrialRequest::validate_sharpen(req.dry_run_sharpen, "--dry-run-sharpen");
+        TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-sharpen", "--dry-run-plans");
+      }
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
       if (auto v = a.get("goal-tolerance")) {
@@ -424,10 +432,16 @@ int main(int argc, char** argv) {
       }
     }
     std::vector<NamedPath> given;  // drive: read before the world is made (a scan takes a while)
+    double drive_sharpen = 0;
     if (cmd == "drive") {
+      if (a.flag("trajectory") && !a.flag("json")) throw InputError("--trajectory", "needs --json (it is a field of the JSON record)");
+      if (auto v = a.get("dry-run-sharpen")) {
+        drive_sharpen = cli::parse_double("--dry-run-sharpen", *v);
+        TrialRequest::validate_sharpen(drive_sharpen, "--dry-run-sharpen");
+        if (!a.flag("on-map")) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
+      }
       const std::string file = a.require("paths-file");
       given = read_paths_json(cli::read_file(file, "--paths-file"), file);
-      if (a.flag("trajectory") && !a.flag("json")) throw InputError("--trajectory", "needs --json (it is a field of the JSON record)");
     }
     const World world = make_world(spec, cache, progress, {true, cmd != "map" && cmd != "drive"});
     if (cmd == "map") {
@@ -503,7 +517,7 @@ int main(int argc, char** argv) {
       }
       return r.outcome == "success" ? 0 : 1;
     }
-    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"), a.flag("trajectory"));
+    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"), a.flag("trajectory"), drive_sharpen);
     throw InputError("command", "unknown command '" + cmd + "' (map, missions, trial, picture, drive, campaign, merge)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-sim: error: %s\n", e.what());

@@ -9,9 +9,12 @@
 
 namespace muons::sim {
 
-int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json, bool trajectory) {
+int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json, bool trajectory,
+                double sharpen) {
   if (on_map && !world.map_ground) throw InputError("--on-map", "the world has no lidar map");
-  const Heightmap& ground = on_map ? *world.map_ground : world.terrain;
+  if (sharpen > 0 && !on_map) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
+  const Heightmap sharp = sharpen > 0 ? sharpened(*world.map_ground, sharpen) : Heightmap{};
+  const Heightmap& ground = sharpen > 0 ? sharp : on_map ? *world.map_ground : world.terrain;
   const DriveOptions options;  // a trial's
   int reached = 0, driven = 0;
   for (const NamedPath& p : paths) {

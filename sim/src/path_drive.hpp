@@ -12,7 +12,8 @@ namespace muons::sim {
 // Drives every path (xy only; muons::read_paths_json reads them) from its first waypoint as
 // a trial does, prints one line per path (JSON lines with `json`, each with the driven
 // trajectory too with `trajectory`) and returns 0 when all reach their goal, 1 otherwise.
+// With `on_map` and sharpen > 0 the heightmap is the dry runs' sharpened one (dry_run.hpp).
 int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json,
-                bool trajectory = false);
+                bool trajectory = false, double sharpen = 0);
 
 }  // namespace muons::sim

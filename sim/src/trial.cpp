@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -276,7 +277,15 @@ void TrialRequest::validate_min_progress(double m, const std::string& field) con
 }
 
 int TrialRequest::dry_runs() const {
-  return static_cast<int>(dry_run_vehicles().size() + 2 * dry_run_start_offsets.size());
+  return static_cast<int>(dry_run_vehicles().size() + 2 * dry_run_start_offsets.size()) * (dry_run_sharpen > 0 ? 2 : 1);
+}
+
+void TrialRequest::validate_sharpen(double s, const std::string& field) {
+  if (!std::isfinite(s) || s < 0 || s > kMaxSharpen) {
+    std::ostringstream o;
+    o << "must be in [0, " << kMaxSharpen << "] (0: dry runs on the map's heightmap only; 1: its blur undone), got " << s;
+    throw InputError(field, o.str());
+  }
 }
 
 void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
@@ -352,7 +361,13 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     req.validate_min_progress(req.dry_run_min_progress, "dry_run_min_progress");
     TrialRequest::require_dry_runs(req.dry_run_min_progress > 0, req.dry_run_plans, "dry_run_min_progress",
                                    "dry_run_plans");
+    TrialRequest::validate_sharpen(req.dry_run_sharpen, "dry_run_sharpen");
+    TrialRequest::require_dry_runs(req.dry_run_sharpen > 0, req.dry_run_plans, "dry_run_sharpen", "dry_run_plans");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
+    // The map's heightmap, then (dry_run_sharpen) it sharpened: a plan must pass on both.
+    std::vector<const Heightmap*> grounds{world.map_ground.get()};
+    std::optional<Heightmap> sharp;
+    if (req.dry_run_sharpen > 0) grounds.push_back(&sharp.emplace(sharpened(*world.map_ground, req.dry_run_sharpen)));
     PlanChoice c = choose_plan(
         req.dry_run_plans, req.dry_runs(),
         [&](int k) {
@@ -361,7 +376,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
           return client.plan(map_id, m, attempt);
         },
         [&](const std::vector<Eigen::Vector2d>& xy) {
-          return dry_run(*world.map_ground, xy, vehicles, req.drive, req.dry_run_start_offsets, req.dry_run_min_progress);
+          return dry_run(grounds, xy, vehicles, req.drive, req.dry_run_start_offsets, req.dry_run_min_progress);
         });
     r.plans = c.plans;
     r.driven_plan = c.driven_plan;

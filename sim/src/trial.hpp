@@ -93,7 +93,15 @@ struct TrialRequest {
   double dry_run_min_progress = 0;
   // InputError naming `field` unless m is in [0, the tracker's speed x the window).
   void validate_min_progress(double m, const std::string& field) const;
-  // How many drives a plan's dry runs make: the vehicles', then two per start offset.
+  // With amount > 0 a plan that passes its dry runs drives them all again on the map's
+  // heightmap sharpened by this amount (dry_run.hpp's sharpened; 1: the map's blur undone to
+  // first order), since the map is smoother than the ground; 0: the plain heightmap only.
+  double dry_run_sharpen = 0;
+  static constexpr double kMaxSharpen = 2;
+  // InputError naming `field` unless s is in [0, kMaxSharpen].
+  static void validate_sharpen(double s, const std::string& field);
+  // How many drives a plan's dry runs make: the vehicles', then two per start offset, on the
+  // heightmap and (with dry_run_sharpen) again on the sharpened one.
   int dry_runs() const;
   DriveOptions drive;
 };

@@ -94,6 +94,9 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("dry_run_min_progress_m": 1})"), "dry_run_min_progress_m");  // no dry runs
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_min_progress_m": 3})"), "dry_run_min_progress_m");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_min_progress_m": -0.5})"), "dry_run_min_progress_m");
+  EXPECT_EQ(field(ok + R"("dry_run_sharpen": 1})"), "dry_run_sharpen");  // no dry runs
+  EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_sharpen": 2.5})"), "dry_run_sharpen");
+  EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_sharpen": -1})"), "dry_run_sharpen");
   EXPECT_EQ(field(ok + R"("ta_cost_limit": 1.5})"), "ta_cost_limit");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "measured_margin": 0.9})"), "measured_margin");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "vehicle_profile": "measured"})"), "vehicle_profile");
@@ -194,10 +197,11 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
     "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000,
     "dry_run_weak_friction": 0.6, "w_terrain": 1.5, "dry_run_start_offsets": [0.02, 0.05], "ta_cost_limit": 0.8,
-    "dry_run_min_progress_m": 1.2, "slide_per_roll": 2.5})",
+    "dry_run_min_progress_m": 1.2, "slide_per_roll": 2.5, "dry_run_sharpen": 1})",
                                        "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
   EXPECT_DOUBLE_EQ(p.dry_run_min_progress, 1.2);
+  EXPECT_DOUBLE_EQ(p.dry_run_sharpen, 1);
   EXPECT_EQ(p.dry_run_start_offsets, (std::vector<double>{0.02, 0.05}));
   EXPECT_DOUBLE_EQ(p.ta_cost_limit, 0.8);
   EXPECT_DOUBLE_EQ(p.slide_per_roll, 2.5);
@@ -225,6 +229,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_FALSE(paper.allow_untraversable_start);
   EXPECT_EQ(paper.drift_margin_m, 0);
   EXPECT_EQ(paper.slide_per_roll, 0);
+  EXPECT_EQ(paper.dry_run_sharpen, 0);  // dry runs on the map's heightmap only
 }
 
 TEST(Campaign, TheMeasuredProfilesMarginAndRoughClimbAreReadAndNeedThatProfile) {

@@ -119,6 +119,55 @@ TEST(DryRun, AMinimumProgressRefusesAPlanOnWhichTheHuskyCrawls) {
   for (double bad : {-0.1, 3.0, std::nan("")}) EXPECT_THROW(r.validate_min_progress(bad, "dry_run_min_progress"), InputError);
 }
 
+// The map is the ground blurred (voxel filter, cell means); sharpening undoes a [1 2 1] / 4
+// blur to first order: a blurred bump gets its height back, a plane keeps its own.
+TEST(DryRun, SharpeningUndoesTheMapsBlurAndKeepsAPlane) {
+  Heightmap bump = grid(4, 0), plane = grid(4, 0);
+  for (int j = 0; j < bump.ny; ++j)
+    for (int i = 0; i < bump.nx; ++i) {
+      bump.at(i, j) = static_cast<float>(0.2 * std::exp(-(bump.x(i) * bump.x(i) + bump.y(j) * bump.y(j)) / (2 * 0.15 * 0.15)));
+      plane.at(i, j) = static_cast<float>(plane_z(plane.x(i), plane.y(j)));
+    }
+  Heightmap blurred = bump;  // the bump through one [1 2 1] / 4 pass along x, then along y
+  for (int pass = 0; pass < 2; ++pass) {
+    const Heightmap in = blurred;
+    for (int j = 1; j + 1 < in.ny; ++j)
+      for (int i = 1; i + 1 < in.nx; ++i)
+        blurred.at(i, j) = pass == 0 ? 0.25f * in.at(i - 1, j) + 0.5f * in.at(i, j) + 0.25f * in.at(i + 1, j)
+                                     : 0.25f * in.at(i, j - 1) + 0.5f * in.at(i, j) + 0.25f * in.at(i, j + 1);
+  }
+  const auto peak_error = [&](const Heightmap& h) { return std::abs(h.at(h.nx / 2, h.ny / 2) - bump.at(bump.nx / 2, bump.ny / 2)); };
+  const Heightmap sharp = sharpened(blurred, 1);
+  EXPECT_GT(peak_error(blurred), 0.03);                     // the blur took a sixth of the bump's 0.2 m
+  EXPECT_LT(peak_error(sharp), 0.4 * peak_error(blurred));  // sharpened: most of it is back
+  EXPECT_GT(sharp.at(sharp.nx / 2, sharp.ny / 2), blurred.at(blurred.nx / 2, blurred.ny / 2));
+  const Heightmap kept = sharpened(plane, 1);
+  for (int j = 1; j + 1 < plane.ny; ++j)
+    for (int i = 1; i + 1 < plane.nx; ++i) ASSERT_NEAR(kept.at(i, j), plane.at(i, j), 1e-5);
+  EXPECT_EQ(sharpened(blurred, 0).z, blurred.z);
+  for (double ok : {0.0, 1.0, 2.0}) EXPECT_NO_THROW(TrialRequest::validate_sharpen(ok, "dry_run_sharpen"));
+  for (double bad : {-0.5, 2.5, std::nan("")}) EXPECT_THROW(TrialRequest::validate_sharpen(bad, "dry_run_sharpen"), InputError);
+}
+
+// With the sharpened heightmap a plan's dry runs run twice, the second ground only after the
+// first passed in full: a wall on the second stops them half way, one on the first at once.
+TEST(DryRun, SecondGroundIsDrivenOnlyAfterTheFirstPassedInFull) {
+  const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
+  const Heightmap open = grid(20, 0);
+  Heightmap wall = grid(20, 0);
+  for (int j = 0; j < wall.ny; ++j)
+    for (int i = 0; i < wall.nx; ++i)
+      if (wall.x(i) > 0) wall.at(i, j) = 0.5f;
+  const std::vector<HuskyParams> vehicles = dry_run_vehicles();
+  EXPECT_EQ(dry_run({&open, &open}, path, vehicles, {}, {0.02}), 8);
+  EXPECT_EQ(dry_run({&open, &wall}, path, vehicles, {}, {0.02}), 4);
+  EXPECT_EQ(dry_run({&wall, &open}, path, vehicles, {}, {0.02}), 0);
+  TrialRequest r;
+  r.dry_run_start_offsets = {0.02, 0.05};
+  r.dry_run_sharpen = 1;
+  EXPECT_EQ(r.dry_runs(), 12);  // what a plan passing both grounds counts
+}
+
 PlanningClient::Plan plan_of(const std::string& outcome, double x, double ms) {
   PlanningClient::Plan p;
   p.outcome = outcome;
