@@ -96,7 +96,6 @@ def load(path):
     return df
 
 
-DRY_RUNS = 2  # per plan: the Husky and its weaker twin (sim/src/dry_run.hpp)
 
 
 def dry_run_summary(df):
@@ -109,8 +108,12 @@ def dry_run_summary(df):
     if d.empty:
         return None
     by_passed = {int(k): (len(g), float(g["success"].mean())) for k, g in d.groupby("dry_runs_passed")}
+    # A plan's full count of dry runs depends on the campaign (vehicles, start offsets, the
+    # sharpened map: TrialRequest::dry_runs); the most any trial's plan passed is that count.
+    full = d["dry_runs_passed"].max()
     return {"trials": len(d), "plans": {int(k): int(v) for k, v in d["plans"].value_counts().sort_index().items()},
-            "first_passed": float(((d["driven_plan"] == 1) & (d["dry_runs_passed"] == DRY_RUNS)).mean()),
+            "first_passed": float(((d["driven_plan"] == 1) & (d["dry_runs_passed"] == full)).mean()),
+            "dry_runs": int(full),
             "by_passed": by_passed, "dry_run_ms_median": float(d["dry_run_wall_ms"].median()),
             "pt_ms_median": float(d["pt_ms"].median())}
 
@@ -302,8 +305,9 @@ class Report:
         self.w("## Dry runs")
         self.w()
         self.w(f"{s['trials']} planned trials dry-ran their plans on a heightmap of the lidar map (the Husky, then a "
-               "weaker twin) before driving them, asking for another plan (the next seed) when one failed. "
-               f"The first plan passed both in {fmt(s['first_passed'], 3)} of them; plans per trial: "
+               "weaker twin, then any shifted starts and the sharpened map) before driving them, asking for another "
+               f"plan (the next seed) when one failed. The first plan passed all {s['dry_runs']} dry runs in "
+               f"{fmt(s['first_passed'], 3)} of them; plans per trial: "
                + ", ".join(f"{k}: {v}" for k, v in s["plans"].items())
                + f". Median dry-run time {fmt(s['dry_run_ms_median'], 0)} ms per trial (wall), median PT of all "
                f"of a trial's plans {fmt(s['pt_ms_median'], 0)} ms.")

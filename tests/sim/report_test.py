@@ -72,6 +72,10 @@ class Statistics(unittest.TestCase):
         self.assertEqual(s["trials"], 5)
         self.assertEqual(s["plans"], {1: 2, 2: 1, 3: 2})
         self.assertAlmostEqual(s["first_passed"], 2 / 5)
+        self.assertEqual(s["dry_runs"], 2)
+        six = mr.dry_run_summary(df.assign(dry_runs_passed=[6, 1, 6, 0, 5]))  # with two start offsets
+        self.assertEqual(six["dry_runs"], 6)
+        self.assertAlmostEqual(six["first_passed"], 1 / 5)
         self.assertEqual(s["by_passed"], {2: (3, 1.0), 1: (1, 0.0), 0: (1, 1.0)})
         self.assertEqual(s["dry_run_ms_median"], 20)
         self.assertIsNone(mr.dry_run_summary(df.assign(dry_runs_passed=float("nan"))))
