@@ -177,16 +177,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
     }
     plan.ta_cost_limit = c.ta_cost_limit();
   }
-  {
-    VehicleModel check;  // the vehicle's own bounds and message
-    check.slide_per_roll = c.slide_per_roll();
-    try {
-      check.validate();
-    } catch (const InputError& e) {
-      throw InputError("slide_per_roll", e.problem());
-    }
-    plan.slide_per_roll = c.slide_per_roll();
-  }
+  TrialRequest::validate_vehicle_field(&VehicleModel::slide_per_roll, c.slide_per_roll(), "slide_per_roll");
+  plan.slide_per_roll = c.slide_per_roll();
   plan.allow_untraversable_start = c.allow_untraversable_start();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();

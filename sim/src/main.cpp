@@ -415,14 +415,9 @@ int main(int argc, char** argv) {
       }
       if (auto v = a.get("slide-per-roll")) {
         if (!req.vehicle) req.vehicle = VehicleModel{};
-        VehicleModel check;  // the vehicle's own bounds and message
-        check.slide_per_roll = cli::parse_double("--slide-per-roll", *v);
-        try {
-          check.validate();
-        } catch (const InputError& e) {
-          throw InputError("--slide-per-roll", e.problem());
-        }
-        req.vehicle->slide_per_roll = check.slide_per_roll;
+        const double slide = cli::parse_double("--slide-per-roll", *v);
+        TrialRequest::validate_vehicle_field(&VehicleModel::slide_per_roll, slide, "--slide-per-roll");
+        req.vehicle->slide_per_roll = slide;
       }
       if (auto v = a.get("ta-cost-limit")) {
         if (!req.vehicle) req.vehicle = VehicleModel{};

@@ -280,6 +280,16 @@ int TrialRequest::dry_runs() const {
   return static_cast<int>(dry_run_vehicles().size() + 2 * dry_run_start_offsets.size()) * (dry_run_sharpen > 0 ? 2 : 1);
 }
 
+void TrialRequest::validate_vehicle_field(double VehicleModel::*field, double value, const std::string& name) {
+  VehicleModel check;
+  check.*field = value;
+  try {
+    check.validate();
+  } catch (const InputError& e) {
+    throw InputError(name, e.problem());
+  }
+}
+
 void TrialRequest::validate_sharpen(double s, const std::string& field) {
   if (!std::isfinite(s) || s < 0 || s > kMaxSharpen) {
     std::ostringstream o;

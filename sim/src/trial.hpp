@@ -68,6 +68,10 @@ struct TrialRequest {
   // With server_profile: VehicleLimits fields set in the request ("roll_limit", 0.4), the
   // rest the profile's.
   std::vector<std::pair<std::string, double>> vehicle_fields;
+  // InputError naming `name` with VehicleModel::validate's problem unless a vehicle with
+  // `field` = value (the rest the paper's) is valid: a vehicle field given on its own (a
+  // campaign field, a flag) keeps the vehicle's bounds in one place.
+  static void validate_vehicle_field(double VehicleModel::*field, double value, const std::string& name);
   // Dry runs (dry_run.hpp): 0 drives the first plan as it comes (the paper's trial). N >= 1
   // dry-runs each plan on the map first and asks for up to N plans (seeds seed, seed + 1, ...)
   // until one passes; if none does, the one that passed most dry runs is driven.
