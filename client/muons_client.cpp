@@ -171,8 +171,10 @@ v1::Endpoint endpoint(const muons::cli::Args& a, const std::string& name) {
 void print_plan(const v1::PlanResponse& r) {
   std::printf("outcome     %s%s%s\n", v1::PlanOutcome_Name(r.outcome()).c_str() + 13, r.message().empty() ? "" : ": ",
               r.message().c_str());
-  if (r.has_goal_substitute())
-    std::printf("goal        substituted (goal was %s): (%.2f, %.2f, %.2f)\n", r.goal_assessment().reason().c_str(),
+  if (r.has_goal_substitute())  // the goal failed TA, or passed and no edge entered it
+    std::printf("goal        substituted (goal %s): (%.2f, %.2f, %.2f)\n",
+                r.goal_assessment().traversable() ? "passes, no edge enters it"
+                                                  : ("was " + r.goal_assessment().reason()).c_str(),
                 r.goal_substitute().x(), r.goal_substitute().y(), r.goal_substitute().z());
   if (r.start_forgiven()) std::printf("start       %s, allowed\n", r.start_assessment().reason().c_str());
   if (r.has_nearest_passing())

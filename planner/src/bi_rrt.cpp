@@ -69,6 +69,22 @@ SearchFrontier frontier(const Tree& from_start, const Tree& from_goal, const Eig
   return f;
 }
 
+// The start tree's vertex nearest `goal` in xy within `radius`, on the goal's level: no
+// higher or lower than ground at the pitch limit and one step could climb over the distance
+// (not a deck above or below). The root excluded: a path has two points. -1: none.
+int nearest_on_level(const PhaseContext& ctx, const Tree& from_start, const Eigen::Vector3d& goal, double radius) {
+  const TerrainAssessor& ta = ctx.ta;
+  int best = -1;
+  double best_d = radius;
+  for (std::size_t i = 1; i < from_start.p.size(); ++i) {
+    const double d = (from_start.p[i] - goal).head<2>().norm();
+    if (d > best_d) continue;
+    const double climb = ta.cast_height(0, d) - ta.vehicle().patch_band + ta.vehicle().roughness_limit;
+    if (std::abs(from_start.p[i].z() - goal.z()) <= climb) best = static_cast<int>(i), best_d = d;
+  }
+  return best;
+}
+
 }  // namespace
 
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal) {
@@ -79,6 +95,9 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
   paper.step = ctx.request.params.r_exp_birrt;
   paper.max_iterations = ctx.request.options.birrt_cap(b, ctx.ta.vehicle());
   paper.report_frontier = true;  // the plan's own search: a failure is explained (not the refinement's restarts)
+  // Within goal_tolerance of the requested goal, wherever a goal that failed TA moved to.
+  const double moved = std::hypot(goal.x() - ctx.request.goal.x, goal.y() - ctx.request.goal.y);
+  paper.end_near_goal = std::max(0.0, ctx.request.goal_tolerance - moved);
   paper.sample = [&] {  // one expression as before, so the seed's sequence of draws is today's
     return Eigen::Vector2d(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),
                            ctx.rng.uniform(b.min.y() + margin, b.max.y() - margin));
@@ -141,11 +160,19 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
       break;
     }
   }
-  if (out.path.empty() && out.end != PhaseEnd::Stopped) {
-    out.end = PhaseEnd::Failed;
-    out.stats.exit = "iterations";
-  }
   if (out.path.empty() && setup.report_frontier) out.frontier = frontier(trees[0], trees[1], start, goal);
+  if (out.path.empty() && out.end != PhaseEnd::Stopped) {
+    // A goal every way into which fails TA (its ring): the start's tree may have come close.
+    const int near = setup.end_near_goal > 0 ? nearest_on_level(ctx, trees[0], goal, setup.end_near_goal) : -1;
+    if (near >= 0) {
+      const Path3 back = trees[0].to_root(near);
+      out.path.assign(back.rbegin(), back.rend());
+      out.stats.exit = "near_goal";
+    } else {
+      out.end = PhaseEnd::Failed;
+      out.stats.exit = "iterations";
+    }
+  }
   out.stats.iterations = it;
   out.stats.vertices = static_cast<int>(trees[0].p.size() + trees[1].p.size());
   out.stats.path_length = path_length(out.path);

@@ -61,6 +61,9 @@ struct BiRrtSetup {
   int max_iterations = 1000;
   std::function<Eigen::Vector2d()> sample;
   bool report_frontier = false;  // on failure, say where the trees stopped (PhaseOutput::frontier)
+  // When the trees never meet: end at the start tree's vertex nearest the goal, on its level,
+  // if one lies within this many metres of it in xy (0: fail). Its path, exit "near_goal".
+  double end_near_goal = 0;
 };
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                        const BiRrtSetup& setup);

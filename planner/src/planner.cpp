@@ -265,12 +265,14 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
 
   PlanResult res;
   Path3 latest;  // the newest phase's path: the result's waypoints
+  bool ends_near_goal = false;  // Bi-RRT ended at its start tree's vertex near the goal
   const auto finish = [&](PlanOutcome outcome) -> PlanResult& {
     res.outcome = outcome;
     res.ta_evaluations = ta.evaluations();
     if (!latest.empty()) {
       res.waypoints = to_poses(ta, latest, req.goal.yaw);
       res.path_terrain = assess_path3(ta, latest, req.options.edge_spacing);
+      if (ends_near_goal) res.goal_substitute = res.waypoints.back();
     }
     res.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return res;
@@ -309,7 +311,14 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
     for (const auto& [reason, n] : blocked) bi.frontier->blocked_by.emplace_back(reason.name(), n);
     std::stable_sort(bi.frontier->blocked_by.begin(), bi.frontier->blocked_by.end(),
                      [](const auto& a, const auto& b) { return a.second > b.second; });
-    res.frontier = bi.frontier;
+    if (bi.path.empty()) res.frontier = bi.frontier;
+  }
+  if (bi.stats.exit == "near_goal") {  // the trees never met; the start's came within goal_tolerance
+    ends_near_goal = true;
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "bi-rrt's trees did not meet within %d iterations: the path ends at the start tree's vertex nearest the goal, within goal_tolerance %.2f m",
+                  req.options.birrt_cap(ta.map().bounds(), req.vehicle), req.goal_tolerance);
+    res.message += (res.message.empty() ? "" : "; ") + std::string(buf) + (bi.frontier ? frontier_summary(*bi.frontier) : "");
   }
   if (bi.end == PhaseEnd::Stopped) {
     res.message = "stopped during bi-rrt" + frontier_summary(*res.frontier);

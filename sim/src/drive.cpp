@@ -13,6 +13,7 @@ const char* drive_outcome_name(DriveOutcome o) {
     case DriveOutcome::Stuck: return "stuck";
     case DriveOutcome::TimedOut: return "timed_out";
     case DriveOutcome::LeftMap: return "left_map";
+    case DriveOutcome::ShortOfGoal: return "short_of_goal";
   }
   return "unknown";
 }
@@ -21,6 +22,8 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
                        const DriveOptions& o) {
   PurePursuit pursuit(path, o.pursuit);
   DriveResult r;
+  const Eigen::Vector2d goal = o.goal.value_or(path.back());
+  const bool goal_beyond = (goal - path.back()).norm() > 1e-6;
   const double limit = std::max(o.min_timeout, o.timeout_factor * pursuit.length() / o.pursuit.speed);
   const double t0 = husky.state().time;
   HuskyState s = husky.state();
@@ -56,9 +59,10 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
       return r;
     };
     // At the goal, and at the end of the path (which may pass near its own end earlier).
-    if ((here.head<2>() - path.back()).norm() <= o.goal_tolerance &&
-        pursuit.progress() >= pursuit.length() - o.goal_tolerance - o.pursuit.lookahead)
-      return finish(DriveOutcome::Success);
+    const bool at_end = pursuit.progress() >= pursuit.length() - o.goal_tolerance - o.pursuit.lookahead;
+    if ((here.head<2>() - goal).norm() <= o.goal_tolerance && at_end) return finish(DriveOutcome::Success);
+    if (goal_beyond && at_end && (here.head<2>() - path.back()).norm() <= o.end_reached)
+      return finish(DriveOutcome::ShortOfGoal);
     if (std::abs(s.roll) > o.rollover_angle || std::abs(s.pitch) > o.rollover_angle || s.up_z < 0.3)
       return finish(DriveOutcome::RolledOver);
     if (!terrain.contains(s.x, s.y)) return finish(DriveOutcome::LeftMap);

@@ -4,6 +4,7 @@
 // or off the map.
 #include <Eigen/Core>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,11 +13,18 @@
 
 namespace muons::sim {
 
-enum class DriveOutcome { Success, RolledOver, Stuck, TimedOut, LeftMap };
+// ShortOfGoal: the path ends short of a goal given apart from it (DriveOptions::goal) and the
+// Husky reached its end, not the goal.
+enum class DriveOutcome { Success, RolledOver, Stuck, TimedOut, LeftMap, ShortOfGoal };
 const char* drive_outcome_name(DriveOutcome o);
 
 struct DriveOptions {
-  double goal_tolerance = 1.0;  // m from the path's last point
+  double goal_tolerance = 1.0;  // m from the goal
+  // Where success is judged: the mission's goal when a plan ends short of it (a goal
+  // tolerance); unset: the path's last point. With a goal beyond the path, the drive goes on
+  // to the path's very end (within end_reached) before it ends short of the goal.
+  std::optional<Eigen::Vector2d> goal;
+  double end_reached = 0.25;    // m
   double stuck_seconds = 10;    // no progress of stuck_distance in this long: stuck
   double stuck_distance = 0.25; // m
   double timeout_factor = 3.0;  // time limit = max(min_timeout, factor x path length / speed)

@@ -355,6 +355,9 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.seed = req.seed;
   std::vector<Eigen::Vector2d> path;
   std::optional<VehicleModel> judged_for;  // the driven plan's vehicle, as its response says
+  // Judged at the mission's goal, also when a plan ends short of it (a goal tolerance).
+  DriveOptions drive = req.drive;
+  drive.goal = Eigen::Vector2d(m.gx, m.gy);
   if (req.straight_line) {
     r.preset = "straight-line";
     r.plan_outcome = "-";
@@ -386,7 +389,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
           return client.plan(map_id, m, attempt);
         },
         [&](const std::vector<Eigen::Vector2d>& xy) {
-          return dry_run(grounds, xy, vehicles, req.drive, req.dry_run_start_offsets, req.dry_run_min_progress);
+          return dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress);
         });
     r.plans = c.plans;
     r.driven_plan = c.driven_plan;
@@ -412,7 +415,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.planned_max_ta_cost = p.max_ta_cost;
   }
   const auto t0 = Clock::now();
-  const DriveResult dr = drive_plan(world.terrain, HuskyParams{}, path, req.drive);
+  const DriveResult dr = drive_plan(world.terrain, HuskyParams{}, path, drive);
   r.drive_wall_ms = ms_since(t0);
   r.outcome = drive_outcome_name(dr.outcome);
   if (dr.outcome != DriveOutcome::Success) r.failure_reason = r.outcome;

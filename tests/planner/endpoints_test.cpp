@@ -159,7 +159,7 @@ TEST(GoalTolerance, RoughGoalGivesWayToTheNearestTraversablePose) {
   const TerrainAssessor ta(map, VehicleModel{});
   PlanRequest req = request({-10, 0}, {kRockX, kRockY}, "PS3", 4);
   EXPECT_EQ(plan(map, req).outcome, PlanOutcome::GoalUntraversable);
-  req.goal_tolerance = 2.0;
+  req.goal_tolerance = 1.5;
   const PlanResult res = plan(map, req);
   ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
   ASSERT_TRUE(res.goal_substitute && res.goal_assessment);
@@ -208,6 +208,68 @@ TEST(GoalTolerance, SubstituteStaysOnTheGoalsLevel) {
   EXPECT_NEAR(res.goal_substitute->z, kDeckZ, 0.05);
   EXPECT_LT(std::abs(res.goal_substitute->y), kDeckHalfY);
   expect_continuous(res.waypoints);
+}
+
+// A goal that passes TA inside a pen: walls of 0.3 m bumps around a clean 1.6 x 1.1 m floor,
+// 0.1 m thick across y and 0.5 m along x. Every edge into it fails TA (its ring). A vertex
+// outside can come within 1.12 m of it beyond a thin wall (|y| >= 1.12: the footprint's half
+// width past it), no nearer than 1.77 m beyond a thick one. The ground rises 0.2 m per m
+// along y, so a vertex within 1.5 m lies higher or lower than the goal by more than a step.
+constexpr double kPenX = 8, kPenHalfX = 0.8, kPenHalfY = 0.55, kPenSlope = 0.2;
+std::shared_ptr<const TerrainMap> pen_map() {
+  static auto map = [] {
+    return TerrainMap::build(synthetic::sample_heightfield(-15, -10, 15, 10, 0.1, [](double x, double y) {
+      const double dx = std::abs(x - kPenX), dy = std::abs(y);
+      const bool inside_outer = dx < kPenHalfX + 0.5 && dy < kPenHalfY + 0.1;
+      const bool inside_floor = dx < kPenHalfX && dy < kPenHalfY;
+      return kPenSlope * y + (inside_outer && !inside_floor ? 0.3 : 0.0);
+    }));
+  }();
+  return map;
+}
+
+TEST(GoalTolerance, AGoalNoEdgeCanEnterEndsAtTheStartTreesNearestVertexWithinIt) {
+  auto map = pen_map();
+  const TerrainAssessor ta(map, VehicleModel{});
+  ASSERT_TRUE(ta.assess(kPenX, 0, 0).traversable) << "the goal itself passes: its ring is what blocks it";
+  ASSERT_FALSE(ta.assess(kPenX, kPenHalfY + 0.05, kPenSlope * (kPenHalfY + 0.05)).traversable) << "the wall fails";
+  PlanRequest req = request({-10, 0}, {kPenX, 0}, "PS3", 6);
+  req.options.birrt_max_iterations = 12000;  // enough for 9 of seeds 1-10 to come within 1.5 m
+  const PlanResult none = plan(map, req);
+  ASSERT_EQ(none.outcome, PlanOutcome::NoPath) << none.message;
+  ASSERT_TRUE(none.frontier);
+  EXPECT_GT(none.frontier->distance_to_goal, 1.0);  // nothing passes within a metre of it
+  EXPECT_LT(none.frontier->distance_to_goal, 1.5) << "the start's tree came up to the pen";
+
+  req.goal_tolerance = 1.0;  // too little: the wall and a footprint lie between
+  EXPECT_EQ(plan(map, req).outcome, PlanOutcome::NoPath);
+
+  req.goal_tolerance = 1.5;
+  const PlanResult res = plan(map, req);
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  ASSERT_TRUE(res.goal_substitute);
+  EXPECT_FALSE(res.frontier) << "a path was found: the frontier is for searches without one";
+  const double off = std::hypot(res.goal_substitute->x - kPenX, res.goal_substitute->y);
+  EXPECT_LE(off, 1.5 + 1e-9);
+  EXPECT_GE(off, none.frontier->distance_to_goal - 1e-9) << "no nearer vertex than the search reached";
+  EXPECT_NEAR(res.waypoints.back().x, res.goal_substitute->x, 1e-9);
+  EXPECT_NEAR(res.waypoints.back().y, res.goal_substitute->y, 1e-9);
+  EXPECT_GT(std::abs(res.goal_substitute->z - 0.0), VehicleModel{}.roughness_limit) << "on the slope, above a step";
+  EXPECT_EQ(first_invalid_segment(ta, res.waypoints, 0.25), -1);
+  EXPECT_NE(res.message.find("did not meet"), std::string::npos) << res.message;
+  EXPECT_NE(res.message.find("goal_tolerance 1.50 m"), std::string::npos) << res.message;
+  ASSERT_FALSE(res.phases.empty());
+  EXPECT_EQ(res.phases[0].exit, "near_goal");
+
+  // Wherever the trees meet the tolerance changes nothing: the same seed, the same path.
+  PlanRequest open = request({-10, 0}, {0, 5}, "PS3", 6);
+  const PlanResult plain = plan(map, open);
+  open.goal_tolerance = 1.5;
+  const PlanResult tolerant = plan(map, open);
+  ASSERT_EQ(plain.outcome, PlanOutcome::Success);
+  ASSERT_EQ(plain.waypoints.size(), tolerant.waypoints.size());
+  for (std::size_t i = 0; i < plain.waypoints.size(); ++i) EXPECT_EQ(plain.waypoints[i].x, tolerant.waypoints[i].x);
+  EXPECT_FALSE(tolerant.goal_substitute);
 }
 
 TEST(GoalTolerance, BadToleranceIsAnInputError) {

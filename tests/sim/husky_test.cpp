@@ -27,6 +27,43 @@ TEST(Husky, DrivesStraightOnFlatGround) {
   EXPECT_NEAR(s.speed, 1.0, 0.05);
 }
 
+// A plan that ends short of the mission's goal (a goal tolerance) is judged at the goal: it
+// succeeds when the Husky comes within the goal tolerance of it, and ends short_of_goal at
+// the path's end otherwise.
+TEST(Husky, APathEndingShortOfTheGoalIsJudgedAtTheGoal) {
+  const Heightmap flat = plane(30, 0);
+  for (const double gap : {0.4, 1.8}) {
+    Husky husky(flat);
+    husky.place(-6, 0, 0);
+    DriveOptions o;
+    o.goal = Eigen::Vector2d(4 + gap, 0);
+    const DriveResult r = drive_path(husky, flat, {{-6, 0}, {4, 0}}, o);
+    const double to_end = std::hypot(r.final_state.x - 4, r.final_state.y);
+    const double to_goal = std::hypot(r.final_state.x - 4 - gap, r.final_state.y);
+    if (gap < o.goal_tolerance) {
+      EXPECT_EQ(r.outcome, DriveOutcome::Success) << gap;
+      EXPECT_LE(to_goal, o.goal_tolerance);
+      EXPECT_LT(to_end, o.goal_tolerance) << "it drove on towards the path's end";
+    } else {
+      EXPECT_EQ(r.outcome, DriveOutcome::ShortOfGoal) << gap;
+      EXPECT_STREQ(drive_outcome_name(r.outcome), "short_of_goal");
+      EXPECT_LE(to_end, o.end_reached + 0.05);
+      EXPECT_GT(to_goal, o.goal_tolerance);
+    }
+  }
+  // The path's own end as the goal: today's judgement, to the step.
+  Husky a(flat), b(flat);
+  a.place(-6, 0, 0);
+  b.place(-6, 0, 0);
+  DriveOptions at_end;
+  at_end.goal = Eigen::Vector2d(4, 0);
+  const DriveResult plain = drive_path(a, flat, {{-6, 0}, {4, 0}});
+  const DriveResult judged = drive_path(b, flat, {{-6, 0}, {4, 0}}, at_end);
+  EXPECT_EQ(plain.outcome, DriveOutcome::Success);
+  EXPECT_EQ(plain.time_s, judged.time_s);
+  EXPECT_EQ(plain.traversed, judged.traversed);
+}
+
 // Flat ground that turns into a ramp (x in [0, 3]) of the given angle, then a plateau.
 Heightmap ramp(double degrees) {
   Heightmap h = plane(30, 0);

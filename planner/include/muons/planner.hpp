@@ -97,8 +97,8 @@ struct PlanRequest {
   VehicleModel vehicle;
   PlanOptions options;
   uint64_t seed = 0;
-  // When the goal fails TA: plan to the nearest pose within this many metres (same level)
-  // that passes; 0: none, the plan ends goal_untraversable.
+  // Goal fails TA: plan to the nearest passing pose within this many metres (its level); no edge
+  // enters it (trees never meet): end at the start tree's vertex nearest it this near. 0: none.
   double goal_tolerance = 0;
   // When the start fails TA (but has a surface): let poses within its footprint pass, unless
   // they tilt more than the start (TerrainAssessor::forgive_footprint).
@@ -167,7 +167,7 @@ struct PlanResult {
   double time_ms = 0;
   uint64_t ta_evaluations = 0;
   std::optional<Assessment> start_assessment, goal_assessment;  // the requested endpoints' own TA
-  std::optional<Pose> goal_substitute;  // where the path ends when the goal failed TA (goal_tolerance)
+  std::optional<Pose> goal_substitute;  // where the path ends when not at the goal (goal_tolerance)
   bool start_forgiven = false;          // the start failed TA and allow_untraversable_start let it pass
   std::optional<SearchFrontier> frontier;  // when Bi-RRT ended without a path
   // When an endpoint fails TA (and no tolerance or forgiveness lets the plan go on): the
