@@ -136,6 +136,10 @@ def report(pb, args, resp):
     print("outcome %s on version %d: %.2f m over %d waypoints (excess %.2f m), planned in %.1f ms" % (
         pb.PlanOutcome.Name(resp.outcome), resp.map_version, resp.path_length_m, len(resp.waypoints),
         resp.path_length_m - straight, resp.planning_time_ms))
+    if resp.HasField("goal_substitute"):  # the goal failed TA, or no edge could enter it (goal tolerance)
+        g = resp.goal_substitute
+        print("  ends short of the goal at (%.2f, %.2f), %.2f m from it: %s" % (
+            g.x, g.y, math.hypot(g.x - args.goal[0], g.y - args.goal[1]), resp.message))
     if resp.HasField("path_terrain"):  # how near the vehicle's limits the path drives
         t = resp.path_terrain
         print("  TA cost along the path: mean %.2f, max %.2f" % (t.mean_ta_cost, t.max_ta_cost))
