@@ -130,7 +130,7 @@ struct PhaseStats {
   uint64_t ta_evaluations = 0;
   std::string exit;  // why the phase stopped: "joined", "n_avg", "iterations", "converged",
                      // "budget" (refine: its time ended), "work" (refine: its TA evaluations
-                     // ended), "stopped"
+                     // ended), "stopped", "near_goal" (bi-rrt: see goal_tolerance)
 };
 
 // Where a search that found no path stopped (NoPath, or TimedOut/Cancelled during Bi-RRT):
