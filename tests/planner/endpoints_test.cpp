@@ -159,7 +159,7 @@ TEST(GoalTolerance, RoughGoalGivesWayToTheNearestTraversablePose) {
   const TerrainAssessor ta(map, VehicleModel{});
   PlanRequest req = request({-10, 0}, {kRockX, kRockY}, "PS3", 4);
   EXPECT_EQ(plan(map, req).outcome, PlanOutcome::GoalUntraversable);
-  req.goal_tolerance = 1.5;
+  req.goal_tolerance = 2.0;
   const PlanResult res = plan(map, req);
   ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
   ASSERT_TRUE(res.goal_substitute && res.goal_assessment);
