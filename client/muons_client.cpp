@@ -48,6 +48,7 @@ commands:
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
        [--birrt-iterations N]          Bi-RRT's iteration cap (default: the profile's)
+       [--no-capability-search]        no second search at the profile's capability after NO_PATH (husky: on)
        [--birrt-fixed-cap]             keep that cap on maps larger than 100 m x 100 m (husky: it grows)
        [--refine-time S]               after the three phases, refine for at most S s
        [--refine-evaluations N]        ... or for at most N TA evaluations (the same path anywhere)
@@ -92,6 +93,12 @@ void print_profile(const v1::VehicleProfile& p) {
               pl.birrt_scale_with_map() ? " (grows with the map)" : "",
               static_cast<long long>(pl.refine_evaluations()), pl.w_turn(), pl.w_terrain(),
               pl.allow_untraversable_start() ? "on" : "off", pl.goal_tolerance_m());
+  if (p.has_capability()) {
+    const auto& c = p.capability();
+    std::printf("    capability (no path within the limits: searched again at) roll %.3f  pitch [%.3f, %.3f]  roughness %.3f m  "
+                "clearance %.3f m\n",
+                c.roll_limit(), c.pitch_min(), c.pitch_max(), c.roughness_limit(), c.ground_clearance());
+  }
 }
 
 void print_map(const v1::MapInfo& m) {
@@ -177,6 +184,9 @@ void print_plan(const v1::PlanResponse& r) {
                                                   : ("was " + r.goal_assessment().reason()).c_str(),
                 r.goal_substitute().x(), r.goal_substitute().y(), r.goal_substitute().z());
   if (r.start_forgiven()) std::printf("start       %s, allowed\n", r.start_assessment().reason().c_str());
+  if (r.at_capability())
+    std::printf("vehicle     at its capability (no path within its limits): roughness %.3f m, pitch [%.3f, %.3f], roll %.3f\n",
+                r.vehicle().roughness_limit(), r.vehicle().pitch_min(), r.vehicle().pitch_max(), r.vehicle().roll_limit());
   if (r.has_nearest_passing())
     std::printf("passes at   (%.2f, %.2f, %.2f): the nearest pose on the endpoint's level that passes TA\n",
                 r.nearest_passing().x(), r.nearest_passing().y(), r.nearest_passing().z());
@@ -269,7 +279,9 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     req.set_w_terrain(pl.w_terrain());
     req.set_allow_untraversable_start(pl.allow_untraversable_start());
     req.set_goal_tolerance_m(pl.goal_tolerance_m());
+    if (file->has_capability()) *req.mutable_capability() = file->capability();
   }
+  if (a.flag("no-capability-search")) req.set_search_at_capability(false);
   if (auto v = a.get("seed")) req.set_seed(muons::cli::parse_seed("--seed", *v));
   if (auto v = a.get("time-budget")) req.set_time_budget_s(muons::cli::parse_double("--time-budget", *v));
   req.set_paper_mode(a.flag("paper-mode"));
@@ -408,7 +420,7 @@ int main(int argc, char** argv) {
                                         "expect-version", "versions-before"};
     value_options.merge(muons::cli::vehicle_options());
     muons::cli::Args a(argc, argv, value_options,
-                       {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions", "birrt-fixed-cap"}, true);
+                       {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions", "birrt-fixed-cap", "no-capability-search"}, true);
     const auto& pos = a.positional();
     if (pos.empty()) throw InputError("command", "missing (upload, maps, get, delete, update, plan, assess, assess-map, presets, profiles, put-profile, delete-profile, health)");
     const std::string cmd = pos[0];

@@ -140,6 +140,8 @@ def report(pb, args, resp):
         g = resp.goal_substitute
         print("  ends short of the goal at (%.2f, %.2f), %.2f m from it: %s" % (
             g.x, g.y, math.hypot(g.x - args.goal[0], g.y - args.goal[1]), resp.message))
+    if resp.at_capability:  # no path within the vehicle's margin: planned at its capability
+        print("  planned at the vehicle's capability, without its margin: %s" % resp.message)
     if resp.HasField("path_terrain"):  # how near the vehicle's limits the path drives
         t = resp.path_terrain
         print("  TA cost along the path: mean %.2f, max %.2f" % (t.mean_ta_cost, t.max_ta_cost))

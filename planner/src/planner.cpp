@@ -245,8 +245,8 @@ namespace {
 // Time a refinement leaves before an RPC deadline for the reply to reach the client.
 constexpr auto kReplyMargin = std::chrono::milliseconds(20);
 
-// Planning in the map's local frame (the points' own coordinates; see TerrainMap::origin).
-PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
+// One search in the map's local frame (the points' own coordinates; see TerrainMap::origin).
+PlanResult search_once(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
   const auto t0 = std::chrono::steady_clock::now();
   req.params.validate();
   req.options.validate();
@@ -372,6 +372,35 @@ PlanResult plan_local(std::shared_ptr<const TerrainMap> map, const PlanRequest& 
     }
   }
   return finish(PlanOutcome::Success);
+}
+
+// The search within the vehicle's limits, then, if it ended NoPath and the request gives the
+// vehicle's capability, one more at the capability in what is left of the time budget.
+PlanResult plan_local(const std::shared_ptr<const TerrainMap>& map, const PlanRequest& req, const PlanControl& control) {
+  if (req.capability) req.capability->validate(req.vehicle, "capability");
+  const auto t0 = std::chrono::steady_clock::now();
+  PlanResult first = search_once(map, req, control);
+  if (first.outcome != PlanOutcome::NoPath || !req.capability) return first;
+  PlanRequest again = req;
+  again.vehicle = req.capability->applied_to(req.vehicle);
+  const VehicleModel& v = req.vehicle;
+  const CapabilityLimits& c = *req.capability;
+  if (c.roll_limit == v.roll_limit && c.pitch_min == v.pitch_min && c.pitch_max == v.pitch_max &&
+      c.roughness_limit == v.roughness_limit && c.ground_clearance == v.ground_clearance)
+    return first;  // nothing looser to search at
+  again.capability.reset();
+  if (req.options.time_budget_s > 0) {
+    const double left = req.options.time_budget_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (left <= 0) return first;
+    again.options.time_budget_s = left;
+  }
+  PlanResult res = search_once(map, again, control);
+  res.at_capability = true;
+  res.message = "no path within the vehicle's limits (" + first.message + "); searched again at its capability" +
+                (res.message.empty() ? "" : ": " + res.message);
+  res.time_ms += first.time_ms;
+  res.ta_evaluations += first.ta_evaluations;
+  return res;
 }
 
 void shift(Pose& p, const Eigen::Vector3d& by) {

@@ -73,6 +73,38 @@ void VehicleModel::validate() const {
   }
 }
 
+VehicleModel CapabilityLimits::applied_to(const VehicleModel& vehicle) const {
+  VehicleModel v = vehicle;
+  v.roll_limit = roll_limit;
+  v.pitch_min = pitch_min;
+  v.pitch_max = pitch_max;
+  v.roughness_limit = roughness_limit;
+  v.ground_clearance = ground_clearance;
+  return v;
+}
+
+void CapabilityLimits::validate(const VehicleModel& vehicle, const std::string& prefix) const {
+  try {
+    applied_to(vehicle).validate();
+  } catch (const InputError& e) {  // the same checks as the vehicle's, named as the capability's
+    const std::string field = e.field().rfind("vehicle.", 0) == 0 ? e.field().substr(8) : e.field();
+    throw InputError(prefix + "." + field, std::string(e.what()).substr(e.field().size() + 2));
+  }
+  const auto looser = [&](const char* field, bool ok, double mine, double vehicles) {
+    if (!ok)
+      throw InputError(prefix + "." + field, "is tighter than the vehicle's own limit (" + std::to_string(mine) + " against " +
+                                                 std::to_string(vehicles) + "): a capability is the vehicle without its margin");
+  };
+  looser("roll_limit", roll_limit >= vehicle.roll_limit, roll_limit, vehicle.roll_limit);
+  looser("pitch_min", pitch_min <= vehicle.pitch_min, pitch_min, vehicle.pitch_min);
+  looser("pitch_max", pitch_max >= vehicle.pitch_max, pitch_max, vehicle.pitch_max);
+  looser("roughness_limit", roughness_limit >= vehicle.roughness_limit, roughness_limit, vehicle.roughness_limit);
+  looser("ground_clearance", ground_clearance == 0 || ground_clearance >= vehicle.ground_clearance, ground_clearance,
+         vehicle.ground_clearance);
+  if (ground_clearance > 0 && vehicle.ground_clearance == 0)
+    throw InputError(prefix + ".ground_clearance", "checks a clearance the vehicle's own limits do not (0: not checked)");
+}
+
 double ta_cost(const VehicleModel& v, double roll, double pitch, double roughness) {
   const double pitch_limit = pitch < 0 ? -v.pitch_min : v.pitch_max;
   return (std::abs(roll) / v.roll_limit + std::abs(pitch) / pitch_limit + roughness / v.roughness_limit) / 3.0;

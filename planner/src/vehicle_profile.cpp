@@ -52,19 +52,28 @@ ProfilePlanner measured_planner() {
   return p;
 }
 
+// The simulated Husky's measured limits times `margin`. As sim/src/capability.cpp's
+// measured_vehicle (tested equal): no angle looser than the paper's, since the angles were
+// measured on pure slopes of perfect grip.
+CapabilityLimits husky_limits(double margin) {
+  const VehicleModel paper;
+  CapabilityLimits l;
+  l.roughness_limit = margin * std::min(kHuskyStepFromRest, kHuskyBellyBump);
+  l.pitch_min = std::max(paper.pitch_min, -margin * kHuskyClimbDeg * kDeg);
+  l.pitch_max = std::min(paper.pitch_max, margin * kHuskyDescentDeg * kDeg);
+  l.roll_limit = std::min(paper.roll_limit, margin * kHuskySideSlopeDeg * kDeg);
+  l.ground_clearance = margin * kHuskyBellyBump;
+  return l;
+}
+
 VehicleProfile husky() {
   VehicleProfile p;
   p.name = "husky";
   p.description = "Clearpath Husky A200, the simulated Husky's measured capability (x 0.9) and the measured planner";
-  VehicleModel& v = p.vehicle;
-  const VehicleModel paper;
-  // As sim/src/capability.cpp's measured_vehicle (tested equal): no angle looser than the
-  // paper's, since the angles were measured on pure slopes of perfect grip.
-  v.roughness_limit = kHuskyMargin * std::min(kHuskyStepFromRest, kHuskyBellyBump);
-  v.pitch_min = std::max(paper.pitch_min, -kHuskyMargin * kHuskyClimbDeg * kDeg);
-  v.pitch_max = std::min(paper.pitch_max, kHuskyMargin * kHuskyDescentDeg * kDeg);
-  v.roll_limit = std::min(paper.roll_limit, kHuskyMargin * kHuskySideSlopeDeg * kDeg);
-  v.ground_clearance = kHuskyMargin * kHuskyBellyBump;
+  p.vehicle = husky_limits(kHuskyMargin).applied_to(VehicleModel{});
+  // With no way within the margin, a search at the measured figures themselves: on the train
+  // missions where the margin left none (screen/capability.md).
+  p.capability = husky_limits(1.0);
   p.planner = measured_planner();
   return p;
 }
@@ -166,6 +175,24 @@ constexpr NamedField kVehicleFields[] = {
     {"ta_cost_limit", &VehicleModel::ta_cost_limit},
 };
 
+// The limits a profile's "capability" names.
+struct CapabilityField {
+  const char* name;
+  double CapabilityLimits::*member;
+};
+constexpr CapabilityField kCapabilityFields[] = {
+    {"roll_limit", &CapabilityLimits::roll_limit},
+    {"pitch_min", &CapabilityLimits::pitch_min},
+    {"pitch_max", &CapabilityLimits::pitch_max},
+    {"roughness_limit", &CapabilityLimits::roughness_limit},
+    {"ground_clearance", &CapabilityLimits::ground_clearance},
+};
+std::string capability_field_names() {
+  std::string out;
+  for (const CapabilityField& f : kCapabilityFields) out += (out.empty() ? "" : ", ") + std::string(f.name);
+  return out;
+}
+
 VehicleProfile profile_from(const json::Value& root, const std::string& source) {
   VehicleProfile p;  // the vehicle's defaults are the paper's Husky
   p.planner = measured_planner();
@@ -176,6 +203,18 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
     Fields f(*v, "vehicle.", source);
     for (const NamedField& field : kVehicleFields) f.number(field.name, p.vehicle.*field.member);
     f.no_others(vehicle_field_names());
+  }
+  if (const json::Value* v = top.find("capability")) {
+    Fields f(*v, "capability.", source);
+    CapabilityLimits c;  // a limit left out is the vehicle's own
+    c.roll_limit = p.vehicle.roll_limit;
+    c.pitch_min = p.vehicle.pitch_min;
+    c.pitch_max = p.vehicle.pitch_max;
+    c.roughness_limit = p.vehicle.roughness_limit;
+    c.ground_clearance = p.vehicle.ground_clearance;
+    for (const CapabilityField& field : kCapabilityFields) f.number(field.name, c.*field.member);
+    f.no_others(capability_field_names());
+    p.capability = c;
   }
   if (const json::Value* v = top.find("planner")) {
     Fields f(*v, "planner.", source);
@@ -191,7 +230,7 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
         "partial_extensions, birrt_max_iterations, birrt_scale_with_map, refine_evaluations, w_turn, "
         "w_terrain, allow_untraversable_start, goal_tolerance_m");
   }
-  top.no_others("name, description, vehicle, planner");
+  top.no_others("name, description, vehicle, capability, planner");
   if (p.name.empty()) throw InputError(source + ": name", "is required");
   try {
     p.validate();
@@ -227,11 +266,13 @@ void VehicleProfile::validate() const {
   validate_profile_name(name, "name");
   if (description.size() > 500) throw InputError("description", "must be at most 500 characters");
   vehicle.validate();  // names "vehicle.<field>"
+  if (capability) capability->validate(vehicle, "capability");
   planner.validate("planner.");
 }
 
 void VehicleProfile::apply_to(PlanRequest& r) const {
   r.vehicle = vehicle;
+  r.capability = capability;
   r.options.partial_extensions = planner.partial_extensions;
   r.options.birrt_max_iterations = planner.birrt_max_iterations;
   r.options.birrt_scale_with_map = planner.birrt_scale_with_map;
@@ -300,7 +341,14 @@ std::string vehicle_profile_json(const VehicleProfile& p) {
     << "\",\n  \"vehicle\": {";
   for (const NamedField& field : kVehicleFields)
     o << (&field == kVehicleFields ? "" : ", ") << "\"" << field.name << "\": " << p.vehicle.*field.member;
-  o << "},\n  \"planner\": {\"partial_extensions\": "
+  o << "},\n";
+  if (p.capability) {
+    o << "  \"capability\": {";
+    for (const CapabilityField& field : kCapabilityFields)
+      o << (&field == kCapabilityFields ? "" : ", ") << "\"" << field.name << "\": " << (*p.capability).*field.member;
+    o << "},\n";
+  }
+  o << "  \"planner\": {\"partial_extensions\": "
     << (p.planner.partial_extensions ? "true" : "false")
     << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
     << ", \"birrt_scale_with_map\": " << (p.planner.birrt_scale_with_map ? "true" : "false")

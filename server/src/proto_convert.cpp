@@ -59,6 +59,16 @@ VehicleProfile to_profile(const v1::VehicleProfile& in) {
   if (pl.has_w_terrain()) p.planner.w_terrain = pl.w_terrain();
   if (pl.has_allow_untraversable_start()) p.planner.allow_untraversable_start = pl.allow_untraversable_start();
   if (pl.has_goal_tolerance_m()) p.planner.goal_tolerance = pl.goal_tolerance_m();
+  if (in.has_capability()) {
+    const v1::CapabilityLimits& c = in.capability();
+    CapabilityLimits l;  // a limit left unset is the vehicle's own
+    l.roll_limit = c.has_roll_limit() ? c.roll_limit() : p.vehicle.roll_limit;
+    l.pitch_min = c.has_pitch_min() ? c.pitch_min() : p.vehicle.pitch_min;
+    l.pitch_max = c.has_pitch_max() ? c.pitch_max() : p.vehicle.pitch_max;
+    l.roughness_limit = c.has_roughness_limit() ? c.roughness_limit() : p.vehicle.roughness_limit;
+    l.ground_clearance = c.has_ground_clearance() ? c.ground_clearance() : p.vehicle.ground_clearance;
+    p.capability = l;
+  }
   return p;
 }
 
@@ -98,6 +108,14 @@ void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
   pl->set_w_terrain(in.planner.w_terrain);
   pl->set_allow_untraversable_start(in.planner.allow_untraversable_start);
   pl->set_goal_tolerance_m(in.planner.goal_tolerance);
+  if (in.capability) {
+    v1::CapabilityLimits* c = out->mutable_capability();
+    c->set_roll_limit(in.capability->roll_limit);
+    c->set_pitch_min(in.capability->pitch_min);
+    c->set_pitch_max(in.capability->pitch_max);
+    c->set_roughness_limit(in.capability->roughness_limit);
+    c->set_ground_clearance(in.capability->ground_clearance);
+  }
 }
 
 PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& profile) {
@@ -127,6 +145,30 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
     default: r.params = *find_parameter_set(kDefaultParameterSet);  // neither given: the paper's best
   }
   r.vehicle = to_vehicle(in.vehicle(), profile.vehicle);
+  if (r.capability) {  // a limit the request sets holds in both searches
+    const v1::VehicleLimits& v = in.vehicle();
+    if (v.has_roll_limit()) r.capability->roll_limit = r.vehicle.roll_limit;
+    if (v.has_pitch_min()) r.capability->pitch_min = r.vehicle.pitch_min;
+    if (v.has_pitch_max()) r.capability->pitch_max = r.vehicle.pitch_max;
+    if (v.has_roughness_limit()) r.capability->roughness_limit = r.vehicle.roughness_limit;
+    if (v.has_ground_clearance()) r.capability->ground_clearance = r.vehicle.ground_clearance;
+  }
+  if (in.has_capability()) {  // the request's own capability limits
+    const v1::CapabilityLimits& c = in.capability();
+    CapabilityLimits l = r.capability.value_or(CapabilityLimits{r.vehicle.roll_limit, r.vehicle.pitch_min, r.vehicle.pitch_max,
+                                                                r.vehicle.roughness_limit, r.vehicle.ground_clearance});
+    if (c.has_roll_limit()) l.roll_limit = c.roll_limit();
+    if (c.has_pitch_min()) l.pitch_min = c.pitch_min();
+    if (c.has_pitch_max()) l.pitch_max = c.pitch_max();
+    if (c.has_roughness_limit()) l.roughness_limit = c.roughness_limit();
+    if (c.has_ground_clearance()) l.ground_clearance = c.ground_clearance();
+    r.capability = l;
+  }
+  if (in.has_search_at_capability()) {
+    if (in.search_at_capability() && !r.capability)
+      throw InputError("search_at_capability", "the profile '" + profile.name + "' gives no capability to search at (set capability)");
+    if (!in.search_at_capability()) r.capability.reset();
+  }
   r.seed = in.seed();
   if (!std::isfinite(in.time_budget_s()) || in.time_budget_s() < 0)
     throw InputError("time_budget_s", "must be a finite number >= 0");
@@ -274,7 +316,8 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
   if (in.goal_substitute) to_proto(*in.goal_substitute, out->mutable_goal_substitute());
   out->set_start_forgiven(in.start_forgiven);
   if (in.nearest_passing) to_proto(*in.nearest_passing, out->mutable_nearest_passing());
-  to_proto(request.vehicle, out->mutable_vehicle());
+  to_proto(in.at_capability ? request.capability->applied_to(request.vehicle) : request.vehicle, out->mutable_vehicle());
+  out->set_at_capability(in.at_capability);
   if (in.path_terrain) {
     const PathTerrain& t = *in.path_terrain;
     auto* o = out->mutable_path_terrain();

@@ -111,7 +111,7 @@ const std::string& results_header() {
       "straight_line,distance_m,plan_outcome,pt_ms,planned_length_m,outcome,failure_reason,tpl_m,excess_m,"
       "drive_time_s,plan_wall_ms,drive_wall_ms,max_cross_track_m,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,"
       "fail_roughness,fail_cross_track_m,fail_in_corridor,plans,driven_plan,dry_runs_passed,dry_run_wall_ms,terrain_seed,"
-      "map_checksum,reference_length_m,excess_over_reference_m,start_forgiven,planned_mean_ta_cost,planned_max_ta_cost\n";
+      "map_checksum,reference_length_m,excess_over_reference_m,start_forgiven,planned_mean_ta_cost,planned_max_ta_cost,at_capability\n";
   return h;
 }
 
@@ -513,7 +513,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     row << "," << (r.start_forgiven ? 1 : 0) << ",";
     if (r.planned_max_ta_cost) row << num(*r.planned_mean_ta_cost) << "," << num(*r.planned_max_ta_cost);
     else row << ",";
-    row << "\n";
+    row << "," << (r.at_capability ? 1 : 0) << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
     // trial in flight, and a torn row (no newline) is cut when the campaign resumes.

@@ -160,6 +160,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     out.planning_ms = resp.planning_time_ms();
     out.length = resp.path_length_m();
     out.start_forgiven = resp.start_forgiven();
+    out.at_capability = resp.at_capability();
     if (resp.has_path_terrain()) {
       out.mean_ta_cost = resp.path_terrain().mean_ta_cost();
       out.max_ta_cost = resp.path_terrain().max_ta_cost();
@@ -403,6 +404,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.params = p.params;
     r.plan_outcome = p.outcome;
     r.start_forgiven = p.start_forgiven;
+    r.at_capability = p.at_capability;
     r.planned_length = p.length;
     r.planned = p.waypoints;
     if (!driven) {
@@ -452,7 +454,8 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << ", \"excess_m\": " << r.excess << ", \"excess_over_reference_m\": " << r.excess_over_reference << ", \"drive_time_s\": " << r.drive_time_s << ", \"plan_wall_ms\": "
     << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track
     << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
-    << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms << ", \"start_forgiven\": " << (r.start_forgiven ? "true" : "false");
+    << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms << ", \"start_forgiven\": " << (r.start_forgiven ? "true" : "false")
+    << ", \"at_capability\": " << (r.at_capability ? "true" : "false");
   if (r.planned_max_ta_cost)
     o << ", \"planned_mean_ta_cost\": " << *r.planned_mean_ta_cost << ", \"planned_max_ta_cost\": " << *r.planned_max_ta_cost;
   if (r.failure.set) {

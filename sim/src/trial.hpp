@@ -31,6 +31,7 @@ class PlanningClient {
     double planning_ms = 0, length = 0, wall_ms = 0;
     PlannerParameters params;
     bool start_forgiven = false;  // the start failed TA and allow_untraversable_start let it pass
+    bool at_capability = false;   // no path within the vehicle's limits: planned at its capability
     // TA along the path on the map (PlanResponse.path_terrain), when the plan has one.
     std::optional<double> mean_ta_cost, max_ta_cost;
     std::optional<VehicleModel> vehicle;  // the vehicle it was judged for (PlanResponse.vehicle)
@@ -137,6 +138,9 @@ struct TrialRecord {
   // The start failed TA on the map and the plan left it anyway (allow_untraversable_start):
   // without that option the trial would have ended START_UNTRAVERSABLE.
   bool start_forgiven = false;
+  // The plan's first search, within the vehicle's limits, ended NO_PATH and this one is the
+  // second, at the profile's capability (PlanResponse.at_capability).
+  bool at_capability = false;
   // The planned path's TA on the map (mean and largest TA cost of its samples): how near the
   // limits the driven plan runs. Unset for the straight line and failed plans.
   std::optional<double> planned_mean_ta_cost, planned_max_ta_cost;

@@ -46,6 +46,19 @@ TEST(VehicleProfile, BuiltInsAreTheMeasuredHuskyFirstAndThePapersHusky) {
   EXPECT_LE(husky->vehicle.pitch_max, paper->vehicle.pitch_max);
   EXPECT_TRUE(husky->planner.partial_extensions);
   EXPECT_GT(husky->planner.refine_evaluations, 0);
+  // Its capability is the measurement without the margin: the limits / 0.9 where no paper
+  // angle caps them; the paper's Husky searches only once.
+  ASSERT_TRUE(husky->capability);
+  EXPECT_NEAR(husky->capability->roughness_limit, husky->vehicle.roughness_limit / 0.9, 1e-12);
+  EXPECT_NEAR(husky->capability->ground_clearance, husky->vehicle.ground_clearance / 0.9, 1e-12);
+  EXPECT_EQ(husky->capability->pitch_max, paper->vehicle.pitch_max) << "0.9 x 46.7 deg is under the paper's 45 deg, 46.7 is not";
+  EXPECT_EQ(husky->capability->roll_limit, paper->vehicle.roll_limit);
+  EXPECT_NO_THROW(husky->capability->validate(husky->vehicle, "capability"));
+  EXPECT_FALSE(paper->capability);
+  PlanRequest with_husky;
+  husky->apply_to(with_husky);
+  ASSERT_TRUE(with_husky.capability);
+  EXPECT_EQ(with_husky.capability->roughness_limit, husky->capability->roughness_limit);
   EXPECT_EQ(find_builtin_profile("nope"), nullptr);
 }
 
@@ -63,6 +76,13 @@ TEST(VehicleProfile, JsonRoundTripsAndTakesProtobufsCamelCase) {
   EXPECT_EQ(rover.vehicle.body_height, 1.5);
   EXPECT_EQ(rover.vehicle.roll_limit, VehicleModel{}.roll_limit);  // unset: the paper's
   EXPECT_EQ(rover.planner.refine_evaluations, 1000);
+  EXPECT_FALSE(rover.capability) << "a profile gives a capability only when it says so";
+  const VehicleProfile measured = parse_vehicle_profile(R"({"name": "m", "vehicle": {"roughnessLimit": 0.1},
+      "capability": {"roughness_limit": 0.15}})", "m.json");
+  ASSERT_TRUE(measured.capability);
+  EXPECT_EQ(measured.capability->roughness_limit, 0.15);
+  EXPECT_EQ(measured.capability->pitch_max, measured.vehicle.pitch_max) << "unset: the vehicle's own limit";
+  EXPECT_EQ(vehicle_profile_json(parse_vehicle_profile(vehicle_profile_json(measured), "m")), vehicle_profile_json(measured));
   // Unset planner settings are the measured ones, not the paper's.
   EXPECT_EQ(rover.planner.partial_extensions, find_builtin_profile("husky")->planner.partial_extensions);
 }
@@ -77,6 +97,9 @@ TEST(VehicleProfile, BadProfilesNameTheField) {
   EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_max_iterations": 1.5}})"), "p.json: planner.birrt_max_iterations");
   EXPECT_EQ(field_of(R"({"name": "r", "planner": {"partial_extensions": 1}})"), "p.json: planner.partial_extensions");
   EXPECT_EQ(field_of(R"({"name": "r", "colour": "red"})"), "p.json: colour");
+  EXPECT_EQ(field_of(R"({"name": "r", "capability": {"roughness_limit": 0.1}})"), "p.json: capability.roughness_limit")
+      << "tighter than the vehicle's 0.19";
+  EXPECT_EQ(field_of(R"({"name": "r", "capability": {"length": 2}})"), "p.json: capability.length");
   // Read only with a clearance check, the wheel layout is stored all the same: checked always.
   EXPECT_EQ(field_of(R"({"name": "r", "vehicle": {"wheelbase": -1}})"), "p.json: vehicle.wheelbase");
   VehicleModel nan_wheels;

@@ -103,6 +103,10 @@ struct PlanRequest {
   // When the start fails TA (but has a surface): let poses within its footprint pass, unless
   // they tilt more than the start (TerrainAssessor::forgive_footprint).
   bool allow_untraversable_start = false;
+  // When the search within `vehicle`'s limits ends NoPath (its iteration cap, not a stop),
+  // search once more with these limits (the vehicle without its margin; validated no tighter
+  // than `vehicle`'s), in what is left of the time budget. Unset: NoPath stands.
+  std::optional<CapabilityLimits> capability;
   // What TA checks, in order (in-process callers; null: standard_ta_criteria()). A list with
   // a criterion of the caller's own plans around what it refuses.
   std::shared_ptr<const TaCriteria> criteria;
@@ -168,6 +172,10 @@ struct PlanResult {
   uint64_t ta_evaluations = 0;
   std::optional<Assessment> start_assessment, goal_assessment;  // the requested endpoints' own TA
   std::optional<Pose> goal_substitute;  // where the path ends when not at the goal (goal_tolerance)
+  // The result is the second search's, at PlanRequest::capability: the first, within the
+  // vehicle's limits, ended NoPath (the message says so). Phases and frontier are the second's;
+  // time and TA evaluations count both.
+  bool at_capability = false;
   bool start_forgiven = false;          // the start failed TA and allow_untraversable_start let it pass
   std::optional<SearchFrontier> frontier;  // when Bi-RRT ended without a path
   // When an endpoint fails TA (and no tolerance or forgiveness lets the plan go on): the

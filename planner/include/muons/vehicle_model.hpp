@@ -61,6 +61,24 @@ struct VehicleModel {
   void validate() const;
 };
 
+// What the vehicle can drive at most: the limits TA would apply without a safety margin (a
+// measured vehicle's figures themselves, where VehicleModel holds them times a margin). A
+// plan that finds no way within the vehicle's limits may search again at these
+// (PlanRequest::capability); every other field stays the vehicle's.
+struct CapabilityLimits {
+  double roll_limit = 0;
+  double pitch_min = 0;         // climbing (negative)
+  double pitch_max = 0;         // descending
+  double roughness_limit = 0;
+  double ground_clearance = 0;  // 0: not checked
+
+  // `vehicle` with these limits in place of its own.
+  VehicleModel applied_to(const VehicleModel& vehicle) const;
+  // Throws InputError naming "<prefix>.<field>" when a limit is out of range or tighter than
+  // `vehicle`'s: a capability never refuses what the vehicle's own limits pass.
+  void validate(const VehicleModel& vehicle, const std::string& prefix) const;
+};
+
 // How hard a pose is to drive: the mean of |roll|, |pitch| (over the limit in its direction)
 // and roughness over the vehicle's limits; 0 on level smooth ground, about 1 at the limits.
 // LTO's traversability cost, the refinement's terrain cost and ta_cost_limit's measure.

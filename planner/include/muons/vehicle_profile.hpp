@@ -6,6 +6,7 @@
 // "husky-paper", the paper's fixed limits and planner. Operators add their own (JSON files,
 // the service's PutVehicleProfile); see docs/VEHICLES.md.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -34,6 +35,10 @@ struct VehicleProfile {
   std::string name;         // [a-z0-9][a-z0-9._-]*, at most 64 characters
   std::string description;  // one line for listings
   VehicleModel vehicle;
+  // The vehicle without its margin (a measured vehicle's figures themselves): a plan that
+  // finds no way within `vehicle`'s limits searches again at these (PlanRequest::capability).
+  // Unset: no second search.
+  std::optional<CapabilityLimits> capability;
   ProfilePlanner planner;
 
   // InputError naming the field ("name", "vehicle.roll_limit", "planner.w_turn", ...).
