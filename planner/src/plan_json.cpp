@@ -77,7 +77,8 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
   };
   o << ",\n  \"goal_tolerance_m\": " << num(q.goal_tolerance)
     << ",\n  \"allow_untraversable_start\": " << (q.allow_untraversable_start ? "true" : "false")
-    << ",\n  \"start_forgiven\": " << (r.start_forgiven ? "true" : "false");
+    << ",\n  \"start_forgiven\": " << (r.start_forgiven ? "true" : "false")
+    << ",\n  \"at_capability\": " << (r.at_capability ? "true" : "false");
   assessment("start_assessment", r.start_assessment);
   assessment("goal_assessment", r.goal_assessment);
   if (r.goal_substitute) o << ",\n  \"goal_substitute\": " << pose_json(*r.goal_substitute);

@@ -247,6 +247,7 @@ int main(int argc, char** argv) {
         std::printf("goal        substituted: (%.2f, %.2f, %.2f), %.2f m from the requested goal\n",
                     res.goal_substitute->x, res.goal_substitute->y, res.goal_substitute->z,
                     std::hypot(res.goal_substitute->x - req.goal.x, res.goal_substitute->y - req.goal.y));
+      if (res.at_capability) std::printf("vehicle     at its capability: no path within its limits\n");
       if (!res.waypoints.empty())
         std::printf("path        %.2f m over %zu waypoints (straight line %.2f m, excess %.2f m)\n", res.path_length,
                     res.waypoints.size(), straight, res.path_length - straight);

@@ -570,64 +570,73 @@ TEST_F(ServerTest, GoalToleranceAndStartFootprintOverTheNetwork) {
   EXPECT_NE(st.error_message().find("goal_tolerance_m"), std::string::npos) << st.error_message();
 }
 
-TEST_F(ServerTest, NoPathWithinTheMarginSearchesAgainAtTheProfilesCapability) {
+TEST_F(ServerTest, NoPathWithinTheMarginSearchesAgainAtTheCapability) {
   test::ServerProcess server(data());
   Api api(server);
-  // A 0.15 m step across the whole map: over husky's roughness limit (0.143, the measured
-  // 0.159 x 0.9), within its capability (0.159).
+  // A 0.15 m step across the whole map: rougher than a 0.12 m limit, within the paper's 0.19.
   const PointList step = synthetic::sample_heightfield(-10, -5, 10, 5, 0.1, [](double x, double) { return x > 0 ? 0.15 : 0.0; });
   v1::MapInfo info;
   ASSERT_TRUE(api.upload("step", encoded(step, CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD, &info).ok());
-  v1::PlanRequest req = plan_request(info.id());
-  req.set_vehicle_profile("husky");
+  v1::PlanRequest req = plan_request(info.id());  // husky-paper: no capability of its own
   req.mutable_start()->set_x(-7);
   req.mutable_goal()->set_x(7);
-  req.set_birrt_max_iterations(3000);  // the step blocks every way within the margin: a NO_PATH soon
+  req.set_birrt_max_iterations(3000);  // the step blocks every way within 0.12 m: a NO_PATH soon
+  req.mutable_vehicle()->set_roughness_limit(0.12);
+  v1::PlanResponse once;
+  ASSERT_TRUE(api.plan(req, &once).ok());
+  EXPECT_EQ(once.outcome(), v1::PLAN_OUTCOME_NO_PATH) << once.message();
+  EXPECT_FALSE(once.at_capability());
+
+  req.mutable_capability()->set_roughness_limit(0.19);  // the request's own capability
   v1::PlanResponse resp;
   ASSERT_TRUE(api.plan(req, &resp).ok());
   ASSERT_EQ(resp.outcome(), v1::PLAN_OUTCOME_SUCCESS) << resp.message();
   EXPECT_TRUE(resp.at_capability());
-  const VehicleProfile* husky = find_builtin_profile("husky");
-  EXPECT_DOUBLE_EQ(resp.vehicle().roughness_limit(), husky->capability->roughness_limit) << "judged at the capability";
+  EXPECT_DOUBLE_EQ(resp.vehicle().roughness_limit(), 0.19) << "judged at the capability";
   EXPECT_NE(resp.message().find("searched again at its capability"), std::string::npos) << resp.message();
 
-  // The caller can say no, and then the margin's NO_PATH stands.
+  // The caller can say no, and then the first search's NO_PATH stands.
   req.set_search_at_capability(false);
   v1::PlanResponse strict;
   ASSERT_TRUE(api.plan(req, &strict).ok());
   EXPECT_EQ(strict.outcome(), v1::PLAN_OUTCOME_NO_PATH) << strict.message();
   EXPECT_FALSE(strict.at_capability());
-  EXPECT_DOUBLE_EQ(strict.vehicle().roughness_limit(), husky->vehicle.roughness_limit);
-  // A roughness limit the request sets holds in both searches.
-  req.clear_search_at_capability();
-  req.mutable_vehicle()->set_roughness_limit(0.14);
-  v1::PlanResponse pinned;
-  ASSERT_TRUE(api.plan(req, &pinned).ok());
-  EXPECT_EQ(pinned.outcome(), v1::PLAN_OUTCOME_NO_PATH) << pinned.message();
-  req.mutable_vehicle()->clear_roughness_limit();
+  EXPECT_DOUBLE_EQ(strict.vehicle().roughness_limit(), 0.12);
 
-  // The paper's Husky has no capability to search at; a request may give one.
+  // husky's own capability: a roughness limit the request sets holds in both searches.
+  v1::PlanRequest husky = req;
+  husky.clear_search_at_capability();
+  husky.clear_capability();
+  husky.set_vehicle_profile("husky");
+  v1::PlanResponse pinned;
+  ASSERT_TRUE(api.plan(husky, &pinned).ok());
+  EXPECT_EQ(pinned.outcome(), v1::PLAN_OUTCOME_NO_PATH) << pinned.message();
+  EXPECT_TRUE(pinned.at_capability()) << "its clearance and pitch are looser at the capability";
+  EXPECT_DOUBLE_EQ(pinned.vehicle().roughness_limit(), 0.12);
+
+  // A profile without a capability cannot be told to search at one; a tighter one is refused.
   v1::PlanRequest paper = req;
-  paper.set_vehicle_profile("husky-paper");
+  paper.clear_capability();
   paper.set_search_at_capability(true);
   v1::PlanResponse bad;
   grpc::Status st = api.plan(paper, &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(st.error_message().find("search_at_capability"), std::string::npos) << st.error_message();
   paper.clear_search_at_capability();
-  paper.mutable_capability()->set_roughness_limit(0.1);  // tighter than the paper's 0.19
+  paper.mutable_capability()->set_roughness_limit(0.1);
   st = api.plan(paper, &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_NE(st.error_message().find("capability.roughness_limit"), std::string::npos) << st.error_message();
 
-  // Profiles carry it: listed, and stored from a client's file.
+  // Profiles carry it: husky's is listed.
   v1::ListVehicleProfilesResponse profiles;
   grpc::ClientContext ctx;
   api.prepare(ctx);
   ASSERT_TRUE(api.stub->ListVehicleProfiles(&ctx, {}, &profiles).ok());
+  const VehicleProfile* builtin = find_builtin_profile("husky");
   bool listed = false;
   for (const auto& p : profiles.profiles())
-    if (p.name() == "husky") listed = p.has_capability() && p.capability().roughness_limit() == husky->capability->roughness_limit;
+    if (p.name() == "husky") listed = p.has_capability() && p.capability().roughness_limit() == builtin->capability->roughness_limit;
   EXPECT_TRUE(listed);
 }
 
