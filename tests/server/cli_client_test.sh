@@ -189,9 +189,10 @@ expect_status 69 "${c[@]}" get field
 # Graceful shutdown: a plan in flight at SIGTERM finishes; the server exits.
 "${c[@]}" plan t --start -15,0 --goal 15,0 >/dev/null 2>&1 || true
 slow=(--param-values 1.0,1.0,1.0,0.01,1e9,0.5,0.01)
-"${c[@]}" plan t --start -15,0 --goal 15,0 --time-budget 1.5 "${slow[@]}" >"$work/inflight" 2>&1 &
+"${c[@]}" plan t --start -15,0 --goal 15,0 --time-budget 1.5 --stream "${slow[@]}" >"$work/inflight" 2>&1 &
 client_pid=$!
-sleep 0.5
+# SIGTERM once the plan runs (its first phase has started), however loaded the machine is.
+for _ in $(seq 400); do grep -q "started" "$work/inflight" && break; sleep 0.05; done
 kill -TERM "$pid"
 wait "$client_pid"
 grep -q "TIMED_OUT" "$work/inflight" || fail "the in-flight plan did not finish during the grace period: $(cat "$work/inflight")"
