@@ -501,7 +501,8 @@ int main(int argc, char** argv) {
                     static_cast<unsigned long long>(r.seed), r.map_checksum.c_str());
         std::printf("outcome     %s%s%s\n", r.outcome.c_str(), r.failure_reason.empty() ? "" : ": ", r.failure_reason.c_str());
         if (!req.straight_line)
-          std::printf("plan        %s in %.1f ms (PT), planned length %.2f m\n", r.plan_outcome.c_str(), r.pt_ms, r.planned_length);
+          std::printf("plan        %s in %.1f ms (PT), planned length %.2f m%s\n", r.plan_outcome.c_str(), r.pt_ms, r.planned_length,
+                      r.at_capability ? ", at the vehicle's capability (no path within its limits)" : "");
         if (r.dry_runs_passed >= 0)
           std::printf("dry runs    plan %d of %d driven, passed %d of %d dry runs on the map (%.0f ms)\n", r.driven_plan, r.plans,
                       r.dry_runs_passed, req.dry_runs(), r.dry_run_wall_ms);
