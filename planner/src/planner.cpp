@@ -377,10 +377,14 @@ PlanResult search_once(std::shared_ptr<const TerrainMap> map, const PlanRequest&
 // The search within the vehicle's limits, then, if it ended NoPath and the request gives the
 // vehicle's capability, one more at the capability in what is left of the time budget.
 PlanResult plan_local(const std::shared_ptr<const TerrainMap>& map, const PlanRequest& req, const PlanControl& control) {
-  if (req.capability) req.capability->validate(req.vehicle, "capability");
+  if (req.capability) {
+    req.vehicle.validate();  // a bad vehicle field is the vehicle's, not the capability's
+    req.capability->validate(req.vehicle, "capability");
+  }
   const auto t0 = std::chrono::steady_clock::now();
   PlanResult first = search_once(map, req, control);
   if (first.outcome != PlanOutcome::NoPath || !req.capability) return first;
+  if (control.deadline && StopCondition::Clock::now() >= *control.deadline) return first;  // no time left for it
   PlanRequest again = req;
   again.vehicle = req.capability->applied_to(req.vehicle);
   const VehicleModel& v = req.vehicle;

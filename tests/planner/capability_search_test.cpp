@@ -122,6 +122,14 @@ TEST(CapabilitySearch, ACapabilityTighterThanTheVehicleIsAnInputError) {
     EXPECT_EQ(e.field(), "capability.pitch_max");
   }
   req.capability = capability(kCapabilityRoughness);
+  req.vehicle.length = -1;  // the vehicle's own field is named as the vehicle's
+  try {
+    plan(step_map(), req);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "vehicle.length");
+  }
+  req.vehicle = vehicle();
   req.capability->ground_clearance = 0.1;  // the vehicle checks none
   try {
     plan(step_map(), req);
