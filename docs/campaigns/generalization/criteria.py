@@ -41,6 +41,11 @@ def main():
     low = low[low["mean"] < MISSION_MIN]
     if len(low):
         print("\nmissions below 0.7: " + ", ".join(f"{t}s{k}/M{m} {r['mean']:.2f} ({int(r['count'])})" for (t, k, m), r in low.iterrows()))
+    # Which fixes acted (columns of newer results files): the second search at the capability.
+    if "at_capability" in planned:
+        cap = planned[planned["at_capability"] == 1]
+        print(f"\nplans from the second search at the capability: {len(cap)} of {len(planned)} trials, "
+              f"SR {cap['ok'].mean() if len(cap) else float('nan'):.3f} on them")
 
 
 if __name__ == "__main__":
