@@ -385,13 +385,9 @@ PlanResult plan_local(const std::shared_ptr<const TerrainMap>& map, const PlanRe
   PlanResult first = search_once(map, req, control);
   if (first.outcome != PlanOutcome::NoPath || !req.capability) return first;
   if (control.deadline && StopCondition::Clock::now() >= *control.deadline) return first;  // no time left for it
+  if (*req.capability == CapabilityLimits::of(req.vehicle)) return first;  // nothing looser to search at
   PlanRequest again = req;
   again.vehicle = req.capability->applied_to(req.vehicle);
-  const VehicleModel& v = req.vehicle;
-  const CapabilityLimits& c = *req.capability;
-  if (c.roll_limit == v.roll_limit && c.pitch_min == v.pitch_min && c.pitch_max == v.pitch_max &&
-      c.roughness_limit == v.roughness_limit && c.ground_clearance == v.ground_clearance)
-    return first;  // nothing looser to search at
   again.capability.reset();
   if (req.options.time_budget_s > 0) {
     const double left = req.options.time_budget_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

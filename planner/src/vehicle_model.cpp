@@ -73,6 +73,10 @@ void VehicleModel::validate() const {
   }
 }
 
+CapabilityLimits CapabilityLimits::of(const VehicleModel& v) {
+  return {v.roll_limit, v.pitch_min, v.pitch_max, v.roughness_limit, v.ground_clearance};
+}
+
 VehicleModel CapabilityLimits::applied_to(const VehicleModel& vehicle) const {
   VehicleModel v = vehicle;
   v.roll_limit = roll_limit;

@@ -206,12 +206,7 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
   }
   if (const json::Value* v = top.find("capability")) {
     Fields f(*v, "capability.", source);
-    CapabilityLimits c;  // a limit left out is the vehicle's own
-    c.roll_limit = p.vehicle.roll_limit;
-    c.pitch_min = p.vehicle.pitch_min;
-    c.pitch_max = p.vehicle.pitch_max;
-    c.roughness_limit = p.vehicle.roughness_limit;
-    c.ground_clearance = p.vehicle.ground_clearance;
+    CapabilityLimits c = CapabilityLimits::of(p.vehicle);  // a limit left out is the vehicle's own
     for (const CapabilityField& field : kCapabilityFields) f.number(field.name, c.*field.member);
     f.no_others(capability_field_names());
     p.capability = c;

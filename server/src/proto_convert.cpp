@@ -18,6 +18,16 @@ PlanEndpoint endpoint(const v1::Endpoint& e, const char* name) {
   return out;
 }
 
+// `base` with the limits `in` sets.
+CapabilityLimits with_set_fields(const v1::CapabilityLimits& in, CapabilityLimits base) {
+  if (in.has_roll_limit()) base.roll_limit = in.roll_limit();
+  if (in.has_pitch_min()) base.pitch_min = in.pitch_min();
+  if (in.has_pitch_max()) base.pitch_max = in.pitch_max();
+  if (in.has_roughness_limit()) base.roughness_limit = in.roughness_limit();
+  if (in.has_ground_clearance()) base.ground_clearance = in.ground_clearance();
+  return base;
+}
+
 }  // namespace
 
 VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel v) {
@@ -61,13 +71,7 @@ VehicleProfile to_profile(const v1::VehicleProfile& in) {
   if (pl.has_goal_tolerance_m()) p.planner.goal_tolerance = pl.goal_tolerance_m();
   if (in.has_capability()) {
     const v1::CapabilityLimits& c = in.capability();
-    CapabilityLimits l;  // a limit left unset is the vehicle's own
-    l.roll_limit = c.has_roll_limit() ? c.roll_limit() : p.vehicle.roll_limit;
-    l.pitch_min = c.has_pitch_min() ? c.pitch_min() : p.vehicle.pitch_min;
-    l.pitch_max = c.has_pitch_max() ? c.pitch_max() : p.vehicle.pitch_max;
-    l.roughness_limit = c.has_roughness_limit() ? c.roughness_limit() : p.vehicle.roughness_limit;
-    l.ground_clearance = c.has_ground_clearance() ? c.ground_clearance() : p.vehicle.ground_clearance;
-    p.capability = l;
+    p.capability = with_set_fields(c, CapabilityLimits::of(p.vehicle));  // unset: the vehicle's own
   }
   return p;
 }
@@ -154,15 +158,7 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
     if (v.has_ground_clearance()) r.capability->ground_clearance = r.vehicle.ground_clearance;
   }
   if (in.has_capability()) {  // the request's own capability limits
-    const v1::CapabilityLimits& c = in.capability();
-    CapabilityLimits l = r.capability.value_or(CapabilityLimits{r.vehicle.roll_limit, r.vehicle.pitch_min, r.vehicle.pitch_max,
-                                                                r.vehicle.roughness_limit, r.vehicle.ground_clearance});
-    if (c.has_roll_limit()) l.roll_limit = c.roll_limit();
-    if (c.has_pitch_min()) l.pitch_min = c.pitch_min();
-    if (c.has_pitch_max()) l.pitch_max = c.pitch_max();
-    if (c.has_roughness_limit()) l.roughness_limit = c.roughness_limit();
-    if (c.has_ground_clearance()) l.ground_clearance = c.ground_clearance();
-    r.capability = l;
+    r.capability = with_set_fields(in.capability(), r.capability.value_or(CapabilityLimits::of(r.vehicle)));
   }
   if (in.has_search_at_capability()) {
     if (in.search_at_capability() && !r.capability)

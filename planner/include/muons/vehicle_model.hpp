@@ -72,8 +72,14 @@ struct CapabilityLimits {
   double roughness_limit = 0;
   double ground_clearance = 0;  // 0: not checked
 
+  // The vehicle's own limits (a capability no looser than the vehicle).
+  static CapabilityLimits of(const VehicleModel& vehicle);
   // `vehicle` with these limits in place of its own.
   VehicleModel applied_to(const VehicleModel& vehicle) const;
+  bool operator==(const CapabilityLimits& o) const {
+    return roll_limit == o.roll_limit && pitch_min == o.pitch_min && pitch_max == o.pitch_max &&
+           roughness_limit == o.roughness_limit && ground_clearance == o.ground_clearance;
+  }
   // Throws InputError naming "<prefix>.<field>" when a limit is out of range or tighter than
   // `vehicle`'s: a capability never refuses what the vehicle's own limits pass.
   void validate(const VehicleModel& vehicle, const std::string& prefix) const;
