@@ -87,6 +87,14 @@ VehicleModel CapabilityLimits::applied_to(const VehicleModel& vehicle) const {
   return v;
 }
 
+void CapabilityLimits::hold(double VehicleModel::*field, const VehicleModel& vehicle) {
+  if (field == &VehicleModel::roll_limit) roll_limit = vehicle.roll_limit;
+  if (field == &VehicleModel::pitch_min) pitch_min = vehicle.pitch_min;
+  if (field == &VehicleModel::pitch_max) pitch_max = vehicle.pitch_max;
+  if (field == &VehicleModel::roughness_limit) roughness_limit = vehicle.roughness_limit;
+  if (field == &VehicleModel::ground_clearance) ground_clearance = vehicle.ground_clearance;
+}
+
 void CapabilityLimits::validate(const VehicleModel& vehicle, const std::string& prefix) const {
   try {
     applied_to(vehicle).validate();

@@ -148,7 +148,10 @@ int main(int argc, char** argv) {
     const VehicleProfile profile = cli::vehicle_profile_arg(args.get("vehicle").value_or(std::string(kDefaultVehicleProfile)));
     profile.apply_to(req);
     for (const cli::VehicleFlag& f : cli::vehicle_flags())
-      if (auto v = args.get(f.flag)) req.vehicle.*f.field = cli::parse_double(std::string("--") + f.flag, *v);
+      if (auto v = args.get(f.flag)) {
+        req.vehicle.*f.field = cli::parse_double(std::string("--") + f.flag, *v);
+        if (req.capability) req.capability->hold(f.field, req.vehicle);  // as the service does
+      }
     const std::optional<std::string> check = args.get("check-paths");
     if (check) {
       for (const char* f : {"start", "goal"})

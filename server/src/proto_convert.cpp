@@ -151,11 +151,12 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
   r.vehicle = to_vehicle(in.vehicle(), profile.vehicle);
   if (r.capability) {  // a limit the request sets holds in both searches
     const v1::VehicleLimits& v = in.vehicle();
-    if (v.has_roll_limit()) r.capability->roll_limit = r.vehicle.roll_limit;
-    if (v.has_pitch_min()) r.capability->pitch_min = r.vehicle.pitch_min;
-    if (v.has_pitch_max()) r.capability->pitch_max = r.vehicle.pitch_max;
-    if (v.has_roughness_limit()) r.capability->roughness_limit = r.vehicle.roughness_limit;
-    if (v.has_ground_clearance()) r.capability->ground_clearance = r.vehicle.ground_clearance;
+    for (const auto& [set, field] : {std::pair{v.has_roll_limit(), &VehicleModel::roll_limit},
+                                     std::pair{v.has_pitch_min(), &VehicleModel::pitch_min},
+                                     std::pair{v.has_pitch_max(), &VehicleModel::pitch_max},
+                                     std::pair{v.has_roughness_limit(), &VehicleModel::roughness_limit},
+                                     std::pair{v.has_ground_clearance(), &VehicleModel::ground_clearance}})
+      if (set) r.capability->hold(field, r.vehicle);
   }
   if (in.has_capability()) {  // the request's own capability limits
     r.capability = with_set_fields(in.capability(), r.capability.value_or(CapabilityLimits::of(r.vehicle)));

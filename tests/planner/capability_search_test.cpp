@@ -139,6 +139,21 @@ TEST(CapabilitySearch, ACapabilityTighterThanTheVehicleIsAnInputError) {
   }
 }
 
+TEST(CapabilitySearch, ALimitTheCallerSetsIsHeldInTheCapability) {
+  VehicleModel v = vehicle();
+  CapabilityLimits c = capability(kCapabilityRoughness);
+  v.roughness_limit = 0.1;
+  c.hold(&VehicleModel::roughness_limit, v);
+  EXPECT_EQ(c.roughness_limit, 0.1);
+  const CapabilityLimits held = c;
+  v.length = 2;  // not a limit: nothing to hold
+  c.hold(&VehicleModel::length, v);
+  EXPECT_EQ(c, held);
+  CapabilityLimits want = capability(kCapabilityRoughness);
+  want.roughness_limit = 0.1;
+  EXPECT_EQ(c, want) << "only the roughness limit was held";
+}
+
 TEST(CapabilitySearch, TheSecondSearchKeepsToTheTimeBudget) {
   PlanRequest req = across(7);
   req.options.birrt_max_iterations = 1000000;  // only the budget ends the first search

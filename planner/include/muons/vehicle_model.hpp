@@ -76,6 +76,9 @@ struct CapabilityLimits {
   static CapabilityLimits of(const VehicleModel& vehicle);
   // `vehicle` with these limits in place of its own.
   VehicleModel applied_to(const VehicleModel& vehicle) const;
+  // A caller who sets one of the five limits on the vehicle means it for both searches:
+  // takes `vehicle`'s value of `field` when it is one of them (other fields: nothing to hold).
+  void hold(double VehicleModel::*field, const VehicleModel& vehicle);
   bool operator==(const CapabilityLimits& o) const {
     return roll_limit == o.roll_limit && pitch_min == o.pitch_min && pitch_max == o.pitch_max &&
            roughness_limit == o.roughness_limit && ground_clearance == o.ground_clearance;
