@@ -180,6 +180,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::validate_vehicle_field(&VehicleModel::slide_per_roll, c.slide_per_roll(), "slide_per_roll");
   plan.slide_per_roll = c.slide_per_roll();
   plan.allow_untraversable_start = c.allow_untraversable_start();
+  if (c.no_capability_search() && c.server_profile().empty())
+    throw InputError("no_capability_search", "needs server_profile (the campaign's own vehicles have no capability to search at)");
+  plan.no_capability_search = c.no_capability_search();
   PlanOptions::validate_refine_time(c.refine_time_s(), "refine_time_s");
   plan.refine_time_s = c.refine_time_s();
   PlanOptions::validate_refine_evaluations(c.refine_evaluations(), "refine_evaluations");
@@ -473,6 +476,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.w_turn = plan.w_turn;
     req.w_terrain = plan.w_terrain;
     req.allow_untraversable_start = plan.allow_untraversable_start;
+    req.no_capability_search = plan.no_capability_search;
     req.dry_run_plans = plan.dry_run_plans;
     req.server_profile = plan.server_profile;
     if (plan.dry_run_weak_friction != 0) req.dry_run_weak_friction = plan.dry_run_weak_friction;

@@ -43,6 +43,7 @@ struct CampaignPlan {
   double ta_cost_limit = 0;      // likewise (with server_profile: an override of its field)
   double slide_per_roll = 0;     // likewise
   bool allow_untraversable_start = false;  // plan requests' (the vehicle stands at the start)
+  bool no_capability_search = false;       // plan requests' (no second search at the capability)
   double refine_time_s = 0;      // plan requests refine this long after the three phases
   int64_t refine_evaluations = 0;  // ... or for this many TA evaluations (the same rows anywhere)
   double w_turn = 0;             // the refinement's turn cost

@@ -85,6 +85,7 @@ trial:
                           shallower with roughness, as the Husky's washboard ramp measures it)
   --partial-extensions    Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's)
   --allow-untraversable-start  the vehicle's own footprint at the start passes whatever TA says (not the paper's)
+  --no-capability-search  with --vehicle: no second search at the profile's capability after NO_PATH
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --drift-margin M        the vehicle displaced M m to either side of each pose must pass TA too
@@ -164,7 +165,7 @@ int main(int argc, char** argv) {
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
-                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "paths", "json", "trajectory", "quiet", "worker",
+                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "no-capability-search", "paths", "json", "trajectory", "quiet", "worker",
                  "rough-climb", "ta", "on-map"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
@@ -374,6 +375,7 @@ int main(int argc, char** argv) {
         if (a.flag("rough-climb")) throw InputError("--rough-climb", "with --vehicle the vehicle is the server's profile '" + *v + "'");
         if (v->empty()) throw InputError("--vehicle", "needs a profile name the server knows (muons-client profiles) or a profile file");
         req.server_profile = *v;
+        req.no_capability_search = a.flag("no-capability-search");
         if (std::ifstream(*v).good()) {  // a profile file: stored on the server, then named
           const VehicleProfile p = cli::vehicle_profile_arg(*v);
           PlanningClient(a.get("server").value_or(env_server ? env_server : "127.0.0.1:50051"),
@@ -392,6 +394,8 @@ int main(int argc, char** argv) {
           if (a.get(f.flag) && std::string(f.flag) != "tracking-margin" && std::string(f.flag) != "drift-margin" &&
               std::string(f.flag) != "ta-cost-limit" && std::string(f.flag) != "slide-per-roll")
             throw InputError(std::string("--") + f.flag, "overrides a field of the server's profile: give --vehicle NAME|FILE too");
+        if (a.flag("no-capability-search"))
+          throw InputError("--no-capability-search", "needs --vehicle NAME|FILE (the server's profile holds the capability)");
       }
       const std::string profile = a.get("vehicle-profile").value_or("paper");
       if (profile != "paper" && profile != "measured")

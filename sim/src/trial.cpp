@@ -202,6 +202,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     if (request.w_turn > 0) req.set_w_turn(request.w_turn);
     if (request.w_terrain > 0) req.set_w_terrain(request.w_terrain);
     if (request.allow_untraversable_start) req.set_allow_untraversable_start(true);
+    if (request.no_capability_search) req.set_search_at_capability(false);
     v1::VehicleLimits* limits = req.mutable_vehicle();
     for (const auto& [name, value] : request.vehicle_fields) {
       const auto* field = limits->GetDescriptor()->FindFieldByName(name);

@@ -62,6 +62,9 @@ struct TrialRequest {
   double w_turn = 0;                // the plan request's (the refinement's turn cost)
   double w_terrain = 0;             // the plan request's (the refinement's terrain cost)
   bool allow_untraversable_start = false;  // the plan request's (the vehicle stands at the start)
+  // With server_profile: the request turns the profile's second search at the vehicle's
+  // capability off (the plan as before that search existed).
+  bool no_capability_search = false;
   std::optional<VehicleModel> vehicle;  // limits for the plan request; default: the planner's (paper)
   // Non-empty: the request names this server profile and carries only the options above that
   // are set (non-zero or true), no vehicle: what a client without options gets.

@@ -98,6 +98,7 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_sharpen": 2.5})"), "dry_run_sharpen");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_sharpen": -1})"), "dry_run_sharpen");
   EXPECT_EQ(field(ok + R"("ta_cost_limit": 1.5})"), "ta_cost_limit");
+  EXPECT_EQ(field(ok + R"("no_capability_search": true})"), "no_capability_search");  // no server profile
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "measured_margin": 0.9})"), "measured_margin");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "vehicle_profile": "measured"})"), "vehicle_profile");
   EXPECT_EQ(parse_campaign(ok + R"("server_profile": "husky"})", "c.json").server_profile, "husky");
@@ -230,6 +231,10 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.drift_margin_m, 0);
   EXPECT_EQ(paper.slide_per_roll, 0);
   EXPECT_EQ(paper.dry_run_sharpen, 0);  // dry runs on the map's heightmap only
+  EXPECT_FALSE(paper.no_capability_search);
+  const CampaignPlan off = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
+    "server_profile": "husky", "no_capability_search": true})", "c.json");
+  EXPECT_TRUE(off.no_capability_search);
 }
 
 TEST(Campaign, TheMeasuredProfilesMarginAndRoughClimbAreReadAndNeedThatProfile) {

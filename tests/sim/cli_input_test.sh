@@ -31,6 +31,7 @@ expect "--dry-run-sharpen: needs --on-map" drive --terrain T2 --size 30 --paths-
 expect "--slide-per-roll: must be at most 20" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll 25 --server 127.0.0.1:1
 expect "--slide-per-roll: must be a finite number >= 0" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll -1 --server 127.0.0.1:1
 expect "--roll-limit: overrides a field of the server's profile: give --vehicle NAME|FILE too" trial --terrain T2 --size 30 --distance 12 --mission 1 --roll-limit 0.3 --server 127.0.0.1:1
+expect "--no-capability-search: needs --vehicle NAME|FILE" trial --terrain T2 --size 30 --distance 12 --mission 1 --no-capability-search --server 127.0.0.1:1
 expect "--measured-margin: with --vehicle the vehicle is the server's profile 'husky'" trial --terrain T2 --size 30 --distance 12 --mission 1 --vehicle husky --measured-margin 0.9 --server 127.0.0.1:1
 expect "--jobs: must be in [1, 64]" campaign "$(dirname "$0")/../../sim/campaigns/small.json" --jobs 0
 echo "1 passed, 0 failed"
