@@ -49,6 +49,7 @@ commands:
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
        [--birrt-iterations N]          Bi-RRT's iteration cap (default: the profile's)
        [--no-capability-search]        no second search at the profile's capability after NO_PATH (husky: on)
+       [--keep-out X,Y,R] ...          no pose of the path reaches into this disc (m; repeatable)
        [--birrt-fixed-cap]             keep that cap on maps larger than 100 m x 100 m (husky: it grows)
        [--refine-time S]               after the three phases, refine for at most S s
        [--refine-evaluations N]        ... or for at most N TA evaluations (the same path anywhere)
@@ -282,6 +283,13 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     if (file->has_capability()) *req.mutable_capability() = file->capability();
   }
   if (a.flag("no-capability-search")) req.set_search_at_capability(false);
+  for (const std::string& z : a.all("keep-out")) {  // the server checks the zones and names them
+    const auto v = muons::cli::parse_list("--keep-out", z, 3, 3);
+    v1::KeepOutZone* zone = req.add_keep_out();
+    zone->set_x(v[0]);
+    zone->set_y(v[1]);
+    zone->set_radius(v[2]);
+  }
   if (auto v = a.get("seed")) req.set_seed(muons::cli::parse_seed("--seed", *v));
   if (auto v = a.get("time-budget")) req.set_time_budget_s(muons::cli::parse_double("--time-budget", *v));
   req.set_paper_mode(a.flag("paper-mode"));
@@ -417,7 +425,7 @@ int main(int argc, char** argv) {
                                         "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
                                         "w-turn", "w-terrain", "units", "box", "res", "heading", "headings", "z-from", "layer",
                                         "plan", "png", "geotiff", "geojson", "add", "origin", "remove-box", "remove-polygon",
-                                        "expect-version", "versions-before"};
+                                        "expect-version", "versions-before", "keep-out"};
     value_options.merge(muons::cli::vehicle_options());
     muons::cli::Args a(argc, argv, value_options,
                        {"json", "tls", "drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "stream", "allow-untraversable-start", "partial-extensions", "birrt-fixed-cap", "no-capability-search"}, true);

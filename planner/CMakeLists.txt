@@ -16,6 +16,7 @@ add_library(muons_planner
   src/terrain_map_update.cpp
   src/map_edit.cpp
   src/vehicle_model.cpp
+  src/keep_out.cpp
   src/terrain_assessor.cpp
   src/region_assessment.cpp
   src/canvas.cpp

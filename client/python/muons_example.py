@@ -38,6 +38,13 @@ def xy(text):
     return parts
 
 
+def zone(text):
+    parts = [float(v) for v in text.split(",")]
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError("expected X,Y,R")
+    return parts
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("map", help="map file (.pcd, .ply, .las, .xyz or a DEM .tif)")
@@ -48,6 +55,8 @@ def main():
     ap.add_argument("--preset", default="PS3")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--token", default=os.environ.get("MUONS_TOKEN"))
+    ap.add_argument("--keep-out", type=zone, action="append", default=[],
+                    help="X,Y,R: a disc no pose of the path may reach into (repeatable)")
     ap.add_argument("--add-scan", help="after the plan: add this scan (.pcd, .ply, .xyz, .las) as a new map version, plan again")
     ap.add_argument("--sensor-origin", help="X,Y,Z the scan was taken from (clears what its beams passed through)")
     ap.add_argument("--remove-box", help="after the plan: remove X0,Y0,X1,Y1 as a new map version, plan again")
@@ -93,8 +102,10 @@ def main():
                 print("TA around the mission: " + ", ".join("%s %.0f %%" % (c.reason, 100.0 * c.count / total)
                                                             for c in part.summary.cells))
 
+        keep_out = [pb.KeepOutZone(x=x, y=y, radius=r) for x, y, r in args.keep_out]
         resp = stub.Plan(pb.PlanRequest(map=info.id, start=endpoint(args.start), goal=endpoint(args.goal),
-                                        preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle),
+                                        preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle,
+                                        keep_out=keep_out),
                          metadata=metadata, timeout=600)
         report(pb, args, resp)
 
@@ -123,7 +134,8 @@ def main():
                 up.map.id, up.map.version, up.map.point_count, up.removed_in_regions, up.cleared_by_beams, up.added,
                 up.ingest_ms, how))
             resp = stub.Plan(pb.PlanRequest(map=info.id, start=endpoint(args.start), goal=endpoint(args.goal),
-                                            preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle),
+                                            preset=args.preset, seed=args.seed, vehicle_profile=args.vehicle,
+                                            keep_out=keep_out),
                              metadata=metadata, timeout=600)
             report(pb, args, resp)
     except grpc.RpcError as e:

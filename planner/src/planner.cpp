@@ -253,6 +253,7 @@ PlanResult search_once(std::shared_ptr<const TerrainMap> map, const PlanRequest&
   validate_endpoints(req);
   // Validates the vehicle and the map's density.
   TerrainAssessor ta(std::move(map), req.vehicle, req.criteria ? *req.criteria : standard_ta_criteria());
+  ta.keep_out(req.keep_out);
   std::optional<StopCondition::Clock::time_point> deadline = control.deadline, budget_end;
   if (req.options.time_budget_s > 0) {
     budget_end = StopCondition::Clock::now() + std::chrono::duration_cast<StopCondition::Clock::duration>(
@@ -412,6 +413,8 @@ void shift(Pose& p, const Eigen::Vector3d& by) {
 }  // namespace
 
 PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, const PlanControl& control) {
+  // In the caller's coordinates, so a message names the zone and endpoint as it sent them.
+  validate_keep_out(req.keep_out, req.start.x, req.start.y, req.goal.x, req.goal.y);
   const Eigen::Vector3d origin = map->origin();
   if (origin.isZero()) return plan_local(std::move(map), req, control);
   // The request and the result are in the map file's frame; the planner works in the map's.
@@ -420,6 +423,10 @@ PlanResult plan(std::shared_ptr<const TerrainMap> map, const PlanRequest& req, c
     e->x -= origin.x();
     e->y -= origin.y();
     if (e->z) *e->z -= origin.z();
+  }
+  for (KeepOutZone& z : local.keep_out) {
+    z.x -= origin.x();
+    z.y -= origin.y();
   }
   PlanControl shifted = control;
   if (control.on_improvement)

@@ -13,7 +13,7 @@ Rgb verdict_colour(const std::string& v) {
   static const std::map<std::string, Rgb> colours = {
       {"traversable", {60, 180, 75}}, {"roll", {245, 130, 48}},   {"pitch", {255, 215, 0}},
       {"rough", {145, 30, 180}},      {"obstacle", {220, 20, 60}}, {"hole", {50, 50, 50}},
-      {"off_map", {255, 255, 255}},   {"sparse", {120, 200, 240}}, {"clearance", {170, 110, 40}},
+      {"off_map", {255, 255, 255}},   {"sparse", {120, 200, 240}}, {"keep_out", {90, 90, 90}}, {"clearance", {170, 110, 40}},
       {"rough_climb", {240, 50, 230}}, {"level_change", {250, 190, 212}}, {"ta_cost", {128, 128, 0}}};
   const auto it = colours.find(v);
   return it == colours.end() ? Rgb{0, 90, 200} : it->second;

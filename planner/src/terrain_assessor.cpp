@@ -138,6 +138,11 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   a.pose.y = y;
   a.pose.z = zs;
   a.pose.yaw = yaw;
+  for (const KeepOutZone& z : keep_out_)
+    if (footprint_in_zone(z, x, y, yaw, vehicle_.length, vehicle_.width)) {
+      a.reason = TaReason::KeepOut;
+      return a;
+    }
   // The criteria's demands follow the map's local spacing; where it is too sparse for this
   // footprint the ground is unknown, not judged.
   const double sp = map_->spacing_at(x, y);
@@ -248,7 +253,7 @@ void TerrainAssessor::forgive_footprint(const Eigen::Vector3d& centre, double ra
 }
 
 void TerrainAssessor::forgive(Assessment& a) const {
-  if (a.traversable || !forgiven_centre_) return;
+  if (a.traversable || !forgiven_centre_ || a.reason == TaReason::KeepOut) return;
   if ((a.reason == TaReason::Roll || a.reason == TaReason::Pitch) && tilt(a.pose) > forgiven_tilt_) return;
   const Eigen::Vector3d& c = *forgiven_centre_;
   if (std::hypot(a.pose.x - c.x(), a.pose.y - c.y()) <= forgiven_radius_ && std::abs(a.pose.z - c.z()) <= vehicle_.patch_band)

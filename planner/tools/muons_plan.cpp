@@ -37,6 +37,8 @@ whether every edge passes.
   --partial-extensions  Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's;
                         husky: on)
   --birrt-iterations N  Bi-RRT's iteration cap before no_path (husky 200000, husky-paper 20000; at most 1000000)
+  --keep-out X,Y,R      no pose of the path reaches into this disc (m; repeatable; none may hold
+                        the start or the goal)
   --birrt-fixed-cap     keep that cap whatever the map's size (husky: it grows with maps holding more
                         footprints than 100 m x 100 m holds Husky footprints)
   --refine-time S       after the three phases, however long they took, refine for at most S s
@@ -134,7 +136,7 @@ int main(int argc, char** argv) {
     std::set<std::string> value_options{"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values",
                                         "seed", "time-budget", "edge-spacing", "out", "goal-tolerance",
                                         "birrt-iterations", "refine-time", "refine-evaluations", "w-turn", "w-terrain", "units",
-                                        "check-paths"};
+                                        "check-paths", "keep-out"};
     value_options.merge(cli::vehicle_options());
     cli::Args args(argc, argv, value_options,
                    {"drop-non-finite", "ground-only", "keep-outliers", "paper-mode", "json", "list-presets", "allow-untraversable-start",
@@ -173,6 +175,10 @@ int main(int argc, char** argv) {
       req.params = *p;
     }
     if (auto v = args.get("seed")) req.seed = cli::parse_seed("--seed", *v);
+    for (const std::string& z : args.all("keep-out")) {  // plan() checks the zones and names them
+      const auto v = cli::parse_list("--keep-out", z, 3, 3);
+      req.keep_out.push_back({v[0], v[1], v[2]});
+    }
     if (auto v = args.get("time-budget")) req.options.time_budget_s = cli::parse_double("--time-budget", *v);
     if (auto v = args.get("edge-spacing")) req.options.edge_spacing = cli::parse_double("--edge-spacing", *v);
     req.options.check_edges = !args.flag("paper-mode");

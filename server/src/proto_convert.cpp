@@ -7,6 +7,9 @@
 namespace muons::server {
 namespace {
 
+// Each zone costs every TA evaluation a test: a bound keeps a request from stalling the server.
+constexpr int kMaxKeepOutZones = 1000;
+
 PlanEndpoint endpoint(const v1::Endpoint& e, const char* name) {
   PlanEndpoint out;
   out.x = e.x();
@@ -198,6 +201,10 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
     throw InputError("birrt_max_iterations", "must be in [0, " + std::to_string(PlanOptions::kMaxBirrtIterations) +
                                                  "] (0: the vehicle profile's)");
   if (in.birrt_max_iterations() > 0) r.options.birrt_max_iterations = in.birrt_max_iterations();
+  if (in.keep_out_size() > kMaxKeepOutZones)
+    throw InputError("keep_out", "at most " + std::to_string(kMaxKeepOutZones) + " zones, got " + std::to_string(in.keep_out_size()));
+  for (const v1::KeepOutZone& z : in.keep_out()) r.keep_out.push_back({z.x(), z.y(), z.radius()});
+  validate_keep_out(r.keep_out, r.start.x, r.start.y, r.goal.x, r.goal.y);  // before the plan is queued
   return r;
 }
 

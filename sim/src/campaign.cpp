@@ -208,6 +208,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::validate_sharpen(c.dry_run_sharpen(), "dry_run_sharpen");
   TrialRequest::require_dry_runs(c.dry_run_sharpen() != 0, c.dry_run_plans(), "dry_run_sharpen", "dry_run_plans");
   plan.dry_run_sharpen = c.dry_run_sharpen();
+  TrialRequest::validate_keep_out(c.dry_run_keep_out_m(), "dry_run_keep_out_m");
+  TrialRequest::require_dry_runs(c.dry_run_keep_out_m() != 0, c.dry_run_plans(), "dry_run_keep_out_m", "dry_run_plans");
+  plan.dry_run_keep_out = c.dry_run_keep_out_m();
   if (!c.server_profile().empty()) {
     for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},
                                     {c.measured_margin() != 0, "measured_margin"}, {c.rough_climb(), "rough_climb"},
@@ -483,6 +486,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_start_offsets = plan.dry_run_start_offsets;
     req.dry_run_min_progress = plan.dry_run_min_progress;
     req.dry_run_sharpen = plan.dry_run_sharpen;
+    req.dry_run_keep_out = plan.dry_run_keep_out;
     req.vehicle = vehicle;
     if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
     if (!plan.server_profile.empty() && plan.slide_per_roll > 0) req.vehicle_fields.emplace_back("slide_per_roll", plan.slide_per_roll);

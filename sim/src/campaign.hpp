@@ -53,6 +53,7 @@ struct CampaignPlan {
   std::vector<double> dry_run_start_offsets;  // the dry runs' starts beside the plan's (m)
   double dry_run_min_progress = 0;  // m a dry run must cover in every 3 s (0: only a stall fails it)
   double dry_run_sharpen = 0;    // dry runs again on the heightmap sharpened this much (0: not)
+  double dry_run_keep_out = 0;   // radius of the keep-out zone a failed dry run adds (0: none)
   std::string server_profile;    // plan requests name this server profile and carry only what is set
   int missions_per_terrain = 5;
   int sets_per_mission = 0;      // 0: every set on every mission

@@ -103,10 +103,13 @@ DriveResult drive_plan(const Heightmap& ground, const HuskyParams& vehicle, cons
 }
 
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
-            const DriveOptions& options, const std::vector<double>& start_offsets, double min_progress) {
+            const DriveOptions& options, const std::vector<double>& start_offsets, double min_progress,
+            Eigen::Vector2d* failed_at) {
   const auto drives = [&](const HuskyParams& v, const std::vector<Eigen::Vector2d>& p) {
     const DriveResult r = drive_plan(ground, v, p, options);
-    return r.outcome == DriveOutcome::Success && r.least_progress >= min_progress;
+    const bool ok = r.outcome == DriveOutcome::Success && r.least_progress >= min_progress;
+    if (!ok && failed_at) *failed_at = Eigen::Vector2d(r.final_state.x, r.final_state.y);
+    return ok;
   };
   int passed = 0;
   for (const HuskyParams& v : vehicles) {
@@ -124,11 +127,11 @@ int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, c
 
 int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
             const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
-            const std::vector<double>& start_offsets, double min_progress) {
+            const std::vector<double>& start_offsets, double min_progress, Eigen::Vector2d* failed_at) {
   const int per_ground = static_cast<int>(vehicles.size() + 2 * start_offsets.size());
   int passed = 0;
   for (const Heightmap* g : grounds) {
-    const int here = dry_run(*g, path, vehicles, options, start_offsets, min_progress);
+    const int here = dry_run(*g, path, vehicles, options, start_offsets, min_progress, failed_at);
     passed += here;
     if (here < per_ground) break;
   }

@@ -40,14 +40,17 @@ std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal = {}, doubl
 // passes only if it also covers that many metres in every options.progress_window s: where
 // the vehicle model crawls on the map (a climb or a step at its limit), the real ground,
 // rougher than the map, stops it.
+// With `failed_at`, where the failing drive ended (the spot the vehicle model stalled or
+// tipped at), when one failed.
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
-            const DriveOptions& options, const std::vector<double>& start_offsets = {}, double min_progress = 0);
+            const DriveOptions& options, const std::vector<double>& start_offsets = {}, double min_progress = 0,
+            Eigen::Vector2d* failed_at = nullptr);
 
 // dry_run on each of `grounds` in turn (e.g. the map's heightmap, then it sharpened), the next
 // only once every drive on the one before passed; returns the drives passed in all.
 int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
             const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
-            const std::vector<double>& start_offsets = {}, double min_progress = 0);
+            const std::vector<double>& start_offsets = {}, double min_progress = 0, Eigen::Vector2d* failed_at = nullptr);
 
 // `path` with its first point moved `offset` m to the left of its first segment (negative:
 // right).

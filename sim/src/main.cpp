@@ -104,6 +104,8 @@ trial:
                           3 s (in [0, 3); default 0: only a stall fails one)
   --dry-run-sharpen S     a plan that passes its dry runs drives them again on the map's
                           heightmap sharpened by S (in [0, 2]; 1: the map's blur undone; default 0)
+  --dry-run-keep-out R    each failed dry run adds a keep-out zone of R m where its Husky stopped
+                          or tipped, kept out of by the next plans (in [0, 5]; default 0: none)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -161,7 +163,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -357,6 +359,11 @@ int main(int argc, char** argv) {
         req.dry_run_min_progress = cli::parse_double("--dry-run-min-progress", *v);
         req.validate_min_progress(req.dry_run_min_progress, "--dry-run-min-progress");
         TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-min-progress", "--dry-run-plans");
+      }
+      if (auto v = a.get("dry-run-keep-out")) {
+        req.dry_run_keep_out = cli::parse_double("--dry-run-keep-out", *v);
+        TrialRequest::validate_keep_out(req.dry_run_keep_out, "--dry-run-keep-out");
+        TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-keep-out", "--dry-run-plans");
       }
       if (auto v = a.get("dry-run-sharpen")) {
         req.dry_run_sharpen = cli::parse_double("--dry-run-sharpen", *v);

@@ -172,6 +172,12 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   };
   v1::PlanRequest req;
   req.set_map(map_id);
+  for (const KeepOutZone& z : request.keep_out) {
+    v1::KeepOutZone* zone = req.add_keep_out();
+    zone->set_x(z.x);
+    zone->set_y(z.y);
+    zone->set_radius(z.radius);
+  }
   req.mutable_start()->set_x(m.sx);
   req.mutable_start()->set_y(m.sy);
   req.mutable_goal()->set_x(m.gx);
@@ -300,6 +306,14 @@ void TrialRequest::validate_sharpen(double s, const std::string& field) {
   }
 }
 
+void TrialRequest::validate_keep_out(double r, const std::string& field) {
+  if (!std::isfinite(r) || r < 0 || r > kMaxKeepOut) {
+    std::ostringstream o;
+    o << "must be in [0, " << kMaxKeepOut << "] (m; 0: no zones, a failed plan is only asked for again), got " << r;
+    throw InputError(field, o.str());
+  }
+}
+
 void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
   if (n < 0 || n > kMaxDryRunPlans)
     throw InputError(field, "must be in [0, " + std::to_string(kMaxDryRunPlans) + "] (0: no dry runs, the paper's trial)");
@@ -308,6 +322,15 @@ void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
 void TrialRequest::require_dry_runs(bool used, int dry_run_plans, const std::string& field,
                                     const std::string& plans_field) {
   if (used && dry_run_plans == 0) throw InputError(field, "needs " + plans_field + " >= 1 (there are no dry runs)");
+}
+
+std::optional<KeepOutZone> dry_run_keep_out_zone(const Eigen::Vector2d& stopped, const Mission& m, double radius) {
+  if (radius <= 0) return std::nullopt;
+  const VehicleModel husky;  // its footprint
+  const double clear = radius + std::hypot(husky.length, husky.width) / 2;
+  if (std::hypot(stopped.x() - m.sx, stopped.y() - m.sy) <= clear || std::hypot(stopped.x() - m.gx, stopped.y() - m.gy) <= clear)
+    return std::nullopt;
+  return KeepOutZone{stopped.x(), stopped.y(), radius};
 }
 
 PlanChoice choose_plan(int dry_run_plans, int dry_runs, const std::function<PlanningClient::Plan(int k)>& plan_k,
@@ -378,20 +401,30 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
                                    "dry_run_plans");
     TrialRequest::validate_sharpen(req.dry_run_sharpen, "dry_run_sharpen");
     TrialRequest::require_dry_runs(req.dry_run_sharpen > 0, req.dry_run_plans, "dry_run_sharpen", "dry_run_plans");
+    TrialRequest::validate_keep_out(req.dry_run_keep_out, "dry_run_keep_out");
+    TrialRequest::require_dry_runs(req.dry_run_keep_out > 0, req.dry_run_plans, "dry_run_keep_out", "dry_run_plans");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     // The map's heightmap, then (dry_run_sharpen) it sharpened: a plan must pass on both.
     std::vector<const Heightmap*> grounds{world.map_ground.get()};
     std::optional<Heightmap> sharp;
     if (req.dry_run_sharpen > 0) grounds.push_back(&sharp.emplace(sharpened(*world.map_ground, req.dry_run_sharpen)));
+    // Where failed dry runs stopped: the next plans keep out (dry_run_keep_out).
+    std::vector<KeepOutZone> zones = req.keep_out;
     PlanChoice c = choose_plan(
         req.dry_run_plans, req.dry_runs(),
         [&](int k) {
           TrialRequest attempt = req;
           attempt.seed = req.seed + static_cast<uint64_t>(k);
+          attempt.keep_out = zones;
           return client.plan(map_id, m, attempt);
         },
         [&](const std::vector<Eigen::Vector2d>& xy) {
-          return dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress);
+          Eigen::Vector2d stopped;
+          const int passed = dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress,
+                                     req.dry_run_keep_out > 0 ? &stopped : nullptr);
+          if (passed < req.dry_runs())
+            if (const auto zone = dry_run_keep_out_zone(stopped, m, req.dry_run_keep_out)) zones.push_back(*zone);
+          return passed;
         });
     r.plans = c.plans;
     r.driven_plan = c.driven_plan;

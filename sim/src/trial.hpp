@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "drive.hpp"
+#include "muons/keep_out.hpp"
 #include "muons/parameters.hpp"
 #include "muons/vehicle_model.hpp"
 #include "muons/vehicle_profile.hpp"
@@ -108,6 +109,15 @@ struct TrialRequest {
   static constexpr double kMaxSharpen = 2;
   // InputError naming `field` unless s is in [0, kMaxSharpen].
   static void validate_sharpen(double s, const std::string& field);
+  // With radius > 0 each failed dry run adds a keep-out zone of that radius (m) where its
+  // vehicle stopped or tipped, and the trial's next plans keep out of every zone so far
+  // (another seed alone often crosses the same spot again). None within the radius and the
+  // Husky's half-diagonal of the start or the goal: a plan could not leave or reach them.
+  double dry_run_keep_out = 0;
+  static constexpr double kMaxKeepOut = 5;
+  // InputError naming `field` unless r is in [0, kMaxKeepOut].
+  static void validate_keep_out(double r, const std::string& field);
+  std::vector<KeepOutZone> keep_out;  // the plan request's (the map's frame)
   // How many drives a plan's dry runs make: the vehicles', then two per start offset, on the
   // heightmap and (with dry_run_sharpen) again on the sharpened one.
   int dry_runs() const;
@@ -176,6 +186,11 @@ struct PlanChoice {
 };
 PlanChoice choose_plan(int dry_run_plans, int dry_runs, const std::function<PlanningClient::Plan(int k)>& plan_k,
                        const std::function<int(const std::vector<Eigen::Vector2d>&)>& dry_run);
+
+// The keep-out zone a failed dry run adds where its vehicle stopped (`radius`,
+// TrialRequest::dry_run_keep_out; 0: none), none within the radius and the Husky's
+// half-diagonal of the mission's start or goal.
+std::optional<KeepOutZone> dry_run_keep_out_zone(const Eigen::Vector2d& stopped, const Mission& m, double radius);
 
 TrialRecord run_trial(PlanningClient& client, const World& world, const std::string& map_id, int mission,
                       const TrialRequest& request);

@@ -146,6 +146,16 @@ expect_status 2 "$server_bin" --listen 127.0.0.1:0 --data-dir "$work/badprof" --
 grep -q "vehicle.roll_limit" "$work/err" || fail "bad --vehicle-profiles: $(cat "$work/err")"
 expect_status 69 "${c[@]}" delete-profile cart   # NOT_FOUND
 expect_status 67 "${c[@]}" delete-profile husky  # built in
+expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --keep-out 0,0,3 --keep-out 8,2,1 --json
+/usr/bin/python3 -c "
+import json, math, sys
+w = [(p.get('x', 0), p.get('y', 0)) for p in json.load(open(sys.argv[1]))['waypoints']]  # proto JSON leaves zeros out
+near = min(math.hypot(a[0] + (b[0] - a[0]) * k / 50, a[1] + (b[1] - a[1]) * k / 50) for a, b in zip(w, w[1:]) for k in range(51))
+assert near > 3, near" "$work/out" || fail "plan --keep-out 0,0,3: the path enters the zone: $(cat "$work/out")"
+expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --keep-out 14,0,2   # INVALID_ARGUMENT
+grep -q "keep_out\[0\]: holds the goal" "$work/err" || fail "plan --keep-out over the goal: $(cat "$work/err")"
+expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --keep-out 0,0
+grep -q -- "--keep-out" "$work/err" || fail "plan --keep-out X,Y: $(cat "$work/err")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --goal-tolerance -1
 grep -q "goal_tolerance_m" "$work/err" || fail "bad goal tolerance: $(cat "$work/err")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --params PS0   # INVALID_ARGUMENT = 64 + 3
@@ -156,7 +166,7 @@ expect_status 0 "${c[@]}" assess field --pose 0,0 --pose -15,0,1.57
 expect_status 0 "${c[@]}" presets
 grep -q "^PS18" "$work/out" || fail "presets"
 expect_status 0 /usr/bin/python3 "$src/client/python/muons_example.py" --server "127.0.0.1:$port" "$work/t.pcd" \
-  --start=-15,0 --goal=15,0 --add-scan "$work/scan.pcd" --sensor-origin 0,0,2 --remove-box 5,-3,7,3
+  --start=-15,0 --goal=15,0 --add-scan "$work/scan.pcd" --sensor-origin 0,0,2 --remove-box 5,-3,7,3 --keep-out=0,0,2
 grep -q "outcome PLAN_OUTCOME_SUCCESS on version 1" "$work/out" || fail "python example: $(cat "$work/out")"
 grep -q "^  vehicle 0.99 x 0.68 m: roll " "$work/out" || fail "python example names no vehicle: $(cat "$work/out")"
 grep -q "updated .* to version 2: .* ([1-9][0-9]* removed, [0-9]* cleared, 1681 added)" "$work/out" || fail "python example's update: $(cat "$work/out")"

@@ -640,6 +640,57 @@ TEST_F(ServerTest, NoPathWithinTheMarginSearchesAgainAtTheCapability) {
   EXPECT_TRUE(listed);
 }
 
+TEST_F(ServerTest, KeepOutZonesOverTheNetwork) {
+  test::ServerProcess server(data());
+  Api api(server);
+  const PointList flat = synthetic::sample_heightfield(-15, -8, 15, 8, 0.1, [](double, double) { return 0.0; });
+  v1::MapInfo info;
+  ASSERT_TRUE(api.upload("flat", encoded(flat, CloudFormat::Pcd, dir), v1::MAP_FORMAT_PCD, &info).ok());
+  v1::PlanRequest req = plan_request(info.id());
+  req.set_vehicle_profile("husky");
+  // The zone's distance to the path's nearest point (m).
+  const auto clearance = [](const v1::PlanResponse& r) {
+    double least = 1e9;
+    for (int i = 0; i + 1 < r.waypoints_size(); ++i) {
+      const auto &a = r.waypoints(i), &b = r.waypoints(i + 1);
+      for (int k = 0; k <= 100; ++k) least = std::min(least, std::hypot(a.x() + (b.x() - a.x()) * k / 100, a.y() + (b.y() - a.y()) * k / 100));
+    }
+    return least;
+  };
+  v1::PlanResponse free;
+  ASSERT_TRUE(api.plan(req, &free).ok());
+  ASSERT_EQ(free.outcome(), v1::PLAN_OUTCOME_SUCCESS) << free.message();
+  EXPECT_LT(clearance(free), 0.5) << "on flat ground the path runs straight over the origin";
+
+  v1::KeepOutZone* zone = req.add_keep_out();
+  zone->set_radius(2.5);
+  v1::PlanResponse around;
+  ASSERT_TRUE(api.plan(req, &around).ok());
+  ASSERT_EQ(around.outcome(), v1::PLAN_OUTCOME_SUCCESS) << around.message();
+  EXPECT_GT(clearance(around), 2.5) << "no waypoint or edge inside the zone";
+
+  // Refused naming the zone: one that holds the goal, a radius of 0, too many zones.
+  const auto refused = [&](const v1::PlanRequest& r, const std::string& field) {
+    v1::PlanResponse resp;
+    const grpc::Status st = api.plan(r, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << field;
+    EXPECT_NE(st.error_message().find(field), std::string::npos) << st.error_message();
+  };
+  v1::PlanRequest at_goal = req;
+  at_goal.mutable_keep_out(0)->set_x(12);
+  refused(at_goal, "keep_out[0]: holds the goal");
+  v1::PlanRequest no_radius = req;
+  no_radius.add_keep_out()->set_x(5);
+  refused(no_radius, "keep_out[1].radius");
+  v1::PlanRequest many = req;
+  for (int i = 0; i < 1001; ++i) {
+    v1::KeepOutZone* z = many.add_keep_out();
+    z->set_y(7);
+    z->set_radius(0.1);
+  }
+  refused(many, "keep_out: at most 1000 zones");
+}
+
 TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   test::ServerProcess server(data());
   Api api(server);

@@ -58,7 +58,11 @@ TEST(DryRun, PassesOpenGroundAndStopsAtAWall) {
   for (int j = 0; j < h.ny; ++j)
     for (int i = 0; i < h.nx; ++i)
       if (h.x(i) > 0) h.at(i, j) = 0.5f;  // a 0.5 m wall across the path
-  EXPECT_EQ(dry_run(h, path, vehicles, {}), 0);
+  Eigen::Vector2d stopped(99, 99);
+  EXPECT_EQ(dry_run(h, path, vehicles, {}, {}, 0, &stopped), 0);
+  EXPECT_GT(stopped.x(), -1.5) << "where the Husky stopped: at the wall";
+  EXPECT_LT(stopped.x(), 0.3);
+  EXPECT_LT(std::abs(stopped.y()), 0.3);
   // In order, stopping at the first that fails: a Husky without torque never reaches the rest.
   HuskyParams stalled;
   stalled.wheel_torque_limit = 0;
@@ -215,6 +219,23 @@ TEST(DryRun, TrialDrivesTheFirstPlanThatPassesOrTheOneThatPassedMost) {
   ASSERT_TRUE(c.first_failed);
   EXPECT_EQ(c.first_failed->outcome, "NO_PATH");
   EXPECT_EQ(c.plans, 2);
+}
+
+TEST(DryRun, AFailedDryRunKeepsTheNextPlansOutOfWhereItStopped) {
+  Mission m;
+  m.sx = -10, m.sy = 0, m.gx = 10, m.gy = 0;
+  const auto zone = dry_run_keep_out_zone({2, 1}, m, 1.5);
+  ASSERT_TRUE(zone);
+  EXPECT_DOUBLE_EQ(zone->x, 2);
+  EXPECT_DOUBLE_EQ(zone->y, 1);
+  EXPECT_DOUBLE_EQ(zone->radius, 1.5);
+  EXPECT_FALSE(dry_run_keep_out_zone({2, 1}, m, 0)) << "radius 0: no zones";
+  // Near the start or the goal a zone would leave the plan nowhere to start or end.
+  EXPECT_FALSE(dry_run_keep_out_zone({-8, 0.5}, m, 1.5));
+  EXPECT_FALSE(dry_run_keep_out_zone({8.2, 0}, m, 1.5));
+  EXPECT_TRUE(dry_run_keep_out_zone({7.5, 0}, m, 1.5));
+  EXPECT_THROW(TrialRequest::validate_keep_out(6, "dry_run_keep_out"), InputError);
+  EXPECT_THROW(TrialRequest::validate_keep_out(-0.1, "dry_run_keep_out"), InputError);
 }
 
 }  // namespace

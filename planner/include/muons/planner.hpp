@@ -107,6 +107,9 @@ struct PlanRequest {
   // search once more with these limits (the vehicle without its margin; validated no tighter
   // than `vehicle`'s), in what is left of the time budget. Unset: NoPath stands.
   std::optional<CapabilityLimits> capability;
+  // Ground no pose of the path may reach into (keep_out.hpp), in the map file's coordinates;
+  // a zone may not hold the start or the goal. Both searches keep out of them.
+  std::vector<KeepOutZone> keep_out;
   // What TA checks, in order (in-process callers; null: standard_ta_criteria()). A list with
   // a criterion of the caller's own plans around what it refuses.
   std::shared_ptr<const TaCriteria> criteria;

@@ -36,6 +36,7 @@ class TaReason {
   static const TaReason Sparse;       // the map is too sparse here to assess the footprint
                                       // (local spacing above 0.8 x the footprint's width:
                                       // a patch twice its size holds fewer than 2.5 across)
+  static const TaReason KeepOut;      // the footprint reaches into a keep-out zone (keep_out.hpp)
 
  private:
   const char* name_;
@@ -50,6 +51,7 @@ inline constexpr TaReason TaReason::Rough{"rough"};
 inline constexpr TaReason TaReason::LevelChange{"level_change"};
 inline constexpr TaReason TaReason::Clearance{"clearance"};
 inline constexpr TaReason TaReason::Sparse{"sparse"};
+inline constexpr TaReason TaReason::KeepOut{"keep_out"};
 
 inline const char* ta_reason_name(TaReason reason) { return reason.name(); }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "muons/geometry.hpp"
+#include "muons/keep_out.hpp"
 #include "muons/ta_criterion.hpp"
 #include "muons/terrain_map.hpp"
 #include "muons/vehicle_model.hpp"
@@ -93,6 +94,9 @@ class TerrainAssessor {
   void forgive_footprint(const Eigen::Vector3d& centre, double radius, const Assessment& start);
   // The same for a start of unknown attitude: every failure is forgiven, steep poses too.
   void forgive_footprint(const Eigen::Vector3d& centre, double radius);
+  // Poses whose footprint reaches into one of these zones (the map's local frame) fail with
+  // TaReason::KeepOut, before their points are read; never forgiven.
+  void keep_out(std::vector<KeepOutZone> zones) { keep_out_ = std::move(zones); }
 
   // The height a ray should start at to find the surface `distance` m away from a point at
   // height z, given the vehicle can climb no steeper than its pitch limit.
@@ -125,6 +129,7 @@ class TerrainAssessor {
   std::optional<Eigen::Vector3d> forgiven_centre_;
   double forgiven_radius_ = 0;
   double forgiven_tilt_ = 0;  // the start's tilt (rad): steeper poses are not forgiven
+  std::vector<KeepOutZone> keep_out_;
   mutable uint64_t evaluations_ = 0;
 };
 
