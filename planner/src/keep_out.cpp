@@ -28,8 +28,12 @@ void validate_keep_out(const std::vector<KeepOutZone>& zones, double sx, double 
 }
 
 bool footprint_in_zone(const KeepOutZone& zone, double x, double y, double yaw, double length, double width) {
+  return footprint_in_zone(zone, x, y, std::cos(yaw), std::sin(yaw), length, width);
+}
+
+bool footprint_in_zone(const KeepOutZone& zone, double x, double y, double c, double s, double length, double width) {
   // The zone's centre in the vehicle's frame, and its distance to the rectangle.
-  const double dx = zone.x - x, dy = zone.y - y, c = std::cos(yaw), s = std::sin(yaw);
+  const double dx = zone.x - x, dy = zone.y - y;
   const double u = std::max(0.0, std::abs(c * dx + s * dy) - length / 2);
   const double v = std::max(0.0, std::abs(-s * dx + c * dy) - width / 2);
   return u * u + v * v < zone.radius * zone.radius;

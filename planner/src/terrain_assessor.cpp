@@ -138,8 +138,9 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   a.pose.y = y;
   a.pose.z = zs;
   a.pose.yaw = yaw;
+  const double c = std::cos(yaw), s = std::sin(yaw);
   for (const KeepOutZone& z : keep_out_)
-    if (footprint_in_zone(z, x, y, yaw, vehicle_.length, vehicle_.width)) {
+    if (footprint_in_zone(z, x, y, c, s, vehicle_.length, vehicle_.width)) {
       a.reason = TaReason::KeepOut;
       return a;
     }
@@ -153,7 +154,6 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   }
   const double resolved = kSpacingsAcross * sp;  // the least patch the local spacing carries a plane on
   const double patch_length = std::max(patch_length_, resolved), patch_width = std::max(patch_width_, resolved);
-  const double c = std::cos(yaw), s = std::sin(yaw);
   const double hl = patch_length / 2, hw = patch_width / 2;
   const double cw = hw + vehicle_.tracking_margin;  // half the corridor's width
   const double ex = std::abs(c) * hl + std::abs(s) * cw, ey = std::abs(s) * hl + std::abs(c) * cw;

@@ -419,9 +419,9 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
           return client.plan(map_id, m, attempt);
         },
         [&](const std::vector<Eigen::Vector2d>& xy) {
-          Eigen::Vector2d stopped;
-          const int passed = dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress,
-                                     req.dry_run_keep_out > 0 ? &stopped : nullptr);
+          Eigen::Vector2d stopped = Eigen::Vector2d::Zero();
+          const int passed =
+              dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
           if (passed < req.dry_runs())
             if (const auto zone = dry_run_keep_out_zone(stopped, m, req.dry_run_keep_out)) zones.push_back(*zone);
           return passed;

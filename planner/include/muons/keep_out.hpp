@@ -21,5 +21,8 @@ void validate_keep_out(const std::vector<KeepOutZone>& zones, double sx, double 
 
 // Whether the rectangle length x width centred at (x, y), heading yaw, reaches into a zone.
 bool footprint_in_zone(const KeepOutZone& zone, double x, double y, double yaw, double length, double width);
+// The same with the heading as its cosine and sine (TA tests every zone at one pose).
+bool footprint_in_zone(const KeepOutZone& zone, double x, double y, double cos_yaw, double sin_yaw, double length,
+                       double width);
 
 }  // namespace muons
