@@ -176,6 +176,10 @@ PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* r
         const double len = beam.norm();
         const double t = d.dot(beam) / len;  // how far along the beam p lies
         if (t <= 0 || t >= len - edit.clear_margin) return;
+        // A beam passing over a point does not clear it: a low sensor's beams graze the ground
+        // a few cm above its points for metres; the space at the point's height was seen free
+        // only by a beam that passed at or below it.
+        if (beam.z() * t / len > d.z()) return;
         if (range_to * range_to - t * t <= r2) drop = true;
       });
       if (drop) fate[k] = 2;

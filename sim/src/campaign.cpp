@@ -111,7 +111,8 @@ const std::string& results_header() {
       "straight_line,distance_m,plan_outcome,pt_ms,planned_length_m,outcome,failure_reason,tpl_m,excess_m,"
       "drive_time_s,plan_wall_ms,drive_wall_ms,max_cross_track_m,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,"
       "fail_roughness,fail_cross_track_m,fail_in_corridor,plans,driven_plan,dry_runs_passed,dry_run_wall_ms,terrain_seed,"
-      "map_checksum,reference_length_m,excess_over_reference_m,start_forgiven,planned_mean_ta_cost,planned_max_ta_cost,at_capability\n";
+      "map_checksum,reference_length_m,excess_over_reference_m,start_forgiven,planned_mean_ta_cost,planned_max_ta_cost,at_capability,"
+      "live_updates,live_replans,live_replans_driven,live_update_ms\n";
   return h;
 }
 
@@ -211,6 +212,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::validate_keep_out(c.dry_run_keep_out_m(), "dry_run_keep_out_m");
   TrialRequest::require_dry_runs(c.dry_run_keep_out_m() != 0, c.dry_run_plans(), "dry_run_keep_out_m", "dry_run_plans");
   plan.dry_run_keep_out = c.dry_run_keep_out_m();
+  TrialRequest::validate_live_scan_every(c.live_scan_every_m(), "live_scan_every_m");
+  plan.live_scan_every = c.live_scan_every_m();
   if (!c.server_profile().empty()) {
     for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},
                                     {c.measured_margin() != 0, "measured_margin"}, {c.rough_climb(), "rough_climb"},
@@ -487,6 +490,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_min_progress = plan.dry_run_min_progress;
     req.dry_run_sharpen = plan.dry_run_sharpen;
     req.dry_run_keep_out = plan.dry_run_keep_out;
+    req.live_scan_every = plan.live_scan_every;
     req.vehicle = vehicle;
     if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
     if (!plan.server_profile.empty() && plan.slide_per_roll > 0) req.vehicle_fields.emplace_back("slide_per_roll", plan.slide_per_roll);
@@ -521,7 +525,8 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     row << "," << (r.start_forgiven ? 1 : 0) << ",";
     if (r.planned_max_ta_cost) row << num(*r.planned_mean_ta_cost) << "," << num(*r.planned_max_ta_cost);
     else row << ",";
-    row << "," << (r.at_capability ? 1 : 0) << "\n";
+    row << "," << (r.at_capability ? 1 : 0) << "," << r.live_updates << "," << r.live_replans << ","
+        << r.live_replans_driven << "," << num(r.live_update_ms) << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
     // trial in flight, and a torn row (no newline) is cut when the campaign resumes.

@@ -19,12 +19,14 @@ const char* drive_outcome_name(DriveOutcome o) {
 }
 
 DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector<Eigen::Vector2d>& path,
-                       const DriveOptions& o) {
+                       const DriveOptions& o, const DriveHook& hook) {
   PurePursuit pursuit(path, o.pursuit);
   DriveResult r;
   const Eigen::Vector2d goal = o.goal.value_or(path.back());
-  const bool goal_beyond = (goal - path.back()).norm() > 1e-6;
-  const double limit = std::max(o.min_timeout, o.timeout_factor * pursuit.length() / o.pursuit.speed);
+  Eigen::Vector2d end = path.back();  // of the path driven now
+  bool goal_beyond = (goal - end).norm() > 1e-6;
+  double limit = std::max(o.min_timeout, o.timeout_factor * pursuit.length() / o.pursuit.speed);
+  double since_hook = 0;  // m covered since the hook was last called
   const double t0 = husky.state().time;
   HuskyState s = husky.state();
   Eigen::Vector3d last(s.x, s.y, s.z);
@@ -39,9 +41,20 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
     const Eigen::Vector3d here(s.x, s.y, s.z);
     if (s.time >= next_record) {
       r.traversed += (here - last).norm();
+      since_hook += (here - last).head<2>().norm();
       last = here;
       r.trajectory.push_back(here);
       next_record += o.record_period;
+      if (hook.every > 0 && since_hook >= hook.every) {
+        since_hook = 0;
+        if (auto next = hook.call(s); next && next->size() >= 2) {
+          pursuit = PurePursuit(std::move(*next), o.pursuit);
+          end = pursuit.path().back();
+          goal_beyond = (goal - end).norm() > 1e-6;
+          // The new path gets the time the old one would have: as long as it needs from here.
+          limit = std::max(limit, t + o.timeout_factor * pursuit.length() / o.pursuit.speed);
+        }
+      }
       window.emplace_back(t, here.head<2>());
       while (!window.empty() && window.front().first < t - o.stuck_seconds) window.pop_front();
       for (auto it = window.rbegin(); it != window.rend(); ++it)
@@ -61,7 +74,7 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
     // At the goal, and at the end of the path (which may pass near its own end earlier).
     const bool at_end = pursuit.progress() >= pursuit.length() - o.goal_tolerance - o.pursuit.lookahead;
     if ((here.head<2>() - goal).norm() <= o.goal_tolerance && at_end) return finish(DriveOutcome::Success);
-    if (goal_beyond && at_end && (here.head<2>() - path.back()).norm() <= o.end_reached)
+    if (goal_beyond && at_end && (here.head<2>() - end).norm() <= o.end_reached)
       return finish(DriveOutcome::ShortOfGoal);
     if (std::abs(s.roll) > o.rollover_angle || std::abs(s.pitch) > o.rollover_angle || s.up_z < 0.3)
       return finish(DriveOutcome::RolledOver);

@@ -3,6 +3,7 @@
 // paper's trials do: success within the goal tolerance, or rolled over, stuck, timed out,
 // or off the map.
 #include <Eigen/Core>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -46,8 +47,16 @@ struct DriveResult {
   HuskyState final_state;
 };
 
+// Something the drive does every `every` m the Husky covers (xy): a live trial scans there and
+// plans again. A path `call` returns replaces the one driven, from where the Husky is; none
+// keeps it.
+struct DriveHook {
+  double every = 0;  // m; 0: never called
+  std::function<std::optional<std::vector<Eigen::Vector2d>>(const HuskyState&)> call;
+};
+
 // Drives `path` (xy, start to goal) from the Husky's current pose.
 DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector<Eigen::Vector2d>& path,
-                       const DriveOptions& options = {});
+                       const DriveOptions& options = {}, const DriveHook& hook = {});
 
 }  // namespace muons::sim

@@ -94,12 +94,12 @@ std::vector<Eigen::Vector2d> offset_start(std::vector<Eigen::Vector2d> path, dou
 }
 
 DriveResult drive_plan(const Heightmap& ground, const HuskyParams& vehicle, const std::vector<Eigen::Vector2d>& path,
-                       const DriveOptions& options) {
+                       const DriveOptions& options, const DriveHook& hook) {
   Husky husky(ground, vehicle);
   // A skid-steer vehicle cannot always turn on the spot on rough ground, and a plan's first
   // few centimetres say little about where it goes: start facing where the tracker steers.
   place_at_start(husky, path, options.pursuit);
-  return drive_path(husky, ground, path, options);
+  return drive_path(husky, ground, path, options, hook);
 }
 
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,

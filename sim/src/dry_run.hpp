@@ -64,6 +64,6 @@ void place_at_start(Husky& husky, const std::vector<Eigen::Vector2d>& path, cons
 // (place_at_start), then driving the path on `ground`. Trials, dry runs and replays
 // (`muons-sim drive`) all drive this way, so a replay is the trial's drive.
 DriveResult drive_plan(const Heightmap& ground, const HuskyParams& vehicle, const std::vector<Eigen::Vector2d>& path,
-                       const DriveOptions& options);
+                       const DriveOptions& options, const DriveHook& hook = {});
 
 }  // namespace muons::sim

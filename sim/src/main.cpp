@@ -106,6 +106,9 @@ trial:
                           heightmap sharpened by S (in [0, 2]; 1: the map's blur undone; default 0)
   --dry-run-keep-out R    each failed dry run adds a keep-out zone of R m where its Husky stopped
                           or tipped, kept out of by the next plans (in [0, 5]; default 0: none)
+  --live-scans M          live mapping: every M m the Husky's lidar scans, the scan updates the
+                          trial's own copy of the map on the server and the Husky plans again
+                          from where it is (0 or in [1, 1000]; default 0: off)
   --server ADDR           muons-server (default 127.0.0.1:50051, or MUONS_SERVER)
   --token TOKEN           bearer token (or MUONS_TOKEN)
   --paths                 include the planned path and the driven trajectory in the JSON
@@ -163,7 +166,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -360,6 +363,12 @@ int main(int argc, char** argv) {
         req.validate_min_progress(req.dry_run_min_progress, "--dry-run-min-progress");
         TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-min-progress", "--dry-run-plans");
       }
+      if (auto v = a.get("live-scans")) {
+        req.live_scan_every = cli::parse_double("--live-scans", *v);
+        TrialRequest::validate_live_scan_every(req.live_scan_every, "--live-scans");
+        if (req.straight_line && req.live_scan_every > 0)
+          throw InputError("--live-scans", "needs a planned trial (the straight line plans nothing)");
+      }
       if (auto v = a.get("dry-run-keep-out")) {
         req.dry_run_keep_out = cli::parse_double("--dry-run-keep-out", *v);
         TrialRequest::validate_keep_out(req.dry_run_keep_out, "--dry-run-keep-out");
@@ -517,6 +526,11 @@ int main(int argc, char** argv) {
         if (r.dry_runs_passed >= 0)
           std::printf("dry runs    plan %d of %d driven, passed %d of %d dry runs on the map (%.0f ms)\n", r.driven_plan, r.plans,
                       r.dry_runs_passed, req.dry_runs(), r.dry_run_wall_ms);
+        if (r.live_updates > 0)
+          std::printf("live map    %d scans sent as updates (the copy at version %llu, %.0f ms in all), %d plans on them, %d "
+                      "driven\n",
+                      r.live_updates, static_cast<unsigned long long>(r.live_map_version), r.live_update_ms, r.live_replans,
+                      r.live_replans_driven);
         if (r.outcome != "plan_failed")
           std::printf("drive       TPL %.2f m, excess %.2f m over %.1f m straight and %.2f m over the %.1f m reference path, "
                       "%.1f s simulated in %.0f ms\n",

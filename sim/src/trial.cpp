@@ -3,7 +3,10 @@
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -41,6 +44,33 @@ double cross_track(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector
   return best;
 }
 
+// The stretch of `path` from its point nearest p to `ahead` m further along it (shorter at the
+// path's end): where a live plan starts, and the way there.
+std::vector<Eigen::Vector2d> stretch_ahead(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p, double ahead) {
+  std::size_t seg = 0;
+  double best = 1e18, at = 0;
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector2d d = path[i + 1] - path[i];
+    const double len2 = d.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((p - path[i]).dot(d) / len2, 0.0, 1.0) : 0.0;
+    const double dist = (p - path[i] - t * d).norm();
+    if (dist < best) best = dist, seg = i, at = t;
+  }
+  Eigen::Vector2d here = path[seg] + at * (path[seg + 1] - path[seg]);
+  std::vector<Eigen::Vector2d> out{here};
+  for (std::size_t j = seg + 1; j < path.size() && ahead > 0; ++j) {
+    const double len = (path[j] - here).norm();
+    if (len >= ahead) {
+      out.push_back(here + (path[j] - here) * (ahead / len));
+      return out;
+    }
+    out.push_back(path[j]);
+    ahead -= len;
+    here = path[j];
+  }
+  return out;
+}
+
 // The vehicle a plan response says it was judged for, read through the profile JSON (whose
 // names are VehicleLimits'); none from a server that does not say.
 std::optional<VehicleModel> response_vehicle(const v1::PlanResponse& resp) {
@@ -68,6 +98,20 @@ VehicleModel request_vehicle(const TrialRequest& req) {
   return v;
 }
 
+// Streams a file as uploads and updates take it: the header message, then the bytes in 1 MB
+// chunks; the call's status.
+template <class Request, class Writer>
+grpc::Status stream_file(Writer& w, const Request& header, const std::string& bytes) {
+  w.Write(header);
+  for (std::size_t off = 0; off < bytes.size(); off += 1 << 20) {
+    Request c;
+    c.set_chunk(bytes.substr(off, 1 << 20));
+    if (!w.Write(c)) break;
+  }
+  w.WritesDone();
+  return w.Finish();
+}
+
 // Where a drive ended and what TA says there, for the vehicle the trial planned for.
 TrialRecord::Forensics explain_failure(const World& world, const std::vector<Eigen::Vector2d>& path, const DriveResult& dr,
                                        const VehicleModel& vehicle) {
@@ -88,6 +132,29 @@ TrialRecord::Forensics explain_failure(const World& world, const std::vector<Eig
   }
   return f;
 }
+
+// A live trial's own copy of the map on the server, deleted when the trial ends however it
+// ends (a delete that fails leaves the copy behind, never fails the trial).
+class LiveMapCopy {
+ public:
+  LiveMapCopy(PlanningClient& client, const World& world) : client_(client) {
+    static std::atomic<uint64_t> next{0};
+    id_ = client.upload_map(world, world.map_key + "-live-" + std::to_string(getpid()) + "-" + std::to_string(next++));
+  }
+  ~LiveMapCopy() {
+    try {
+      client_.delete_map(id_);
+    } catch (const std::exception&) {
+    }
+  }
+  LiveMapCopy(const LiveMapCopy&) = delete;
+  LiveMapCopy& operator=(const LiveMapCopy&) = delete;
+  const std::string& id() const { return id_; }
+
+ private:
+  PlanningClient& client_;
+  std::string id_;
+};
 
 }  // namespace
 
@@ -119,6 +186,10 @@ std::string PlanningClient::ensure_map(const World& world) {
     for (const auto& m : maps.maps())
       if (m.name() == world.map_key) return m.id();
   }
+  return upload_map(world, world.map_key);
+}
+
+std::string PlanningClient::upload_map(const World& world, const std::string& name) {
   std::ifstream in(world.map_path, std::ios::binary);
   if (!in) throw InputError(world.map_path, "cannot read the map");
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -127,19 +198,92 @@ std::string PlanningClient::ensure_map(const World& world) {
   v1::MapInfo info;
   auto w = impl_->stub->UploadMap(&ctx, &info);
   v1::UploadMapRequest h;
-  h.mutable_header()->set_name(world.map_key);
+  h.mutable_header()->set_name(name);
   h.mutable_header()->set_format(v1::MAP_FORMAT_PCD);
   h.mutable_header()->set_frame("sim");
-  w->Write(h);
-  for (std::size_t off = 0; off < bytes.size(); off += 1 << 20) {
-    v1::UploadMapRequest c;
-    c.set_chunk(bytes.substr(off, 1 << 20));
-    if (!w->Write(c)) break;
-  }
-  w->WritesDone();
-  const grpc::Status st = w->Finish();
+  const grpc::Status st = stream_file(*w, h, bytes);
   if (!st.ok()) throw rpc_error("UploadMap", st);
   return info.id();
+}
+
+namespace {
+
+// The vehicle a request is judged for, as the trial says: its server profile and the fields it
+// overrides, or the trial's own vehicle on the paper's base (unset fields the paper's).
+template <class Request>
+void set_vehicle(const TrialRequest& request, Request& req) {
+  if (!request.server_profile.empty()) {
+    req.set_vehicle_profile(request.server_profile);
+    v1::VehicleLimits* limits = req.mutable_vehicle();
+    for (const auto& [name, value] : request.vehicle_fields) {
+      const auto* field = limits->GetDescriptor()->FindFieldByName(name);
+      if (!field || field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE)
+        throw InputError("vehicle", "no vehicle field named " + name);
+      limits->GetReflection()->SetDouble(limits, field, value);
+    }
+    return;
+  }
+  req.set_vehicle_profile("husky-paper");
+  if (!request.vehicle) return;
+  const VehicleModel& v = *request.vehicle;
+  v1::VehicleLimits* limits = req.mutable_vehicle();
+  limits->set_roll_limit(v.roll_limit);
+  limits->set_pitch_min(v.pitch_min);
+  limits->set_pitch_max(v.pitch_max);
+  limits->set_roughness_limit(v.roughness_limit);
+  limits->set_length(v.length);
+  limits->set_width(v.width);
+  if (v.ground_clearance > 0) limits->set_ground_clearance(v.ground_clearance);
+  if (v.tracking_margin > 0) limits->set_tracking_margin(v.tracking_margin);
+  if (v.drift_margin > 0) limits->set_drift_margin(v.drift_margin);
+  if (v.slide_per_roll > 0) limits->set_slide_per_roll(v.slide_per_roll);
+  if (v.ta_cost_limit > 0) limits->set_ta_cost_limit(v.ta_cost_limit);
+  if (v.rough_climb_base > 0) {
+    limits->set_rough_climb_base(v.rough_climb_base);
+    limits->set_rough_climb_loss(v.rough_climb_loss);
+  }
+}
+
+// Binary PCD of the points (x y z float32), as the service reads uploads and scans.
+std::string pcd_bytes(const PointList& pts) {
+  std::ostringstream o;
+  o << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " << pts.size()
+    << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << pts.size() << "\nDATA binary\n";
+  std::string out = o.str();
+  for (const Point& p : pts) out.append(reinterpret_cast<const char*>(p.data()), 3 * sizeof(float));
+  return out;
+}
+
+}  // namespace
+
+PlanningClient::Update PlanningClient::update_map(const std::string& map_id, const PointList& scan,
+                                                  const Eigen::Vector3d& sensor) {
+  const std::string bytes = pcd_bytes(scan);
+  grpc::ClientContext ctx;
+  impl_->prepare(ctx, 600);
+  v1::UpdateMapResponse resp;
+  const auto t0 = Clock::now();
+  auto w = impl_->stub->UpdateMap(&ctx, &resp);
+  v1::UpdateMapRequest h;
+  v1::MapUpdateHeader* header = h.mutable_header();
+  header->set_map(map_id);
+  header->set_add_format(v1::MAP_FORMAT_PCD);
+  header->mutable_sensor_origin()->set_x(sensor.x());
+  header->mutable_sensor_origin()->set_y(sensor.y());
+  header->mutable_sensor_origin()->set_z(sensor.z());
+  const grpc::Status st = stream_file(*w, h, bytes);
+  if (!st.ok()) throw rpc_error("UpdateMap", st);
+  return {resp.map().version(), resp.added(), ms_since(t0)};
+}
+
+void PlanningClient::delete_map(const std::string& map_id) {
+  grpc::ClientContext ctx;
+  impl_->prepare(ctx, 60);
+  v1::DeleteMapRequest req;
+  req.set_map(map_id);
+  v1::DeleteMapResponse resp;
+  const grpc::Status st = impl_->stub->DeleteMap(&ctx, req, &resp);
+  if (!st.ok()) throw rpc_error("DeleteMap", st);
 }
 
 PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Mission& m, const TrialRequest& request) {
@@ -199,7 +343,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_paper_mode(request.paper_mode);
   if (!request.server_profile.empty()) {
     // A client without options: the server's profile, and only what the trial sets.
-    req.set_vehicle_profile(request.server_profile);
+    set_vehicle(request, req);
     if (request.goal_tolerance_m > 0) req.set_goal_tolerance_m(request.goal_tolerance_m);
     if (request.partial_extensions) req.set_partial_extensions(true);
     if (request.birrt_max_iterations > 0) req.set_birrt_max_iterations(request.birrt_max_iterations);
@@ -209,18 +353,11 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     if (request.w_terrain > 0) req.set_w_terrain(request.w_terrain);
     if (request.allow_untraversable_start) req.set_allow_untraversable_start(true);
     if (request.no_capability_search) req.set_search_at_capability(false);
-    v1::VehicleLimits* limits = req.mutable_vehicle();
-    for (const auto& [name, value] : request.vehicle_fields) {
-      const auto* field = limits->GetDescriptor()->FindFieldByName(name);
-      if (!field || field->cpp_type() != google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE)
-        throw InputError("vehicle", "no vehicle field named " + name);
-      limits->GetReflection()->SetDouble(limits, field, value);
-    }
     return send(req);
   }
   // The trial's vehicle and options are all explicit, on the paper's base: unset fields (and
   // birrt_max_iterations 0) mean the paper's values, as in the study's campaign files.
-  req.set_vehicle_profile("husky-paper");
+  set_vehicle(request, req);
   req.set_goal_tolerance_m(request.goal_tolerance_m);
   req.set_partial_extensions(request.partial_extensions);
   req.set_birrt_max_iterations(request.birrt_max_iterations);
@@ -229,25 +366,35 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_w_turn(request.w_turn);
   req.set_w_terrain(request.w_terrain);
   req.set_allow_untraversable_start(request.allow_untraversable_start);
-  if (request.vehicle) {
-    auto* v = req.mutable_vehicle();
-    v->set_roll_limit(request.vehicle->roll_limit);
-    v->set_pitch_min(request.vehicle->pitch_min);
-    v->set_pitch_max(request.vehicle->pitch_max);
-    v->set_roughness_limit(request.vehicle->roughness_limit);
-    v->set_length(request.vehicle->length);
-    v->set_width(request.vehicle->width);
-    if (request.vehicle->ground_clearance > 0) v->set_ground_clearance(request.vehicle->ground_clearance);
-    if (request.vehicle->tracking_margin > 0) v->set_tracking_margin(request.vehicle->tracking_margin);
-    if (request.vehicle->drift_margin > 0) v->set_drift_margin(request.vehicle->drift_margin);
-    if (request.vehicle->slide_per_roll > 0) v->set_slide_per_roll(request.vehicle->slide_per_roll);
-    if (request.vehicle->ta_cost_limit > 0) v->set_ta_cost_limit(request.vehicle->ta_cost_limit);
-    if (request.vehicle->rough_climb_base > 0) {
-      v->set_rough_climb_base(request.vehicle->rough_climb_base);
-      v->set_rough_climb_loss(request.vehicle->rough_climb_loss);
+  return send(req);
+}
+
+bool PlanningClient::path_passes(const std::string& map_id, const std::vector<Eigen::Vector2d>& path,
+                                 const TrialRequest& request) {
+  v1::AssessTerrainRequest req;
+  req.set_map(map_id);
+  set_vehicle(request, req);
+  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+    const Eigen::Vector2d d = path[i + 1] - path[i];
+    const double len = d.norm();
+    if (len < 1e-9) continue;
+    const double yaw = std::atan2(d.y(), d.x());
+    for (double t = 0; t < len; t += kPathCheckStep) {
+      v1::AssessPose* pose = req.add_poses();
+      pose->set_x(path[i].x() + d.x() * t / len);
+      pose->set_y(path[i].y() + d.y() * t / len);
+      pose->set_yaw(yaw);
     }
   }
-  return send(req);
+  if (req.poses().empty()) return true;
+  grpc::ClientContext ctx;
+  impl_->prepare(ctx, 60);
+  v1::AssessTerrainResponse resp;
+  const grpc::Status st = impl_->stub->AssessTerrain(&ctx, req, &resp);
+  if (!st.ok()) throw rpc_error("AssessTerrain", st);
+  for (const auto& a : resp.assessments())
+    if (!a.traversable()) return false;
+  return true;
 }
 
 
@@ -314,6 +461,15 @@ void TrialRequest::validate_keep_out(double r, const std::string& field) {
   }
 }
 
+void TrialRequest::validate_live_scan_every(double m, const std::string& field) {
+  if (!std::isfinite(m) || (m != 0 && (m < kMinLiveScanEvery || m > kMaxLiveScanEvery))) {
+    std::ostringstream o;
+    o << "must be 0 (no live mapping) or in [" << kMinLiveScanEvery << ", " << kMaxLiveScanEvery
+      << "] m (driven between two scans), got " << m;
+    throw InputError(field, o.str());
+  }
+}
+
 void TrialRequest::validate_dry_run_plans(int n, const std::string& field) {
   if (n < 0 || n > kMaxDryRunPlans)
     throw InputError(field, "must be in [0, " + std::to_string(kMaxDryRunPlans) + "] (0: no dry runs, the paper's trial)");
@@ -368,6 +524,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
                       const TrialRequest& req) {
   if (mission < 1 || mission > static_cast<int>(world.missions.size()))
     throw InputError("mission", "must be in [1, " + std::to_string(world.missions.size()) + "]");
+  TrialRequest::validate_live_scan_every(req.live_scan_every, "live_scan_every");
   const Mission& m = world.missions[mission - 1];
   TrialRecord r;
   r.terrain = world.spec.terrain.name;
@@ -450,9 +607,65 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     r.planned_mean_ta_cost = p.mean_ta_cost;
     r.planned_max_ta_cost = p.max_ta_cost;
   }
+  // Live mapping: scans go to the trial's copy of the map and the Husky plans again on them.
+  std::vector<std::vector<Eigen::Vector2d>> driven{path};  // the first plan, then each that replaced it
+  std::optional<LiveMapCopy> copy;
+  std::optional<LidarScanner> scanner;
+  double live_wall_ms = 0;
+  DriveHook hook;
+  if (req.live_scan_every > 0 && !req.straight_line) {
+    copy.emplace(client, world);
+    LidarModel lidar = world.spec.lidar.lidar;
+    lidar.mount_height = TrialRequest::kLiveScanHeight;
+    scanner.emplace(world.terrain, lidar, world.spec.lidar.voxel, world.spec.lidar.embree_config);
+    hook.every = req.live_scan_every;
+    hook.call = [&](const HuskyState& s) -> std::optional<std::vector<Eigen::Vector2d>> {
+      if (!world.terrain.contains(s.x, s.y)) return std::nullopt;  // the drive ends off the map
+      const auto t_live = Clock::now();
+      Eigen::Vector3d sensor;
+      const PointList scan = scanner->scan(s.x, s.y, &sensor);
+      if (scan.empty()) return std::nullopt;
+      const PlanningClient::Update u = client.update_map(copy->id(), scan, sensor);
+      ++r.live_updates;
+      r.live_update_ms += u.wall_ms;
+      r.live_map_version = u.version;
+      // The plan starts kLiveSpliceAhead m ahead on the path driven, which is kept up to there:
+      // the planner knows no heading, and a plan from where the Husky stands may begin behind it.
+      std::vector<Eigen::Vector2d> xy = stretch_ahead(driven.back(), {s.x, s.y}, TrialRequest::kLiveSpliceAhead);
+      const Eigen::Vector2d from_xy = xy.back();
+      const bool near_end = (from_xy - driven.back().back()).norm() < 1e-6 ||
+                            std::hypot(from_xy.x() - m.gx, from_xy.y() - m.gy) <= drive.goal_tolerance;
+      // The rest of the path, from where a plan would start: still good on this version?
+      const std::vector<Eigen::Vector2d> rest = stretch_ahead(driven.back(), from_xy, 1e18);
+      if (near_end || client.path_passes(copy->id(), rest, req)) {
+        live_wall_ms += ms_since(t_live);
+        return std::nullopt;
+      }
+      Mission from = m;
+      from.sx = from_xy.x(), from.sy = from_xy.y();
+      TrialRequest again = req;
+      again.seed = req.seed + 1000 * static_cast<uint64_t>(r.live_updates);  // apart from the dry runs' seed + k
+      again.allow_untraversable_start = true;  // the Husky will stand there
+      const PlanningClient::Plan p = client.plan(copy->id(), from, again);
+      ++r.live_replans;
+      r.pt_ms += p.planning_ms;
+      r.plan_wall_ms += p.wall_ms;
+      live_wall_ms += ms_since(t_live);
+      if (p.outcome != "SUCCESS" || p.waypoints.size() < 2) return std::nullopt;
+      // A plan that turns back where it begins is not taken: the tracker would turn on the spot.
+      const Eigen::Vector2d along = xy.back() - xy[xy.size() - 2];
+      std::size_t k = 1;
+      while (k + 1 < p.waypoints.size() && (p.waypoints[k].head<2>() - from_xy).norm() < 0.5) ++k;
+      if (along.norm() > 1e-6 && along.dot(p.waypoints[k].head<2>() - from_xy) < 0) return std::nullopt;
+      for (std::size_t i = 1; i < p.waypoints.size(); ++i) xy.emplace_back(p.waypoints[i].x(), p.waypoints[i].y());
+      ++r.live_replans_driven;
+      driven.push_back(xy);
+      return xy;
+    };
+  }
   const auto t0 = Clock::now();
-  const DriveResult dr = drive_plan(world.terrain, HuskyParams{}, path, drive);
-  r.drive_wall_ms = ms_since(t0);
+  const DriveResult dr = drive_plan(world.terrain, HuskyParams{}, path, drive, hook);
+  r.drive_wall_ms = ms_since(t0) - live_wall_ms;
   r.outcome = drive_outcome_name(dr.outcome);
   if (dr.outcome != DriveOutcome::Success) r.failure_reason = r.outcome;
   r.tpl = dr.traversed;
@@ -460,9 +673,14 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.excess_over_reference = dr.traversed - r.reference_length;
   r.drive_time_s = dr.time_s;
   r.trajectory = dr.trajectory;
-  for (const auto& p : dr.trajectory) r.max_cross_track = std::max(r.max_cross_track, cross_track(path, p.head<2>()));
+  // From the paths driven (with live replans the trajectory follows several).
+  for (const auto& p : dr.trajectory) {
+    double d = 1e18;
+    for (const auto& xy : driven) d = std::min(d, cross_track(xy, p.head<2>()));
+    r.max_cross_track = std::max(r.max_cross_track, d);
+  }
   if (dr.outcome != DriveOutcome::Success)
-    r.failure = explain_failure(world, path, dr, judged_for ? *judged_for : request_vehicle(req));
+    r.failure = explain_failure(world, driven.back(), dr, judged_for ? *judged_for : request_vehicle(req));
   return r;
 }
 
@@ -490,6 +708,10 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
     << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms << ", \"start_forgiven\": " << (r.start_forgiven ? "true" : "false")
     << ", \"at_capability\": " << (r.at_capability ? "true" : "false");
+  if (r.live_updates > 0)
+    o << ", \"live\": {\"updates\": " << r.live_updates << ", \"replans\": " << r.live_replans
+      << ", \"replans_driven\": " << r.live_replans_driven << ", \"map_version\": " << r.live_map_version
+      << ", \"update_ms\": " << r.live_update_ms << "}";
   if (r.planned_max_ta_cost)
     o << ", \"planned_mean_ta_cost\": " << *r.planned_mean_ta_cost << ", \"planned_max_ta_cost\": " << *r.planned_max_ta_cost;
   if (r.failure.set) {

@@ -37,6 +37,23 @@ class PlanningClient {
     std::optional<double> mean_ta_cost, max_ta_cost;
     std::optional<VehicleModel> vehicle;  // the vehicle it was judged for (PlanResponse.vehicle)
   };
+  // Uploads the world's map under `name` and returns its id (ensure_map's upload; a live
+  // trial's own copy).
+  std::string upload_map(const World& world, const std::string& name);
+  struct Update {
+    uint64_t version = 0;  // the map's version the update made
+    uint64_t added = 0;    // points the scan added
+    double wall_ms = 0;    // until the server answered (stored and plannable)
+  };
+  // Adds `scan`, seen from `sensor`, to map `map_id` as one new version (UpdateMap; the beams
+  // clear what they passed through). Throws std::runtime_error with the status on an RPC error.
+  Update update_map(const std::string& map_id, const PointList& scan, const Eigen::Vector3d& sensor);
+  // Whether every pose along `path` (every kPathCheckStep m, heading along it) passes TA on map
+  // `map_id` for the vehicle `request` plans for (AssessTerrain).
+  bool path_passes(const std::string& map_id, const std::vector<Eigen::Vector2d>& path, const TrialRequest& request);
+  static constexpr double kPathCheckStep = 0.25;  // m
+  // Deletes map `map_id` and all its versions (DeleteMap).
+  void delete_map(const std::string& map_id);
   // Plans mission m as `request` says (preset or values, seed, budget, mode, tolerance).
   // Throws std::runtime_error with the status on an RPC error.
   Plan plan(const std::string& map_id, const Mission& m, const TrialRequest& request);
@@ -118,6 +135,20 @@ struct TrialRequest {
   // InputError naming `field` unless r is in [0, kMaxKeepOut].
   static void validate_keep_out(double r, const std::string& field);
   std::vector<KeepOutZone> keep_out;  // the plan request's (the map's frame)
+  // Live mapping (0: off): the plan is driven while the Husky maps. Every live_scan_every m
+  // it covers, its lidar (the map's model, kLiveScanHeight above the ground) scans the
+  // terrain and the scan goes to the trial's own copy of the map on the server as an update
+  // (UpdateMap, with the sensor origin). Where the rest of the path driven no longer passes
+  // TA on that version, the Husky plans again on it, from kLiveSpliceAhead m ahead on the path
+  // (kept up to there: the planner knows no heading); a plan that succeeds and does not turn
+  // back there replaces the rest. The simulation waits for the update and the plan. The copy
+  // is deleted when the trial ends.
+  double live_scan_every = 0;
+  static constexpr double kMinLiveScanEvery = 1, kMaxLiveScanEvery = 1000;  // m
+  static constexpr double kLiveScanHeight = 0.7;  // m: a lidar on the Husky's top plate
+  static constexpr double kLiveSpliceAhead = 2;   // m: a live plan starts this far ahead on the path driven
+  // InputError naming `field` unless m is 0 or in [kMinLiveScanEvery, kMaxLiveScanEvery].
+  static void validate_live_scan_every(double m, const std::string& field);
   // How many drives a plan's dry runs make: the vehicles', then two per start offset, on the
   // heightmap and (with dry_run_sharpen) again on the sharpened one.
   int dry_runs() const;
@@ -157,6 +188,13 @@ struct TrialRecord {
   // The planned path's TA on the map (mean and largest TA cost of its samples): how near the
   // limits the driven plan runs. Unset for the straight line and failed plans.
   std::optional<double> planned_mean_ta_cost, planned_max_ta_cost;
+  // Live mapping (TrialRequest::live_scan_every): the scans sent as map updates, the plans
+  // made on them (where the rest of the path failed TA on the new version) and how many of
+  // those replaced it, the copy's last version, and the updates' wall time in all (ms). Their
+  // plans count in pt_ms and plan_wall_ms too.
+  int live_updates = 0, live_replans = 0, live_replans_driven = 0;
+  uint64_t live_map_version = 0;
+  double live_update_ms = 0;
   std::vector<Eigen::Vector3d> planned, trajectory;
   double max_cross_track = 0;  // m: the driven trajectory's largest distance from the planned path
   // Why a drive failed, in numbers: where it ended, what TA says of the map there (for the

@@ -24,15 +24,66 @@ LidarModel tls_scanner() {
   return m;
 }
 
-PointList scan_terrain(const Heightmap& h, const LidarMapOptions& o, LidarMapStats* stats) {
-  const LidarModel& L = o.lidar;
+namespace {
+
+void validate(const LidarModel& L, double voxel) {
   if (L.beams < 1 || L.beams > 1024) throw InputError("lidar.beams", "must be in [1, 1024]");
   if (L.columns < 1 || L.columns > 16384) throw InputError("lidar.columns", "must be in [1, 16384]");
   if (!(L.vertical_fov_deg > 0 && L.vertical_fov_deg < 180)) throw InputError("lidar.vertical_fov_deg", "must be in (0, 180)");
   if (!(L.max_range > L.min_range && L.min_range >= 0)) throw InputError("lidar.max_range", "must exceed min_range >= 0");
+  if (!(L.mount_height >= 0) || !std::isfinite(L.mount_height)) throw InputError("lidar.mount_height", "must be a finite number >= 0");
+  if (!(voxel >= 0)) throw InputError("voxel", "must be >= 0");
+}
+
+// One revolution's ray directions, beam-major.
+std::vector<Eigen::Vector3d> beam_directions(const LidarModel& L) {
+  std::vector<Eigen::Vector3d> dirs;
+  for (int b = 0; b < L.beams; ++b) {
+    const double el = (L.elevation_deg + (L.beams == 1 ? 0.0 : (-0.5 + static_cast<double>(b) / (L.beams - 1)) * L.vertical_fov_deg)) *
+                      M_PI / 180;
+    for (int c = 0; c < L.columns; ++c) {
+      const double az = 2 * M_PI * c / L.columns;
+      dirs.emplace_back(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    }
+  }
+  return dirs;
+}
+
+}  // namespace
+
+struct LidarScanner::Impl {
+  const Heightmap& h;
+  LidarModel lidar;
+  double voxel;
+  TerrainRayCaster caster;
+  std::vector<Eigen::Vector3d> dirs;
+  Impl(const Heightmap& hm, const LidarModel& l, double v, const std::string& config)
+      : h(hm), lidar(l), voxel(v), caster(hm, config), dirs(beam_directions(l)) {}
+};
+
+LidarScanner::LidarScanner(const Heightmap& h, const LidarModel& lidar, double voxel, const std::string& embree_config) {
+  validate(lidar, voxel);
+  impl_ = std::make_unique<Impl>(h, lidar, voxel, embree_config);
+}
+
+LidarScanner::~LidarScanner() = default;
+
+PointList LidarScanner::scan(double x, double y, Eigen::Vector3d* sensor) const {
+  const Impl& m = *impl_;
+  if (!m.h.contains(x, y)) throw InputError("sensor", "must lie on the terrain");
+  const Eigen::Vector3d at(x, y, m.h.height(x, y) + m.lidar.mount_height);
+  if (sensor) *sensor = at;
+  PointList hits;
+  for (const Eigen::Vector3d& d : m.dirs)
+    if (const auto t = m.caster.first_hit(at, d, m.lidar.min_range, m.lidar.max_range)) hits.push_back((at + *t * d).cast<float>());
+  return m.voxel > 0 ? voxel_filter(hits, m.voxel) : hits;
+}
+
+PointList scan_terrain(const Heightmap& h, const LidarMapOptions& o, LidarMapStats* stats) {
+  const LidarModel& L = o.lidar;
+  validate(L, o.voxel);
   if (!(o.sweep.line_spacing > 0)) throw InputError("sweep.line_spacing", "must be > 0");
   if (!(o.sweep.scan_spacing > 0)) throw InputError("sweep.scan_spacing", "must be > 0");
-  if (!(o.voxel >= 0)) throw InputError("voxel", "must be >= 0");
   const auto t0 = std::chrono::steady_clock::now();
   const TerrainRayCaster caster(h, o.embree_config);
 
@@ -49,15 +100,7 @@ PointList scan_terrain(const Heightmap& h, const LidarMapOptions& o, LidarMapSta
     for (double x = x0; x <= x1 + 1e-9; x += o.sweep.scan_spacing)
       sensors.emplace_back(x, y, h.height(x, y) + L.mount_height);
 
-  std::vector<Eigen::Vector3d> dirs;  // one revolution, beam-major
-  for (int b = 0; b < L.beams; ++b) {
-    const double el = (L.elevation_deg + (L.beams == 1 ? 0.0 : (-0.5 + static_cast<double>(b) / (L.beams - 1)) * L.vertical_fov_deg)) *
-                      M_PI / 180;
-    for (int c = 0; c < L.columns; ++c) {
-      const double az = 2 * M_PI * c / L.columns;
-      dirs.emplace_back(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-    }
-  }
+  const std::vector<Eigen::Vector3d> dirs = beam_directions(L);
   // Each scan's hits in ray order, scans in order: the map does not depend on the threads.
   std::vector<PointList> hits(sensors.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sensors.size()), [&](const tbb::blocked_range<std::size_t>& r) {

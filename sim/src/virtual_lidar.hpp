@@ -6,6 +6,7 @@
 // what the sensor gives, not a resampled grid. Static stations instead (a terrestrial laser
 // scanner on a tripod, unfiltered) give a real TLS scan's 1/r^2 falloff and long shadows.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,24 @@ struct LidarMapStats {
 
 // Throws InputError naming the field on bad options.
 PointList scan_terrain(const Heightmap& h, const LidarMapOptions& options, LidarMapStats* stats = nullptr);
+
+// Scans one at a time, from where a vehicle carrying the lidar is (a live trial's Husky): the
+// terrain's ray caster is built once, the rays and the voxel filter are scan_terrain's.
+class LidarScanner {
+ public:
+  // Throws InputError naming the field on a bad lidar model or voxel.
+  LidarScanner(const Heightmap& h, const LidarModel& lidar, double voxel, const std::string& embree_config = "");
+  ~LidarScanner();
+  LidarScanner(const LidarScanner&) = delete;
+  LidarScanner& operator=(const LidarScanner&) = delete;
+  // The scan from lidar.mount_height above the ground at (x, y), voxel-filtered; `sensor` (if
+  // given) gets where the sensor was. InputError("sensor", ...) off the terrain.
+  PointList scan(double x, double y, Eigen::Vector3d* sensor = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Centroid of the points in each occupied voxel of the given size (as PCL's VoxelGrid), in a
 // fixed order of summation.

@@ -109,6 +109,25 @@ TEST(MapEdit, AScanWithItsOriginClearsWhatItsBeamsPassedThrough) {
   EXPECT_EQ(ground_before_5, ground_before_5_old);
 }
 
+TEST(MapEdit, ABeamGrazingTheGroundLeavesIt) {
+  // A lidar 0.7 m up on a vehicle: its beams to the ground 10-20 m away pass within 5 cm over
+  // the ground for the last 7 % of their length, more than the 0.5 m kept before their end.
+  // Those ground points are under the beam, not in its way: none may be cleared.
+  const PointList old = synthetic::sample_heightfield(0, -1, 20, 1, 0.1, [](double, double) { return 0.0; });
+  MapEdit e;
+  e.sensor_origin = Eigen::Vector3d(0, 0, 0.7);
+  for (double x = 10; x <= 20; x += 0.1) e.add.push_back(Point(static_cast<float>(x), 0.0f, 0.0f));
+  EditReport rep;
+  const PointList out = apply_edit(old, e, &rep);
+  EXPECT_EQ(rep.cleared_by_beams, 0u);
+  EXPECT_EQ(out.size(), old.size() + e.add.size());
+  // The same beams do clear a point they pass under: a stale pile 4 cm above the ground.
+  PointList with_pile = old;
+  with_pile.push_back(Point(18.8f, 0.0f, 0.04f));
+  EXPECT_EQ(apply_edit(with_pile, e, &rep).size(), old.size() + e.add.size());
+  EXPECT_EQ(rep.cleared_by_beams, 1u);
+}
+
 TEST(MapEdit, BadEditsNameTheFieldAndTheProblem) {
   MapEdit none;
   EXPECT_EQ(field_of(none), "update");

@@ -102,6 +102,8 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("dry_run_keep_out_m": 1})"), "dry_run_keep_out_m");  // no dry runs
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_keep_out_m": 6})"), "dry_run_keep_out_m");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_keep_out_m": -1})"), "dry_run_keep_out_m");
+  EXPECT_EQ(field(ok + R"("live_scan_every_m": 0.5})"), "live_scan_every_m");
+  EXPECT_EQ(field(ok + R"("live_scan_every_m": -3})"), "live_scan_every_m");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "measured_margin": 0.9})"), "measured_margin");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "vehicle_profile": "measured"})"), "vehicle_profile");
   EXPECT_EQ(parse_campaign(ok + R"("server_profile": "husky"})", "c.json").server_profile, "husky");
@@ -201,12 +203,14 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
     "birrt_max_iterations": 200000, "refine_time_s": 1.5, "tracking_margin_m": 0.2, "partial_extensions": true,
     "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000,
     "dry_run_weak_friction": 0.6, "w_terrain": 1.5, "dry_run_start_offsets": [0.02, 0.05], "ta_cost_limit": 0.8,
-    "dry_run_min_progress_m": 1.2, "slide_per_roll": 2.5, "dry_run_sharpen": 1, "dry_run_keep_out_m": 1.5})",
+    "dry_run_min_progress_m": 1.2, "slide_per_roll": 2.5, "dry_run_sharpen": 1, "dry_run_keep_out_m": 1.5,
+    "live_scan_every_m": 5})",
                                        "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
   EXPECT_DOUBLE_EQ(p.dry_run_min_progress, 1.2);
   EXPECT_DOUBLE_EQ(p.dry_run_sharpen, 1);
   EXPECT_DOUBLE_EQ(p.dry_run_keep_out, 1.5);
+  EXPECT_DOUBLE_EQ(p.live_scan_every, 5);
   EXPECT_EQ(p.dry_run_start_offsets, (std::vector<double>{0.02, 0.05}));
   EXPECT_DOUBLE_EQ(p.ta_cost_limit, 0.8);
   EXPECT_DOUBLE_EQ(p.slide_per_roll, 2.5);
@@ -237,6 +241,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.dry_run_sharpen, 0);  // dry runs on the map's heightmap only
   EXPECT_FALSE(paper.no_capability_search);
   EXPECT_EQ(paper.dry_run_keep_out, 0);
+  EXPECT_EQ(paper.live_scan_every, 0);  // the paper's trial: one plan, driven as it comes
   const CampaignPlan off = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
     "server_profile": "husky", "no_capability_search": true})", "c.json");
   EXPECT_TRUE(off.no_capability_search);

@@ -18,6 +18,8 @@ expect "--size: must be > 0 (m), got 0" missions --terrain T1 --size 0
 expect "--distance: must be > 0 (m), got -3" missions --terrain T1 --distance -3
 expect "--distance: must be a finite number, got 'nan'" missions --terrain T1 --distance nan
 expect "--seed: must be an integer in [0, 18446744073709551615], got '-1'" trial --terrain T1 --mission 1 --seed -1 --server 127.0.0.1:1
+expect "--live-scans: must be 0 (no live mapping) or in [1, 1000] m" trial --terrain T2 --size 30 --distance 12 --mission 1 --live-scans 0.5 --server 127.0.0.1:1
+expect "--live-scans: needs a planned trial (the straight line plans nothing)" trial --terrain T2 --size 30 --distance 12 --mission 1 --straight-line --live-scans 5 --server 127.0.0.1:1
 expect "--dry-run-plans: must be in [0, 20], got 21" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 21 --server 127.0.0.1:1
 expect "--dry-run-plans: must be in [0, 20], got -1" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans -1 --server 127.0.0.1:1
 expect "--dry-run-friction: must be in (0, 1]" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 2 --dry-run-friction 1.2 --server 127.0.0.1:1

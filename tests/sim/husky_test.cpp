@@ -64,6 +64,39 @@ TEST(Husky, APathEndingShortOfTheGoalIsJudgedAtTheGoal) {
   EXPECT_EQ(plain.traversed, judged.traversed);
 }
 
+// A drive's hook (a live trial's scans and plans) is called every `every` m covered, and a
+// path it returns is driven from where the Husky is: here a detour 3 m north to the same goal.
+TEST(Husky, AHookReplacesThePathDrivenEveryFewMetres) {
+  const Heightmap flat = plane(30, 0);
+  Husky husky(flat);
+  husky.place(-6, 0, 0);
+  DriveOptions o;
+  o.goal = Eigen::Vector2d(6, 0);
+  std::vector<Eigen::Vector2d> calls;
+  DriveHook hook;
+  hook.every = 2;
+  hook.call = [&](const HuskyState& s) -> std::optional<std::vector<Eigen::Vector2d>> {
+    calls.emplace_back(s.x, s.y);
+    if (calls.size() != 1) return std::nullopt;  // the detour, once
+    return std::vector<Eigen::Vector2d>{{s.x, s.y}, {s.x + 1, 0}, {0, 3}, {4, 3}, {6, 0}};
+  };
+  const DriveResult r = drive_path(husky, flat, {{-6, 0}, {6, 0}}, o, hook);
+  EXPECT_EQ(r.outcome, DriveOutcome::Success);
+  double north = 0;
+  for (const auto& p : r.trajectory) north = std::max(north, p.y());
+  EXPECT_GT(north, 2.5) << "the detour was driven";
+  ASSERT_GE(calls.size(), 3u);
+  EXPECT_NEAR(calls[0].x(), -4, 0.3);  // 2 m from the start
+  for (std::size_t i = 1; i < calls.size(); ++i) EXPECT_NEAR((calls[i] - calls[i - 1]).norm(), 2, 0.35);
+  EXPECT_GT(r.traversed, 13.5);  // longer than the 12 m straight line
+  // No hook: the straight line, never called.
+  Husky plain(flat);
+  plain.place(-6, 0, 0);
+  const DriveResult straight = drive_path(plain, flat, {{-6, 0}, {6, 0}}, o);
+  EXPECT_EQ(straight.outcome, DriveOutcome::Success);
+  EXPECT_LT(straight.traversed, 12.5);
+}
+
 // Flat ground that turns into a ramp (x in [0, 3]) of the given angle, then a plateau.
 Heightmap ramp(double degrees) {
   Heightmap h = plane(30, 0);

@@ -14,6 +14,7 @@
 #include "muons/planner.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_assessor.hpp"
+#include "muons/v1/planning.grpc.pb.h"
 #include "picture.hpp"
 #include "trial.hpp"
 #include "world.hpp"
@@ -268,6 +269,59 @@ TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
   TrialRequest bad;
   bad.dry_run_plans = 21;
   EXPECT_THROW(run_trial(client, world, id, 1, bad), InputError);
+}
+
+// Live mapping: the Husky's scans update the trial's own copy of the map while it drives, and
+// it plans again where the rest of its path fails TA on a new version; the map every other
+// trial plans on stays as it was, and the copy is gone afterwards.
+TEST(SimTrial, ALiveTrialMapsAsItDrivesOnItsOwnCopyOfTheMap) {
+  test::TempDir dir;
+  test::ServerProcess server(dir.file("data"));
+  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
+  PlanningClient client(server.address());
+  const std::string id = client.ensure_map(world);
+  auto stub = v1::PlanningService::NewStub(server.channel());
+  const auto maps = [&] {
+    grpc::ClientContext ctx;
+    v1::ListMapsResponse r;
+    EXPECT_TRUE(stub->ListMaps(&ctx, {}, &r).ok());
+    return r;
+  };
+  int live_drives = 0;
+  for (int m = 1; m <= 5 && live_drives < 2; ++m) {
+    TrialRequest plain;
+    plain.seed = 3;
+    TrialRequest live = plain;
+    live.live_scan_every = 3;
+    const TrialRecord a = run_trial(client, world, id, m, plain), b = run_trial(client, world, id, m, live);
+    EXPECT_EQ(a.live_updates, 0);
+    EXPECT_EQ(a.live_map_version, 0u);
+    ASSERT_EQ(a.planned.size(), b.planned.size()) << "the plan before the drive is the trial's own";
+    for (std::size_t i = 0; i < a.planned.size(); ++i) EXPECT_EQ(a.planned[i], b.planned[i]);
+    if (b.plan_outcome != "SUCCESS" || b.tpl < 4) continue;
+    ++live_drives;
+    // A scan every 3 m of the drive (the last one may fall after the goal is reached).
+    EXPECT_GE(b.live_updates, static_cast<int>(b.tpl / 3) - 1) << "mission " << m;
+    EXPECT_LE(b.live_updates, static_cast<int>(b.tpl / 3) + 1);
+    EXPECT_EQ(b.live_map_version, 1u + b.live_updates);  // each scan one version of the copy
+    EXPECT_GT(b.live_update_ms, 0);
+    EXPECT_LE(b.live_replans, b.live_updates);
+    EXPECT_LE(b.live_replans_driven, b.live_replans);
+    EXPECT_NE(trial_json(b, false).find("\"live\": {\"updates\": " + std::to_string(b.live_updates)), std::string::npos);
+    const v1::ListMapsResponse after = maps();
+    ASSERT_EQ(after.maps_size(), 1) << "the trial's copy is deleted";
+    EXPECT_EQ(after.maps(0).id(), id);
+    EXPECT_EQ(after.maps(0).version(), 1u) << "the shared map is never updated";
+  }
+  EXPECT_EQ(live_drives, 2);
+  TrialRequest bad;
+  bad.live_scan_every = 0.5;
+  try {
+    run_trial(client, world, id, 1, bad);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "live_scan_every");
+  }
 }
 
 TEST(SimWorld, SameSeedSameTerrainMapAndMissions) {

@@ -14,12 +14,15 @@ namespace {
 
 Heightmap flat(double size) { return test::plane(size); }
 
+// A 30 m square of a terrain class.
+Heightmap small_terrain(const char* name) {
+  TerrainSpec t = terrain_preset(name);
+  t.size = 30;
+  return generate_terrain(t);
+}
+
 TEST(VirtualLidar, ScansLieOnTheSurfaceAndAreVoxelFiltered) {
-  const Heightmap h = generate_terrain([] {
-    TerrainSpec t = terrain_preset("T1");
-    t.size = 30;
-    return t;
-  }());
+  const Heightmap h = small_terrain("T1");
   LidarMapOptions o;
   o.sweep.line_spacing = 6;
   o.sweep.scan_spacing = 4;
@@ -55,6 +58,30 @@ TEST(VirtualLidar, TallObstaclesCastShadows) {
   }
   EXPECT_EQ(behind, 0);  // in the wall's shadow
   EXPECT_GT(beside, 50);
+}
+
+// A vehicle's lidar, one scan at a time: the same rays and filter as a map's static station.
+TEST(VirtualLidar, AScannerOnAVehicleSeesWhatAStationThereSees) {
+  const Heightmap h = small_terrain("T2");
+  LidarMapOptions o;
+  o.lidar.mount_height = 0.7;
+  o.stations = {{2.5, -1.5}};
+  const LidarScanner scanner(h, o.lidar, o.voxel);
+  Eigen::Vector3d sensor;
+  const PointList scan = scanner.scan(2.5, -1.5, &sensor);
+  EXPECT_EQ(scan, scan_terrain(h, o));
+  EXPECT_GT(scan.size(), 1000u);
+  EXPECT_NEAR(sensor.z(), h.height(2.5, -1.5) + 0.7, 1e-9);
+  EXPECT_EQ(scanner.scan(2.5, -1.5), scan);  // deterministic
+  try {
+    scanner.scan(40, 0);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "sensor");
+  }
+  LidarModel low = o.lidar;
+  low.mount_height = -1;
+  EXPECT_THROW(LidarScanner(h, low, 0.1), InputError);
 }
 
 TEST(VirtualLidar, BadOptionsNameTheField) {

@@ -24,7 +24,8 @@ struct MapEdit {
   std::vector<EditRegion> remove;
   PointList add;
   std::optional<Eigen::Vector3d> sensor_origin;  // where `add` was scanned from
-  // A beam clears an old point within this distance (m) of it...
+  // A beam clears an old point within this distance (m) of it, at or above the beam (a beam
+  // that passes over a point, grazing the ground, leaves it)...
   double clear_radius = 0.05;
   // ...that lies more than this (m) before where it ended: beams graze the ground near their
   // end, where the scan's own points replace what they clear.
