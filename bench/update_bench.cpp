@@ -18,6 +18,7 @@
 #include "muons/map_edit.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/synthetic_terrain.hpp"
+#include "muons/terrain_map.hpp"
 #include "muons/v1/planning.grpc.pb.h"
 
 namespace {
@@ -178,6 +179,27 @@ int main(int argc, char** argv) {
     const Timed whole3 = upload(*stub, "whole-v3", pcd_bytes(v3, work + "/v3.pcd"));
     const bool equal_rm = same_path(after_rm, plan(*stub, whole3.info.id(), m));
 
+    // Where an update's time goes, in process (the server's ingest without the RPC, parsing and
+    // fsync): the library's TerrainMap::update on the same points, twice (the first on fresh
+    // pages, as a server that just freed the version before; the second on recycled ones).
+    std::fprintf(stderr, "bench: the scan's update in process...\n");
+    const auto in_process = TerrainMap::build(PointList(pts));
+    std::ostringstream phases;
+    for (int rep = 0; rep < 2; ++rep) {
+      PointList changed;
+      const auto t_edit = Clock::now();
+      const PointList edited = apply_edit(pts, e_add, nullptr, &changed);
+      const double edit_ms = ms_since(t_edit);
+      changed.insert(changed.end(), scan.begin(), scan.end());
+      const auto t_update = Clock::now();
+      const auto next = TerrainMap::update(*in_process, edited, changed);
+      const double update_ms = ms_since(t_update);
+      const MapStats& st = next->stats();
+      phases << "| " << (rep ? "again (recycled pages)" : "first (fresh pages)") << " | " << fmt(edit_ms, 0) << " ms | **"
+             << fmt(update_ms, 0) << " ms** | " << fmt(st.index_ms, 0) << " ms | " << fmt(st.normals_ms, 0) << " ms ("
+             << st.recomputed_points << " points) | " << fmt(st.embree_ms, 0) << " ms (" << st.tiles_built << " tiles) |\n";
+    }
+
     std::ostringstream md;
     md << "Machine: " << bench::cpu_model() << ", " << std::thread::hardware_concurrency()
        << " hardware threads. Map: procedural rough terrain " << size << " x " << size << " m at 0.1 m, "
@@ -191,7 +213,11 @@ int main(int argc, char** argv) {
        << " ms | " << fmt(removed.ms / whole3.ms, 3) << " | " << fmt(removed.update.ingest_ms(), 0) << " / "
        << fmt(whole3.info.ingest_ms(), 0) << " ms | " << how(removed) << " | " << (equal_rm ? "yes" : "NO") << " |\n\n"
        << "First plan after the scan (35 m, PS3, husky-paper): " << fmt(first_plan_add, 0) << " ms. Initial upload: "
-       << fmt(base.ms, 0) << " ms.\n";
+       << fmt(base.ms, 0) << " ms.\n\n"
+       << "The scan's update in process (TerrainMap::update, no RPC):\n\n"
+       << "| run | apply_edit | update | layout passes and the untouched columns copied | normals and roughness | "
+          "Embree tiles |\n|---|---:|---:|---:|---:|---:|\n"
+       << phases.str();
     std::fputs(md.str().c_str(), stdout);
     std::filesystem::remove_all(work);
     return equal_add && equal_rm ? 0 : 1;
