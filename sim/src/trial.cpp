@@ -47,6 +47,7 @@ double cross_track(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector
 // The stretch of `path` from its point nearest p to `ahead` m further along it (shorter at the
 // path's end): where a live plan starts, and the way there.
 std::vector<Eigen::Vector2d> stretch_ahead(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p, double ahead) {
+  if (path.size() < 2) return path;
   std::size_t seg = 0;
   double best = 1e18, at = 0;
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
