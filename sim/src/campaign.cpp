@@ -105,6 +105,35 @@ std::set<std::string> finished_keys(const std::string& path, bool cut_torn = tru
 
 }  // namespace
 
+ResultsTally tally_results(const std::string& path) {
+  ResultsTally t;
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return t;  // the header
+  const std::vector<std::string> names = csv_split(results_header().substr(0, results_header().size() - 1));
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  };
+  const std::size_t straight = column("straight_line"), outcome = column("outcome");
+  while (std::getline(in, line)) {
+    const auto f = csv_split(line);
+    if (f.size() != names.size()) continue;  // a torn last row
+    ++t.rows;
+    const bool ok = f[outcome] == "success";
+    if (f[straight] == "1") ++t.straight, t.straight_ok += ok;
+    else ++t.planned, t.planned_ok += ok;
+  }
+  return t;
+}
+
+std::string ResultsTally::line() const {
+  const auto sr = [](std::size_t ok, std::size_t n) { return n ? static_cast<double>(ok) / n : 0.0; };
+  char b[160];
+  std::snprintf(b, sizeof b, "SR %.3f of %zu planned, straight line %.3f of %zu", sr(planned_ok, planned), planned,
+                sr(straight_ok, straight), straight);
+  return b;
+}
+
 const std::string& results_header() {
   static const std::string h =
       "key,campaign,terrain,mission,set,repetition,seed,r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min,"
@@ -450,6 +479,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   }
 
   std::size_t finished = 0, ok = 0;
+  ResultsTally tally;  // this run's trials, the planned and the straight line apart
   const bool tty = isatty(STDERR_FILENO);
   const auto report = [&](bool last) {
     const std::size_t n = finished, total = todo.size();
@@ -457,10 +487,9 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     const double eta = n ? el / n * (total - n) : 0;
     const int width = 30, bar = total ? static_cast<int>(width * n / total) : width;
     char line[200];
-    std::snprintf(line, sizeof line, "[%s%s] %zu/%zu trials  SR %.3f  elapsed %dm%02ds  ETA %dm%02ds",
-                  std::string(bar, '#').c_str(), std::string(width - bar, '.').c_str(), n, total,
-                  n ? static_cast<double>(ok) / n : 0.0, static_cast<int>(el) / 60, static_cast<int>(el) % 60,
-                  static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
+    std::snprintf(line, sizeof line, "[%s%s] %zu/%zu trials  %s  elapsed %dm%02ds  ETA %dm%02ds",
+                  std::string(bar, '#').c_str(), std::string(width - bar, '.').c_str(), n, total, tally.line().c_str(),
+                  static_cast<int>(el) / 60, static_cast<int>(el) % 60, static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
     std::fprintf(stderr, tty ? "\r%s%s" : "%s%s", line, (tty && !last) ? "" : "\n");
   };
   PlanningClient client(server, run.token);
@@ -548,6 +577,8 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     }
     ++finished;
     ok += r.outcome == "success";
+    ++(set.straight_line ? tally.straight : tally.planned);
+    (set.straight_line ? tally.straight_ok : tally.planned_ok) += r.outcome == "success";
     if (run.progress && (tty || finished % std::max<std::size_t>(1, todo.size() / 10) == 0 || finished == todo.size()))
       report(finished == todo.size());
   }

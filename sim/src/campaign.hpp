@@ -109,6 +109,14 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run);
 
 // The results file: its header, and a merge of shard files into one (rows by key, each once).
 const std::string& results_header();
+// What a results file holds so far, the planned trials and the straight line apart (their SRs
+// are the study's two figures): for progress lines. Missing file: all zero.
+struct ResultsTally {
+  std::size_t rows = 0, planned = 0, planned_ok = 0, straight = 0, straight_ok = 0;
+  // "SR 0.950 of 150 planned, straight line 0.731 of 26"
+  std::string line() const;
+};
+ResultsTally tally_results(const std::string& path);
 void merge_results(const std::vector<std::string>& inputs, const std::string& output);
 
 }  // namespace muons::sim

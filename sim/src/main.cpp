@@ -237,15 +237,7 @@ int main(int argc, char** argv) {
       const auto t0 = std::chrono::steady_clock::now();
       std::size_t in_shard = 0;
       for (std::size_t k = 0; k < plan.trials.size(); ++k) in_shard += static_cast<int>(k % run.shards) == run.shard;
-      const auto rows = [&] {
-        std::ifstream in(run.results);
-        std::size_t n = 0, ok = 0;
-        for (std::string line; std::getline(in, line);) {
-          ++n;
-          ok += line.find(",success,") != std::string::npos;
-        }
-        return std::pair<std::size_t, std::size_t>{n ? n - 1 : 0, ok};
-      };
+
       int failed = 0;
       for (std::size_t alive = workers.size(); alive > 0;) {
         for (pid_t& pid : workers) {
@@ -256,16 +248,16 @@ int main(int argc, char** argv) {
             --alive;
           }
         }
-        const auto [n, ok] = rows();
+        const ResultsTally t = tally_results(run.results);
         const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::fprintf(stderr, "%s%zu rows in %s, SR %.3f, %d workers running, %dm%02ds%s", isatty(2) ? "\r" : "", n,
-                     run.results.c_str(), n ? static_cast<double>(ok) / n : 0.0, static_cast<int>(alive),
-                     static_cast<int>(el) / 60, static_cast<int>(el) % 60, isatty(2) && alive ? "" : "\n");
+        std::fprintf(stderr, "%s%zu rows in %s, %s, %d workers running, %dm%02ds%s", isatty(2) ? "\r" : "", t.rows,
+                     run.results.c_str(), t.line().c_str(), static_cast<int>(alive), static_cast<int>(el) / 60,
+                     static_cast<int>(el) % 60, isatty(2) && alive ? "" : "\n");
         if (alive) std::this_thread::sleep_for(std::chrono::seconds(isatty(2) ? 1 : 10));
       }
-      const auto [n, ok] = rows();
+      const ResultsTally t = tally_results(run.results);
       std::printf("campaign %s: %zu trials in this shard; results hold %zu rows (%zu succeeded) -> %s\n", plan.name.c_str(),
-                  in_shard, n, ok, run.results.c_str());
+                  in_shard, t.rows, t.planned_ok + t.straight_ok, run.results.c_str());
       if (failed) throw std::runtime_error(std::to_string(failed) + " campaign workers failed; rerun to resume");
       return 0;
     }

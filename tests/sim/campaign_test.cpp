@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -196,6 +197,43 @@ TEST(Campaign, TerrainSeedsMultiplyTheTrialsAndNameTheirKeys) {
   const CampaignPlan one = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}]})", "c.json");
   EXPECT_EQ(one.terrain_seeds, (std::vector<uint64_t>{0}));
   EXPECT_EQ(one.trials[0].key, "T1/M1/PS3/r1");
+}
+
+// Progress lines count the planned trials and the straight line apart: one SR of both would
+// mix the study's two figures.
+TEST(Campaign, ATallyOfResultsKeepsThePlannedTrialsAndTheStraightLineApart) {
+  const std::string path = ::testing::TempDir() + "tally_results.csv";
+  std::string header = results_header();
+  header.pop_back();
+  std::vector<std::string> names;
+  for (std::size_t a = 0, b; a <= header.size(); a = b + 1) {
+    b = header.find(',', a);
+    if (b == std::string::npos) b = header.size();
+    names.push_back(header.substr(a, b - a));
+  }
+  const auto row = [&](bool straight, const std::string& outcome) {
+    std::string out;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (i) out += ",";
+      if (names[i] == "straight_line") out += straight ? "1" : "0";
+      if (names[i] == "outcome") out += outcome;
+      if (names[i] == "failure_reason") out += "\"stuck, near 1, 2\"";  // a quoted comma
+    }
+    return out + "\n";
+  };
+  {
+    std::ofstream f(path);
+    f << results_header() << row(false, "success") << row(false, "stuck") << row(false, "success") << row(true, "success")
+      << row(true, "rolled_over") << "T1/M9/PS3/r1,torn";
+  }
+  const ResultsTally t = tally_results(path);
+  EXPECT_EQ(t.rows, 5u);
+  EXPECT_EQ(t.planned, 3u);
+  EXPECT_EQ(t.planned_ok, 2u);
+  EXPECT_EQ(t.straight, 2u);
+  EXPECT_EQ(t.straight_ok, 1u);
+  EXPECT_EQ(t.line(), "SR 0.667 of 3 planned, straight line 0.500 of 2");
+  EXPECT_EQ(tally_results(path + ".missing").rows, 0u);
 }
 
 TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
