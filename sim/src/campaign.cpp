@@ -478,7 +478,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     vehicle->slide_per_roll = plan.slide_per_roll;
   }
 
-  std::size_t finished = 0, ok = 0;
+  std::size_t finished = 0;
   ResultsTally tally;  // this run's trials, the planned and the straight line apart
   const bool tty = isatty(STDERR_FILENO);
   const auto report = [&](bool last) {
@@ -576,7 +576,6 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
       break;
     }
     ++finished;
-    ok += r.outcome == "success";
     ++(set.straight_line ? tally.straight : tally.planned);
     (set.straight_line ? tally.straight_ok : tally.planned_ok) += r.outcome == "success";
     if (run.progress && (tty || finished % std::max<std::size_t>(1, todo.size() / 10) == 0 || finished == todo.size()))
@@ -586,7 +585,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   close(pfd);
   if (failure) std::rethrow_exception(failure);
   sum.ran = finished;
-  sum.succeeded = ok;
+  sum.succeeded = tally.planned_ok + tally.straight_ok;
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;
 }

@@ -32,34 +32,35 @@ std::runtime_error rpc_error(const char* what, const grpc::Status& st) {
                             std::to_string(static_cast<int>(st.error_code())) + ")");
 }
 
-// Distance from p to the polyline `path` (xy).
-double cross_track(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) {
-  double best = 1e18;
-  for (std::size_t i = 0; i + 1 < path.size(); ++i) {
-    const Eigen::Vector2d d = path[i + 1] - path[i];
-    const double len2 = d.squaredNorm();
-    const double t = len2 > 0 ? std::clamp((p - path[i]).dot(d) / len2, 0.0, 1.0) : 0.0;
-    best = std::min(best, (p - path[i] - t * d).norm());
-  }
-  return best;
-}
-
-// The stretch of `path` from its point nearest p to `ahead` m further along it (shorter at the
-// path's end): where a live plan starts, and the way there.
-std::vector<Eigen::Vector2d> stretch_ahead(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p, double ahead) {
-  if (path.size() < 2) return path;
+// Where the polyline `path` (xy, two points or more) comes nearest p: segment i, the fraction t
+// along it, and the distance.
+struct Nearest {
   std::size_t seg = 0;
-  double best = 1e18, at = 0;
+  double t = 0, dist = 1e18;
+};
+Nearest nearest_on(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) {
+  Nearest n;
   for (std::size_t i = 0; i + 1 < path.size(); ++i) {
     const Eigen::Vector2d d = path[i + 1] - path[i];
     const double len2 = d.squaredNorm();
     const double t = len2 > 0 ? std::clamp((p - path[i]).dot(d) / len2, 0.0, 1.0) : 0.0;
     const double dist = (p - path[i] - t * d).norm();
-    if (dist < best) best = dist, seg = i, at = t;
+    if (dist < n.dist) n = {i, t, dist};
   }
-  Eigen::Vector2d here = path[seg] + at * (path[seg + 1] - path[seg]);
+  return n;
+}
+
+// Distance from p to the polyline `path` (xy).
+double cross_track(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) { return nearest_on(path, p).dist; }
+
+// The stretch of `path` from its point nearest p to `ahead` m further along it (shorter at the
+// path's end): where a live plan starts, and the way there.
+std::vector<Eigen::Vector2d> stretch_ahead(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p, double ahead) {
+  if (path.size() < 2) return path;
+  const Nearest n = nearest_on(path, p);
+  Eigen::Vector2d here = path[n.seg] + n.t * (path[n.seg + 1] - path[n.seg]);
   std::vector<Eigen::Vector2d> out{here};
-  for (std::size_t j = seg + 1; j < path.size() && ahead > 0; ++j) {
+  for (std::size_t j = n.seg + 1; j < path.size() && ahead > 0; ++j) {
     const double len = (path[j] - here).norm();
     if (len >= ahead) {
       out.push_back(here + (path[j] - here) * (ahead / len));

@@ -49,6 +49,15 @@ std::vector<Eigen::Vector3d> beam_directions(const LidarModel& L) {
   return dirs;
 }
 
+// The hits of one revolution from `sensor`, in ray order.
+PointList revolution(const TerrainRayCaster& caster, const Eigen::Vector3d& sensor, const std::vector<Eigen::Vector3d>& dirs,
+                     const LidarModel& L) {
+  PointList hits;
+  for (const Eigen::Vector3d& d : dirs)
+    if (const auto t = caster.first_hit(sensor, d, L.min_range, L.max_range)) hits.push_back((sensor + *t * d).cast<float>());
+  return hits;
+}
+
 }  // namespace
 
 struct LidarScanner::Impl {
@@ -73,9 +82,7 @@ PointList LidarScanner::scan(double x, double y, Eigen::Vector3d* sensor) const 
   if (!m.h.contains(x, y)) throw InputError("sensor", "must lie on the terrain");
   const Eigen::Vector3d at(x, y, m.h.height(x, y) + m.lidar.mount_height);
   if (sensor) *sensor = at;
-  PointList hits;
-  for (const Eigen::Vector3d& d : m.dirs)
-    if (const auto t = m.caster.first_hit(at, d, m.lidar.min_range, m.lidar.max_range)) hits.push_back((at + *t * d).cast<float>());
+  PointList hits = revolution(m.caster, at, m.dirs, m.lidar);
   return m.voxel > 0 ? voxel_filter(hits, m.voxel) : hits;
 }
 
@@ -104,9 +111,7 @@ PointList scan_terrain(const Heightmap& h, const LidarMapOptions& o, LidarMapSta
   // Each scan's hits in ray order, scans in order: the map does not depend on the threads.
   std::vector<PointList> hits(sensors.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sensors.size()), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t s = r.begin(); s != r.end(); ++s)
-      for (const Eigen::Vector3d& d : dirs)
-        if (const auto t = caster.first_hit(sensors[s], d, L.min_range, L.max_range)) hits[s].push_back((sensors[s] + *t * d).cast<float>());
+    for (std::size_t s = r.begin(); s != r.end(); ++s) hits[s] = revolution(caster, sensors[s], dirs, L);
   });
   PointList all;
   for (const auto& v : hits) all.insert(all.end(), v.begin(), v.end());
