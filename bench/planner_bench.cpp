@@ -95,7 +95,10 @@ int main(int argc, char** argv) {
 
     // Spatial index peers, same points and queries.
     std::fprintf(stderr, "bench: spatial index peers...\n");
-    const auto idx = bench::compare_indexes(map->points(), st.roughness_radius, index_q, seed + 7);
+    PointList map_points;
+    map_points.reserve(map->grid().size());
+    map->for_each_point([&](uint32_t k) { map_points.push_back(map->points()[k]); });
+    const auto idx = bench::compare_indexes(map_points, st.roughness_radius, index_q, seed + 7);
     md << "## Radius queries (r = " << st.roughness_radius << " m, " << index_q << " queries, one thread)\n\n"
        << "| index | build | per query | mean neighbours | query time vs column grid |\n|---|---:|---:|---:|---:|\n";
     for (const auto& t : idx)

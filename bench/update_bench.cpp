@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
 #include <thread>
 
 #include "report.hpp"
@@ -27,6 +28,14 @@ using namespace muons;
 using Clock = std::chrono::steady_clock;
 using bench::fmt;
 using bench::ms_since;
+// A field of /proc/meminfo (kB): Shmem counts the map arrays' memfd pages.
+long meminfo_kb(const std::string& field) {
+  std::ifstream in("/proc/meminfo");
+  for (std::string line; std::getline(in, line);)
+    if (line.compare(0, field.size(), field) == 0) return std::stol(line.substr(field.size()));
+  return 0;
+}
+
 std::string pcd_bytes(const PointList& pts, const std::string& path) {
   save_point_cloud(path, pts);
   std::ifstream in(path, std::ios::binary);
@@ -191,13 +200,16 @@ int main(int argc, char** argv) {
       const PointList edited = apply_edit(pts, e_add, nullptr, &changed);
       const double edit_ms = ms_since(t_edit);
       changed.insert(changed.end(), scan.begin(), scan.end());
+      const long shmem_before = meminfo_kb("Shmem:");
       const auto t_update = Clock::now();
       const auto next = TerrainMap::update(*in_process, edited, changed);
       const double update_ms = ms_since(t_update);
+      const long shmem_added = meminfo_kb("Shmem:") - shmem_before;  // the new version's own pages
       const MapStats& st = next->stats();
       phases << "| " << (rep ? "again (recycled pages)" : "first (fresh pages)") << " | " << fmt(edit_ms, 0) << " ms | **"
              << fmt(update_ms, 0) << " ms** | " << fmt(st.index_ms, 0) << " ms | " << fmt(st.normals_ms, 0) << " ms ("
-             << st.recomputed_points << " points) | " << fmt(st.embree_ms, 0) << " ms (" << st.tiles_built << " tiles) |\n";
+             << st.recomputed_points << " points) | " << fmt(st.embree_ms, 0) << " ms (" << st.tiles_built << " tiles) | "
+             << st.tiles_shared << " of " << next->grid().runs().size() << " | " << fmt(shmem_added / 1024.0, 0) << " MB |\n";
     }
 
     std::ostringstream md;
@@ -215,8 +227,9 @@ int main(int argc, char** argv) {
        << "First plan after the scan (35 m, PS3, husky-paper): " << fmt(first_plan_add, 0) << " ms. Initial upload: "
        << fmt(base.ms, 0) << " ms.\n\n"
        << "The scan's update in process (TerrainMap::update, no RPC):\n\n"
-       << "| run | apply_edit | update | layout passes and the untouched columns copied | normals and roughness | "
-          "Embree tiles |\n|---|---:|---:|---:|---:|---:|\n"
+       << "| run | apply_edit | update | layout passes and the tiles written | normals and roughness | "
+          "Embree tiles | tiles on the version before's pages | memory the version adds (Shmem) |\n"
+          "|---|---:|---:|---:|---:|---:|---:|---:|\n"
        << phases.str();
     std::fputs(md.str().c_str(), stdout);
     std::filesystem::remove_all(work);

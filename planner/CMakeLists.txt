@@ -8,6 +8,7 @@ add_library(muons_planner
   src/las_reader.cpp
   src/geotiff_reader.cpp
   src/geo_export.cpp
+  src/tile_pages.cpp
   src/column_grid.cpp
   src/density_grid.cpp
   src/surface_caster.cpp

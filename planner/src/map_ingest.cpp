@@ -38,7 +38,7 @@ constexpr float kStepReach = 0.5f;
 // over the whole neighbourhood (cubic where it holds 15 points or more, else quadric): what the
 // map resolves of the terrain's shape (a DTM's 2 m posts span mounds) is not roughness.
 template <int kTerms>
-std::pair<float, float> steps_from_surface(const PointList& pts, const Point& p, const std::vector<uint32_t>& nb,
+std::pair<float, float> steps_from_surface(ArrayView<Point> pts, const Point& p, const std::vector<uint32_t>& nb,
                                            const Eigen::Vector3f& normal, const Eigen::Vector3f& t1, float r,
                                            float reach) {
   using Vec = Eigen::Matrix<double, kTerms, 1>;
@@ -172,7 +172,7 @@ bool is_stray(const ColumnGrid& grid, const Point& p, float r, int min_neighbour
 }
 
 PointShape shape_at(const ColumnGrid& grid, uint32_t k, float r, const MapOptions& opt, std::vector<uint32_t>& nb) {
-  const PointList& pts = grid.points();
+  const ArrayView<Point> pts = grid.points();
   const Point& p = pts[k];
   PointShape out;
   nb.clear();

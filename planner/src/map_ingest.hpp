@@ -17,9 +17,9 @@ inline double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Sizes v to n elements on memory the kernel may back with huge pages: a map's arrays are
-// hundreds of MB, and faulting them in 4 KB pages costs more than filling them (an update
-// makes them anew while the version before stays in use).
+// Sizes v to n elements on memory the kernel may back with huge pages: a map's raw point
+// list is hundreds of MB, and faulting it in 4 KB pages costs more than filling it (an edit
+// makes it anew while the version before stays in use).
 void advise_huge_pages(const void* data, std::size_t bytes);
 template <class V>
 void allocate(V& v, std::size_t n) {

@@ -50,20 +50,20 @@ struct SurfaceCaster::Tile {
   }
 };
 
-SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, const std::vector<float>& spacing, float factor) {
+SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor) {
   build_tiles(grid, spacing, factor, nullptr, nullptr);
 }
 
-SurfaceCaster::SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, const std::vector<float>& spacing,
+SurfaceCaster::SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, ArrayView<float> spacing,
                              float factor, const std::vector<uint8_t>& rebuild) {
   build_tiles(grid, spacing, factor, &before, &rebuild);
 }
 
 SurfaceCaster::~SurfaceCaster() = default;
 
-void SurfaceCaster::build_tiles(const ColumnGrid& grid, const std::vector<float>& spacing, float factor,
+void SurfaceCaster::build_tiles(const ColumnGrid& grid, ArrayView<float> spacing, float factor,
                                 const SurfaceCaster* before, const std::vector<uint8_t>* rebuild) {
-  if (spacing.size() != grid.size()) throw std::invalid_argument("SurfaceCaster: one spacing per point");
+  if (spacing.size() != grid.index_end()) throw std::invalid_argument("SurfaceCaster: one spacing per point");
   device_ = before ? before->device_ : std::make_shared<Device>();
   lattice_ = grid.lattice();
   tiles_x_ = (lattice_.nx + kTileColumns - 1) / kTileColumns;

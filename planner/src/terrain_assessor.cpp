@@ -158,8 +158,8 @@ Assessment TerrainAssessor::assess_footprint(double x, double y, double zs, doub
   const double cw = hw + vehicle_.tracking_margin;  // half the corridor's width
   const double ex = std::abs(c) * hl + std::abs(s) * cw, ey = std::abs(s) * hl + std::abs(c) * cw;
   const double band_top = zs + vehicle_.patch_band;
-  const PointList& pts = map_->points();
-  const std::vector<float>& rough = map_->roughness();
+  const ArrayView<Point> pts = map_->points();
+  const ArrayView<float> rough = map_->roughness();
   // The footprint's points in the vehicle frame, and what the corridor beside it adds.
   // The coverage grid: cells of about two spacings (an empty one is a hole or the map edge).
   const double cover_cell = std::max(2.0 * sp, 0.15);

@@ -61,7 +61,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   map->grid_ = ColumnGrid(std::move(points), ingest::column_size(opt, st.roughness_radius));
   map->stray_lattice_ = map->grid_.lattice();
   if (opt.remove_outliers) {
-    const PointList& pts = map->grid_.points();
+    const ArrayView<Point> pts = map->grid_.points();  // contiguous: 0..size()
     std::vector<uint8_t> stray(pts.size(), 0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
       for (std::size_t k = range.begin(); k != range.end(); ++k) {
@@ -80,6 +80,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
       map->resorted_ = true;
     }
   }
+  // The map keeps its points tile by tile, where the next version can share them.
+  map->grid_ = ColumnGrid::tiled(map->grid_);
   st.points = map->grid_.size();
   st.bounds = map->grid_.bounds();
   st.index_ms = ms_since(t0);
@@ -88,15 +90,12 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   // step between any two of those neighbours measured along the normal.
   const auto t1 = std::chrono::steady_clock::now();
   const ColumnGrid& grid = map->grid_;
-  const PointList& pts = grid.points();
-  ingest::allocate(map->normals_, pts.size());  // every element written below
-  ingest::allocate(map->roughness_, pts.size());
-  ingest::allocate(map->isolated_, pts.size());
-  std::vector<float>& local = map->local_spacing_;  // each point's, for its neighbourhood and its disc
-  ingest::allocate(local, pts.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pts.size(), 4096), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t k = range.begin(); k != range.end(); ++k) local[k] = density.spacing_at(pts[k].x(), pts[k].y());
-  });
+  const ArrayView<Point> pts = grid.points();
+  map->normals_ = TileArray<Point>(grid.index_end());  // every point's element written below
+  map->roughness_ = TileArray<float>(grid.index_end());
+  map->isolated_ = TileArray<uint8_t>(grid.index_end());
+  TileArray<float>& local = map->local_spacing_;  // each point's, for its neighbourhood and its disc
+  local = TileArray<float>(grid.index_end());
   std::atomic<std::size_t> isolated{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, grid.column_count(), 256),
                     [&](const tbb::blocked_range<std::size_t>& range) {
@@ -105,6 +104,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
     for (std::size_t c = range.begin(); c != range.end(); ++c) {
       const auto [b, e] = grid.column(c);
       for (uint32_t k = b; k < e; ++k) {
+        local[k] = density.spacing_at(pts[k].x(), pts[k].y());
         const ingest::PointShape s = ingest::shape_at(grid, k, ingest::radius_at(opt, local[k]), opt, nb);
         map->normals_[k] = s.normal;
         map->roughness_[k] = s.roughness;
@@ -114,13 +114,17 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
     }
     isolated += lonely;
   });
+  map->normals_.seal();
+  map->roughness_.seal();
+  map->isolated_.seal();
+  local.seal();
   st.isolated_points = isolated;
-  st.recomputed_points = pts.size();
+  st.recomputed_points = grid.size();
   st.normals_ms = ms_since(t1);
 
   const auto t2 = std::chrono::steady_clock::now();
   // Each disc covers the gap to its neighbours at its own local spacing.
-  map->caster_ = std::make_unique<SurfaceCaster>(grid, local, opt.disc_radius_factor);
+  map->caster_ = std::make_unique<SurfaceCaster>(grid, local.view(), opt.disc_radius_factor);
   st.tiles_built = map->caster_->tiles_built();
   st.embree_ms = ms_since(t2);
   st.total_ms = ms_since(t0);

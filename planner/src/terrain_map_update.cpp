@@ -189,34 +189,84 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   if (resorted != before.resorted_)
     return whole(resorted ? "the edit makes the map's first outliers" : "the edit removes the map's last outliers");
 
-  // Every element is written below: copied, or (kRedo columns) computed with the normals.
-  PointList pts;
-  ingest::allocate(pts, start.back());
-  ingest::allocate(map->normals_, pts.size());
-  ingest::allocate(map->roughness_, pts.size());
-  ingest::allocate(map->isolated_, pts.size());
-  ingest::allocate(map->local_spacing_, pts.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, lat.columns(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t c = r.begin(); c != r.end(); ++c) {
-      uint32_t out = start[c];
-      if (mark[c] & kRedo) {
-        const auto [kb, ke] = window.column(c);
-        for (uint32_t k = kb; k < ke; ++k)
-          if (!stray[k]) pts[out++] = window.points()[k];
-        // A whole build sorts the columns again after removing outliers: the same here.
-        if (resorted && start[c + 1] - start[c] > 1)
-          std::sort(pts.begin() + start[c], pts.begin() + start[c + 1], [](const Point& a, const Point& q) { return a.z() < q.z(); });
-        continue;
-      }
-      const auto [ob, oe] = old_column(c);
-      std::copy(before.grid_.points().begin() + ob, before.grid_.points().begin() + oe, pts.begin() + out);
-      std::copy(before.normals_.begin() + ob, before.normals_.begin() + oe, map->normals_.begin() + out);
-      std::copy(before.roughness_.begin() + ob, before.roughness_.begin() + oe, map->roughness_.begin() + out);
-      std::copy(before.isolated_.begin() + ob, before.isolated_.begin() + oe, map->isolated_.begin() + out);
-      std::copy(before.local_spacing_.begin() + ob, before.local_spacing_.begin() + oe, map->local_spacing_.begin() + out);
+  // The tiles: the version before's pages where no column was redone or reshaped (the same
+  // points, normals and roughness), written anew elsewhere.
+  std::vector<ColumnGrid::Run> runs = ColumnGrid::tile_runs(start, lat);
+  std::vector<uint32_t> begin = ColumnGrid::column_begins(runs, start, lat);
+  const int tiles_x = ColumnGrid::tiles_along(lat.nx);
+  const int old_tiles_x = ColumnGrid::tiles_along(old_lat.nx), old_tiles_y = ColumnGrid::tiles_along(old_lat.ny);
+  const auto tile_of = [&](std::size_t c) {
+    return static_cast<std::size_t>(c / lat.nx / ColumnGrid::kTileColumns) * tiles_x + (c % lat.nx) / ColumnGrid::kTileColumns;
+  };
+  const auto old_run = [&](std::size_t t) -> const ColumnGrid::Run* {
+    const int ti = static_cast<int>(t % tiles_x), tj = static_cast<int>(t / tiles_x);
+    if (ti >= old_tiles_x || tj >= old_tiles_y) return nullptr;
+    return &before.grid_.runs()[static_cast<std::size_t>(tj) * old_tiles_x + ti];
+  };
+  std::vector<uint8_t> redo_tile(runs.size(), 0), rebuild(runs.size(), 0);
+  for (std::size_t c = 0; c < mark.size(); ++c) {
+    if (mark[c] & (kRedo | kReshape)) redo_tile[tile_of(c)] = 1;
+    if (mark[c] & kRedo) rebuild[tile_of(c)] = 1;  // Embree: its points or radii changed
+  }
+  for (std::size_t t = 0; t < runs.size(); ++t) {
+    const ColumnGrid::Run* o = old_run(t);
+    if (runs[t].count && (!o || o->count != runs[t].count)) redo_tile[t] = rebuild[t] = 1;  // its far columns went
+  }
+  const std::size_t extent = runs.back().begin + TileArray<Point>::capacity_for(runs.back().count);
+  auto pts = std::make_shared<TileArray<Point>>(extent);
+  map->normals_ = TileArray<Point>(extent);
+  map->roughness_ = TileArray<float>(extent);
+  map->isolated_ = TileArray<uint8_t>(extent);
+  map->local_spacing_ = TileArray<float>(extent);
+  std::vector<std::size_t> redone;  // tiles written anew
+  for (std::size_t t = 0; t < runs.size(); ++t) {
+    if (!runs[t].count) continue;
+    if (redo_tile[t]) {
+      redone.push_back(t);
+      continue;
     }
+    const ColumnGrid::Run& o = *old_run(t);
+    const uint32_t at = runs[t].begin, n = runs[t].count;
+    pts->share(at, *before.grid_.tile_points(), o.begin, n);
+    map->normals_.share(at, before.normals_, o.begin, n);
+    map->roughness_.share(at, before.roughness_, o.begin, n);
+    map->isolated_.share(at, before.isolated_, o.begin, n);
+    map->local_spacing_.share(at, before.local_spacing_, o.begin, n);
+    runs[t].bounds = o.bounds;
+    ++st.tiles_shared;
+  }
+  // In the tiles redone: columns no edit reached copied, the rest remade from the window (their
+  // normals computed below).
+  tbb::parallel_for(std::size_t{0}, redone.size(), [&](std::size_t n) {
+    const std::size_t t = redone[n];
+    const int ti = static_cast<int>(t % tiles_x), tj = static_cast<int>(t / tiles_x);
+    const int i0 = ti * ColumnGrid::kTileColumns, i1 = std::min(lat.nx, i0 + ColumnGrid::kTileColumns);
+    for (int j = tj * ColumnGrid::kTileColumns; j < std::min(lat.ny, (tj + 1) * ColumnGrid::kTileColumns); ++j)
+      for (int i = i0; i < i1; ++i) {
+        const std::size_t c = static_cast<std::size_t>(j) * lat.nx + i;
+        uint32_t out = begin[c];
+        const uint32_t end = out + start[c + 1] - start[c];
+        if (mark[c] & kRedo) {
+          const auto [kb, ke] = window.column(c);
+          for (uint32_t k = kb; k < ke; ++k)
+            if (!stray[k]) (*pts)[out++] = window.points()[k];
+          // A whole build sorts the columns again after removing outliers: the same here.
+          if (resorted && end - begin[c] > 1)
+            std::sort(pts->data() + begin[c], pts->data() + end, [](const Point& a, const Point& q) { return a.z() < q.z(); });
+          continue;
+        }
+        const auto [ob, oe] = old_column(c);
+        const auto copy = [&](const auto& from, auto& to) { std::copy(from.data() + ob, from.data() + oe, to.data() + out); };
+        copy(before.grid_.points(), *pts);
+        copy(before.normals_, map->normals_);
+        copy(before.roughness_, map->roughness_);
+        copy(before.isolated_, map->isolated_);
+        copy(before.local_spacing_, map->local_spacing_);
+      }
+    runs[t].bounds = bounds_of(pts->data() + runs[t].begin, runs[t].count);
   });
-  map->grid_ = ColumnGrid(std::move(pts), std::move(start), lat);
+  pts->seal();
+  map->grid_ = ColumnGrid(std::move(pts), std::move(runs), std::move(begin), std::move(start), lat);
   map->stray_lattice_ = lat;
   map->resorted_ = resorted;
   if (resorted && !same_lattice(ColumnGrid::lattice_for(map->grid_.bounds(), ingest::column_size(opt, st.roughness_radius), map->grid_.size()), lat))
@@ -249,20 +299,29 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     }
   });
   for (std::size_t n : done) st.recomputed_points += n;
-  for (uint8_t v : map->isolated_) st.isolated_points += v;
+  map->normals_.seal();
+  map->roughness_.seal();
+  map->isolated_.seal();
+  map->local_spacing_.seal();
+  // Isolated points: the version before's count, less its tiles not shared, plus those redone.
+  st.isolated_points = before.stats_.isolated_points;
+  const int tiles_y = ColumnGrid::tiles_along(lat.ny);
+  for (std::size_t t = 0; t < before.grid_.runs().size(); ++t) {
+    const int ti = static_cast<int>(t % old_tiles_x), tj = static_cast<int>(t / old_tiles_x);
+    const std::size_t now = static_cast<std::size_t>(tj) * tiles_x + ti;
+    if (ti < tiles_x && tj < tiles_y && map->grid_.runs()[now].count && !redo_tile[now]) continue;  // shared
+    const ColumnGrid::Run& o = before.grid_.runs()[t];
+    for (uint32_t k = o.begin; k < o.begin + o.count; ++k) st.isolated_points -= before.isolated_[k];
+  }
+  for (std::size_t t : redone) {
+    const ColumnGrid::Run& r = map->grid_.runs()[t];
+    for (uint32_t k = r.begin; k < r.begin + r.count; ++k) st.isolated_points += map->isolated_[k];
+  }
   st.normals_ms = ms_since(t1);
 
   // Embree: new scenes for the tiles whose points or radii changed (kRedo), the rest shared.
   const auto t2 = std::chrono::steady_clock::now();
-  const int tiles_x = (lat.nx + SurfaceCaster::kTileColumns - 1) / SurfaceCaster::kTileColumns;
-  const int tiles_y = (lat.ny + SurfaceCaster::kTileColumns - 1) / SurfaceCaster::kTileColumns;
-  std::vector<uint8_t> rebuild(static_cast<std::size_t>(tiles_x) * tiles_y, 0);
-  for (std::size_t c : redo) {
-    const int ti = static_cast<int>(c % lat.nx) / SurfaceCaster::kTileColumns;
-    const int tj = static_cast<int>(c / lat.nx) / SurfaceCaster::kTileColumns;
-    rebuild[static_cast<std::size_t>(tj) * tiles_x + ti] = 1;
-  }
-  map->caster_ = std::make_unique<SurfaceCaster>(*before.caster_, grid, map->local_spacing_, opt.disc_radius_factor, rebuild);
+  map->caster_ = std::make_unique<SurfaceCaster>(*before.caster_, grid, map->local_spacing_.view(), opt.disc_radius_factor, rebuild);
   st.tiles_built = map->caster_->tiles_built();
   st.embree_ms = ms_since(t2);
   st.incremental = true;

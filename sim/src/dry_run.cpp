@@ -13,12 +13,13 @@ Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid) {
   std::vector<double> sum(h.z.size(), 0.0);
   std::vector<int> count(h.z.size(), 0);
   const Eigen::Vector3d& o = map.origin();
-  for (const auto& p : map.points()) {
+  map.for_each_point([&](uint32_t k) {
+    const Point& p = map.points()[k];
     const long i = std::lround((p.x() + o.x() - h.x0) / h.resolution), j = std::lround((p.y() + o.y() - h.y0) / h.resolution);
-    if (i < 0 || j < 0 || i >= h.nx || j >= h.ny) continue;
+    if (i < 0 || j < 0 || i >= h.nx || j >= h.ny) return;
     sum[j * h.nx + i] += p.z() + o.z();
     ++count[j * h.nx + i];
-  }
+  });
   std::vector<char> known(h.z.size(), 0);
   bool any_known = false;
   for (std::size_t k = 0; k < h.z.size(); ++k)

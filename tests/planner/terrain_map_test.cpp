@@ -15,24 +15,31 @@ namespace {
 TEST(TerrainMap, EstimatesSpacingAndFindsFlatGroundSmooth) {
   auto map = test::heightfield_map(-5, -5, 5, 5, [](double x, double y) { return 0.3 * x - 0.2 * y; });
   EXPECT_NEAR(map->stats().spacing, 0.1, 0.01);
-  EXPECT_EQ(map->stats().points, map->points().size());
-  EXPECT_EQ(map->stats().isolated_points, 0u);
-  const float worst = *std::max_element(map->roughness().begin(), map->roughness().end());
-  EXPECT_LT(worst, 0.01f);  // a plane has no steps along its normal
+  std::size_t visited = 0;
+  float worst = 0, least_up = 1;
   // Normals point up and away from the slope: n ~ (-0.3, 0.2, 1) normalized.
   const Eigen::Vector3f expect = Eigen::Vector3f(-0.3f, 0.2f, 1.0f).normalized();
-  for (std::size_t i = 0; i < map->points().size(); i += 97) EXPECT_GT(map->normals()[i].dot(expect), 0.999f);
+  map->for_each_point([&](uint32_t k) {
+    ++visited;
+    worst = std::max(worst, map->roughness()[k]);
+    least_up = std::min(least_up, map->normals()[k].dot(expect));
+  });
+  EXPECT_EQ(map->stats().points, visited);
+  EXPECT_EQ(map->stats().points, map->grid().size());
+  EXPECT_EQ(map->stats().isolated_points, 0u);
+  EXPECT_LT(worst, 0.01f);  // a plane has no steps along its normal
+  EXPECT_GT(least_up, 0.999f);
 }
 
 TEST(TerrainMap, RoughnessIsTheLargestStepAlongTheNormal) {
   // A 0.3 m step at x = 0: points near it see both levels.
   auto map = test::heightfield_map(-3, -3, 3, 3, [](double x, double) { return x > 0 ? 0.3 : 0.0; });
   float near_step = 0, far_from_step = 0;
-  for (std::size_t i = 0; i < map->points().size(); ++i) {
+  map->for_each_point([&](uint32_t i) {
     const float x = map->points()[i].x();
     if (std::abs(x) < 0.3f) near_step = std::max(near_step, map->roughness()[i]);
     if (std::abs(x) > 0.5f) far_from_step = std::max(far_from_step, map->roughness()[i]);
-  }
+  });
   EXPECT_GT(near_step, 0.25f);
   EXPECT_LT(near_step, 0.31f);
   EXPECT_LT(far_from_step, 0.01f);

@@ -116,6 +116,21 @@ TEST_F(TerrainMapUpdate, ADenserScanWithItsSensorOriginIsTheWholeBuildsMap) {
   const auto m = check_update(**map_, raw, e);
   EXPECT_GT(m->stats().recomputed_points, e.add.size());
   EXPECT_EQ(m->stats().tiles_built, 1u);
+  EXPECT_EQ(m->stats().tiles_shared, 3u);  // the other three tiles: the same pages, not copies
+}
+
+TEST_F(TerrainMapUpdate, AnUpdateOutlivesTheVersionBeforeWhosePagesItShares) {
+  PointList raw = *raw_;
+  auto before = TerrainMap::build(raw);
+  MapEdit e;
+  e.remove = {box(-30, -30, -26, -26)};
+  PointList changed;
+  PointList next = apply_edit(raw, e, nullptr, &changed);
+  auto updated = TerrainMap::update(*before, next, changed);
+  ASSERT_TRUE(updated->stats().incremental) << updated->stats().rebuilt_whole_because;
+  EXPECT_GT(updated->stats().tiles_shared, 0u);
+  before.reset();  // its pages stay as long as a version maps them
+  expect_same_map(*updated, *TerrainMap::build(next));
 }
 
 TEST_F(TerrainMapUpdate, RemovedBoxesAndPolygonsWithHeightsAreTheWholeBuildsMap) {

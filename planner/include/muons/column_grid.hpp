@@ -4,12 +4,20 @@
 // overlaps and binary-searches its z band. Ground maps are 2.5D almost everywhere, which
 // makes this faster than a 3D tree for the box and cylinder queries TA needs, while the z
 // band keeps multi-level maps (a ramp under a bridge) apart.
+//
+// Two layouts: contiguous (columns row by row; what queries over a list of points use) and
+// tiled (a map's: tiles of kTileColumns x kTileColumns columns, each tile's points one run
+// starting on a page of TilePages, columns row by row inside it), so that versions of a map
+// share the pages of the tiles an update did not touch. Point indices follow the layout; the
+// tiled one leaves gaps between runs.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "muons/geometry.hpp"
+#include "muons/tile_pages.hpp"
 
 namespace muons {
 
@@ -31,29 +39,60 @@ struct ColumnLattice {
 
 class ColumnGrid {
  public:
+  // The tiles of the tiled layout, and of SurfaceCaster's scenes: 32 m at 0.25 m columns.
+  static constexpr int kTileColumns = 128;
+  // A tile's points: indices [begin, begin + count), starting on a multiple of TileArray's kAlign.
+  struct Run {
+    uint32_t begin = 0, count = 0;
+    Bounds bounds;  // of its points (when count > 0)
+  };
+
   ColumnGrid() = default;
   // Takes the points and reorders them into column-major, z-sorted order, on a lattice with
-  // its origin at the points' least x and y.
+  // its origin at the points' least x and y (contiguous layout).
   ColumnGrid(PointList points, float cell_size);
   // The lattice the first constructor uses: origin at the bounds' least x and y, columns of
   // cell_size, doubled until the table stays bounded for n points.
   static ColumnLattice lattice_for(const Bounds& bounds, float cell_size, std::size_t n);
   // The same on a given lattice (every point must fall inside it).
   ColumnGrid(PointList points, const ColumnLattice& lattice);
-  // Points already in column-major, z-sorted order, start.size() == lattice.columns() + 1.
-  ColumnGrid(PointList points, std::vector<uint32_t> start, const ColumnLattice& lattice);
 
-  const PointList& points() const { return points_; }
-  std::size_t size() const { return points_.size(); }
+  // The tiled layout of `contiguous`'s columns, each column's points in the same order.
+  static ColumnGrid tiled(const ColumnGrid& contiguous);
+  // Where the tiled layout puts the points of columns whose counts `start` gives (start[c + 1] -
+  // start[c] points in column c, start.size() == lattice.columns() + 1): one run per tile,
+  // tiles_y x tiles_x (bounds not set), and the first index of every column.
+  static std::vector<Run> tile_runs(const std::vector<uint32_t>& start, const ColumnLattice& lattice);
+  static std::vector<uint32_t> column_begins(const std::vector<Run>& runs, const std::vector<uint32_t>& start,
+                                             const ColumnLattice& lattice);
+  // A tiled grid of points already placed by tile_runs and column_begins (runs with bounds).
+  ColumnGrid(std::shared_ptr<const TileArray<Point>> points, std::vector<Run> runs, std::vector<uint32_t> begin,
+             std::vector<uint32_t> start, const ColumnLattice& lattice);
+  static int tiles_along(int columns) { return (columns + kTileColumns - 1) / kTileColumns; }
+
+  ArrayView<Point> points() const { return {points_, index_end_}; }
+  std::size_t size() const { return size_; }             // the points held
+  std::size_t index_end() const { return index_end_; }   // arrays indexed like the points have this size
   float cell_size() const { return lattice_.cell; }
   const Bounds& bounds() const { return bounds_; }
   const ColumnLattice& lattice() const { return lattice_; }
   std::size_t occupied_columns() const { return occupied_; }
+  // Tiled layout: the tiles' runs (tiles_y x tiles_x) and their pages; contiguous: one run.
+  const std::vector<Run>& runs() const { return runs_; }
+  const std::shared_ptr<const TileArray<Point>>& tile_points() const { return tiles_; }
+
+  // Calls f(index) for every point, column by column in lattice order: the same order in
+  // either layout.
+  template <class F>
+  void for_each_point(F&& f) const {
+    for (std::size_t c = 0; c + 1 < start_.size(); ++c)
+      for (uint32_t k = begin_[c], e = k + start_[c + 1] - start_[c]; k < e; ++k) f(k);
+  }
 
   // Calls f(index) for every point with x in [x0, x1], y in [y0, y1], z in [z0, z1].
   template <class F>
   void for_each_in_box(float x0, float y0, float x1, float y1, float z0, float z1, F&& f) const {
-    if (points_.empty()) return;
+    if (size_ == 0) return;
     const int i0 = lattice_.i(x0), i1 = lattice_.i(x1);
     const int j0 = lattice_.j(y0), j1 = lattice_.j(y1);
     for (int j = j0; j <= j1; ++j) {
@@ -105,7 +144,7 @@ class ColumnGrid {
   // Points in the columns overlapping [x0, x1] x [y0, y1], at any height (whole columns:
   // an upper bound of the box's count, in O(columns)).
   std::size_t count_in_columns(float x0, float y0, float x1, float y1) const {
-    if (points_.empty()) return 0;
+    if (size_ == 0) return 0;
     const int i0 = lattice_.i(x0), i1 = lattice_.i(x1);
     const int j0 = lattice_.j(y0), j1 = lattice_.j(y1);
     std::size_t n = 0;
@@ -118,18 +157,28 @@ class ColumnGrid {
 
   // Column index range [begin, end) of column c (for cell-by-cell processing).
   std::size_t column_count() const { return start_.empty() ? 0 : start_.size() - 1; }
-  std::pair<uint32_t, uint32_t> column(std::size_t c) const { return {start_[c], start_[c + 1]}; }
+  std::pair<uint32_t, uint32_t> column(std::size_t c) const { return {begin_[c], begin_[c] + start_[c + 1] - start_[c]}; }
+  // Points per column, as prefix sums in column order: column c holds start()[c + 1] - start()[c].
+  const std::vector<uint32_t>& start() const { return start_; }
 
  private:
   std::pair<uint32_t, uint32_t> z_range(std::size_t c, float z0, float z1) const {
-    const auto first = points_.begin() + start_[c], last = points_.begin() + start_[c + 1];
-    auto b = std::lower_bound(first, last, z0, [](const Point& p, float z) { return p.z() < z; });
-    auto e = std::upper_bound(b, last, z1, [](float z, const Point& p) { return z < p.z(); });
-    return {static_cast<uint32_t>(b - points_.begin()), static_cast<uint32_t>(e - points_.begin())};
+    const auto [cb, ce] = column(c);
+    const Point* first = points_ + cb;
+    const Point* last = points_ + ce;
+    const Point* b = std::lower_bound(first, last, z0, [](const Point& p, float z) { return p.z() < z; });
+    const Point* e = std::upper_bound(b, last, z1, [](float z, const Point& p) { return z < p.z(); });
+    return {static_cast<uint32_t>(b - points_), static_cast<uint32_t>(e - points_)};
   }
+  void count_occupied();
 
-  PointList points_;
-  std::vector<uint32_t> start_;  // column c holds points [start_[c], start_[c+1])
+  const Point* points_ = nullptr;
+  std::shared_ptr<const PointList> list_;          // contiguous layout's points
+  std::shared_ptr<const TileArray<Point>> tiles_;  // tiled layout's
+  std::vector<Run> runs_;
+  std::vector<uint32_t> begin_;  // column c holds points [begin_[c], begin_[c] + start_[c+1] - start_[c])
+  std::vector<uint32_t> start_;
+  std::size_t size_ = 0, index_end_ = 0;
   Bounds bounds_;
   ColumnLattice lattice_;
   std::size_t occupied_ = 0;

@@ -25,15 +25,16 @@ struct Bounds {
   }
 };
 
-// The bounds of a non-empty point list.
-inline Bounds bounds_of(const PointList& points) {
+// The bounds of n > 0 points.
+inline Bounds bounds_of(const Point* points, std::size_t n) {
   Bounds b{points[0], points[0]};
-  for (const Point& p : points) {
-    b.min = b.min.cwiseMin(p);
-    b.max = b.max.cwiseMax(p);
+  for (std::size_t k = 1; k < n; ++k) {
+    b.min = b.min.cwiseMin(points[k]);
+    b.max = b.max.cwiseMax(points[k]);
   }
   return b;
 }
+inline Bounds bounds_of(const PointList& points) { return bounds_of(points.data(), points.size()); }
 
 // Bounds in the map file's own coordinates (which may be projected, e.g. UTM: doubles).
 struct WorldBounds {

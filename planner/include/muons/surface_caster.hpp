@@ -18,13 +18,13 @@ namespace muons {
 
 class SurfaceCaster {
  public:
-  static constexpr int kTileColumns = 128;  // 32 m at the usual 0.25 m columns
+  static constexpr int kTileColumns = ColumnGrid::kTileColumns;
 
   // A disc of radius spacing[k] x factor at each point k of the grid.
-  SurfaceCaster(const ColumnGrid& grid, const std::vector<float>& spacing, float factor);
+  SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor);
   // `before`'s scenes for the tiles whose points and radii did not change (rebuild[t] == 0,
   // t = tj * tiles_x + ti on this grid's tiles), new ones for the rest.
-  SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, const std::vector<float>& spacing, float factor,
+  SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, ArrayView<float> spacing, float factor,
                 const std::vector<uint8_t>& rebuild);
   ~SurfaceCaster();
   SurfaceCaster(const SurfaceCaster&) = delete;
@@ -42,7 +42,7 @@ class SurfaceCaster {
  private:
   struct Device;
   struct Tile;
-  void build_tiles(const ColumnGrid& grid, const std::vector<float>& spacing, float factor, const SurfaceCaster* before,
+  void build_tiles(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const SurfaceCaster* before,
                    const std::vector<uint8_t>* rebuild);
   std::shared_ptr<Device> device_;
   std::vector<std::shared_ptr<const Tile>> tiles_;  // tiles_y_ x tiles_x_, null where empty

@@ -11,6 +11,7 @@
 #include "muons/density_grid.hpp"
 #include "muons/geometry.hpp"
 #include "muons/surface_caster.hpp"
+#include "muons/tile_pages.hpp"
 
 namespace muons {
 
@@ -55,6 +56,7 @@ struct MapStats {
   std::string rebuilt_whole_because;
   std::size_t recomputed_points = 0;  // normals and roughness computed anew (all, when whole)
   std::size_t tiles_built = 0;        // Embree scenes built (the others shared with the version before)
+  std::size_t tiles_shared = 0;       // tiles whose points, normals and roughness are the version before's pages
 };
 
 struct SurfaceSample {
@@ -81,10 +83,16 @@ class TerrainMap {
                                                   const MapOptions& options = {},
                                                   const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
 
+  // Points, normals and roughness by the index the grid gives (its tiled layout leaves gaps:
+  // visit the points with for_each_point or the grid's columns).
   const ColumnGrid& grid() const { return grid_; }
-  const PointList& points() const { return grid_.points(); }
-  const std::vector<Point>& normals() const { return normals_; }
-  const std::vector<float>& roughness() const { return roughness_; }
+  ArrayView<Point> points() const { return grid_.points(); }
+  ArrayView<Point> normals() const { return normals_.view(); }
+  ArrayView<float> roughness() const { return roughness_.view(); }
+  template <class F>
+  void for_each_point(F&& f) const {
+    grid_.for_each_point(f);
+  }
   const MapStats& stats() const { return stats_; }
   const Bounds& bounds() const { return grid_.bounds(); }  // local, as every query here
   const Eigen::Vector3d& origin() const { return origin_; }  // world = local + origin
@@ -109,13 +117,14 @@ class TerrainMap {
   TerrainMap() = default;
   static std::shared_ptr<const TerrainMap> build_whole(PointList points, const MapOptions& options,
                                                        const Eigen::Vector3d& origin, const std::string& why);
+  // Indexed like grid_'s points, on pages the next version shares where an update did not reach.
   ColumnGrid grid_;
-  std::vector<Point> normals_;
-  std::vector<float> roughness_;
+  TileArray<Point> normals_;
+  TileArray<float> roughness_;
   // What an update needs of the version before: each point's local spacing and whether it is
   // isolated, the options and the layout it was built with.
-  std::vector<float> local_spacing_;
-  std::vector<uint8_t> isolated_;
+  TileArray<float> local_spacing_;
+  TileArray<uint8_t> isolated_;
   MapOptions options_;
   ColumnLattice stray_lattice_;  // of the points before outliers were removed
   bool thinned_ = false, resorted_ = false;

@@ -1,0 +1,76 @@
+#include "muons/tile_pages.hpp"
+
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <new>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace muons {
+
+namespace {
+
+std::size_t whole_pages(std::size_t bytes) { return (bytes + TilePages::kPage - 1) / TilePages::kPage * TilePages::kPage; }
+
+[[noreturn]] void fail(const char* what) {
+  if (errno == ENOMEM) throw std::bad_alloc();
+  throw std::runtime_error(std::string("map memory: ") + what + ": " + std::strerror(errno));
+}
+
+}  // namespace
+
+TilePages::TilePages(std::size_t bytes) : bytes_(whole_pages(bytes)) {
+  if (bytes_ == 0) return;
+  // A memfd, not anonymous memory: only a shared mapping of a file can be mapped again
+  // elsewhere (share()). Its pages exist once written; the file closes with its last mapping.
+  const int fd = memfd_create("muons-map", MFD_CLOEXEC);
+  if (fd < 0) fail("memfd_create");
+  if (ftruncate(fd, static_cast<off_t>(bytes_)) != 0) {
+    const int e = errno;
+    close(fd);
+    errno = e;
+    fail("ftruncate");
+  }
+  void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+  const int e = errno;
+  close(fd);
+  errno = e;
+  if (p == MAP_FAILED) fail("mmap");
+  base_ = p;
+}
+
+TilePages::~TilePages() {
+  if (base_) munmap(base_, bytes_);
+}
+
+TilePages::TilePages(TilePages&& o) noexcept : base_(std::exchange(o.base_, nullptr)), bytes_(std::exchange(o.bytes_, 0)) {}
+
+TilePages& TilePages::operator=(TilePages&& o) noexcept {
+  if (this != &o) {
+    if (base_) munmap(base_, bytes_);
+    base_ = std::exchange(o.base_, nullptr);
+    bytes_ = std::exchange(o.bytes_, 0);
+  }
+  return *this;
+}
+
+void TilePages::share(std::size_t offset, const TilePages& from, std::size_t from_offset, std::size_t bytes) {
+  if (bytes == 0) return;
+  if (offset % kPage || from_offset % kPage || offset + bytes > bytes_ || from_offset + bytes > from.bytes_)
+    throw std::invalid_argument("TilePages::share: a range off the pages");
+  // An old size of 0 maps the same pages of a shared mapping once more (mremap(2)), here in
+  // place of this memory's own (never written, so never allocated) pages.
+  char* src = static_cast<char*>(const_cast<void*>(from.base_)) + from_offset;
+  char* dst = static_cast<char*>(base_) + offset;
+  if (mremap(src, 0, bytes, MREMAP_MAYMOVE | MREMAP_FIXED, dst) == MAP_FAILED) fail("mremap");
+}
+
+void TilePages::seal() {
+  if (base_ && mprotect(base_, bytes_, PROT_READ) != 0) fail("mprotect");
+}
+
+}  // namespace muons
