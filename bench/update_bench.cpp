@@ -28,7 +28,7 @@ using namespace muons;
 using Clock = std::chrono::steady_clock;
 using bench::fmt;
 using bench::ms_since;
-// A field of /proc/meminfo (kB): Shmem counts the map arrays' memfd pages.
+// A field of /proc/meminfo (kB): Shmem counts the map arrays' pages (shared anonymous memory).
 long meminfo_kb(const std::string& field) {
   std::ifstream in("/proc/meminfo");
   for (std::string line; std::getline(in, line);)

@@ -255,8 +255,10 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
             std::sort(pts->data() + begin[c], pts->data() + end, [](const Point& a, const Point& q) { return a.z() < q.z(); });
           continue;
         }
-        const auto [ob, oe] = old_column(c);
-        const auto copy = [&](const auto& from, auto& to) { std::copy(from.data() + ob, from.data() + oe, to.data() + out); };
+        const std::pair<uint32_t, uint32_t> old = old_column(c);  // (not a structured binding: lambdas capture it)
+        const auto copy = [&](const auto& from, auto& to) {
+          std::copy(from.data() + old.first, from.data() + old.second, to.data() + out);
+        };
         copy(before.grid_.points(), *pts);
         copy(before.normals_, map->normals_);
         copy(before.roughness_, map->roughness_);

@@ -1,7 +1,6 @@
 #include "muons/tile_pages.hpp"
 
 #include <sys/mman.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
@@ -25,20 +24,9 @@ std::size_t whole_pages(std::size_t bytes) { return (bytes + TilePages::kPage - 
 
 TilePages::TilePages(std::size_t bytes) : bytes_(whole_pages(bytes)) {
   if (bytes_ == 0) return;
-  // A memfd, not anonymous memory: only a shared mapping of a file can be mapped again
-  // elsewhere (share()). Its pages exist once written; the file closes with its last mapping.
-  const int fd = memfd_create("muons-map", MFD_CLOEXEC);
-  if (fd < 0) fail("memfd_create");
-  if (ftruncate(fd, static_cast<off_t>(bytes_)) != 0) {
-    const int e = errno;
-    close(fd);
-    errno = e;
-    fail("ftruncate");
-  }
-  void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
-  const int e = errno;
-  close(fd);
-  errno = e;
+  // Shared, not private: only a shared mapping's pages can be mapped again elsewhere (share()).
+  // Anonymous shared memory is shmem: pages exist once written, and live while a mapping does.
+  void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
   if (p == MAP_FAILED) fail("mmap");
   base_ = p;
 }

@@ -25,6 +25,16 @@ std::shared_ptr<const muons::TerrainMap> fixed_map() {
   return map;
 }
 
+// Its points as a list (the map keeps them tile by tile), for edits.
+const muons::PointList& fixed_points() {
+  static const muons::PointList pts = [] {
+    muons::PointList out;
+    fixed_map()->for_each_point([&](uint32_t k) { out.push_back(fixed_map()->points()[k]); });
+    return out;
+  }();
+  return pts;
+}
+
 // The request's built-in profile, or the default (an operator's name would be looked up in
 // the profile store, which this harness has none of).
 const muons::VehicleProfile& profile_of(const std::string& name) {
@@ -88,14 +98,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         edit.remove.push_back(muons::server::to_edit_region(in.remove(i), "header.remove[" + std::to_string(i) + "]"));
       }
       if (in.add_format() != v1::MAP_FORMAT_UNSPECIFIED) {
-        const muons::PointList& pts = fixed_map()->points();
+        const muons::PointList& pts = fixed_points();
         for (std::size_t k = 0; k < pts.size(); k += 97) edit.add.push_back(pts[k] + muons::Point(0, 0, 0.05f));
       }
       if (in.has_sensor_origin())
         edit.sensor_origin = Eigen::Vector3d(in.sensor_origin().x(), in.sensor_origin().y(), in.sensor_origin().z());
       muons::EditReport rep;
-      const muons::PointList out = muons::apply_edit(fixed_map()->points(), edit, &rep);
-      if (out.size() + rep.removed_in_regions + rep.cleared_by_beams != fixed_map()->points().size() + edit.add.size())
+      const muons::PointList out = muons::apply_edit(fixed_points(), edit, &rep);
+      if (out.size() + rep.removed_in_regions + rep.cleared_by_beams != fixed_points().size() + edit.add.size())
         __builtin_trap();
     } else {
       v1::AssessTerrainRequest in;

@@ -3,8 +3,8 @@
 // points are stored tile by tile, each tile's run starting on a page (ColumnGrid's tiled
 // layout); an update maps the runs of the tiles it did not touch from the version before (the
 // same physical pages, no copy, no fresh page) and writes only the tiles it redid. The pages
-// are memfd-backed so that the kernel can map them twice, and sealed read-only once written:
-// a version in use never changes.
+// are shared anonymous memory (shmem), which the kernel can map twice (mremap), and sealed
+// read-only once written: a version in use never changes.
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -33,7 +33,7 @@ class TilePages {
   static constexpr std::size_t kPage = 4096;
   TilePages() = default;
   // Fresh, zero-filled, writable memory of `bytes` (rounded up to pages); throws
-  // std::bad_alloc when the kernel gives none.
+  // std::bad_alloc when the kernel gives none (no memory, or vm.max_map_count reached).
   explicit TilePages(std::size_t bytes);
   ~TilePages();
   TilePages(TilePages&& o) noexcept;
