@@ -8,6 +8,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -33,29 +34,40 @@ bool same_lattice(const ColumnLattice& a, const ColumnLattice& b) {
   return a.same_columns(b) && a.nx == b.nx && a.ny == b.ny;
 }
 
-// Marks `to` every column with points whose neighbourhoods (reach columns) see a column marked
-// `from`, and every `from` column: one summed-area table, one O(1) question a column.
-void spread(std::vector<uint8_t>& mark, const std::vector<int>& reach, const ColumnLattice& l, uint8_t from, uint8_t to) {
-  const std::size_t w = static_cast<std::size_t>(l.nx) + 1;
-  std::vector<uint32_t> sum(w * (l.ny + 1), 0);  // sum[(j+1) w + i+1]: `from` columns in [0, i] x [0, j]
-  for (int j = 0; j < l.ny; ++j) {
+// The columns [i0, i1) x [j0, j1) of the lattice that an edit's marks can reach.
+struct ColumnWindow {
+  int i0 = 0, j0 = 0, i1 = 0, j1 = 0;
+  ColumnWindow grown(int r, const ColumnLattice& l) const {
+    return {std::max(0, i0 - r), std::max(0, j0 - r), std::min(l.nx, i1 + r), std::min(l.ny, j1 + r)};
+  }
+};
+
+// Marks `to` every column of `win` with points whose neighbourhoods (reach columns) see a column
+// marked `from`, and every `from` column: one summed-area table over the window, one O(1)
+// question a column. No `from` column lies outside `win`, so a question clamped to it loses none.
+void spread(std::vector<uint8_t>& mark, const std::vector<int>& reach, const ColumnLattice& l, uint8_t from, uint8_t to,
+            const ColumnWindow& win) {
+  const int nx = win.i1 - win.i0, ny = win.j1 - win.j0;
+  const std::size_t w = static_cast<std::size_t>(nx) + 1;
+  std::vector<uint32_t> sum(w * (ny + 1), 0);  // sum[(j+1) w + i+1]: `from` columns in [0, i] x [0, j] of the window
+  for (int j = 0; j < ny; ++j) {
     uint32_t row = 0;
-    for (int i = 0; i < l.nx; ++i) {
-      row += (mark[static_cast<std::size_t>(j) * l.nx + i] & from) != 0;
+    for (int i = 0; i < nx; ++i) {
+      row += (mark[static_cast<std::size_t>(j + win.j0) * l.nx + i + win.i0] & from) != 0;
       sum[(j + 1) * w + i + 1] = sum[j * w + i + 1] + row;
     }
   }
-  for (int j = 0; j < l.ny; ++j)
-    for (int i = 0; i < l.nx; ++i) {
-      const std::size_t c = static_cast<std::size_t>(j) * l.nx + i;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const std::size_t c = static_cast<std::size_t>(j + win.j0) * l.nx + i + win.i0;
       if (mark[c] & from) {
         mark[c] |= to;
         continue;
       }
       const int r = reach[c];
       if (!r) continue;
-      const std::size_t i0 = std::max(0, i - r), i1 = std::min(l.nx - 1, i + r) + 1;
-      const std::size_t j0 = std::max(0, j - r), j1 = std::min(l.ny - 1, j + r) + 1;
+      const std::size_t i0 = std::max(0, i - r), i1 = std::min(nx - 1, i + r) + 1;
+      const std::size_t j0 = std::max(0, j - r), j1 = std::min(ny - 1, j + r) + 1;
       if (sum[j1 * w + i1] - sum[j0 * w + i1] - sum[j1 * w + i0] + sum[j0 * w + i0]) mark[c] |= to;
     }
 }
@@ -110,16 +122,28 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     for (int j = lat.j(cell[1] - kRounding); j <= lat.j(cell[3] + kRounding); ++j)
       for (int i = lat.i(cell[0] - kRounding); i <= lat.i(cell[2] + kRounding); ++i)
         mark[static_cast<std::size_t>(j) * lat.nx + i] |= kChanged;
+  // Where the marks can go: the changed columns, grown by the farthest any neighbourhood reaches
+  // (from the widest spacing of any density cell) once for kRedo, once more for kReshape and
+  // once more for kWindow.
+  ColumnWindow changed_cols{lat.nx, lat.ny, 0, 0};
+  for (int j = 0; j < lat.ny; ++j)
+    for (int i = 0; i < lat.nx; ++i)
+      if (mark[static_cast<std::size_t>(j) * lat.nx + i])
+        changed_cols = {std::min(changed_cols.i0, i), std::min(changed_cols.j0, j), std::max(changed_cols.i1, i + 1),
+                        std::max(changed_cols.j1, j + 1)};
+  const float widest_cell = *std::max_element(cells.spacing.begin(), cells.spacing.end());
+  const int farthest = static_cast<int>(std::ceil(ingest::radius_at(opt, widest_cell) / lat.cell)) + 1;
+  const ColumnWindow win = changed_cols.i1 > 0 ? changed_cols.grown(3 * farthest, lat) : ColumnWindow{};
   // How many columns the neighbourhoods of a column's points reach: from the widest spacing of
-  // the density cells it overlaps (0 where no point was counted).
+  // the density cells it overlaps (0 where no point was counted; only asked inside the window).
   std::vector<int> reach(lat.columns(), 0);
-  tbb::parallel_for(0, lat.ny, [&](int j) {
+  tbb::parallel_for(win.j0, win.j1, [&](int j) {
     const auto cell_index = [&](float v, float origin, int n) {
       return std::clamp(static_cast<int>(std::floor((v - origin) / cells.cell)), 0, n - 1);
     };
     const float y0 = lat.y0 + j * lat.cell;
     const int cj0 = cell_index(y0 - kRounding, cells.y0, cells.ny), cj1 = cell_index(y0 + lat.cell + kRounding, cells.y0, cells.ny);
-    for (int i = 0; i < lat.nx; ++i) {
+    for (int i = win.i0; i < win.i1; ++i) {
       const float x0 = lat.x0 + i * lat.cell;
       const int ci0 = cell_index(x0 - kRounding, cells.x0, cells.nx), ci1 = cell_index(x0 + lat.cell + kRounding, cells.x0, cells.nx);
       float widest = 0;
@@ -134,8 +158,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
         reach[static_cast<std::size_t>(j) * lat.nx + i] = static_cast<int>(std::ceil(ingest::radius_at(opt, widest) / lat.cell)) + 1;
     }
   });
-  spread(mark, reach, lat, kChanged, kRedo);
-  spread(mark, reach, lat, kRedo, kReshape);
+  spread(mark, reach, lat, kChanged, kRedo, win);
+  spread(mark, reach, lat, kRedo, kReshape, win);
   for (std::size_t c = 0; c < mark.size(); ++c) {
     if (!(mark[c] & kRedo)) continue;
     const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx), r = reach[c];
