@@ -23,6 +23,7 @@ add_executable(muons_planner_tests
   planner/terrain_map_update_test.cpp
   planner/tile_pages_test.cpp
   planner/column_grid_test.cpp
+  planner/density_grid_test.cpp
 )
 target_link_libraries(muons_planner_tests PRIVATE muons_planner GTest::gtest_main Threads::Threads GDAL::GDAL)  # GDAL: the GeoTIFF tests write and read with it
 # Real scanned maps (shared/realmaps beside the checkout); tests that need them skip when absent.

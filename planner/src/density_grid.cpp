@@ -37,13 +37,25 @@ DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_ce
             fine.count[static_cast<std::size_t>(j) * fine.nx + i];
   }
   // The map's area as occupied base cells, each with its spacing, sorted: sparse_fraction is
-  // asked by every TerrainAssessor (every plan), so it must not walk the grid.
+  // asked by every TerrainAssessor (every plan), so it must not walk the grid. Weighted by their
+  // points, the same cells give the median over the points.
+  std::vector<std::pair<float, uint32_t>> cells;
   for (int j = 0; j < base.ny; ++j)
     for (int i = 0; i < base.nx; ++i)
-      if (base.count[static_cast<std::size_t>(j) * base.nx + i])
-        cell_spacing_.push_back(spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell));
-  std::sort(cell_spacing_.begin(), cell_spacing_.end());
+      if (const uint32_t n = base.count[static_cast<std::size_t>(j) * base.nx + i])
+        cells.emplace_back(spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell), n);
+  std::sort(cells.begin(), cells.end());
+  cell_spacing_.reserve(cells.size());
+  const std::size_t half = points.size() / 2;
+  std::size_t below = 0;
+  for (const auto& [s, n] : cells) {
+    cell_spacing_.push_back(s);
+    if (below <= half && below + n > half) median_ = s;  // holds the point half-way up
+    below += n;
+  }
 }
+
+float DensityGrid::median_spacing() const { return median_; }
 
 float DensityGrid::min_spacing() const {
   if (levels_.empty()) return 0;

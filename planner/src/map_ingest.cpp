@@ -150,14 +150,6 @@ void check_precision(const Bounds& b, float s) {
   }
 }
 
-float median_spacing(const PointList& pts, const DensityGrid& density) {
-  std::vector<float> s;
-  s.reserve(pts.size() / 16 + 1);
-  for (std::size_t k = 0; k < pts.size(); k += 16) s.push_back(density.spacing_at(pts[k].x(), pts[k].y()));
-  std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
-  return s[s.size() / 2];
-}
-
 bool thins(const MapOptions& opt, const DensityGrid& density) {
   return opt.thin_voxel > 0 && density.min_spacing() < 1.5f * opt.thin_voxel;
 }

@@ -38,8 +38,6 @@ void check_extent(const PointList& points, const Bounds& bounds, double max_exte
 void check_precision(const Bounds& bounds, float spacing);
 // At most one point per cube of side `voxel` (the first in the list); the rest dropped.
 PointList thinned(PointList points, float voxel);
-// The median of the local spacing over the points (every 16th: a fair sample).
-float median_spacing(const PointList& points, const DensityGrid& density);
 // Whether thinning applies: only where the map is denser than the voxel.
 bool thins(const MapOptions& options, const DensityGrid& density);
 

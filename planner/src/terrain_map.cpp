@@ -42,7 +42,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
     const Bounds b = bounds_of(points);
     ingest::check_extent(points, b, opt.max_extent);
     map->density_ = DensityGrid(points, b);
-    ingest::check_precision(b, ingest::median_spacing(points, map->density_));  // before voxel indices are computed
+    ingest::check_precision(b, map->density_.median_spacing());  // before voxel indices are computed
     // Thinning only where the map is denser than the voxel (a lidar map filtered at 0.1 m
     // has nothing to thin), then counting again.
     if (ingest::thins(opt, map->density_)) {
@@ -52,7 +52,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
       map->density_ = DensityGrid(points, b);
       map->thinned_ = true;
     }
-    st.spacing = ingest::median_spacing(points, map->density_);
+    st.spacing = map->density_.median_spacing();
   }
   // Neighbourhoods widen where the map is sparse: at least density_radius_factor x the local
   // spacing. The column grid is sized for the typical (median) one, in steps (column_size).

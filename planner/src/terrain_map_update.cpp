@@ -99,7 +99,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   ingest::check_extent(points, b, opt.max_extent);
   map->density_ = DensityGrid(points, b);
   const DensityGrid& density = map->density_;
-  st.spacing = ingest::median_spacing(points, density);
+  st.spacing = density.median_spacing();
   ingest::check_precision(b, st.spacing);
   if (ingest::thins(opt, density)) return whole("the edit makes the map dense enough to thin");
   st.roughness_radius = std::max(opt.roughness_radius, opt.density_radius_factor * st.spacing);

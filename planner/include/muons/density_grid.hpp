@@ -21,6 +21,8 @@ class DensityGrid {
   float spacing_at(double x, double y) const;
   // The smallest spacing of any cell holding enough points to be trusted (or the base level's).
   float min_spacing() const;
+  // The median over the points of the spacing in their cells: whatever the points' order.
+  float median_spacing() const;
   // The share of occupied base cells (the map's area) whose spacing exceeds s.
   double sparse_fraction(float s) const;
 
@@ -47,6 +49,7 @@ class DensityGrid {
   };
   std::vector<Level> levels_;
   std::vector<float> cell_spacing_;  // spacing of every occupied base cell, ascending
+  float median_ = 0;
   float x0_ = 0, y0_ = 0;
   int min_count_ = 16;
 };
