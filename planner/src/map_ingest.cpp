@@ -1,6 +1,8 @@
 #include "map_ingest.hpp"
 
 #include <sys/mman.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
@@ -91,8 +93,79 @@ void check_input(const PointList& points, const MapOptions& opt) {
   if (points.size() < std::max<std::size_t>(opt.min_points, 3))
     throw InputError("points", "too few points: " + std::to_string(points.size()) + " (need at least " +
                                    std::to_string(std::max<std::size_t>(opt.min_points, 3)) + ")");
-  for (const Point& p : points)
-    if (!p.allFinite()) throw InputError("points", "non-finite coordinates in the map");
+}
+
+namespace {
+
+// One pass over the points for everything check_points asks: finite, bounds, and the xy
+// moments (about the first point, so that UTM-sized coordinates keep their precision).
+struct Survey {
+  bool finite = true, any = false;
+  Bounds bounds;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d squares = Eigen::Matrix2d::Zero();
+};
+
+Survey survey(const PointList& pts) {
+  const Eigen::Vector2d p0 = pts[0].head<2>().cast<double>();
+  // Deterministic: the same chunks joined in the same order on any number of threads.
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, pts.size(), 1 << 16), Survey{},
+      [&](const tbb::blocked_range<std::size_t>& r, Survey s) {
+        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+          const Point& p = pts[k];
+          if (!p.allFinite()) {
+            s.finite = false;
+            continue;
+          }
+          s.bounds = s.any ? Bounds{s.bounds.min.cwiseMin(p), s.bounds.max.cwiseMax(p)} : Bounds{p, p};
+          s.any = true;
+          const Eigen::Vector2d d = p.head<2>().cast<double>() - p0;
+          s.sum += d;
+          s.squares.noalias() += d * d.transpose();
+        }
+        return s;
+      },
+      [](Survey a, const Survey& b) {
+        if (!b.any) return Survey{a.finite && b.finite, a.any, a.bounds, a.sum, a.squares};
+        a.bounds = a.any ? Bounds{a.bounds.min.cwiseMin(b.bounds.min), a.bounds.max.cwiseMax(b.bounds.max)} : b.bounds;
+        a.finite = a.finite && b.finite;
+        a.any = true;
+        a.sum += b.sum;
+        a.squares += b.squares;
+        return a;
+      });
+}
+
+}  // namespace
+
+Bounds check_points(const PointList& pts, double max_extent) {
+  const Survey s = survey(pts);
+  if (!s.finite) throw InputError("points", "non-finite coordinates in the map");
+  const Bounds& b = s.bounds;
+  // No area (all at one spot or on one line: 5,000 copies of a point are not a map), or an
+  // absurd one (a stray point at 1e30 m).
+  const double w = double(b.max.x()) - b.min.x(), h = double(b.max.y()) - b.min.y();
+  char msg[300];
+  if (w > max_extent || h > max_extent) {
+    std::snprintf(msg, sizeof msg, "the points span %.4g x %.4g m in x and y, more than the %.0f m limit "
+                  "(a stray point far away? wrong units?)", w, h, max_extent);
+    throw InputError("points", msg);
+  }
+  // The narrowest width of the xy cloud, from its covariance (a uniform strip of width d has
+  // a standard deviation of d / sqrt(12) across it).
+  const double n = static_cast<double>(pts.size());
+  const Eigen::Vector2d mean = s.sum / n;
+  const Eigen::Matrix2d cov = s.squares / n - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+  const double narrow = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(0)));
+  const double wide = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(1)));
+  if (narrow < 0.5) {
+    std::snprintf(msg, sizeof msg, "the points lie %s: %.3g x %.3g m across their principal directions, no area a "
+                  "vehicle fits on", wide < 0.5 ? "at one spot" : "on a line", wide, narrow);
+    throw InputError("points", msg);
+  }
+  return b;
 }
 
 PointList thinned(PointList pts, float voxel) {
@@ -107,36 +180,6 @@ PointList thinned(PointList pts, float voxel) {
   return pts;
 }
 
-// Refuses points that span no area (all at one spot or on one line: 5,000 copies of a point
-// are not a map) or an absurd one (a stray point at 1e30 m).
-void check_extent(const PointList& pts, const Bounds& b, double max_extent) {
-  const double w = double(b.max.x()) - b.min.x(), h = double(b.max.y()) - b.min.y();
-  char msg[300];
-  if (w > max_extent || h > max_extent) {
-    std::snprintf(msg, sizeof msg, "the points span %.4g x %.4g m in x and y, more than the %.0f m limit "
-                  "(a stray point far away? wrong units?)", w, h, max_extent);
-    throw InputError("points", msg);
-  }
-  // The narrowest width of the xy cloud, from its covariance (a uniform strip of width d has
-  // a standard deviation of d / sqrt(12) across it).
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const Point& p : pts) mean += p.head<2>().cast<double>();
-  mean /= static_cast<double>(pts.size());
-  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (const Point& p : pts) {
-    const Eigen::Vector2d d = p.head<2>().cast<double>() - mean;
-    cov += d * d.transpose();
-  }
-  cov /= static_cast<double>(pts.size());
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
-  const double narrow = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(0)));
-  const double wide = std::sqrt(12.0 * std::max(0.0, es.eigenvalues()(1)));
-  if (narrow < 0.5) {
-    std::snprintf(msg, sizeof msg, "the points lie %s: %.3g x %.3g m across their principal directions, no area a "
-                  "vehicle fits on", wide < 0.5 ? "at one spot" : "on a line", wide, narrow);
-    throw InputError("points", msg);
-  }
-}
 
 void check_precision(const Bounds& b, float s) {
   const double far = std::max({std::abs(b.min.x()), std::abs(b.max.x()), std::abs(b.min.y()), std::abs(b.max.y())});

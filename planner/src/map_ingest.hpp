@@ -30,10 +30,11 @@ void allocate(V& v, std::size_t n) {
   v.resize(n);
 }
 
-// Refuses options and points that make no map (InputError naming the field).
+// Refuses options and point counts that make no map (InputError naming the field).
 void check_input(const PointList& points, const MapOptions& options);
-// Refuses points that span no area or an absurd one.
-void check_extent(const PointList& points, const Bounds& bounds, double max_extent);
+// The points' bounds, after refusing non-finite points and points that span no area or an
+// absurd one (one parallel pass, the same on any number of threads).
+Bounds check_points(const PointList& points, double max_extent);
 // Refuses coordinates whose float32 steps exceed a quarter of the spacing s.
 void check_precision(const Bounds& bounds, float spacing);
 // At most one point per cube of side `voxel` (the first in the list); the rest dropped.

@@ -31,6 +31,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   std::unique_ptr<tbb::global_control> limit;
   if (opt.threads > 0)
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
+  const Bounds b = ingest::check_points(points, opt.max_extent);
 
   auto map = std::shared_ptr<TerrainMap>(new TerrainMap());
   if (!origin.allFinite()) throw InputError("origin", "must be finite");
@@ -39,8 +40,6 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   MapStats& st = map->stats_;
   st.rebuilt_whole_because = why;
   {
-    const Bounds b = bounds_of(points);
-    ingest::check_extent(points, b, opt.max_extent);
     map->density_ = DensityGrid(points, b);
     ingest::check_precision(b, map->density_.median_spacing());  // before voxel indices are computed
     // Thinning only where the map is denser than the voxel (a lidar map filtered at 0.1 m

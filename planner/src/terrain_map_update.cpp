@@ -95,8 +95,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   MapStats& st = map->stats_;
 
   // The layout, exactly as a whole build computes it; where it moved, only a whole build works.
-  const Bounds b = bounds_of(points);
-  ingest::check_extent(points, b, opt.max_extent);
+  const Bounds b = ingest::check_points(points, opt.max_extent);
   map->density_ = DensityGrid(points, b);
   const DensityGrid& density = map->density_;
   st.spacing = density.median_spacing();
@@ -169,9 +168,21 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   }
 
   // The points there before outliers are removed, in the order a whole build sees them.
+  // Chunks in parallel, joined in their order; a point outside the marks' window (with a
+  // column's margin for rounding) is passed over without finding its column.
+  const float wx0 = lat.x0 + (win.i0 - 1) * lat.cell, wx1 = lat.x0 + (win.i1 + 1) * lat.cell;
+  const float wy0 = lat.y0 + (win.j0 - 1) * lat.cell, wy1 = lat.y0 + (win.j1 + 1) * lat.cell;
+  constexpr std::size_t kChunk = 1 << 18;
+  std::vector<PointList> found((points.size() + kChunk - 1) / kChunk);
+  tbb::parallel_for(std::size_t{0}, found.size(), [&](std::size_t n) {
+    for (std::size_t k = n * kChunk, e = std::min(points.size(), k + kChunk); k < e; ++k) {
+      const Point& p = points[k];
+      if (p.x() < wx0 || p.x() > wx1 || p.y() < wy0 || p.y() > wy1) continue;
+      if (mark[column_of(p)] & kWindow) found[n].push_back(p);
+    }
+  });
   PointList near;
-  for (const Point& p : points)
-    if (mark[column_of(p)] & kWindow) near.push_back(p);
+  for (const PointList& f : found) near.insert(near.end(), f.begin(), f.end());
   const ColumnGrid window(std::move(near), lat);
   std::vector<std::size_t> redo;  // columns whose points may change
   for (std::size_t c = 0; c < mark.size(); ++c)
