@@ -64,11 +64,11 @@ std::vector<ColumnGrid::Run> ColumnGrid::tile_runs(const std::vector<uint32_t>& 
   std::size_t at = 0;
   for (int tj = 0; tj < ty; ++tj)
     for (int ti = 0; ti < tx; ++ti) {
-      const int i0 = ti * kTileColumns, i1 = std::min(l.nx, i0 + kTileColumns);
+      const TileColumns tc = tile_columns(ti, tj, l);
       std::size_t n = 0;
-      for (int j = tj * kTileColumns; j < std::min(l.ny, (tj + 1) * kTileColumns); ++j) {
+      for (int j = tc.j0; j < tc.j1; ++j) {
         const std::size_t row = static_cast<std::size_t>(j) * l.nx;
-        n += start[row + i1] - start[row + i0];
+        n += start[row + tc.i1] - start[row + tc.i0];
       }
       if (at + TileArray<Point>::capacity_for(n) > std::numeric_limits<uint32_t>::max())
         throw std::length_error("ColumnGrid: more points than 32-bit indices reach");
@@ -87,9 +87,9 @@ std::vector<uint32_t> ColumnGrid::column_begins(const std::vector<Run>& runs, co
   tbb::parallel_for(0, tiles_along(l.ny), [&](int tj) {
     for (int ti = 0; ti < tx; ++ti) {
       uint32_t at = runs[static_cast<std::size_t>(tj) * tx + ti].begin;
-      const int i0 = ti * kTileColumns, i1 = std::min(l.nx, i0 + kTileColumns);
-      for (int j = tj * kTileColumns; j < std::min(l.ny, (tj + 1) * kTileColumns); ++j)
-        for (int i = i0; i < i1; ++i) {
+      const TileColumns tc = tile_columns(ti, tj, l);
+      for (int j = tc.j0; j < tc.j1; ++j)
+        for (int i = tc.i0; i < tc.i1; ++i) {
           const std::size_t c = static_cast<std::size_t>(j) * l.nx + i;
           begin[c] = at;
           at += start[c + 1] - start[c];
@@ -108,11 +108,11 @@ ColumnGrid ColumnGrid::tiled(const ColumnGrid& g) {
   const int tx = tiles_along(l.nx);
   tbb::parallel_for(std::size_t{0}, runs.size(), [&](std::size_t t) {
     const int ti = static_cast<int>(t % tx), tj = static_cast<int>(t / tx);
-    const int i0 = ti * kTileColumns, i1 = std::min(l.nx, i0 + kTileColumns);
-    for (int j = tj * kTileColumns; j < std::min(l.ny, (tj + 1) * kTileColumns); ++j) {
+    const TileColumns tc = tile_columns(ti, tj, l);
+    for (int j = tc.j0; j < tc.j1; ++j) {
       const std::size_t row = static_cast<std::size_t>(j) * l.nx;
-      const auto [b, e] = std::pair{g.start_[row + i0], g.start_[row + i1]};  // contiguous: a row of the tile at once
-      std::copy(g.points_ + b, g.points_ + e, pts->data() + begin[row + i0]);
+      // Contiguous: a row of the tile at once.
+      std::copy(g.points_ + g.start_[row + tc.i0], g.points_ + g.start_[row + tc.i1], pts->data() + begin[row + tc.i0]);
     }
     Run& r = runs[t];
     if (r.count) r.bounds = bounds_of(pts->data() + r.begin, r.count);

@@ -127,9 +127,9 @@ Survey survey(const PointList& pts) {
         return s;
       },
       [](Survey a, const Survey& b) {
-        if (!b.any) return Survey{a.finite && b.finite, a.any, a.bounds, a.sum, a.squares};
-        a.bounds = a.any ? Bounds{a.bounds.min.cwiseMin(b.bounds.min), a.bounds.max.cwiseMax(b.bounds.max)} : b.bounds;
         a.finite = a.finite && b.finite;
+        if (!b.any) return a;
+        a.bounds = a.any ? Bounds{a.bounds.min.cwiseMin(b.bounds.min), a.bounds.max.cwiseMax(b.bounds.max)} : b.bounds;
         a.any = true;
         a.sum += b.sum;
         a.squares += b.squares;
@@ -179,7 +179,6 @@ PointList thinned(PointList pts, float voxel) {
   pts.resize(kept);
   return pts;
 }
-
 
 void check_precision(const Bounds& b, float s) {
   const double far = std::max({std::abs(b.min.x()), std::abs(b.max.x()), std::abs(b.min.y()), std::abs(b.max.y())});

@@ -66,8 +66,8 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, ArrayView<float> spacing
   if (spacing.size() != grid.index_end()) throw std::invalid_argument("SurfaceCaster: one spacing per point");
   device_ = before ? before->device_ : std::make_shared<Device>();
   lattice_ = grid.lattice();
-  tiles_x_ = (lattice_.nx + kTileColumns - 1) / kTileColumns;
-  tiles_y_ = (lattice_.ny + kTileColumns - 1) / kTileColumns;
+  tiles_x_ = ColumnGrid::tiles_along(lattice_.nx);
+  tiles_y_ = ColumnGrid::tiles_along(lattice_.ny);
   tiles_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, nullptr);
   if (rebuild && rebuild->size() != tiles_.size()) throw std::invalid_argument("SurfaceCaster: one rebuild flag per tile");
   for (int tj = 0; tj < tiles_y_; ++tj)
@@ -78,8 +78,7 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, ArrayView<float> spacing
           tiles_[t] = before->tiles_[static_cast<std::size_t>(tj) * before->tiles_x_ + ti];
         continue;
       }
-      const int i0 = ti * kTileColumns, i1 = std::min(lattice_.nx, i0 + kTileColumns);
-      const int j0 = tj * kTileColumns, j1 = std::min(lattice_.ny, j0 + kTileColumns);
+      const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_);
       std::size_t n = 0;
       for (int j = j0; j < j1; ++j) {
         const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;

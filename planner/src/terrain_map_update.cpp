@@ -275,9 +275,9 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   tbb::parallel_for(std::size_t{0}, redone.size(), [&](std::size_t n) {
     const std::size_t t = redone[n];
     const int ti = static_cast<int>(t % tiles_x), tj = static_cast<int>(t / tiles_x);
-    const int i0 = ti * ColumnGrid::kTileColumns, i1 = std::min(lat.nx, i0 + ColumnGrid::kTileColumns);
-    for (int j = tj * ColumnGrid::kTileColumns; j < std::min(lat.ny, (tj + 1) * ColumnGrid::kTileColumns); ++j)
-      for (int i = i0; i < i1; ++i) {
+    const ColumnGrid::TileColumns tc = ColumnGrid::tile_columns(ti, tj, lat);
+    for (int j = tc.j0; j < tc.j1; ++j)
+      for (int i = tc.i0; i < tc.i1; ++i) {
         const std::size_t c = static_cast<std::size_t>(j) * lat.nx + i;
         uint32_t out = begin[c];
         const uint32_t end = out + start[c + 1] - start[c];
