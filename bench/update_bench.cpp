@@ -193,16 +193,16 @@ int main(int argc, char** argv) {
     // pages, as a server that just freed the version before; the second on recycled ones).
     std::fprintf(stderr, "bench: the scan's update in process...\n");
     const auto in_process = TerrainMap::build(PointList(pts));
+    const PointTiles raw(pts);  // as the server holds a map's points between updates
     std::ostringstream phases;
     for (int rep = 0; rep < 2; ++rep) {
-      PointList changed;
+      PointList removed;
       const auto t_edit = Clock::now();
-      const PointList edited = apply_edit(pts, e_add, nullptr, &changed);
+      const PointTiles edited = apply_edit(raw, e_add, nullptr, &removed);
       const double edit_ms = ms_since(t_edit);
-      changed.insert(changed.end(), scan.begin(), scan.end());
       const long shmem_before = meminfo_kb("Shmem:");
       const auto t_update = Clock::now();
-      const auto next = TerrainMap::update(*in_process, edited, changed);
+      const auto next = TerrainMap::update(*in_process, edited, removed, scan);
       const double update_ms = ms_since(t_update);
       const long shmem_added = meminfo_kb("Shmem:") - shmem_before;  // the new version's own pages
       const MapStats& st = next->stats();

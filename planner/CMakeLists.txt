@@ -9,6 +9,7 @@ add_library(muons_planner
   src/geotiff_reader.cpp
   src/geo_export.cpp
   src/tile_pages.cpp
+  src/point_tiles.cpp
   src/column_grid.cpp
   src/density_grid.cpp
   src/surface_caster.cpp

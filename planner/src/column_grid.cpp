@@ -46,7 +46,7 @@ ColumnGrid::ColumnGrid(PointList points, const ColumnLattice& lattice) : lattice
   for (std::size_t k = 0; k < points.size(); ++k) out[fill[col[k]]++] = points[k];
   for (std::size_t c = 0; c < ncol; ++c) {
     if (start_[c + 1] - start_[c] > 1)
-      std::sort(out.begin() + start_[c], out.begin() + start_[c + 1], [](const Point& a, const Point& b) { return a.z() < b.z(); });
+      std::sort(out.begin() + start_[c], out.begin() + start_[c + 1], below);
   }
   begin_.assign(start_.begin(), start_.end() - 1);
   size_ = index_end_ = out.size();

@@ -5,12 +5,12 @@
 
 namespace muons {
 
-DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_cell, int min_count)
-    : x0_(b.min.x()), y0_(b.min.y()), min_count_(min_count) {
+DensityGrid::DensityGrid(const Bounds& b, std::size_t n, float base_cell, int min_count)
+    : x0_(b.min.x()), y0_(b.min.y()), base_cell_(base_cell), min_count_(min_count) {
   const float w = b.max.x() - b.min.x(), h = b.max.y() - b.min.y();
   // Coarsen until one cell covers the map. The base grid holds at most 16 cells a point (64 k
   // at least, 16 M at most): a few points over a huge extent get coarse cells, not gigabytes.
-  const float max_cells = std::min(16.0e6f, std::max(float(1 << 16), 16.0f * static_cast<float>(points.size())));
+  const float max_cells = std::min(16.0e6f, std::max(float(1 << 16), 16.0f * static_cast<float>(n)));
   float cell = base_cell;
   while ((w / cell + 1) * (h / cell + 1) > max_cells) cell *= 2;
   for (;; cell *= 2) {
@@ -22,12 +22,46 @@ DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_ce
     levels_.push_back(std::move(l));
     if (cell >= std::max(w, h)) break;
   }
+}
+
+DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_cell, int min_count)
+    : DensityGrid(b, points.size(), base_cell, min_count) {
+  for (const Point& p : points) count_base(p);
+  sum_levels();
+  summarize(points.size());
+}
+
+DensityGrid::DensityGrid(const PointTiles& points, const Bounds& b, float base_cell, int min_count)
+    : DensityGrid(b, points.size(), base_cell, min_count) {
+  for (const PointTiles::Tile& t : points.tiles())
+    for (const Point& p : *t.points) count_base(p);
+  sum_levels();
+  summarize(points.size());
+}
+
+DensityGrid DensityGrid::updated(const DensityGrid& before, const PointTiles& points, const PointList& removed,
+                                 const PointList& added, const Bounds& b) {
+  DensityGrid g(b, points.size(), before.base_cell_, before.min_count_);
+  const bool same = g.x0_ == before.x0_ && g.y0_ == before.y0_ && g.levels_.size() == before.levels_.size() &&
+                    std::equal(g.levels_.begin(), g.levels_.end(), before.levels_.begin(), [](const Level& a, const Level& o) {
+                      return a.cell == o.cell && a.nx == o.nx && a.ny == o.ny;
+                    });
+  if (!same) return DensityGrid(points, b, before.base_cell_, before.min_count_);
+  g.levels_ = before.levels_;
+  for (const Point& p : removed) g.move_counts(p, -1);
+  for (const Point& p : added) g.move_counts(p, +1);
+  g.summarize(points.size());
+  return g;
+}
+
+void DensityGrid::count_base(const Point& p) {
   Level& base = levels_.front();
-  for (const Point& p : points) {
-    const int i = std::min(base.nx - 1, static_cast<int>((p.x() - x0_) / base.cell));
-    const int j = std::min(base.ny - 1, static_cast<int>((p.y() - y0_) / base.cell));
-    ++base.count[static_cast<std::size_t>(j) * base.nx + i];
-  }
+  const int i = std::min(base.nx - 1, static_cast<int>((p.x() - x0_) / base.cell));
+  const int j = std::min(base.ny - 1, static_cast<int>((p.y() - y0_) / base.cell));
+  ++base.count[static_cast<std::size_t>(j) * base.nx + i];
+}
+
+void DensityGrid::sum_levels() {
   for (std::size_t k = 1; k < levels_.size(); ++k) {  // each coarse cell sums its 2 x 2 fine ones
     const Level& fine = levels_[k - 1];
     Level& coarse = levels_[k];
@@ -36,22 +70,39 @@ DensityGrid::DensityGrid(const PointList& points, const Bounds& b, float base_ce
         coarse.count[static_cast<std::size_t>(std::min(j / 2, coarse.ny - 1)) * coarse.nx + std::min(i / 2, coarse.nx - 1)] +=
             fine.count[static_cast<std::size_t>(j) * fine.nx + i];
   }
+}
+
+void DensityGrid::move_counts(const Point& p, int delta) {
+  // The cells count_base and sum_levels put p in: its base cell, then each one's coarse cell.
+  const Level& base = levels_.front();
+  int i = std::min(base.nx - 1, static_cast<int>((p.x() - x0_) / base.cell));
+  int j = std::min(base.ny - 1, static_cast<int>((p.y() - y0_) / base.cell));
+  for (std::size_t k = 0; k < levels_.size(); ++k) {
+    Level& l = levels_[k];
+    if (k > 0) i = std::min(i / 2, l.nx - 1), j = std::min(j / 2, l.ny - 1);
+    l.count[static_cast<std::size_t>(j) * l.nx + i] += static_cast<uint32_t>(delta);
+  }
+}
+
+void DensityGrid::summarize(std::size_t n) {
   // The map's area as occupied base cells, each with its spacing, sorted: sparse_fraction is
   // asked by every TerrainAssessor (every plan), so it must not walk the grid. Weighted by their
   // points, the same cells give the median over the points.
+  const Level& base = levels_.front();
   std::vector<std::pair<float, uint32_t>> cells;
   for (int j = 0; j < base.ny; ++j)
     for (int i = 0; i < base.nx; ++i)
-      if (const uint32_t n = base.count[static_cast<std::size_t>(j) * base.nx + i])
-        cells.emplace_back(spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell), n);
+      if (const uint32_t c = base.count[static_cast<std::size_t>(j) * base.nx + i])
+        cells.emplace_back(spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell), c);
   std::sort(cells.begin(), cells.end());
+  cell_spacing_.clear();
   cell_spacing_.reserve(cells.size());
-  const std::size_t half = points.size() / 2;
+  const std::size_t half = n / 2;
   std::size_t below = 0;
-  for (const auto& [s, n] : cells) {
+  for (const auto& [s, c] : cells) {
     cell_spacing_.push_back(s);
-    if (below <= half && below + n > half) median_ = s;  // holds the point half-way up
-    below += n;
+    if (below <= half && below + c > half) median_ = s;  // holds the point half-way up
+    below += c;
   }
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <unordered_map>
 
@@ -137,71 +138,153 @@ bool region_contains(const EditRegion& region, double x, double y, double z) {
   return inside;
 }
 
-PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report, PointList* removed) {
-  validate_edit(edit);
-  EditReport rep;
-  std::optional<BeamBins> beams;
-  // Bins as wide as the clearing angle at 10 m: a beam or two each, a few searched per point.
-  if (edit.sensor_origin) beams.emplace(edit.add, *edit.sensor_origin, std::clamp(edit.clear_radius / 10.0, 1e-3, 0.05));
-  const double r2 = edit.clear_radius * edit.clear_radius;
-  // Each region's xy box: almost every point of a large map lies outside all of them.
-  std::vector<Eigen::Vector4d> boxes;
-  for (const EditRegion& r : edit.remove) {
-    Eigen::Vector4d b(r.polygon[0].x(), r.polygon[0].y(), r.polygon[0].x(), r.polygon[0].y());
-    for (const Eigen::Vector2d& v : r.polygon) b << std::min(b[0], v.x()), std::min(b[1], v.y()), std::max(b[2], v.x()), std::max(b[3], v.y());
-    boxes.push_back(b);
-  }
-  // 0: kept, 1: in a region, 2: cleared by a beam. Decided in parallel, then kept in order.
-  std::vector<uint8_t> fate(points.size(), 0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1 << 14), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t k = range.begin(); k != range.end(); ++k) {
-      const Point& p = points[k];
-      for (std::size_t i = 0; i < edit.remove.size(); ++i) {
-        const Eigen::Vector4d& b = boxes[i];
-        if (p.x() < b[0] || p.y() < b[1] || p.x() > b[2] || p.y() > b[3]) continue;
-        if (region_contains(edit.remove[i], p.x(), p.y(), p.z())) {
-          fate[k] = 1;
-          break;
-        }
-      }
-      if (fate[k] || !beams) continue;
-      const Eigen::Vector3d d = p.cast<double>() - *edit.sensor_origin;
-      const double range_to = d.norm();
-      if (!(range_to > 1e-6 && range_to < beams->max_range() + edit.clear_radius)) continue;
-      const double angle = std::asin(std::min(1.0, edit.clear_radius / range_to));
-      bool drop = false;
-      beams->for_each_near(d, angle, [&](uint32_t b) {
-        if (drop) return;
-        const Eigen::Vector3d beam = edit.add[b].cast<double>() - *edit.sensor_origin;
-        const double len = beam.norm();
-        const double t = d.dot(beam) / len;  // how far along the beam p lies
-        if (t <= 0 || t >= len - edit.clear_margin) return;
-        // A beam passing over a point does not clear it: a low sensor's beams graze the ground
-        // a few cm above its points for metres; the space at the point's height was seen free
-        // only by a beam that passed at or below it.
-        if (beam.z() * t / len > d.z()) return;
-        if (range_to * range_to - t * t <= r2) drop = true;
-      });
-      if (drop) fate[k] = 2;
+namespace {
+
+// What an edit does to the points a map already holds: 0 kept, 1 in a removal region, 2 on
+// the way of a new beam.
+class EditFate {
+ public:
+  explicit EditFate(const MapEdit& edit) : edit_(edit), r2_(edit.clear_radius * edit.clear_radius) {
+    // Bins as wide as the clearing angle at 10 m: a beam or two each, a few searched per point.
+    if (edit.sensor_origin) {
+      beams_.emplace(edit.add, *edit.sensor_origin, std::clamp(edit.clear_radius / 10.0, 1e-3, 0.05));
+      // A cleared point lies within clear_radius of a beam: inside the box of the beams' ends.
+      const Eigen::Vector3d& o = *edit.sensor_origin;
+      beam_box_ = Eigen::Vector4d(o.x(), o.y(), o.x(), o.y());
+      for (const Point& p : edit.add) grow(beam_box_, p.x(), p.y());
+      beam_box_ += Eigen::Vector4d(-edit.clear_radius, -edit.clear_radius, edit.clear_radius, edit.clear_radius);
     }
-  });
-  std::size_t kept = 0;
-  for (uint8_t f : fate) {
-    kept += f == 0;
-    rep.removed_in_regions += f == 1;
-    rep.cleared_by_beams += f == 2;
+    // Each region's xy box: almost every point of a large map lies outside all of them.
+    for (const EditRegion& r : edit.remove) {
+      Eigen::Vector4d b(r.polygon[0].x(), r.polygon[0].y(), r.polygon[0].x(), r.polygon[0].y());
+      for (const Eigen::Vector2d& v : r.polygon) grow(b, v.x(), v.y());
+      boxes_.push_back(b);
+    }
   }
-  PointList out;
-  ingest::allocate(out, kept + edit.add.size());
-  std::size_t n = 0;
+
+  // Whether a point inside `b` may go (false: every point there is kept).
+  bool may_touch(const Bounds& b) const {
+    const auto overlaps = [&](const Eigen::Vector4d& box) {
+      return b.max.x() >= box[0] && b.min.x() <= box[2] && b.max.y() >= box[1] && b.min.y() <= box[3];
+    };
+    return (beams_ && overlaps(beam_box_)) || std::any_of(boxes_.begin(), boxes_.end(), overlaps);
+  }
+
+  uint8_t operator()(const Point& p) const {
+    for (std::size_t i = 0; i < edit_.remove.size(); ++i) {
+      const Eigen::Vector4d& b = boxes_[i];
+      if (p.x() < b[0] || p.y() < b[1] || p.x() > b[2] || p.y() > b[3]) continue;
+      if (region_contains(edit_.remove[i], p.x(), p.y(), p.z())) return 1;
+    }
+    if (!beams_) return 0;
+    const Eigen::Vector3d d = p.cast<double>() - *edit_.sensor_origin;
+    const double range_to = d.norm();
+    if (!(range_to > 1e-6 && range_to < beams_->max_range() + edit_.clear_radius)) return 0;
+    const double angle = std::asin(std::min(1.0, edit_.clear_radius / range_to));
+    bool drop = false;
+    beams_->for_each_near(d, angle, [&](uint32_t b) {
+      if (drop) return;
+      const Eigen::Vector3d beam = edit_.add[b].cast<double>() - *edit_.sensor_origin;
+      const double len = beam.norm();
+      const double t = d.dot(beam) / len;  // how far along the beam p lies
+      if (t <= 0 || t >= len - edit_.clear_margin) return;
+      // A beam passing over a point does not clear it: a low sensor's beams graze the ground
+      // a few cm above its points for metres; the space at the point's height was seen free
+      // only by a beam that passed at or below it.
+      if (beam.z() * t / len > d.z()) return;
+      if (range_to * range_to - t * t <= r2_) drop = true;
+    });
+    return drop ? 2 : 0;
+  }
+
+  // The fates of `points`, decided in parallel.
+  std::vector<uint8_t> of(const PointList& points) const {
+    std::vector<uint8_t> fate(points.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t k = r.begin(); k != r.end(); ++k) fate[k] = (*this)(points[k]);
+    });
+    return fate;
+  }
+
+ private:
+  static void grow(Eigen::Vector4d& b, double x, double y) {
+    b << std::min(b[0], x), std::min(b[1], y), std::max(b[2], x), std::max(b[3], y);
+  }
+  const MapEdit& edit_;
+  double r2_;
+  std::optional<BeamBins> beams_;
+  Eigen::Vector4d beam_box_ = Eigen::Vector4d::Zero();
+  std::vector<Eigen::Vector4d> boxes_;
+};
+
+// The points of `points` whose fate is 0 (appended to `kept`); the others to `removed`.
+void sort_out(const PointList& points, const std::vector<uint8_t>& fate, PointList& kept, PointList* removed, EditReport& rep) {
   for (std::size_t k = 0; k < points.size(); ++k) {
-    if (!fate[k]) out[n++] = points[k];
+    rep.removed_in_regions += fate[k] == 1;
+    rep.cleared_by_beams += fate[k] == 2;
+    if (!fate[k]) kept.push_back(points[k]);
     else if (removed) removed->push_back(points[k]);
   }
-  std::copy(edit.add.begin(), edit.add.end(), out.begin() + n);
+}
+
+}  // namespace
+
+PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report, PointList* removed) {
+  validate_edit(edit);
+  const std::vector<uint8_t> fate = EditFate(edit).of(points);
+  const std::size_t kept = static_cast<std::size_t>(std::count(fate.begin(), fate.end(), uint8_t{0}));
+  EditReport rep;
+  PointList out;
+  ingest::allocate(out, kept + edit.add.size());
+  out.clear();
+  sort_out(points, fate, out, removed, rep);
+  out.insert(out.end(), edit.add.begin(), edit.add.end());
   rep.added = edit.add.size();
   if (report) *report = rep;
   return out;
+}
+
+PointTiles apply_edit(const PointTiles& points, const MapEdit& edit, EditReport* report, PointList* removed) {
+  validate_edit(edit);
+  const EditFate fate(edit);
+  EditReport rep;
+  // The scan's points square by square, in their order.
+  std::map<std::pair<int, int>, PointList> added;  // by (j, i)
+  for (const Point& p : edit.add) {
+    const auto [i, j] = PointTiles::tile_of(p);
+    added[{j, i}].push_back(p);
+  }
+  std::vector<PointTiles::Tile> out;
+  out.reserve(points.tiles().size() + added.size());
+  const auto fresh = [&](int i, int j, PointList pts) {
+    if (!pts.empty()) out.push_back(PointTiles::make_tile(i, j, std::make_shared<const PointList>(std::move(pts))));
+  };
+  auto next_added = added.begin();
+  const auto add_before = [&](int j, int i) {  // new squares that sort before (j, i)
+    for (; next_added != added.end() && next_added->first < std::make_pair(j, i); ++next_added)
+      fresh(next_added->first.second, next_added->first.first, std::move(next_added->second));
+  };
+  for (const PointTiles::Tile& t : points.tiles()) {
+    add_before(t.j, t.i);
+    const bool gains = next_added != added.end() && next_added->first == std::make_pair(t.j, t.i);
+    if (!gains && !fate.may_touch(t.bounds)) {
+      out.push_back(t);  // shared with the version before
+      continue;
+    }
+    PointList kept;
+    kept.reserve(t.points->size() + (gains ? next_added->second.size() : 0));
+    if (fate.may_touch(t.bounds)) sort_out(*t.points, fate.of(*t.points), kept, removed, rep);
+    else kept = *t.points;
+    if (gains) {
+      kept.insert(kept.end(), next_added->second.begin(), next_added->second.end());
+      ++next_added;
+    }
+    fresh(t.i, t.j, std::move(kept));
+  }
+  add_before(INT32_MAX, INT32_MAX);
+  rep.added = edit.add.size();
+  if (report) *report = rep;
+  return PointTiles(std::move(out));
 }
 
 }  // namespace muons

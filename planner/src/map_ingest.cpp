@@ -10,7 +10,7 @@
 #include <functional>
 #include <string>
 #include <tuple>
-#include <unordered_set>
+#include <unordered_map>
 
 #include "muons/error.hpp"
 
@@ -84,14 +84,14 @@ void advise_huge_pages(const void* data, std::size_t bytes) {
   if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a hint: failure is harmless
 }
 
-void check_input(const PointList& points, const MapOptions& opt) {
+void check_input(std::size_t points, const MapOptions& opt) {
   if (!(opt.roughness_radius > 0)) throw InputError("roughness_radius", "must be > 0");
   if (!(opt.roughness_half_height > 0)) throw InputError("roughness_half_height", "must be > 0");
   if (!(opt.disc_radius_factor > 0)) throw InputError("disc_radius_factor", "must be > 0");
   if (!(opt.thin_voxel >= 0) || !std::isfinite(opt.thin_voxel)) throw InputError("thin_voxel", "must be a finite number >= 0");
   if (!(opt.max_extent > 0)) throw InputError("max_extent", "must be > 0");
-  if (points.size() < std::max<std::size_t>(opt.min_points, 3))
-    throw InputError("points", "too few points: " + std::to_string(points.size()) + " (need at least " +
+  if (points < std::max<std::size_t>(opt.min_points, 3))
+    throw InputError("points", "too few points: " + std::to_string(points) + " (need at least " +
                                    std::to_string(std::max<std::size_t>(opt.min_points, 3)) + ")");
 }
 
@@ -137,10 +137,35 @@ Survey survey(const PointList& pts) {
       });
 }
 
+// The same from the squares' own moments (about their corners, moved to the first's).
+Survey survey(const PointTiles& pts) {
+  Survey s;
+  const Eigen::Vector2d p0 = pts.tiles().front().corner();
+  for (const PointTiles::Tile& t : pts.tiles()) {
+    const double n = static_cast<double>(t.points->size());
+    const Eigen::Vector2d c = t.corner() - p0;
+    s.bounds = s.any ? Bounds{s.bounds.min.cwiseMin(t.bounds.min), s.bounds.max.cwiseMax(t.bounds.max)} : t.bounds;
+    s.any = true;
+    s.sum += t.sum + n * c;
+    s.squares += t.squares + c * t.sum.transpose() + t.sum * c.transpose() + n * c * c.transpose();
+  }
+  return s;
+}
+
+Bounds judge(const Survey& s, std::size_t count, double max_extent);
+
 }  // namespace
 
-Bounds check_points(const PointList& pts, double max_extent) {
-  const Survey s = survey(pts);
+Bounds check_points(const PointList& pts, double max_extent) { return judge(survey(pts), pts.size(), max_extent); }
+
+Bounds check_points(const PointTiles& pts, double max_extent) {
+  if (pts.empty()) throw InputError("points", "the map has no points");
+  return judge(survey(pts), pts.size(), max_extent);
+}
+
+namespace {
+
+Bounds judge(const Survey& s, std::size_t count, double max_extent) {
   if (!s.finite) throw InputError("points", "non-finite coordinates in the map");
   const Bounds& b = s.bounds;
   // No area (all at one spot or on one line: 5,000 copies of a point are not a map), or an
@@ -154,7 +179,7 @@ Bounds check_points(const PointList& pts, double max_extent) {
   }
   // The narrowest width of the xy cloud, from its covariance (a uniform strip of width d has
   // a standard deviation of d / sqrt(12) across it).
-  const double n = static_cast<double>(pts.size());
+  const double n = static_cast<double>(count);
   const Eigen::Vector2d mean = s.sum / n;
   const Eigen::Matrix2d cov = s.squares / n - mean * mean.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
@@ -168,13 +193,18 @@ Bounds check_points(const PointList& pts, double max_extent) {
   return b;
 }
 
+}  // namespace
+
 PointList thinned(PointList pts, float voxel) {
-  std::unordered_set<Voxel, VoxelHash> seen;
-  seen.reserve(pts.size());
+  std::unordered_map<Voxel, uint32_t, VoxelHash> slot;  // voxel -> its point in pts[0, kept)
+  slot.reserve(pts.size());
   std::size_t kept = 0;
-  for (const Point& p : pts) {
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const Point p = pts[k];
     const auto cell = [&](float v) { return static_cast<int64_t>(std::floor(v / voxel)); };
-    if (seen.insert({cell(p.x()), cell(p.y()), cell(p.z())}).second) pts[kept++] = p;
+    const auto [it, fresh] = slot.try_emplace({cell(p.x()), cell(p.y()), cell(p.z())}, static_cast<uint32_t>(kept));
+    if (fresh) pts[kept++] = p;
+    else if (ColumnGrid::below(p, pts[it->second])) pts[it->second] = p;  // the voxel's lowest, whatever the order
   }
   pts.resize(kept);
   return pts;

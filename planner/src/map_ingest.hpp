@@ -31,13 +31,15 @@ void allocate(V& v, std::size_t n) {
 }
 
 // Refuses options and point counts that make no map (InputError naming the field).
-void check_input(const PointList& points, const MapOptions& options);
+void check_input(std::size_t points, const MapOptions& options);
 // The points' bounds, after refusing non-finite points and points that span no area or an
 // absurd one (one parallel pass, the same on any number of threads).
 Bounds check_points(const PointList& points, double max_extent);
+Bounds check_points(const PointTiles& points, double max_extent);  // from the squares' bounds and moments
 // Refuses coordinates whose float32 steps exceed a quarter of the spacing s.
 void check_precision(const Bounds& bounds, float spacing);
-// At most one point per cube of side `voxel` (the first in the list); the rest dropped.
+// At most one point per cube of side `voxel` (its lowest, by ColumnGrid::below: whatever the
+// points' order); the rest dropped.
 PointList thinned(PointList points, float voxel);
 // Whether thinning applies: only where the map is denser than the voxel.
 bool thins(const MapOptions& options, const DensityGrid& density);

@@ -27,7 +27,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::build(PointList points, const MapO
 std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, const MapOptions& opt,
                                                           const Eigen::Vector3d& origin, const std::string& why) {
   const auto t0 = std::chrono::steady_clock::now();
-  ingest::check_input(points, opt);
+  ingest::check_input(points.size(), opt);
   std::unique_ptr<tbb::global_control> limit;
   if (opt.threads > 0)
     limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);

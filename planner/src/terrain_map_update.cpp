@@ -74,12 +74,12 @@ void spread(std::vector<uint8_t>& mark, const std::vector<int>& reach, const Col
 
 }  // namespace
 
-std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, const PointList& points, const PointList& changed,
-                                                     const MapOptions& opt, const Eigen::Vector3d& origin) {
+std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, const PointTiles& points, const PointList& removed,
+                                                     const PointList& added, const MapOptions& opt, const Eigen::Vector3d& origin) {
   const auto t0 = std::chrono::steady_clock::now();
-  ingest::check_input(points, opt);
+  ingest::check_input(points.size(), opt);
   if (!origin.allFinite()) throw InputError("origin", "must be finite");
-  const auto whole = [&](const char* why) { return build_whole(points, opt, origin, why); };
+  const auto whole = [&](const char* why) { return build_whole(points.flatten(), opt, origin, why); };
   if (!same_options(before.options_, opt) || before.origin_ != origin)
     return whole("other map options or origin than the version before's");
   if (before.thinned_) return whole("the version before was thinned");
@@ -94,9 +94,10 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   map->options_ = opt;
   MapStats& st = map->stats_;
 
-  // The layout, exactly as a whole build computes it; where it moved, only a whole build works.
+  // The layout, exactly as a whole build computes it (from the squares' sums and the density
+  // counts moved by the points changed); where it moved, only a whole build works.
   const Bounds b = ingest::check_points(points, opt.max_extent);
-  map->density_ = DensityGrid(points, b);
+  map->density_ = DensityGrid::updated(before.density_, points, removed, added, b);
   const DensityGrid& density = map->density_;
   st.spacing = density.median_spacing();
   ingest::check_precision(b, st.spacing);
@@ -114,7 +115,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   enum : uint8_t { kChanged = 1, kRedo = 2, kReshape = 4, kWindow = 8 };
   std::vector<uint8_t> mark(lat.columns(), 0);
   const auto column_of = [&](const Point& p) { return static_cast<std::size_t>(lat.j(p.y())) * lat.nx + lat.i(p.x()); };
-  for (const Point& p : changed) mark[column_of(p)] |= kChanged;
+  for (const PointList* changed : {&removed, &added})
+    for (const Point& p : *changed) mark[column_of(p)] |= kChanged;
   constexpr float kRounding = 1e-3f;  // a point on a cell's side may look up the next cell
   const DensityGrid::BaseCells cells = density.base_cells();
   for (const Eigen::Vector4f& cell : cells.changed_since(before.density_.base_cells()))
@@ -167,17 +169,18 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
         mark[static_cast<std::size_t>(jj) * lat.nx + ii] |= kWindow;
   }
 
-  // The points there before outliers are removed, in the order a whole build sees them.
-  // Chunks in parallel, joined in their order; a point outside the marks' window (with a
-  // column's margin for rounding) is passed over without finding its column.
-  const float wx0 = lat.x0 + (win.i0 - 1) * lat.cell, wx1 = lat.x0 + (win.i1 + 1) * lat.cell;
-  const float wy0 = lat.y0 + (win.j0 - 1) * lat.cell, wy1 = lat.y0 + (win.j1 + 1) * lat.cell;
-  constexpr std::size_t kChunk = 1 << 18;
-  std::vector<PointList> found((points.size() + kChunk - 1) / kChunk);
+  // The points there before outliers are removed (the grid orders them as a whole build
+  // does), from the squares that overlap the marks' window (with a column's margin for
+  // rounding), in parallel.
+  const Eigen::Vector4d wbox(lat.x0 + (win.i0 - 1) * lat.cell, lat.y0 + (win.j0 - 1) * lat.cell,
+                             lat.x0 + (win.i1 + 1) * lat.cell, lat.y0 + (win.j1 + 1) * lat.cell);
+  std::vector<const PointList*> in_reach;
+  for (const PointTiles::Tile& t : points.tiles())
+    if (win.i1 > win.i0 && t.overlaps(wbox)) in_reach.push_back(t.points.get());
+  std::vector<PointList> found(in_reach.size());
   tbb::parallel_for(std::size_t{0}, found.size(), [&](std::size_t n) {
-    for (std::size_t k = n * kChunk, e = std::min(points.size(), k + kChunk); k < e; ++k) {
-      const Point& p = points[k];
-      if (p.x() < wx0 || p.x() > wx1 || p.y() < wy0 || p.y() > wy1) continue;
+    for (const Point& p : *in_reach[n]) {
+      if (p.x() < wbox[0] || p.x() > wbox[2] || p.y() < wbox[1] || p.y() > wbox[3]) continue;
       if (mark[column_of(p)] & kWindow) found[n].push_back(p);
     }
   });
@@ -287,7 +290,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
             if (!stray[k]) (*pts)[out++] = window.points()[k];
           // A whole build sorts the columns again after removing outliers: the same here.
           if (resorted && end - begin[c] > 1)
-            std::sort(pts->data() + begin[c], pts->data() + end, [](const Point& a, const Point& q) { return a.z() < q.z(); });
+            std::sort(pts->data() + begin[c], pts->data() + end, ColumnGrid::below);
           continue;
         }
         const std::pair<uint32_t, uint32_t> old = old_column(c);  // (not a structured binding: lambdas capture it)

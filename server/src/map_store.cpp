@@ -299,19 +299,19 @@ MapRecord MapUpload::commit() {
   if (cloud.points.size() > store_.limits_.max_points)
     throw LimitError("map has " + std::to_string(cloud.points.size()) + " points, more than the server's limit of " +
                      std::to_string(store_.limits_.max_points));
-  // Stored in upload order; the map reorders its copy. Kept in memory with the map: the next
-  // update edits these and redoes the map only where the edit reached.
-  auto points = std::make_shared<const PointList>(cloud.points);
+  // Stored in upload order; the map reorders its copy. Kept in memory with the map, in
+  // squares: the next update edits the squares it reaches and redoes the map only there.
+  auto points = std::make_shared<const PointTiles>(cloud.points);
   std::shared_ptr<const TerrainMap> map;
   try {
     MapOptions mo;
     mo.remove_outliers = !header_.keep_outliers;
     mo.max_extent = store_.limits_.max_extent_m;
-    map = TerrainMap::build(std::move(cloud.points), mo, cloud.origin);
+    map = TerrainMap::build(cloud.points, mo, cloud.origin);
   } catch (const InputError& e) {
     throw InputError("map '" + header_.name + "'", e.what());
   }
-  MapRecord r = store_.store_ingested(header_, id_, *points, *map, bytes_, cloud.report);
+  MapRecord r = store_.store_ingested(header_, id_, cloud.points, *map, bytes_, cloud.report);
   committed_ = true;
   std::lock_guard<std::mutex> lock(store_.mu_);
   if (auto it = store_.entries_.find(id_); it != store_.entries_.end()) {
@@ -602,10 +602,11 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
     }
   }
   if (wait.valid()) return wait.get();
-  const auto build = [&]() -> std::pair<std::shared_ptr<const TerrainMap>, std::shared_ptr<const PointList>> {
+  const auto build = [&]() -> std::pair<std::shared_ptr<const TerrainMap>, std::shared_ptr<const PointTiles>> {
     try {
-      auto raw = std::make_shared<const PointList>(points_at(id, version));
-      return {TerrainMap::build(*raw, ingest_options(record), record.origin), raw};
+      PointList points = points_at(id, version);
+      auto raw = std::make_shared<const PointTiles>(points);
+      return {TerrainMap::build(std::move(points), ingest_options(record), record.origin), raw};
     } catch (const InputError& e) {  // verified at start, so the disk changed under us
       const std::string aside = dir_ + "/damaged/" + id + ".pcd." + std::to_string(now_unix_ms());
       std::rename(map_path(id).c_str(), aside.c_str());
@@ -659,7 +660,7 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
   std::lock_guard<std::mutex> one_writer_here(*serial);
   UpdateLogWriter writer(log_path(id), dir_ + "/maps/" + id + ".lock");  // and one across servers
   MapRecord current;
-  std::shared_ptr<const PointList> raw;
+  std::shared_ptr<const PointTiles> raw;
   std::shared_ptr<const TerrainMap> before;  // the current version's map, when in memory
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -677,13 +678,12 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
   if (expected_version != 0 && expected_version != current.version)
     throw ConflictError("map " + id + " is at version " + std::to_string(current.version) + ", the update expected " +
                         std::to_string(expected_version) + "; nothing was changed");
-  if (!raw) raw = std::make_shared<const PointList>(points_at(id, current.version));
+  if (!raw) raw = std::make_shared<const PointTiles>(points_at(id, current.version));
   UpdateRecord rec;
   rec.edit = make_edit(current);
-  PointList changed;  // removed, then added: where the map is redone
+  PointList removed;  // with the points added: where the map is redone
   EditReport edit_report;
-  auto points = std::make_shared<const PointList>(apply_edit(*raw, rec.edit, &edit_report, &changed));
-  changed.insert(changed.end(), rec.edit.add.begin(), rec.edit.add.end());
+  auto points = std::make_shared<const PointTiles>(apply_edit(*raw, rec.edit, &edit_report, &removed));
   if (points->size() > limits_.max_points)
     throw LimitError("the update makes " + std::to_string(points->size()) + " points, more than the server's limit of " +
                      std::to_string(limits_.max_points));
@@ -693,8 +693,8 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
   try {
     // Redone where the edit reached when the version before is in memory (the same map as a
     // whole build, bit for bit), else built whole.
-    map = before ? TerrainMap::update(*before, *points, changed, options, current.origin)
-                 : TerrainMap::build(*points, options, current.origin);
+    map = before ? TerrainMap::update(*before, *points, removed, rec.edit.add, options, current.origin)
+                 : TerrainMap::build(points->flatten(), options, current.origin);
   } catch (const InputError& e) {
     throw InputError("map '" + current.name + "'", std::string("the update would leave a map that cannot be used: ") + e.what());
   }

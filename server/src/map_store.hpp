@@ -165,7 +165,7 @@ class MapStore {
     std::vector<Version> versions;   // base_version .. latest
     uint64_t log_end = 0, log_inode = 0;  // how much of the update log is read
     std::shared_ptr<const TerrainMap> map;  // the latest version, ingested
-    std::shared_ptr<const PointList> raw;   // its points as stored (what updates edit), with map
+    std::shared_ptr<const PointTiles> raw;  // its points in squares (what updates edit), with map
     uint64_t raw_version = 0;
     std::shared_future<std::shared_ptr<const TerrainMap>> loading;
     uint64_t last_used = 0;

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "muons/error.hpp"
 #include "muons/synthetic_terrain.hpp"
@@ -154,7 +156,72 @@ TEST(MapEdit, BadEditsNameTheFieldAndTheProblem) {
   origin_alone.remove.push_back(box(0, 0, 1, 1));
   origin_alone.sensor_origin = Eigen::Vector3d(0, 0, 1);
   EXPECT_EQ(field_of(origin_alone), "sensor_origin");
-  EXPECT_THROW(apply_edit({}, none), InputError);
+  EXPECT_THROW(apply_edit(PointList{}, none), InputError);
+  EXPECT_THROW(apply_edit(PointTiles(), none), InputError);
+}
+
+PointList sorted(PointList p) {
+  std::sort(p.begin(), p.end(), [](const Point& a, const Point& b) {
+    return std::make_tuple(a.x(), a.y(), a.z()) < std::make_tuple(b.x(), b.y(), b.z());
+  });
+  return p;
+}
+
+TEST(MapEditTiles, AnEditOfTheSquaresIsTheFlatEditAndSharesTheSquaresItCannotReach) {
+  // 200 x 100 m: 8 x 4 squares of 32 m (x from -128 to 128, y from -64 to 64). A box removed
+  // in one, a scan with its sensor origin in another, clearing a stale pile its beams pass
+  // through; then a point in a square the map did not have.
+  PointList old = synthetic::sample_heightfield(-100, -50, 100, 50, 0.5, [](double x, double) { return 0.01 * x; });
+  old.emplace_back(10.0f, 10.0f, 0.56f);  // just above the beam to (14, 10)
+  const PointTiles tiles(old);
+  ASSERT_EQ(tiles.size(), old.size());
+  ASSERT_EQ(tiles.tiles().size(), 8u * 4u);
+  for (const PointTiles::Tile& t : tiles.tiles())
+    for (const Point& p : *t.points) ASSERT_EQ(PointTiles::tile_of(p), std::make_pair(t.i, t.j)) << "each point in its square";
+  MapEdit e;
+  e.remove.push_back(box(-80, -30, -75, -25));
+  e.sensor_origin = Eigen::Vector3d(1, 10, 1.5);  // the beams inside square (0, 0)
+  for (double x = 14; x < 20; x += 0.1) e.add.push_back(Point(static_cast<float>(x), 10.0f, static_cast<float>(0.01 * x)));
+  EditReport flat_rep, tiled_rep;
+  PointList flat_removed, tiled_removed;
+  const PointList flat = apply_edit(old, e, &flat_rep, &flat_removed);
+  const PointTiles out = apply_edit(tiles, e, &tiled_rep, &tiled_removed);
+  EXPECT_EQ(sorted(out.flatten()), sorted(flat));
+  EXPECT_EQ(sorted(tiled_removed), sorted(flat_removed));
+  EXPECT_EQ(tiled_rep.removed_in_regions, flat_rep.removed_in_regions);
+  EXPECT_EQ(tiled_rep.cleared_by_beams, flat_rep.cleared_by_beams);
+  EXPECT_EQ(tiled_rep.added, flat_rep.added);
+  EXPECT_GE(flat_rep.cleared_by_beams, 1u) << "the pile";
+  EXPECT_GT(flat_rep.removed_in_regions, 50u);
+  // Squares the edit cannot reach are the same lists, not copies: all but the box's and the beams'.
+  const auto shared = [](const PointTiles& a, const PointTiles& b) {
+    std::size_t n = 0;
+    for (const PointTiles::Tile& t : a.tiles())
+      for (const PointTiles::Tile& o : b.tiles()) n += t.points == o.points;
+    return n;
+  };
+  EXPECT_EQ(out.tiles().size(), tiles.tiles().size());
+  EXPECT_EQ(shared(out, tiles), tiles.tiles().size() - 2);
+  MapEdit east;
+  east.add.push_back(Point(150.0f, 0.0f, 0.0f));
+  const PointTiles grown = apply_edit(out, east);
+  EXPECT_EQ(grown.tiles().size(), out.tiles().size() + 1);
+  EXPECT_EQ(shared(grown, out), out.tiles().size());
+  EXPECT_EQ(grown.bounds().max.x(), 150.0f);
+  EXPECT_EQ(grown.bounds().min.x(), -100.0f);
+  EXPECT_EQ(sorted(grown.flatten()), sorted(apply_edit(flat, east)));
+}
+
+TEST(MapEditTiles, ANonFinitePointIsRefusedNamingIt) {
+  PointList pts = synthetic::sample_heightfield(0, 0, 5, 5, 0.5, [](double, double) { return 0.0; });
+  pts[7] = Point(1, std::nanf(""), 0);
+  try {
+    PointTiles t(pts);
+    FAIL() << "accepted a NaN";
+  } catch (const InputError& err) {
+    EXPECT_EQ(err.field(), "points");
+    EXPECT_NE(std::string(err.what()).find("point 7"), std::string::npos) << err.what();
+  }
 }
 
 }  // namespace

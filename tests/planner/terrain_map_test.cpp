@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "muons/error.hpp"
 #include "muons/synthetic_terrain.hpp"
@@ -43,6 +45,38 @@ TEST(TerrainMap, RoughnessIsTheLargestStepAlongTheNormal) {
   EXPECT_GT(near_step, 0.25f);
   EXPECT_LT(near_step, 0.31f);
   EXPECT_LT(far_from_step, 0.01f);
+}
+
+// Maps built from the same points in two orders, compared bit for bit.
+void expect_order_free(PointList pts, bool thinned) {
+  const auto a = TerrainMap::build(pts);
+  std::mt19937 rng(7);
+  std::shuffle(pts.begin(), pts.end(), rng);
+  const auto b = TerrainMap::build(pts);
+  EXPECT_EQ(a->stats().thinned > 0, thinned);
+  EXPECT_EQ(a->stats().thinned, b->stats().thinned);
+  EXPECT_EQ(a->stats().outliers_removed, b->stats().outliers_removed);
+  ASSERT_EQ(a->points().size(), b->points().size());
+  const auto same = [](const auto& x, const auto& y) { return std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0; };
+  EXPECT_TRUE(same(a->points(), b->points())) << "points";
+  EXPECT_TRUE(same(a->normals(), b->normals())) << "normals";
+  EXPECT_TRUE(same(a->roughness(), b->roughness())) << "roughness";
+  EXPECT_EQ(a->stats().spacing, b->stats().spacing);
+}
+
+TEST(TerrainMap, AMapDependsOnItsPointsNotTheirOrder) {
+  // Flat ground at z = 0 (every column's points tie in z), a step, and stray returns.
+  PointList pts = synthetic::sample_heightfield(-10, -10, 10, 10, 0.1, [](double x, double) { return x > 3 ? 0.3 : 0.0; });
+  for (int k = 0; k < 10; ++k) pts.emplace_back(-8.0f + 1.5f * k, 2.0f, 3.0f);
+  expect_order_free(pts, false);
+}
+
+TEST(TerrainMap, AThinnedMapDependsOnItsPointsNotTheirOrder) {
+  // A terrestrial scan's dense spot by its tripod: thinned, one point kept per 2 cm cube.
+  PointList pts = synthetic::sample_heightfield(-10, -10, 10, 10, 0.1, [](double, double) { return 0.0; });
+  const PointList spot = synthetic::sample_heightfield(-1, -1, 1, 1, 0.005, [](double x, double y) { return 0.05 * (x + y); }, 3);
+  pts.insert(pts.end(), spot.begin(), spot.end());
+  expect_order_free(pts, true);
 }
 
 TEST(TerrainMap, RefusesTooFewOrNonFinitePoints) {

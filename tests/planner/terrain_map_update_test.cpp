@@ -4,6 +4,7 @@
 // returns), regions removed, updates chained; and where the layout moves it is built whole.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -72,20 +73,39 @@ void expect_same_map(const TerrainMap& got, const TerrainMap& want) {
   EXPECT_EQ(got.sparse_fraction(0.3f), want.sparse_fraction(0.3f));
 }
 
-// Applies the edit to `raw` both ways; returns the updated map (and checks it against whole).
+PointList sorted(PointList p) {
+  std::sort(p.begin(), p.end(), ColumnGrid::below);
+  return p;
+}
+
+// An edit applied to the flat list (upload order) and to the squares the server holds between
+// updates (another order): the same points, and what the update needs to know was removed.
+struct Edited {
+  PointList flat, removed;
+  PointTiles tiles;
+};
+Edited edit_both(const PointList& raw, const MapEdit& edit) {
+  Edited out;
+  out.flat = apply_edit(raw, edit);
+  out.tiles = apply_edit(PointTiles(raw), edit, nullptr, &out.removed);
+  EXPECT_EQ(out.tiles.size(), out.flat.size());
+  EXPECT_TRUE(sorted(out.tiles.flatten()) == sorted(out.flat)) << "the squares hold the flat list's points";
+  return out;
+}
+
+// Applies the edit to `raw` both ways; returns the map updated from the squares (and checks it
+// against a whole build of the flat list).
 std::shared_ptr<const TerrainMap> check_update(const TerrainMap& before, PointList& raw, const MapEdit& edit,
                                                bool expect_incremental = true) {
-  PointList changed;
-  PointList next = apply_edit(raw, edit, nullptr, &changed);
-  changed.insert(changed.end(), edit.add.begin(), edit.add.end());
-  const auto updated = TerrainMap::update(before, next, changed);
-  const auto whole = TerrainMap::build(next);
+  Edited next = edit_both(raw, edit);
+  const auto updated = TerrainMap::update(before, next.tiles, next.removed, edit.add);
+  const auto whole = TerrainMap::build(next.flat);
   EXPECT_EQ(updated->stats().incremental, expect_incremental) << updated->stats().rebuilt_whole_because;
   expect_same_map(*updated, *whole);
   if (expect_incremental) {
     EXPECT_LT(updated->stats().recomputed_points, whole->points().size() / 2);
   }
-  raw = std::move(next);
+  raw = std::move(next.flat);
   return updated;
 }
 
@@ -124,13 +144,12 @@ TEST_F(TerrainMapUpdate, AnUpdateOutlivesTheVersionBeforeWhosePagesItShares) {
   auto before = TerrainMap::build(raw);
   MapEdit e;
   e.remove = {box(-30, -30, -26, -26)};
-  PointList changed;
-  PointList next = apply_edit(raw, e, nullptr, &changed);
-  auto updated = TerrainMap::update(*before, next, changed);
+  const Edited next = edit_both(raw, e);
+  auto updated = TerrainMap::update(*before, next.tiles, next.removed, e.add);
   ASSERT_TRUE(updated->stats().incremental) << updated->stats().rebuilt_whole_because;
   EXPECT_GT(updated->stats().tiles_shared, 0u);
   before.reset();  // its pages stay as long as a version maps them
-  expect_same_map(*updated, *TerrainMap::build(next));
+  expect_same_map(*updated, *TerrainMap::build(next.flat));
 }
 
 TEST_F(TerrainMapUpdate, RemovedBoxesAndPolygonsWithHeightsAreTheWholeBuildsMap) {
@@ -187,11 +206,9 @@ TEST_F(TerrainMapUpdate, PlansOnTheUpdatedMapEqualPlansOnTheWholeBuild) {
   MapEdit e;
   e.remove.push_back(box(-2, -2, 2, 2));
   e.add = scan(-5, 5, 3, 0.07, 40);
-  PointList changed;
-  PointList next = apply_edit(raw, e, nullptr, &changed);
-  changed.insert(changed.end(), e.add.begin(), e.add.end());
-  const auto updated = TerrainMap::update(**map_, next, changed);
-  const auto whole = TerrainMap::build(next);
+  const Edited next = edit_both(raw, e);
+  const auto updated = TerrainMap::update(**map_, next.tiles, next.removed, e.add);
+  const auto whole = TerrainMap::build(next.flat);
   ASSERT_TRUE(updated->stats().incremental);
   for (int seed = 1; seed <= 3; ++seed) {
     PlanRequest r;
@@ -243,13 +260,11 @@ TEST(TerrainMapUpdateRandom, RandomEditsInAChainAreTheWholeBuildsMapEveryTime) {
       if (rng.uniform() < 0.4) e.sensor_origin = Eigen::Vector3d(x, y, 15);
     }
     SCOPED_TRACE("edit " + std::to_string(step));
-    PointList changed;
-    PointList next = apply_edit(raw, e, nullptr, &changed);
-    changed.insert(changed.end(), e.add.begin(), e.add.end());
-    auto updated = TerrainMap::update(*m, next, changed);
-    expect_same_map(*updated, *TerrainMap::build(next));
+    Edited next = edit_both(raw, e);
+    auto updated = TerrainMap::update(*m, next.tiles, next.removed, e.add);
+    expect_same_map(*updated, *TerrainMap::build(next.flat));
     incremental += updated->stats().incremental;
-    raw = std::move(next);
+    raw = std::move(next.flat);
     m = std::move(updated);
   }
   EXPECT_GE(incremental, 6) << "most random edits keep the layout";

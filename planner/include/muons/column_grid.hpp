@@ -47,8 +47,15 @@ class ColumnGrid {
     Bounds bounds;  // of its points (when count > 0)
   };
 
+  // The order inside a column: by z (what its queries search), ties by x, then y, so that a
+  // grid, and a map, depends on its points and not on the order they came in.
+  static bool below(const Point& a, const Point& b) {
+    if (a.z() != b.z()) return a.z() < b.z();
+    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+  }
+
   ColumnGrid() = default;
-  // Takes the points and reorders them into column-major, z-sorted order, on a lattice with
+  // Takes the points and reorders them into column-major order (`below` inside a column), on a lattice with
   // its origin at the points' least x and y (contiguous layout).
   ColumnGrid(PointList points, float cell_size);
   // The lattice the first constructor uses: origin at the bounds' least x and y, columns of

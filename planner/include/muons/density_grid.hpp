@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "muons/geometry.hpp"
+#include "muons/point_tiles.hpp"
 
 namespace muons {
 
@@ -16,6 +17,12 @@ class DensityGrid {
   DensityGrid() = default;
   // min_count: points a cell needs before its count is trusted (sampling noise ~ 1/sqrt(n)).
   DensityGrid(const PointList& points, const Bounds& bounds, float base_cell = 0.5f, int min_count = 16);
+  DensityGrid(const PointTiles& points, const Bounds& bounds, float base_cell = 0.5f, int min_count = 16);
+  // The grid of `points`, which are `before`'s points less `removed` plus `added`, with
+  // `before`'s options: its counts moved by those points where the cells lie as before's,
+  // counted anew otherwise. The same grid as counting `points`, either way.
+  static DensityGrid updated(const DensityGrid& before, const PointTiles& points, const PointList& removed,
+                             const PointList& added, const Bounds& bounds);
 
   // Spacing (m) at (x, y); where even the coarsest cell is nearly empty, that cell's.
   float spacing_at(double x, double y) const;
@@ -47,10 +54,19 @@ class DensityGrid {
     int nx = 0, ny = 0;
     std::vector<uint32_t> count;
   };
+  // The levels' cells for n points over `bounds`, none counted yet.
+  DensityGrid(const Bounds& bounds, std::size_t n, float base_cell, int min_count);
+  // Counts p in its base cell; then sum_levels() fills the coarse ones. Or moves every level's
+  // count of p's cells by delta.
+  void count_base(const Point& p);
+  void sum_levels();
+  void move_counts(const Point& p, int delta);
+  void summarize(std::size_t n);  // the occupied cells' spacings and the median over n points
   std::vector<Level> levels_;
   std::vector<float> cell_spacing_;  // spacing of every occupied base cell, ascending
   float median_ = 0;
   float x0_ = 0, y0_ = 0;
+  float base_cell_ = 0.5f;
   int min_count_ = 16;
 };
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "muons/geometry.hpp"
+#include "muons/point_tiles.hpp"
 
 namespace muons {
 
@@ -52,5 +53,12 @@ bool region_contains(const EditRegion& region, double x, double y, double z);
 // dropped, in their order: with edit.add, what TerrainMap::update needs to know was changed.
 PointList apply_edit(const PointList& points, const MapEdit& edit, EditReport* report = nullptr,
                      PointList* removed = nullptr);
+
+// The same on points held in squares (a map's raw points between updates): the squares the
+// edit cannot reach are shared with `points`, the others copied without what it removed and
+// with the scan's points in them appended. The same points as the flat apply_edit, square by
+// square.
+PointTiles apply_edit(const PointTiles& points, const MapEdit& edit, EditReport* report = nullptr,
+                      PointList* removed = nullptr);
 
 }  // namespace muons

@@ -10,6 +10,7 @@
 #include "muons/column_grid.hpp"
 #include "muons/density_grid.hpp"
 #include "muons/geometry.hpp"
+#include "muons/point_tiles.hpp"
 #include "muons/surface_caster.hpp"
 #include "muons/tile_pages.hpp"
 
@@ -66,21 +67,22 @@ struct SurfaceSample {
 
 class TerrainMap {
  public:
-  // Throws InputError("points", ...) on too few points, non-finite coordinates, or points
-  // with no area between them (one spot, one line), an absurd extent or lost precision. `origin`
+  // A map depends on its points, not their order. Throws InputError("points", ...) on too few
+  // points, non-finite coordinates, or points with no area between them (one spot, one line), an absurd extent or lost precision. `origin`
   // is what was subtracted from the points to keep float precision (LoadedCloud::origin):
   // the map works in these local coordinates and plan() translates requests and results.
   static std::shared_ptr<const TerrainMap> build(PointList points, const MapOptions& options = {},
                                                  const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
 
-  // The map of `points` after an edit of `before`'s (map_edit.hpp): `changed` holds the points
-  // the edit removed and added. The same map, bit for bit, as build(points, options, origin),
-  // made in time that follows the area the edit touched (outliers, normals, roughness and
-  // Embree tiles redone there; a few passes over the points elsewhere). Built whole instead
-  // (stats().rebuilt_whole_because says why) when the edit moves what the whole map's layout
-  // rests on: its least x or y, the column size, thinning, or other options.
-  static std::shared_ptr<const TerrainMap> update(const TerrainMap& before, const PointList& points, const PointList& changed,
-                                                  const MapOptions& options = {},
+  // The map of `points` after an edit of the points `before` was built from (map_edit.hpp),
+  // which `removed` and added `added`. The same map, bit for bit, as build(points.flatten(),
+  // options, origin), made in time that follows the area the edit touched: outliers, normals,
+  // roughness and Embree tiles redone there, the squares of points read only there, the
+  // density counts moved by the points changed, and a few passes over the columns. Built whole
+  // instead (stats().rebuilt_whole_because says why) when the edit moves what the whole map's
+  // layout rests on: its least x or y, the column size, thinning, or other options.
+  static std::shared_ptr<const TerrainMap> update(const TerrainMap& before, const PointTiles& points, const PointList& removed,
+                                                  const PointList& added, const MapOptions& options = {},
                                                   const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
 
   // Points, normals and roughness by the index the grid gives (its tiled layout leaves gaps:
