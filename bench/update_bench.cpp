@@ -2,8 +2,10 @@
 // points), how long until the map is plannable again after UpdateMap adds a scan (100 k
 // points) or removes a 10 x 10 m box, against uploading the same points whole (the re-ingest
 // a client without updates pays), in the same run; and whether plans on the updated map equal
-// plans on the whole upload.
+// plans on the whole upload; then more scans in a row, as a robot mapping while it drives.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -125,11 +127,13 @@ bool same_path(const v1::PlanResponse& a, const v1::PlanResponse& b) {
 
 int main(int argc, char** argv) {
   try {
-    cli::Args args(argc, argv, {"size", "scan-points", "box"}, {});
+    cli::Args args(argc, argv, {"size", "scan-points", "box", "more-scans"}, {});
     const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 316.0;
     const int scan_n = args.get("scan-points") ? cli::parse_int("--scan-points", *args.get("scan-points")) : 100000;
     const double box = args.get("box") ? cli::parse_double("--box", *args.get("box")) : 10.0;
-    if (size < 30 || scan_n < 100 || box <= 0) throw InputError("--size", "needs --size >= 30, --scan-points >= 100, --box > 0");
+    const int more = args.get("more-scans") ? cli::parse_int("--more-scans", *args.get("more-scans")) : 5;
+    if (size < 30 || scan_n < 100 || box <= 0 || more < 0)
+      throw InputError("--size", "needs --size >= 30, --scan-points >= 100, --box > 0, --more-scans >= 0");
     const std::string work = (std::filesystem::temp_directory_path() / ("muons-bench-upd-" + std::to_string(getpid()))).string();
     std::filesystem::create_directories(work);
 
@@ -138,13 +142,17 @@ int main(int argc, char** argv) {
     opt.size = size;
     opt.seed = 1;
     const PointList pts = synthetic::rough_terrain(opt);
-    // The scan: the map's own points in a square near the middle, 1 cm higher (a fresh pass
-    // over ground already mapped), as many as asked.
-    PointList scan;
+    // A scan: the map's own points in a square around (cx, cy), 1 cm higher (a fresh pass over
+    // ground already mapped), as many as asked. The first near the middle.
     const double side = std::sqrt(scan_n) * 0.1;
-    for (const Point& p : pts)
-      if (std::abs(p.x() - 10) < side / 2 && std::abs(p.y() + 10) < side / 2 && static_cast<int>(scan.size()) < scan_n)
-        scan.push_back(p + Point(0, 0, 0.01f));
+    const auto scan_at = [&](double cx, double cy) {
+      PointList out;
+      for (const Point& p : pts)
+        if (std::abs(p.x() - cx) < side / 2 && std::abs(p.y() - cy) < side / 2 && static_cast<int>(out.size()) < scan_n)
+          out.push_back(p + Point(0, 0, 0.01f));
+      return out;
+    };
+    const PointList scan = scan_at(10, -10);
     test::ServerProcess server(work + "/data", {"--max-points", "200000000", "--max-upload-bytes", "4000000000"});
     auto stub = v1::PlanningService::NewStub(server.channel());
     const std::string whole_bytes = pcd_bytes(pts, work + "/map.pcd");
@@ -188,6 +196,31 @@ int main(int argc, char** argv) {
     const Timed whole3 = upload(*stub, "whole-v3", pcd_bytes(v3, work + "/v3.pcd"));
     const bool equal_rm = same_path(after_rm, plan(*stub, whole3.info.id(), m));
 
+    // A robot mapping as it drives: more scans, one after another, elsewhere on the site (the
+    // server's steady state: its first update after an upload also pays for fresh memory).
+    std::vector<double> later_ms, later_ingest;
+    PointList v_last = v3;
+    for (int k = 0; k < more; ++k) {
+      const double a = 2.4 * k + 0.7, reach = 0.3 * size;
+      MapEdit e;
+      e.add = scan_at(reach * std::cos(a), reach * std::sin(a));
+      std::fprintf(stderr, "bench: scan %d of %d more...\n", k + 1, more);
+      const Timed t = update(*stub, add, pcd_bytes(e.add, work + "/more.pcd"));
+      later_ms.push_back(t.ms);
+      later_ingest.push_back(t.update.ingest_ms());
+      v_last = apply_edit(v_last, e);
+    }
+    bool equal_more = true;
+    if (more > 0) {
+      const v1::PlanResponse after_more = plan(*stub, id, m);
+      const Timed whole_last = upload(*stub, "whole-last", pcd_bytes(v_last, work + "/last.pcd"));
+      equal_more = same_path(after_more, plan(*stub, whole_last.info.id(), m));
+    }
+    const auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v.empty() ? 0.0 : v[v.size() / 2];
+    };
+
     // Where an update's time goes, in process (the server's ingest without the RPC, parsing and
     // fsync): the library's TerrainMap::update on the same points, twice (the first on fresh
     // pages, as a server that just freed the version before; the second on recycled ones).
@@ -224,6 +257,11 @@ int main(int argc, char** argv) {
        << "| remove a " << box << " x " << box << " m box | **" << fmt(removed.ms, 0) << " ms** | " << fmt(whole3.ms, 0)
        << " ms | " << fmt(removed.ms / whole3.ms, 3) << " | " << fmt(removed.update.ingest_ms(), 0) << " / "
        << fmt(whole3.info.ingest_ms(), 0) << " ms | " << how(removed) << " | " << (equal_rm ? "yes" : "NO") << " |\n\n"
+       << more << " more scans after these, one after another elsewhere (the server's steady state): UpdateMap **"
+       << fmt(median(later_ms), 0) << " ms** median (" << fmt(later_ms.empty() ? 0 : *std::min_element(later_ms.begin(), later_ms.end()), 0)
+       << "–" << fmt(later_ms.empty() ? 0 : *std::max_element(later_ms.begin(), later_ms.end()), 0) << " ms), ingest "
+       << fmt(median(later_ingest), 0) << " ms median; plans after them equal the whole upload's: "
+       << (equal_more ? "yes" : "NO") << ".\n\n"
        << "First plan after the scan (35 m, PS3, husky-paper): " << fmt(first_plan_add, 0) << " ms. Initial upload: "
        << fmt(base.ms, 0) << " ms.\n\n"
        << "The scan's update in process (TerrainMap::update, no RPC):\n\n"
@@ -233,7 +271,7 @@ int main(int argc, char** argv) {
        << phases.str();
     std::fputs(md.str().c_str(), stdout);
     std::filesystem::remove_all(work);
-    return equal_add && equal_rm ? 0 : 1;
+    return equal_add && equal_rm && equal_more ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "muons-bench-update: error: %s\n", e.what());
     return 2;

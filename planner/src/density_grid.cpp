@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 namespace muons {
 
@@ -85,24 +86,39 @@ void DensityGrid::move_counts(const Point& p, int delta) {
 }
 
 void DensityGrid::summarize(std::size_t n) {
-  // The map's area as occupied base cells, each with its spacing, sorted: sparse_fraction is
-  // asked by every TerrainAssessor (every plan), so it must not walk the grid. Weighted by their
-  // points, the same cells give the median over the points.
-  const Level& base = levels_.front();
-  std::vector<std::pair<float, uint32_t>> cells;
-  for (int j = 0; j < base.ny; ++j)
-    for (int i = 0; i < base.nx; ++i)
-      if (const uint32_t c = base.count[static_cast<std::size_t>(j) * base.nx + i])
-        cells.emplace_back(spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell), c);
-  std::sort(cells.begin(), cells.end());
-  cell_spacing_.clear();
-  cell_spacing_.reserve(cells.size());
+  // The base cells' spacings, kept (an update compares them with the version before's), and
+  // the occupied ones' spacings as distinct steps with their cells and points: sparse_fraction
+  // is asked by every TerrainAssessor (every plan), so it must not walk the grid, and the same
+  // steps weighted by their points give the median over the points. Spacings take few
+  // distinct values (a level's cell over the root of a count), so the steps are few.
+  const Level& l0 = levels_.front();
+  base_.x0 = x0_, base_.y0 = y0_, base_.cell = l0.cell, base_.nx = l0.nx, base_.ny = l0.ny;
+  base_.spacing.resize(l0.count.size());
+  base_.occupied.resize(l0.count.size());
+  std::unordered_map<float, std::pair<uint32_t, std::size_t>> steps;  // spacing -> (cells, points)
+  for (int j = 0; j < l0.ny; ++j)
+    for (int i = 0; i < l0.nx; ++i) {
+      const std::size_t c = static_cast<std::size_t>(j) * l0.nx + i;
+      const float s = spacing_at(x0_ + (i + 0.5) * l0.cell, y0_ + (j + 0.5) * l0.cell);
+      base_.spacing[c] = s;
+      base_.occupied[c] = l0.count[c] > 0;
+      if (!l0.count[c]) continue;
+      auto& [cells, points] = steps[s];
+      ++cells;
+      points += l0.count[c];
+    }
+  std::vector<std::pair<float, std::pair<uint32_t, std::size_t>>> sorted(steps.begin(), steps.end());
+  std::sort(sorted.begin(), sorted.end());
+  spacing_steps_.clear();
+  cells_up_to_.clear();
   const std::size_t half = n / 2;
   std::size_t below = 0;
-  for (const auto& [s, c] : cells) {
-    cell_spacing_.push_back(s);
-    if (below <= half && below + c > half) median_ = s;  // holds the point half-way up
-    below += c;
+  uint32_t cells = 0;
+  for (const auto& [s, counts] : sorted) {
+    spacing_steps_.push_back(s);
+    cells_up_to_.push_back(cells += counts.first);
+    if (below <= half && below + counts.second > half) median_ = s;  // holds the point half-way up
+    below += counts.second;
   }
 }
 
@@ -116,30 +132,15 @@ float DensityGrid::min_spacing() const {
 }
 
 double DensityGrid::sparse_fraction(float s) const {
-  if (cell_spacing_.empty()) return 1;
-  const auto denser = std::upper_bound(cell_spacing_.begin(), cell_spacing_.end(), s) - cell_spacing_.begin();
-  return static_cast<double>(cell_spacing_.size() - denser) / cell_spacing_.size();
+  if (spacing_steps_.empty()) return 1;
+  const auto denser = std::upper_bound(spacing_steps_.begin(), spacing_steps_.end(), s) - spacing_steps_.begin();
+  const uint32_t all = cells_up_to_.back(), at_most = denser ? cells_up_to_[denser - 1] : 0;
+  return static_cast<double>(all - at_most) / all;
 }
 
 bool DensityGrid::same_cells(const DensityGrid& o) const {
   return !levels_.empty() && !o.levels_.empty() && x0_ == o.x0_ && y0_ == o.y0_ &&
          levels_.front().cell == o.levels_.front().cell && min_count_ == o.min_count_;
-}
-
-DensityGrid::BaseCells DensityGrid::base_cells() const {
-  BaseCells out;
-  if (levels_.empty()) return out;
-  const Level& base = levels_.front();
-  out.x0 = x0_, out.y0 = y0_, out.cell = base.cell, out.nx = base.nx, out.ny = base.ny;
-  out.spacing.resize(base.count.size());
-  out.occupied.resize(base.count.size());
-  for (int j = 0; j < base.ny; ++j)
-    for (int i = 0; i < base.nx; ++i) {
-      const std::size_t c = static_cast<std::size_t>(j) * base.nx + i;
-      out.spacing[c] = spacing_at(x0_ + (i + 0.5) * base.cell, y0_ + (j + 0.5) * base.cell);
-      out.occupied[c] = base.count[c] > 0;
-    }
-  return out;
 }
 
 std::vector<Eigen::Vector4f> DensityGrid::BaseCells::changed_since(const BaseCells& old) const {

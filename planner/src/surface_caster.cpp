@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <embree3/rtcore.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <limits>
@@ -66,10 +67,11 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, ArrayView<float> spacing
   if (spacing.size() != grid.index_end()) throw std::invalid_argument("SurfaceCaster: one spacing per point");
   device_ = before ? before->device_ : std::make_shared<Device>();
   lattice_ = grid.lattice();
-  tiles_x_ = ColumnGrid::tiles_along(lattice_.nx);
-  tiles_y_ = ColumnGrid::tiles_along(lattice_.ny);
+  tiles_x_ = tiles_along(lattice_.nx);
+  tiles_y_ = tiles_along(lattice_.ny);
   tiles_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, nullptr);
   if (rebuild && rebuild->size() != tiles_.size()) throw std::invalid_argument("SurfaceCaster: one rebuild flag per tile");
+  std::vector<std::size_t> to_build;
   for (int tj = 0; tj < tiles_y_; ++tj)
     for (int ti = 0; ti < tiles_x_; ++ti) {
       const std::size_t t = static_cast<std::size_t>(tj) * tiles_x_ + ti;
@@ -78,65 +80,74 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, ArrayView<float> spacing
           tiles_[t] = before->tiles_[static_cast<std::size_t>(tj) * before->tiles_x_ + ti];
         continue;
       }
-      const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_);
-      std::size_t n = 0;
-      for (int j = j0; j < j1; ++j) {
-        const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
-        n += grid.column(row + i1 - 1).second - grid.column(row + i0).first;
-      }
-      if (n == 0) continue;
-      auto tile = std::make_shared<Tile>();
-      tile->device = device_;
-      tile->scene = rtcNewScene(device_->device);
-      rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_MEDIUM);
-      RTCGeometry geom = rtcNewGeometry(device_->device, RTC_GEOMETRY_TYPE_DISC_POINT);
-      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
-                                                            4 * sizeof(float), n));
-      float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = -x0, y1 = -x0;
-      std::size_t out = 0;
-      for (int j = j0; j < j1; ++j) {
-        const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
-        for (uint32_t k = grid.column(row + i0).first, e = grid.column(row + i1 - 1).second; k < e; ++k, ++out) {
-          const Point& p = grid.points()[k];
-          v[4 * out + 0] = p.x();
-          v[4 * out + 1] = p.y();
-          v[4 * out + 2] = p.z();
-          const float r = spacing[k] * factor;
-          v[4 * out + 3] = r;
-          tile->radius = std::max(tile->radius, r);
-          x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
-          y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
-        }
-      }
-      // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
-      const float slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
-      tile->x0 = x0 - slack, tile->y0 = y0 - slack, tile->x1 = x1 + slack, tile->y1 = y1 + slack;
-      tile->cell = std::max({1.0f, (tile->x1 - tile->x0) / 64, (tile->y1 - tile->y0) / 64});
-      tile->nx = std::max(1, static_cast<int>(std::ceil((tile->x1 - tile->x0) / tile->cell)));
-      tile->ny = std::max(1, static_cast<int>(std::ceil((tile->y1 - tile->y0) / tile->cell)));
-      tile->reach.assign(static_cast<std::size_t>(tile->nx) * tile->ny, {});
-      for (std::size_t q = 0; q < n; ++q) {
-        const float px = v[4 * q], py = v[4 * q + 1], pz = v[4 * q + 2], r = v[4 * q + 3];
-        const auto cell_of = [&](float u, float origin, int count) {
-          return std::clamp(static_cast<int>((u - origin) / tile->cell), 0, count - 1);
-        };
-        const int ia = cell_of(px - r - slack, tile->x0, tile->nx), ib = cell_of(px + r + slack, tile->x0, tile->nx);
-        const int ja = cell_of(py - r - slack, tile->y0, tile->ny), jb = cell_of(py + r + slack, tile->y0, tile->ny);
-        for (int j = ja; j <= jb; ++j)
-          for (int i = ia; i <= ib; ++i) {
-            Tile::Reach& c = tile->reach[static_cast<std::size_t>(j) * tile->nx + i];
-            c.top = std::max(c.top, pz);
-            c.radius = std::max(c.radius, r);
-          }
-      }
-      rtcCommitGeometry(geom);
-      rtcAttachGeometry(tile->scene, geom);
-      rtcReleaseGeometry(geom);
-      rtcCommitScene(tile->scene);
-      if (rtcGetDeviceError(device_->device) != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed");
-      tiles_[t] = std::move(tile);
-      ++built_;
+      to_build.push_back(t);
     }
+  // Tiles side by side: filling a tile's discs and its reach grid is serial, Embree's build of
+  // it parallel; together they keep both cores busy. Each tile's scene is its own.
+  tbb::parallel_for(std::size_t{0}, to_build.size(), [&](std::size_t b) {
+    const std::size_t t = to_build[b];
+    const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
+    const int i0 = ti * kTileColumns, i1 = std::min(lattice_.nx, i0 + kTileColumns);
+    const int j0 = tj * kTileColumns, j1 = std::min(lattice_.ny, j0 + kTileColumns);
+    std::size_t n = 0;
+    for (int j = j0; j < j1; ++j) {
+      const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
+      n += grid.column(row + i1 - 1).second - grid.column(row + i0).first;
+    }
+    if (n == 0) return;
+    auto tile = std::make_shared<Tile>();
+    tile->device = device_;
+    tile->scene = rtcNewScene(device_->device);
+    rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_MEDIUM);
+    RTCGeometry geom = rtcNewGeometry(device_->device, RTC_GEOMETRY_TYPE_DISC_POINT);
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                                          4 * sizeof(float), n));
+    float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = -x0, y1 = -x0;
+    std::size_t out = 0;
+    for (int j = j0; j < j1; ++j) {
+      const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
+      for (uint32_t k = grid.column(row + i0).first, e = grid.column(row + i1 - 1).second; k < e; ++k, ++out) {
+        const Point& p = grid.points()[k];
+        v[4 * out + 0] = p.x();
+        v[4 * out + 1] = p.y();
+        v[4 * out + 2] = p.z();
+        const float r = spacing[k] * factor;
+        v[4 * out + 3] = r;
+        tile->radius = std::max(tile->radius, r);
+        x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
+        y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
+      }
+    }
+    // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
+    const float slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
+    tile->x0 = x0 - slack, tile->y0 = y0 - slack, tile->x1 = x1 + slack, tile->y1 = y1 + slack;
+    tile->cell = std::max({1.0f, (tile->x1 - tile->x0) / 64, (tile->y1 - tile->y0) / 64});
+    tile->nx = std::max(1, static_cast<int>(std::ceil((tile->x1 - tile->x0) / tile->cell)));
+    tile->ny = std::max(1, static_cast<int>(std::ceil((tile->y1 - tile->y0) / tile->cell)));
+    tile->reach.assign(static_cast<std::size_t>(tile->nx) * tile->ny, {});
+    for (std::size_t q = 0; q < n; ++q) {
+      const float px = v[4 * q], py = v[4 * q + 1], pz = v[4 * q + 2], r = v[4 * q + 3];
+      const auto cell_of = [&](float u, float origin, int count) {
+        return std::clamp(static_cast<int>((u - origin) / tile->cell), 0, count - 1);
+      };
+      const int ia = cell_of(px - r - slack, tile->x0, tile->nx), ib = cell_of(px + r + slack, tile->x0, tile->nx);
+      const int ja = cell_of(py - r - slack, tile->y0, tile->ny), jb = cell_of(py + r + slack, tile->y0, tile->ny);
+      for (int j = ja; j <= jb; ++j)
+        for (int i = ia; i <= ib; ++i) {
+          Tile::Reach& c = tile->reach[static_cast<std::size_t>(j) * tile->nx + i];
+          c.top = std::max(c.top, pz);
+          c.radius = std::max(c.radius, r);
+        }
+    }
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(tile->scene, geom);
+    rtcReleaseGeometry(geom);
+    rtcCommitScene(tile->scene);
+    if (rtcGetDeviceError(device_->device) != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed");
+    tiles_[t] = std::move(tile);
+  });
+  built_ = 0;
+  for (std::size_t t : to_build) built_ += tiles_[t] != nullptr;
   radius_ = 0;
   for (const auto& t : tiles_)
     if (t) radius_ = std::max(radius_, t->radius);

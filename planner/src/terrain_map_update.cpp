@@ -42,9 +42,10 @@ struct ColumnWindow {
   }
 };
 
-// Marks `to` every column of `win` with points whose neighbourhoods (reach columns) see a column
-// marked `from`, and every `from` column: one summed-area table over the window, one O(1)
-// question a column. No `from` column lies outside `win`, so a question clamped to it loses none.
+// Marks `to` every column of `win` with points whose neighbourhoods (reach columns, given for
+// the window's columns row by row) see a column marked `from`, and every `from` column: one
+// summed-area table over the window, one O(1) question a column. No `from` column lies outside
+// `win`, so a question clamped to it loses none.
 void spread(std::vector<uint8_t>& mark, const std::vector<int>& reach, const ColumnLattice& l, uint8_t from, uint8_t to,
             const ColumnWindow& win) {
   const int nx = win.i1 - win.i0, ny = win.j1 - win.j0;
@@ -64,7 +65,7 @@ void spread(std::vector<uint8_t>& mark, const std::vector<int>& reach, const Col
         mark[c] |= to;
         continue;
       }
-      const int r = reach[c];
+      const int r = reach[static_cast<std::size_t>(j) * nx + i];
       if (!r) continue;
       const std::size_t i0 = std::max(0, i - r), i1 = std::min(nx - 1, i + r) + 1;
       const std::size_t j0 = std::max(0, j - r), j1 = std::min(ny - 1, j + r) + 1;
@@ -118,7 +119,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   for (const PointList* changed : {&removed, &added})
     for (const Point& p : *changed) mark[column_of(p)] |= kChanged;
   constexpr float kRounding = 1e-3f;  // a point on a cell's side may look up the next cell
-  const DensityGrid::BaseCells cells = density.base_cells();
+  const DensityGrid::BaseCells& cells = density.base_cells();
   for (const Eigen::Vector4f& cell : cells.changed_since(before.density_.base_cells()))
     for (int j = lat.j(cell[1] - kRounding); j <= lat.j(cell[3] + kRounding); ++j)
       for (int i = lat.i(cell[0] - kRounding); i <= lat.i(cell[2] + kRounding); ++i)
@@ -136,8 +137,12 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   const int farthest = static_cast<int>(std::ceil(ingest::radius_at(opt, widest_cell) / lat.cell)) + 1;
   const ColumnWindow win = changed_cols.i1 > 0 ? changed_cols.grown(3 * farthest, lat) : ColumnWindow{};
   // How many columns the neighbourhoods of a column's points reach: from the widest spacing of
-  // the density cells it overlaps (0 where no point was counted; only asked inside the window).
-  std::vector<int> reach(lat.columns(), 0);
+  // the density cells it overlaps (0 where no point was counted). Here and below, what is asked
+  // only inside the window is held for the window's columns alone (in_window(c)): fresh pages
+  // cost, and a map's lattice has millions of columns.
+  const std::size_t win_nx = static_cast<std::size_t>(win.i1 - win.i0);
+  const auto in_window = [&](std::size_t c) { return (c / lat.nx - win.j0) * win_nx + (c % lat.nx - win.i0); };
+  std::vector<int> reach(win_nx * (win.j1 - win.j0), 0);
   tbb::parallel_for(win.j0, win.j1, [&](int j) {
     const auto cell_index = [&](float v, float origin, int n) {
       return std::clamp(static_cast<int>(std::floor((v - origin) / cells.cell)), 0, n - 1);
@@ -156,14 +161,15 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
           occupied = occupied || cells.occupied[c];
         }
       if (occupied)
-        reach[static_cast<std::size_t>(j) * lat.nx + i] = static_cast<int>(std::ceil(ingest::radius_at(opt, widest) / lat.cell)) + 1;
+        reach[static_cast<std::size_t>(j - win.j0) * win_nx + i - win.i0] =
+            static_cast<int>(std::ceil(ingest::radius_at(opt, widest) / lat.cell)) + 1;
     }
   });
   spread(mark, reach, lat, kChanged, kRedo, win);
   spread(mark, reach, lat, kRedo, kReshape, win);
   for (std::size_t c = 0; c < mark.size(); ++c) {
     if (!(mark[c] & kRedo)) continue;
-    const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx), r = reach[c];
+    const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx), r = reach[in_window(c)];
     for (int jj = std::max(0, j - r); jj <= std::min(lat.ny - 1, j + r); ++jj)
       for (int ii = std::max(0, i - r); ii <= std::min(lat.nx - 1, i + r); ++ii)
         mark[static_cast<std::size_t>(jj) * lat.nx + ii] |= kWindow;
@@ -177,16 +183,19 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   std::vector<const PointList*> in_reach;
   for (const PointTiles::Tile& t : points.tiles())
     if (win.i1 > win.i0 && t.overlaps(wbox)) in_reach.push_back(t.points.get());
-  std::vector<PointList> found(in_reach.size());
-  tbb::parallel_for(std::size_t{0}, found.size(), [&](std::size_t n) {
-    for (const Point& p : *in_reach[n]) {
-      if (p.x() < wbox[0] || p.x() > wbox[2] || p.y() < wbox[1] || p.y() > wbox[3]) continue;
-      if (mark[column_of(p)] & kWindow) found[n].push_back(p);
-    }
+  const auto in_marks = [&](const Point& p) {
+    return p.x() >= wbox[0] && p.x() <= wbox[2] && p.y() >= wbox[1] && p.y() <= wbox[3] && (mark[column_of(p)] & kWindow);
+  };
+  std::vector<std::size_t> at(in_reach.size() + 1, 0);  // counted, then written in place
+  tbb::parallel_for(std::size_t{0}, in_reach.size(), [&](std::size_t n) {
+    at[n + 1] = static_cast<std::size_t>(std::count_if(in_reach[n]->begin(), in_reach[n]->end(), in_marks));
   });
-  PointList near;
-  for (const PointList& f : found) near.insert(near.end(), f.begin(), f.end());
-  const ColumnGrid window(std::move(near), lat);
+  for (std::size_t n = 0; n < in_reach.size(); ++n) at[n + 1] += at[n];
+  PointList near(at.back());
+  tbb::parallel_for(std::size_t{0}, in_reach.size(), [&](std::size_t n) {
+    std::copy_if(in_reach[n]->begin(), in_reach[n]->end(), near.begin() + static_cast<std::ptrdiff_t>(at[n]), in_marks);
+  });
+  const ColumnGrid window(std::move(near), lat.window(win.i0, win.j0, win.i1, win.j1));
   std::vector<std::size_t> redo;  // columns whose points may change
   for (std::size_t c = 0; c < mark.size(); ++c)
     if (mark[c] & kRedo) redo.push_back(c);
@@ -194,7 +203,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   if (opt.remove_outliers) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, redo.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t n = r.begin(); n != r.end(); ++n) {
-        const auto [kb, ke] = window.column(redo[n]);
+        const auto [kb, ke] = window.column(in_window(redo[n]));
         for (uint32_t k = kb; k < ke; ++k) {
           const Point& p = window.points()[k];
           stray[k] = ingest::is_stray(window, p, ingest::radius_at(opt, density.spacing_at(p.x(), p.y())),
@@ -214,7 +223,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   for (std::size_t c = 0; c < lat.columns(); ++c) {
     std::size_t n = 0;
     if (mark[c] & kRedo) {
-      const auto [kb, ke] = window.column(c);
+      const auto [kb, ke] = window.column(in_window(c));
       for (uint32_t k = kb; k < ke; ++k) n += !stray[k];
     } else {
       const auto [ob, oe] = old_column(c);
@@ -241,14 +250,29 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     if (ti >= old_tiles_x || tj >= old_tiles_y) return nullptr;
     return &before.grid_.runs()[static_cast<std::size_t>(tj) * old_tiles_x + ti];
   };
-  std::vector<uint8_t> redo_tile(runs.size(), 0), rebuild(runs.size(), 0);
+  std::vector<uint8_t> redo_tile(runs.size(), 0);
+  // Embree's tiles (SurfaceCaster's, a quarter of these) to build anew: their points or radii changed.
+  constexpr int kDiscTile = SurfaceCaster::kTileColumns;
+  const int disc_tiles_x = SurfaceCaster::tiles_along(lat.nx), disc_tiles_y = SurfaceCaster::tiles_along(lat.ny);
+  std::vector<uint8_t> rebuild(static_cast<std::size_t>(disc_tiles_x) * disc_tiles_y, 0);
+  const auto rebuild_columns = [&](int i0, int j0, int i1, int j1) {  // the disc tiles over columns [i0, i1) x [j0, j1)
+    for (int tj = j0 / kDiscTile; tj <= (j1 - 1) / kDiscTile; ++tj)
+      for (int ti = i0 / kDiscTile; ti <= (i1 - 1) / kDiscTile; ++ti) rebuild[static_cast<std::size_t>(tj) * disc_tiles_x + ti] = 1;
+  };
   for (std::size_t c = 0; c < mark.size(); ++c) {
     if (mark[c] & (kRedo | kReshape)) redo_tile[tile_of(c)] = 1;
-    if (mark[c] & kRedo) rebuild[tile_of(c)] = 1;  // Embree: its points or radii changed
+    if (mark[c] & kRedo) {
+      const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx);
+      rebuild_columns(i, j, i + 1, j + 1);
+    }
   }
   for (std::size_t t = 0; t < runs.size(); ++t) {
     const ColumnGrid::Run* o = old_run(t);
-    if (runs[t].count && (!o || o->count != runs[t].count)) redo_tile[t] = rebuild[t] = 1;  // its far columns went
+    if (runs[t].count && (!o || o->count != runs[t].count)) {  // its far columns went
+      redo_tile[t] = 1;
+      const ColumnGrid::TileColumns tc = ColumnGrid::tile_columns(static_cast<int>(t % tiles_x), static_cast<int>(t / tiles_x), lat);
+      rebuild_columns(tc.i0, tc.j0, tc.i1, tc.j1);
+    }
   }
   const std::size_t extent = runs.back().begin + TileArray<Point>::capacity_for(runs.back().count);
   auto pts = std::make_shared<TileArray<Point>>(extent);
@@ -277,6 +301,11 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   // normals computed below).
   tbb::parallel_for(std::size_t{0}, redone.size(), [&](std::size_t n) {
     const std::size_t t = redone[n];
+    pts->populate(runs[t].begin, runs[t].count);
+    map->normals_.populate(runs[t].begin, runs[t].count);
+    map->roughness_.populate(runs[t].begin, runs[t].count);
+    map->isolated_.populate(runs[t].begin, runs[t].count);
+    map->local_spacing_.populate(runs[t].begin, runs[t].count);
     const int ti = static_cast<int>(t % tiles_x), tj = static_cast<int>(t / tiles_x);
     const ColumnGrid::TileColumns tc = ColumnGrid::tile_columns(ti, tj, lat);
     for (int j = tc.j0; j < tc.j1; ++j)
@@ -285,7 +314,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
         uint32_t out = begin[c];
         const uint32_t end = out + start[c + 1] - start[c];
         if (mark[c] & kRedo) {
-          const auto [kb, ke] = window.column(c);
+          const auto [kb, ke] = window.column(in_window(c));
           for (uint32_t k = kb; k < ke; ++k)
             if (!stray[k]) (*pts)[out++] = window.points()[k];
           // A whole build sorts the columns again after removing outliers: the same here.

@@ -57,6 +57,15 @@ void TilePages::share(std::size_t offset, const TilePages& from, std::size_t fro
   if (mremap(src, 0, bytes, MREMAP_MAYMOVE | MREMAP_FIXED, dst) == MAP_FAILED) fail("mremap");
 }
 
+void TilePages::populate(std::size_t offset, std::size_t bytes) {
+  if (bytes == 0) return;
+  if (offset % kPage || offset + bytes > bytes_) throw std::invalid_argument("TilePages::populate: a range off the pages");
+#ifdef MADV_POPULATE_WRITE
+  // One call faults the range in; a kernel without it (before 5.14) faults them as written.
+  madvise(static_cast<char*>(base_) + offset, whole_pages(bytes), MADV_POPULATE_WRITE);
+#endif
+}
+
 void TilePages::seal() {
   if (base_ && mprotect(base_, bytes_, PROT_READ) != 0) fail("mprotect");
 }

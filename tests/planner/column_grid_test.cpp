@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "muons/random.hpp"
@@ -24,6 +25,37 @@ std::vector<Point> visited_in_box(const ColumnGrid& g, float x0, float y0, float
   std::vector<Point> out;
   g.for_each_in_box(x0, y0, x1, y1, z0, z1, [&](uint32_t k) { out.push_back(g.points()[k]); });
   return out;
+}
+
+TEST(ColumnGrid, AWindowOfTheLatticeHasItsColumnsToTheLastBit) {
+  // Points on the columns' sides, where (v - x0) / cell and a window's own origin would round
+  // apart: a window of the lattice puts each in the larger lattice's column.
+  const ColumnGrid whole(scattered(20000, 5), 0.25f);
+  const ColumnLattice& l = whole.lattice();
+  const ColumnLattice w = l.window(37, 41, 190, 222);
+  ASSERT_EQ(w.nx, 153);
+  ASSERT_EQ(w.ny, 181);
+  PointList inside;
+  Rng rng(6);
+  for (int k = 0; k < 20000; ++k) {
+    const int i = 37 + static_cast<int>(rng.index(153)), j = 41 + static_cast<int>(rng.index(181));
+    const float x = l.x0 + static_cast<float>(i) * l.cell, y = l.y0 + static_cast<float>(j) * l.cell;  // on a side
+    inside.emplace_back(k % 2 ? x : std::nextafter(x, 1e9f), k % 3 ? y : std::nextafter(y, -1e9f), 0.0f);
+  }
+  for (const Point& p : inside) {
+    ASSERT_EQ(w.i(p.x()), l.i(p.x()) - 37);
+    ASSERT_EQ(w.j(p.y()), l.j(p.y()) - 41);
+  }
+  // A grid on the window answers as a grid of the same points on the whole lattice.
+  const ColumnGrid small(inside, w), big(inside, l);
+  for (int k = 0; k < 300; ++k) {
+    const Point& p = inside[rng.index(inside.size())];
+    const auto a = visited_in_box(small, p.x() - 0.4f, p.y() - 0.4f, p.x() + 0.4f, p.y() + 0.4f, -1, 1);
+    const auto b = visited_in_box(big, p.x() - 0.4f, p.y() - 0.4f, p.x() + 0.4f, p.y() + 0.4f, -1, 1);
+    ASSERT_TRUE(a == b);
+    ASSERT_EQ(small.has_neighbours(p, 0.3f, 3), big.has_neighbours(p, 0.3f, 3));
+  }
+  EXPECT_EQ(small.column_count(), w.columns());
 }
 
 TEST(ColumnGrid, TheTiledLayoutAnswersEveryQueryAsTheContiguousOneInTheSameOrder) {

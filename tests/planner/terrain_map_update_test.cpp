@@ -135,7 +135,10 @@ TEST_F(TerrainMapUpdate, ADenserScanWithItsSensorOriginIsTheWholeBuildsMap) {
   e.sensor_origin = Eigen::Vector3d(14, -14, 20);
   const auto m = check_update(**map_, raw, e);
   EXPECT_GT(m->stats().recomputed_points, e.add.size());
-  EXPECT_EQ(m->stats().tiles_built, 1u);
+  // Embree's 16 m tiles from x, y = -30: the scan and its rim, x in [9, 19] and y in [-19, -9],
+  // straddle x = 18 and y = -14, so 4 of the 16 are built anew.
+  EXPECT_EQ(m->caster().tiles_x() * m->caster().tiles_y(), 16);
+  EXPECT_EQ(m->stats().tiles_built, 4u);
   EXPECT_EQ(m->stats().tiles_shared, 3u);  // the other three tiles: the same pages, not copies
 }
 

@@ -1,9 +1,13 @@
 #include "muons/tile_pages.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/mman.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <stdexcept>
+#include <vector>
 
 namespace muons {
 namespace {
@@ -38,6 +42,33 @@ TEST(TilePages, ASharedRangeIsTheSamePagesAndOutlivesItsSource) {
   const auto* n = static_cast<const unsigned char*>(next.data());
   EXPECT_EQ(n[kPage + 5], 42);
   EXPECT_EQ(n[3 * kPage - 1], 7);
+}
+
+// Pages of `p` in memory, of [offset, offset + bytes).
+std::size_t resident(const TilePages& p, std::size_t offset, std::size_t bytes) {
+  std::vector<unsigned char> in(bytes / kPage);
+  if (mincore(static_cast<char*>(const_cast<void*>(p.data())) + offset, bytes, in.data()) != 0) return SIZE_MAX;
+  return static_cast<std::size_t>(std::count_if(in.begin(), in.end(), [](unsigned char c) { return c & 1; }));
+}
+
+TEST(TilePages, APopulatedRangeIsInMemoryZeroAndWritable) {
+  TilePages p(8 * kPage);
+  EXPECT_EQ(resident(p, 0, p.bytes()), 0u) << "fresh pages are allocated once written";
+  p.populate(2 * kPage, 3 * kPage - 100);  // whole pages: 2, 3 and 4
+  const auto* c = static_cast<const unsigned char*>(p.data());
+#ifdef MADV_POPULATE_WRITE
+  TilePages probe(kPage);
+  if (madvise(probe.data(), kPage, MADV_POPULATE_WRITE) == 0) {
+    EXPECT_EQ(resident(p, 2 * kPage, 3 * kPage), 3u);
+    EXPECT_EQ(resident(p, 0, 2 * kPage), 0u);
+    EXPECT_EQ(resident(p, 5 * kPage, 3 * kPage), 0u);
+  }
+#endif
+  for (std::size_t k = 2 * kPage; k < 5 * kPage; k += 61) ASSERT_EQ(c[k], 0);
+  std::memset(static_cast<char*>(p.data()) + 2 * kPage, 3, 3 * kPage);
+  EXPECT_EQ(c[5 * kPage - 1], 3);
+  EXPECT_THROW(p.populate(1, kPage), std::invalid_argument);
+  EXPECT_THROW(p.populate(7 * kPage, 2 * kPage), std::invalid_argument);
 }
 
 TEST(TilePages, RangesOffThePagesAreRefused) {

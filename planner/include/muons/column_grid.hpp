@@ -21,20 +21,28 @@
 
 namespace muons {
 
-// Where the columns lie: column (i, j) covers x in [x0 + i cell, x0 + (i+1) cell), likewise y;
-// queries beyond the grid clamp to its edge columns.
+// Where the columns lie: column (i, j) covers x in [x0 + (i0 + i) cell, x0 + (i0 + i + 1) cell),
+// likewise y; queries beyond the grid clamp to its edge columns. i0 and j0 are 0 but in a
+// window of a larger lattice (window()), whose columns are the larger one's to the last bit.
 struct ColumnLattice {
   float x0 = 0, y0 = 0, cell = 1;
   int nx = 0, ny = 0;
+  int i0 = 0, j0 = 0;
   // Column of a coordinate, clamped to the grid.
-  int col(float v, float origin, int n) const {
-    return std::clamp(static_cast<int>(std::floor((v - origin) / cell)), 0, n - 1);
+  static int col(float v, float origin, float cell, int first, int n) {
+    return std::clamp(static_cast<int>(std::floor((v - origin) / cell)) - first, 0, n - 1);
   }
-  int i(float x) const { return col(x, x0, nx); }
-  int j(float y) const { return col(y, y0, ny); }
+  int i(float x) const { return col(x, x0, cell, i0, nx); }
+  int j(float y) const { return col(y, y0, cell, j0, ny); }
   std::size_t columns() const { return static_cast<std::size_t>(nx) * ny; }
   // The same columns (origin and size; the grid may have grown or shrunk at its far sides).
-  bool same_columns(const ColumnLattice& o) const { return x0 == o.x0 && y0 == o.y0 && cell == o.cell; }
+  bool same_columns(const ColumnLattice& o) const {
+    return x0 == o.x0 && y0 == o.y0 && cell == o.cell && i0 == o.i0 && j0 == o.j0;
+  }
+  // Columns [i0, i1) x [j0, j1) of this lattice as a lattice of their own.
+  ColumnLattice window(int wi0, int wj0, int wi1, int wj1) const {
+    return {x0, y0, cell, wi1 - wi0, wj1 - wj0, i0 + wi0, j0 + wj0};
+  }
 };
 
 class ColumnGrid {

@@ -43,7 +43,7 @@ class DensityGrid {
     // does not have: where an edit changed the spacing points see (the grids' same_cells holds).
     std::vector<Eigen::Vector4f> changed_since(const BaseCells& before) const;
   };
-  BaseCells base_cells() const;
+  const BaseCells& base_cells() const { return base_; }
 
   // Whether the base cells lie where `o`'s do (origin and size), so cells can be compared.
   bool same_cells(const DensityGrid& o) const;
@@ -63,7 +63,11 @@ class DensityGrid {
   void move_counts(const Point& p, int delta);
   void summarize(std::size_t n);  // the occupied cells' spacings and the median over n points
   std::vector<Level> levels_;
-  std::vector<float> cell_spacing_;  // spacing of every occupied base cell, ascending
+  BaseCells base_;
+  // The occupied base cells' spacings, distinct and ascending, with how many cells have each
+  // or less (the map's area at or below it).
+  std::vector<float> spacing_steps_;
+  std::vector<uint32_t> cells_up_to_;
   float median_ = 0;
   float x0_ = 0, y0_ = 0;
   float base_cell_ = 0.5f;

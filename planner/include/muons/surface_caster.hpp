@@ -1,8 +1,8 @@
 #pragma once
 // Ray casts against the map's points through Embree: each point is a horizontal-facing
 // disc (RTC_GEOMETRY_TYPE_DISC_POINT) whose radius covers the gap to its neighbours, so the
-// discs together form the terrain surface. One Embree scene per tile of the column grid (a
-// square of kTileColumns x kTileColumns columns), so that an update of the map rebuilds the
+// discs together form the terrain surface. One Embree scene per tile of columns (a square of
+// kTileColumns x kTileColumns columns), so that an update of the map rebuilds the
 // tiles it touches and shares the others with the version before it. A cast asks only the
 // tiles whose discs can reach it; the hit is the same as one scene of all discs would give.
 // Thread-safe once built.
@@ -18,7 +18,10 @@ namespace muons {
 
 class SurfaceCaster {
  public:
-  static constexpr int kTileColumns = ColumnGrid::kTileColumns;
+  // A quarter of the grid's tiles (16 m at 0.25 m columns): an update rebuilds scenes for
+  // about the area it changed, while the grid's tiles stay few (memory mappings).
+  static constexpr int kTileColumns = ColumnGrid::kTileColumns / 2;
+  static int tiles_along(int columns) { return (columns + kTileColumns - 1) / kTileColumns; }
 
   // A disc of radius spacing[k] x factor at each point k of the grid.
   SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor);

@@ -44,6 +44,9 @@ class TilePages {
   // Makes [offset, offset + bytes) the same pages as `from`'s [from_offset, from_offset + bytes):
   // offsets on pages, and the source range one that a single share() or the fresh memory made.
   void share(std::size_t offset, const TilePages& from, std::size_t from_offset, std::size_t bytes);
+  // Allocates the pages of [offset, offset + bytes) now, in one call (an array about to be
+  // filled: cheaper than a fault a page); offset on a page.
+  void populate(std::size_t offset, std::size_t bytes);
   // Read-only from now on (and so are the pages other versions share from here).
   void seal();
 
@@ -79,6 +82,8 @@ class TileArray {
   void share(std::size_t at, const TileArray& from, std::size_t from_at, std::size_t n) {
     pages_.share(at * sizeof(T), from.pages_, from_at * sizeof(T), capacity_for(n) * sizeof(T));
   }
+  // Elements [at, at + n) about to be written: their pages allocated at once (at a multiple of kAlign).
+  void populate(std::size_t at, std::size_t n) { pages_.populate(at * sizeof(T), n * sizeof(T)); }
   void seal() { pages_.seal(); }
 
  private:
