@@ -1,7 +1,10 @@
 #include "muons/density_grid.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <unordered_map>
 
 namespace muons {
@@ -95,7 +98,18 @@ void DensityGrid::summarize(std::size_t n) {
   base_.x0 = x0_, base_.y0 = y0_, base_.cell = l0.cell, base_.nx = l0.nx, base_.ny = l0.ny;
   base_.spacing.resize(l0.count.size());
   base_.occupied.resize(l0.count.size());
-  std::unordered_map<float, std::pair<uint32_t, std::size_t>> steps;  // spacing -> (cells, points)
+  struct Step {
+    float spacing;
+    uint32_t cells;
+    std::size_t points;
+    bool operator<(const Step& o) const { return spacing < o.spacing; }
+  };
+  std::vector<Step> sorted;
+  std::unordered_map<float, uint32_t> step_of;  // spacing -> its step in `sorted`
+  // A direct-mapped cache in front of step_of: a map has hundreds of distinct spacings and
+  // hundreds of thousands of cells (NaN keys: empty slots, equal to nothing).
+  std::array<std::pair<float, uint32_t>, 1024> recent;
+  recent.fill({std::numeric_limits<float>::quiet_NaN(), 0});
   for (int j = 0; j < l0.ny; ++j)
     for (int i = 0; i < l0.nx; ++i) {
       const std::size_t c = static_cast<std::size_t>(j) * l0.nx + i;
@@ -103,22 +117,29 @@ void DensityGrid::summarize(std::size_t n) {
       base_.spacing[c] = s;
       base_.occupied[c] = l0.count[c] > 0;
       if (!l0.count[c]) continue;
-      auto& [cells, points] = steps[s];
-      ++cells;
-      points += l0.count[c];
+      uint32_t bits;
+      std::memcpy(&bits, &s, sizeof bits);
+      auto& slot = recent[(bits * 2654435761u) >> 22];
+      if (!(slot.first == s)) {
+        const auto [it, fresh] = step_of.try_emplace(s, static_cast<uint32_t>(sorted.size()));
+        if (fresh) sorted.push_back({s, 0, 0});
+        slot = {s, it->second};
+      }
+      Step& step = sorted[slot.second];
+      ++step.cells;
+      step.points += l0.count[c];
     }
-  std::vector<std::pair<float, std::pair<uint32_t, std::size_t>>> sorted(steps.begin(), steps.end());
   std::sort(sorted.begin(), sorted.end());
   spacing_steps_.clear();
   cells_up_to_.clear();
   const std::size_t half = n / 2;
   std::size_t below = 0;
   uint32_t cells = 0;
-  for (const auto& [s, counts] : sorted) {
-    spacing_steps_.push_back(s);
-    cells_up_to_.push_back(cells += counts.first);
-    if (below <= half && below + counts.second > half) median_ = s;  // holds the point half-way up
-    below += counts.second;
+  for (const Step& step : sorted) {
+    spacing_steps_.push_back(step.spacing);
+    cells_up_to_.push_back(cells += step.cells);
+    if (below <= half && below + step.points > half) median_ = step.spacing;  // holds the point half-way up
+    below += step.points;
   }
 }
 
