@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <functional>
 #include <string>
@@ -235,12 +236,11 @@ bool is_stray(const ColumnGrid& grid, const Point& p, float r, int min_neighbour
   return column >= static_cast<std::size_t>(3 * min_neighbours);
 }
 
-PointShape shape_at(const ColumnGrid& grid, uint32_t k, float r, const MapOptions& opt, std::vector<uint32_t>& nb) {
-  const ArrayView<Point> pts = grid.points();
-  const Point& p = pts[k];
+namespace {
+
+// A point's normal and roughness from its neighbours `nb` within r.
+PointShape shape_from(ArrayView<Point> pts, const Point& p, const std::vector<uint32_t>& nb, float r, const MapOptions& opt) {
   PointShape out;
-  nb.clear();
-  grid.for_each_in_cylinder(p, r, opt.roughness_half_height, [&](uint32_t q) { nb.push_back(q); });
   if (nb.size() < 3) {
     out.isolated = true;
     return out;
@@ -277,6 +277,51 @@ PointShape shape_at(const ColumnGrid& grid, uint32_t k, float r, const MapOption
   out.normal = normal;
   out.roughness = hi - lo;
   return out;
+}
+
+}  // namespace
+
+std::size_t shape_column(const ColumnGrid& grid, std::size_t c, const DensityGrid& density, const MapOptions& opt,
+                         ColumnScratch& s, const ColumnOut& out) {
+  const auto [b, e] = grid.column(c);
+  if (b == e) return 0;
+  const ArrayView<Point> pts = grid.points();
+  const float hh = opt.roughness_half_height;
+  // The box every point's cylinder lies in, from the same float expressions as each point's.
+  s.radius.resize(e - b);
+  float x0 = std::numeric_limits<float>::max(), y0 = x0, z0 = x0, x1 = -x0, y1 = -x0, z1 = -x0;
+  for (uint32_t k = b; k < e; ++k) {
+    const Point& p = pts[k];
+    out.local_spacing[k] = density.spacing_at(p.x(), p.y());
+    const float r = s.radius[k - b] = radius_at(opt, out.local_spacing[k]);
+    x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
+    y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
+    z0 = std::min(z0, p.z() - hh), z1 = std::max(z1, p.z() + hh);
+  }
+  // Its points once for the column: each point's neighbours are those that pass its own
+  // cylinder's tests, in the order its own query would visit them (columns row by row, z up):
+  // a column outside a point's own range holds no point inside its box.
+  s.candidates.clear();
+  grid.for_each_in_box(x0, y0, x1, y1, z0, z1, [&](uint32_t q) { s.candidates.push_back(q); });
+  std::size_t isolated = 0;
+  for (uint32_t k = b; k < e; ++k) {
+    const Point& p = pts[k];
+    const float r = s.radius[k - b], r2 = r * r;
+    const float bx0 = p.x() - r, bx1 = p.x() + r, by0 = p.y() - r, by1 = p.y() + r, bz0 = p.z() - hh, bz1 = p.z() + hh;
+    s.nb.clear();
+    for (uint32_t q : s.candidates) {
+      const Point& n = pts[q];
+      if (!(n.z() >= bz0 && n.z() <= bz1 && n.x() >= bx0 && n.x() <= bx1 && n.y() >= by0 && n.y() <= by1)) continue;
+      const float dx = n.x() - p.x(), dy = n.y() - p.y();
+      if (dx * dx + dy * dy <= r2) s.nb.push_back(q);
+    }
+    const PointShape shape = shape_from(pts, p, s.nb, r, opt);
+    out.normals[k] = shape.normal;
+    out.roughness[k] = shape.roughness;
+    out.isolated[k] = shape.isolated;
+    isolated += shape.isolated;
+  }
+  return isolated;
 }
 
 }  // namespace muons::ingest

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "muons/column_grid.hpp"
 #include "muons/density_grid.hpp"
@@ -67,6 +68,21 @@ struct PointShape {
   float roughness = 0;
   bool isolated = false;
 };
-PointShape shape_at(const ColumnGrid& grid, uint32_t k, float r, const MapOptions& o, std::vector<uint32_t>& scratch);
+// The local spacing, normal, roughness and isolation of every point of column c, written at
+// its index: each point's neighbourhood (within radius_at its local spacing, and
+// +/- roughness_half_height) from candidates gathered once for the column. Returns how many
+// are isolated.
+struct ColumnScratch {
+  std::vector<uint32_t> candidates, nb;
+  std::vector<float> radius;
+};
+struct ColumnOut {
+  float* local_spacing;
+  Point* normals;
+  float* roughness;
+  uint8_t* isolated;
+};
+std::size_t shape_column(const ColumnGrid& grid, std::size_t c, const DensityGrid& density, const MapOptions& o,
+                         ColumnScratch& scratch, const ColumnOut& out);
 
 }  // namespace muons::ingest

@@ -89,7 +89,6 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   // step between any two of those neighbours measured along the normal.
   const auto t1 = std::chrono::steady_clock::now();
   const ColumnGrid& grid = map->grid_;
-  const ArrayView<Point> pts = grid.points();
   map->normals_ = TileArray<Point>(grid.index_end());  // every point's element written below
   map->roughness_ = TileArray<float>(grid.index_end());
   map->isolated_ = TileArray<uint8_t>(grid.index_end());
@@ -98,19 +97,10 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   std::atomic<std::size_t> isolated{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, grid.column_count(), 256),
                     [&](const tbb::blocked_range<std::size_t>& range) {
-    std::vector<uint32_t> nb;
+    ingest::ColumnScratch scratch;
+    const ingest::ColumnOut out{local.data(), map->normals_.data(), map->roughness_.data(), map->isolated_.data()};
     std::size_t lonely = 0;
-    for (std::size_t c = range.begin(); c != range.end(); ++c) {
-      const auto [b, e] = grid.column(c);
-      for (uint32_t k = b; k < e; ++k) {
-        local[k] = density.spacing_at(pts[k].x(), pts[k].y());
-        const ingest::PointShape s = ingest::shape_at(grid, k, ingest::radius_at(opt, local[k]), opt, nb);
-        map->normals_[k] = s.normal;
-        map->roughness_[k] = s.roughness;
-        map->isolated_[k] = s.isolated;
-        lonely += s.isolated;
-      }
-    }
+    for (std::size_t c = range.begin(); c != range.end(); ++c) lonely += ingest::shape_column(grid, c, density, opt, scratch, out);
     isolated += lonely;
   });
   map->normals_.seal();

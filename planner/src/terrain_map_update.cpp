@@ -352,18 +352,11 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     if (mark[c] & kReshape) reshape.push_back(c);
   std::vector<std::size_t> done(reshape.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, reshape.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
-    std::vector<uint32_t> nb;
+    ingest::ColumnScratch scratch;
+    const ingest::ColumnOut out{map->local_spacing_.data(), map->normals_.data(), map->roughness_.data(), map->isolated_.data()};
     for (std::size_t n = r.begin(); n != r.end(); ++n) {
+      ingest::shape_column(grid, reshape[n], density, opt, scratch, out);
       const auto [kb, ke] = grid.column(reshape[n]);
-      for (uint32_t k = kb; k < ke; ++k) {
-        const Point& p = grid.points()[k];
-        const float local = density.spacing_at(p.x(), p.y());
-        map->local_spacing_[k] = local;
-        const ingest::PointShape s = ingest::shape_at(grid, k, ingest::radius_at(opt, local), opt, nb);
-        map->normals_[k] = s.normal;
-        map->roughness_[k] = s.roughness;
-        map->isolated_[k] = s.isolated;
-      }
       done[n] = ke - kb;
     }
   });

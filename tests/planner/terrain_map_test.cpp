@@ -47,6 +47,36 @@ TEST(TerrainMap, RoughnessIsTheLargestStepAlongTheNormal) {
   EXPECT_LT(far_from_step, 0.01f);
 }
 
+TEST(TerrainMap, EachPointsRoughnessIsOverExactlyItsOwnCylinder) {
+  // Rough ground with a step and a deck above part of it: the steps along each point's normal
+  // to the neighbours its own cylinder query finds (radius from its local spacing, +/- the
+  // half height) span exactly the roughness the map holds, though the map gathers a column's
+  // neighbours at once.
+  PointList pts = synthetic::sample_heightfield(-8, -8, 8, 8, 0.1, [](double x, double y) {
+    return 0.05 * std::sin(3 * x) * std::cos(2 * y) + (x > 2 ? 0.2 : 0.0);
+  }, 7);
+  const PointList deck = synthetic::sample_heightfield(-2, -8, 2, 8, 0.1, [](double, double) { return 1.5; }, 8);
+  pts.insert(pts.end(), deck.begin(), deck.end());
+  const MapOptions opt;
+  const auto map = TerrainMap::build(pts, opt);
+  std::size_t checked = 0;
+  map->for_each_point([&](uint32_t k) {
+    if (k % 19) return;
+    const Point& p = map->points()[k];
+    const float r = std::max(opt.roughness_radius, opt.density_radius_factor * map->spacing_at(p.x(), p.y()));
+    if (r > 2 * opt.roughness_radius) return;  // widened (the map's edge reads sparse): steps from a surface, not the plane
+    const Point& n = map->normals()[k];
+    float lo = 0, hi = 0;
+    map->grid().for_each_in_cylinder(p, r, opt.roughness_half_height, [&](uint32_t q) {
+      const float s = n.dot(map->points()[q] - p);
+      lo = std::min(lo, s), hi = std::max(hi, s);
+    });
+    ASSERT_EQ(map->roughness()[k], hi - lo) << p.transpose();
+    ++checked;
+  });
+  EXPECT_GT(checked, 1000u);
+}
+
 // Maps built from the same points in two orders, compared bit for bit.
 void expect_order_free(PointList pts, bool thinned) {
   const auto a = TerrainMap::build(pts);
