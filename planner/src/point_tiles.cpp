@@ -66,6 +66,7 @@ PointTiles::PointTiles(std::vector<Tile> tiles) : tiles_(std::move(tiles)) {
 }
 
 Bounds PointTiles::bounds() const {
+  if (tiles_.empty()) return {};
   Bounds b = tiles_.front().bounds;
   for (const Tile& t : tiles_) b = {b.min.cwiseMin(t.bounds.min), b.max.cwiseMax(t.bounds.max)};
   return b;

@@ -299,9 +299,6 @@ MapRecord MapUpload::commit() {
   if (cloud.points.size() > store_.limits_.max_points)
     throw LimitError("map has " + std::to_string(cloud.points.size()) + " points, more than the server's limit of " +
                      std::to_string(store_.limits_.max_points));
-  // Stored in upload order; the map reorders its copy. Kept in memory with the map, in
-  // squares: the next update edits the squares it reaches and redoes the map only there.
-  auto points = std::make_shared<const PointTiles>(cloud.points);
   std::shared_ptr<const TerrainMap> map;
   try {
     MapOptions mo;
@@ -311,8 +308,13 @@ MapRecord MapUpload::commit() {
   } catch (const InputError& e) {
     throw InputError("map '" + header_.name + "'", e.what());
   }
+  // Stored in upload order; the map reorders its copy. Kept in memory with the map, in
+  // squares (the upload's list freed): the next update edits the squares it reaches and
+  // redoes the map only there.
   MapRecord r = store_.store_ingested(header_, id_, cloud.points, *map, bytes_, cloud.report);
   committed_ = true;
+  auto points = std::make_shared<const PointTiles>(cloud.points);
+  cloud.points = PointList();
   std::lock_guard<std::mutex> lock(store_.mu_);
   if (auto it = store_.entries_.find(id_); it != store_.entries_.end()) {
     it->second.raw = points;

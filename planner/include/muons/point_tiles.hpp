@@ -44,7 +44,7 @@ class PointTiles {
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
   const std::vector<Tile>& tiles() const { return tiles_; }
-  Bounds bounds() const;  // of all points (size() > 0)
+  Bounds bounds() const;  // of all points (zero when there are none)
   // All points, square after square.
   PointList flatten() const;
 
