@@ -143,6 +143,10 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   const std::size_t win_nx = static_cast<std::size_t>(win.i1 - win.i0);
   const auto in_window = [&](std::size_t c) { return (c / lat.nx - win.j0) * win_nx + (c % lat.nx - win.i0); };
   std::vector<int> reach(win_nx * (win.j1 - win.j0), 0);
+  const auto for_window = [&](auto&& f) {  // f(c) for the window's columns, in column order: no mark lies outside
+    for (int j = win.j0; j < win.j1; ++j)
+      for (int i = win.i0; i < win.i1; ++i) f(static_cast<std::size_t>(j) * lat.nx + i);
+  };
   tbb::parallel_for(win.j0, win.j1, [&](int j) {
     const auto cell_index = [&](float v, float origin, int n) {
       return std::clamp(static_cast<int>(std::floor((v - origin) / cells.cell)), 0, n - 1);
@@ -167,13 +171,13 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   });
   spread(mark, reach, lat, kChanged, kRedo, win);
   spread(mark, reach, lat, kRedo, kReshape, win);
-  for (std::size_t c = 0; c < mark.size(); ++c) {
-    if (!(mark[c] & kRedo)) continue;
+  for_window([&](std::size_t c) {
+    if (!(mark[c] & kRedo)) return;
     const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx), r = reach[in_window(c)];
     for (int jj = std::max(0, j - r); jj <= std::min(lat.ny - 1, j + r); ++jj)
       for (int ii = std::max(0, i - r); ii <= std::min(lat.nx - 1, i + r); ++ii)
         mark[static_cast<std::size_t>(jj) * lat.nx + ii] |= kWindow;
-  }
+  });
 
   // The points there before outliers are removed (the grid orders them as a whole build
   // does), from the squares that overlap the marks' window (with a column's margin for
@@ -197,8 +201,9 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   });
   const ColumnGrid window(std::move(near), lat.window(win.i0, win.j0, win.i1, win.j1));
   std::vector<std::size_t> redo;  // columns whose points may change
-  for (std::size_t c = 0; c < mark.size(); ++c)
+  for_window([&](std::size_t c) {
     if (mark[c] & kRedo) redo.push_back(c);
+  });
   std::vector<uint8_t> stray(window.size(), 0);
   if (opt.remove_outliers) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, redo.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -259,13 +264,13 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     for (int tj = j0 / kDiscTile; tj <= (j1 - 1) / kDiscTile; ++tj)
       for (int ti = i0 / kDiscTile; ti <= (i1 - 1) / kDiscTile; ++ti) rebuild[static_cast<std::size_t>(tj) * disc_tiles_x + ti] = 1;
   };
-  for (std::size_t c = 0; c < mark.size(); ++c) {
+  for_window([&](std::size_t c) {
     if (mark[c] & (kRedo | kReshape)) redo_tile[tile_of(c)] = 1;
     if (mark[c] & kRedo) {
       const int i = static_cast<int>(c % lat.nx), j = static_cast<int>(c / lat.nx);
       rebuild_columns(i, j, i + 1, j + 1);
     }
-  }
+  });
   for (std::size_t t = 0; t < runs.size(); ++t) {
     const ColumnGrid::Run* o = old_run(t);
     if (runs[t].count && (!o || o->count != runs[t].count)) {  // its far columns went
@@ -348,8 +353,9 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   const auto t1 = std::chrono::steady_clock::now();
   const ColumnGrid& grid = map->grid_;
   std::vector<std::size_t> reshape;
-  for (std::size_t c = 0; c < mark.size(); ++c)
+  for_window([&](std::size_t c) {
     if (mark[c] & kReshape) reshape.push_back(c);
+  });
   std::vector<std::size_t> done(reshape.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, reshape.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
     ingest::ColumnScratch scratch;
