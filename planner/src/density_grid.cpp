@@ -58,10 +58,15 @@ DensityGrid DensityGrid::updated(const DensityGrid& before, const PointTiles& po
   return g;
 }
 
+std::pair<int, int> DensityGrid::base_cell_of(const Point& p) const {
+  const Level& base = levels_.front();
+  return {std::min(base.nx - 1, static_cast<int>((p.x() - x0_) / base.cell)),
+          std::min(base.ny - 1, static_cast<int>((p.y() - y0_) / base.cell))};
+}
+
 void DensityGrid::count_base(const Point& p) {
   Level& base = levels_.front();
-  const int i = std::min(base.nx - 1, static_cast<int>((p.x() - x0_) / base.cell));
-  const int j = std::min(base.ny - 1, static_cast<int>((p.y() - y0_) / base.cell));
+  const auto [i, j] = base_cell_of(p);
   ++base.count[static_cast<std::size_t>(j) * base.nx + i];
 }
 
@@ -78,9 +83,7 @@ void DensityGrid::sum_levels() {
 
 void DensityGrid::move_counts(const Point& p, int delta) {
   // The cells count_base and sum_levels put p in: its base cell, then each one's coarse cell.
-  const Level& base = levels_.front();
-  int i = std::min(base.nx - 1, static_cast<int>((p.x() - x0_) / base.cell));
-  int j = std::min(base.ny - 1, static_cast<int>((p.y() - y0_) / base.cell));
+  auto [i, j] = base_cell_of(p);
   for (std::size_t k = 0; k < levels_.size(); ++k) {
     Level& l = levels_[k];
     if (k > 0) i = std::min(i / 2, l.nx - 1), j = std::min(j / 2, l.ny - 1);

@@ -164,10 +164,8 @@ class EditFate {
 
   // Whether a point inside `b` may go (false: every point there is kept).
   bool may_touch(const Bounds& b) const {
-    const auto overlaps = [&](const Eigen::Vector4d& box) {
-      return b.max.x() >= box[0] && b.min.x() <= box[2] && b.max.y() >= box[1] && b.min.y() <= box[3];
-    };
-    return (beams_ && overlaps(beam_box_)) || std::any_of(boxes_.begin(), boxes_.end(), overlaps);
+    return (beams_ && b.overlaps_xy(beam_box_)) ||
+           std::any_of(boxes_.begin(), boxes_.end(), [&](const Eigen::Vector4d& box) { return b.overlaps_xy(box); });
   }
 
   uint8_t operator()(const Point& p) const {
@@ -267,13 +265,14 @@ PointTiles apply_edit(const PointTiles& points, const MapEdit& edit, EditReport*
   for (const PointTiles::Tile& t : points.tiles()) {
     add_before(t.j, t.i);
     const bool gains = next_added != added.end() && next_added->first == std::make_pair(t.j, t.i);
-    if (!gains && !fate.may_touch(t.bounds)) {
+    const bool touched = fate.may_touch(t.bounds);
+    if (!gains && !touched) {
       out.push_back(t);  // shared with the version before
       continue;
     }
     PointList kept;
     kept.reserve(t.points->size() + (gains ? next_added->second.size() : 0));
-    if (fate.may_touch(t.bounds)) sort_out(*t.points, fate.of(*t.points), kept, removed, rep);
+    if (touched) sort_out(*t.points, fate.of(*t.points), kept, removed, rep);
     else kept = *t.points;
     if (gains) {
       kept.insert(kept.end(), next_added->second.begin(), next_added->second.end());

@@ -87,8 +87,7 @@ void SurfaceCaster::build_tiles(const ColumnGrid& grid, ArrayView<float> spacing
   tbb::parallel_for(std::size_t{0}, to_build.size(), [&](std::size_t b) {
     const std::size_t t = to_build[b];
     const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
-    const int i0 = ti * kTileColumns, i1 = std::min(lattice_.nx, i0 + kTileColumns);
-    const int j0 = tj * kTileColumns, j1 = std::min(lattice_.ny, j0 + kTileColumns);
+    const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_, kTileColumns);
     std::size_t n = 0;
     for (int j = j0; j < j1; ++j) {
       const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;

@@ -186,7 +186,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
                              lat.x0 + (win.i1 + 1) * lat.cell, lat.y0 + (win.j1 + 1) * lat.cell);
   std::vector<const PointList*> in_reach;
   for (const PointTiles::Tile& t : points.tiles())
-    if (win.i1 > win.i0 && t.overlaps(wbox)) in_reach.push_back(t.points.get());
+    if (win.i1 > win.i0 && t.bounds.overlaps_xy(wbox)) in_reach.push_back(t.points.get());
   const auto in_marks = [&](const Point& p) {
     return p.x() >= wbox[0] && p.x() <= wbox[2] && p.y() >= wbox[1] && p.y() <= wbox[3] && (mark[column_of(p)] & kWindow);
   };

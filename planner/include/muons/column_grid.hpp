@@ -84,12 +84,13 @@ class ColumnGrid {
   ColumnGrid(std::shared_ptr<const TileArray<Point>> points, std::vector<Run> runs, std::vector<uint32_t> begin,
              std::vector<uint32_t> start, const ColumnLattice& lattice);
   static int tiles_along(int columns) { return (columns + kTileColumns - 1) / kTileColumns; }
-  // The columns [i0, i1) x [j0, j1) of tile (ti, tj), the far tiles cut at the lattice's edge.
+  // The columns [i0, i1) x [j0, j1) of tile (ti, tj) of `size` columns a side (the grid's, or
+  // another tiling's), the far tiles cut at the lattice's edge.
   struct TileColumns {
     int i0, i1, j0, j1;
   };
-  static TileColumns tile_columns(int ti, int tj, const ColumnLattice& l) {
-    return {ti * kTileColumns, std::min(l.nx, (ti + 1) * kTileColumns), tj * kTileColumns, std::min(l.ny, (tj + 1) * kTileColumns)};
+  static TileColumns tile_columns(int ti, int tj, const ColumnLattice& l, int size = kTileColumns) {
+    return {ti * size, std::min(l.nx, (ti + 1) * size), tj * size, std::min(l.ny, (tj + 1) * size)};
   }
 
   ArrayView<Point> points() const { return {points_, index_end_}; }

@@ -58,6 +58,7 @@ class DensityGrid {
   DensityGrid(const Bounds& bounds, std::size_t n, float base_cell, int min_count);
   // Counts p in its base cell; then sum_levels() fills the coarse ones. Or moves every level's
   // count of p's cells by delta.
+  std::pair<int, int> base_cell_of(const Point& p) const;
   void count_base(const Point& p);
   void sum_levels();
   void move_counts(const Point& p, int delta);

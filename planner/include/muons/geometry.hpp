@@ -23,6 +23,10 @@ struct Bounds {
   bool contains_xy(double x, double y) const {
     return x >= min.x() && x <= max.x() && y >= min.y() && y <= max.y();
   }
+  // Whether the xy box (x0, y0, x1, y1) meets these bounds (touching counts).
+  bool overlaps_xy(const Eigen::Vector4d& box) const {
+    return max.x() >= box[0] && min.x() <= box[2] && max.y() >= box[1] && min.y() <= box[3];
+  }
 };
 
 // The bounds of n > 0 points.

@@ -26,9 +26,6 @@ class PointTiles {
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
     Eigen::Matrix2d squares = Eigen::Matrix2d::Zero();
     Eigen::Vector2d corner() const { return {double(i) * kSize, double(j) * kSize}; }
-    bool overlaps(const Eigen::Vector4d& box) const {  // (x0, y0, x1, y1)
-      return bounds.max.x() >= box[0] && bounds.min.x() <= box[2] && bounds.max.y() >= box[1] && bounds.min.y() <= box[3];
-    }
   };
 
   PointTiles() = default;
