@@ -303,18 +303,29 @@ std::size_t shape_column(const ColumnGrid& grid, std::size_t c, const DensityGri
   // a column outside a point's own range holds no point inside its box.
   s.candidates.clear();
   grid.for_each_in_box(x0, y0, x1, y1, z0, z1, [&](uint32_t q) { s.candidates.push_back(q); });
+  const std::size_t m = s.candidates.size();
+  s.cx.resize(m), s.cy.resize(m), s.cz.resize(m), s.passed.resize(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    const Point& n = pts[s.candidates[i]];
+    s.cx[i] = n.x(), s.cy[i] = n.y(), s.cz[i] = n.z();
+  }
   std::size_t isolated = 0;
   for (uint32_t k = b; k < e; ++k) {
     const Point& p = pts[k];
     const float r = s.radius[k - b], r2 = r * r;
     const float bx0 = p.x() - r, bx1 = p.x() + r, by0 = p.y() - r, by1 = p.y() + r, bz0 = p.z() - hh, bz1 = p.z() + hh;
-    s.nb.clear();
-    for (uint32_t q : s.candidates) {
-      const Point& n = pts[q];
-      if (!(n.z() >= bz0 && n.z() <= bz1 && n.x() >= bx0 && n.x() <= bx1 && n.y() >= by0 && n.y() <= by1)) continue;
-      const float dx = n.x() - p.x(), dy = n.y() - p.y();
-      if (dx * dx + dy * dy <= r2) s.nb.push_back(q);
+    // Every candidate tested without a branch (which ones pass is data, not a pattern the CPU
+    // can guess); the passing ones kept in their order.
+    std::size_t found = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const float x = s.cx[i], y = s.cy[i], z = s.cz[i];
+      const float dx = x - p.x(), dy = y - p.y();
+      const bool in = (z >= bz0) & (z <= bz1) & (x >= bx0) & (x <= bx1) & (y >= by0) & (y <= by1) &
+                      (dx * dx + dy * dy <= r2);
+      s.passed[found] = s.candidates[i];
+      found += in;
     }
+    s.nb.assign(s.passed.begin(), s.passed.begin() + found);
     const PointShape shape = shape_from(pts, p, s.nb, r, opt);
     out.normals[k] = shape.normal;
     out.roughness[k] = shape.roughness;

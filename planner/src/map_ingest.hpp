@@ -73,8 +73,8 @@ struct PointShape {
 // +/- roughness_half_height) from candidates gathered once for the column. Returns how many
 // are isolated.
 struct ColumnScratch {
-  std::vector<uint32_t> candidates, nb;
-  std::vector<float> radius;
+  std::vector<uint32_t> candidates, passed, nb;
+  std::vector<float> radius, cx, cy, cz;  // the candidates' coordinates side by side
 };
 struct ColumnOut {
   float* local_spacing;
