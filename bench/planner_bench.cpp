@@ -87,11 +87,15 @@ int main(int argc, char** argv) {
     std::filesystem::remove(pcd);
     auto map = TerrainMap::build(std::move(cloud.points), {}, cloud.origin);
     const MapStats& st = map->stats();
+    // Every Embree scene, as casts everywhere would build them (ingest builds none).
+    const auto t_scenes = Clock::now();
+    map->caster().build_all();
+    const double scenes_ms = ms_since(t_scenes);
     md << "## Ingest\n\n| points | PCD load | index | normals + roughness | Embree BVH | total ingest |\n"
        << "|---:|---:|---:|---:|---:|---:|\n| " << st.points << " | " << fmt(load_ms, 0) << " ms | " << fmt(st.index_ms, 0)
-       << " ms | " << fmt(st.normals_ms, 0) << " ms | " << fmt(st.embree_ms, 0) << " ms | **"
-       << fmt(load_ms + st.total_ms, 0) << " ms** |\n\n";
-    std::fprintf(stderr, "bench: ingest %.0f ms\n", load_ms + st.total_ms);
+       << " ms | " << fmt(st.normals_ms, 0) << " ms | " << fmt(st.embree_ms + scenes_ms, 0) << " ms | **"
+       << fmt(load_ms + st.total_ms + scenes_ms, 0) << " ms** |\n\n";
+    std::fprintf(stderr, "bench: ingest %.0f ms\n", load_ms + st.total_ms + scenes_ms);
 
     // Spatial index peers, same points and queries.
     std::fprintf(stderr, "bench: spatial index peers...\n");

@@ -52,7 +52,8 @@ struct Timed {
 
 std::string how(const Timed& t) {
   if (!t.update.incremental()) return "whole (" + t.update.rebuilt_whole_because() + ")";
-  return std::to_string(t.update.recomputed_points()) + " points redone";
+  return std::to_string(t.update.recomputed_points()) + " points redone, " +
+         std::to_string(t.update.surface_tiles_built()) + " Embree tiles built";
 }
 
 Timed upload(v1::PlanningService::Stub& stub, const std::string& name, const std::string& bytes) {
@@ -160,9 +161,14 @@ int main(int argc, char** argv) {
     const Timed base = upload(*stub, "site", whole_bytes);
     const std::string id = base.info.id();
 
-    // A mission of up to 35 m along the x axis, past the part that changes.
+    // A mission of up to 35 m along the x axis, past the part that changes. Planned once
+    // first: a tile's Embree scene is built on the first cast that needs it, and an update
+    // builds again at once only the changed tiles that were built (a robot plans where it maps).
     const double half = std::min(17.5, 0.4 * size);
     const bench::Mission m{-half, 0, half, 0};
+    const auto t_cold = Clock::now();
+    plan(*stub, id, m);
+    const double first_plan_cold = ms_since(t_cold);
 
     // Add the scan.
     v1::MapUpdateHeader add;
@@ -203,8 +209,10 @@ int main(int argc, char** argv) {
     for (int k = 0; k < more; ++k) {
       const double a = 2.4 * k + 0.7, reach = 0.3 * size;
       MapEdit e;
-      e.add = scan_at(reach * std::cos(a), reach * std::sin(a));
+      const double cx = reach * std::cos(a), cy = reach * std::sin(a);
+      e.add = scan_at(cx, cy);
       std::fprintf(stderr, "bench: scan %d of %d more...\n", k + 1, more);
+      plan(*stub, id, {cx - 12, cy, cx + 12, cy});  // across where the scan lands: its tiles built
       const Timed t = update(*stub, add, pcd_bytes(e.add, work + "/more.pcd"));
       later_ms.push_back(t.ms);
       later_ingest.push_back(t.update.ingest_ms());
@@ -226,6 +234,7 @@ int main(int argc, char** argv) {
     // pages, as a server that just freed the version before; the second on recycled ones).
     std::fprintf(stderr, "bench: the scan's update in process...\n");
     const auto in_process = TerrainMap::build(PointList(pts));
+    in_process->caster().build_all();  // as after plans everywhere: the update builds its tiles anew
     const PointTiles raw(pts);  // as the server holds a map's points between updates
     std::ostringstream phases;
     for (int rep = 0; rep < 2; ++rep) {
@@ -262,8 +271,9 @@ int main(int argc, char** argv) {
        << "–" << fmt(later_ms.empty() ? 0 : *std::max_element(later_ms.begin(), later_ms.end()), 0) << " ms), ingest "
        << fmt(median(later_ingest), 0) << " ms median; plans after them equal the whole upload's: "
        << (equal_more ? "yes" : "NO") << ".\n\n"
-       << "First plan after the scan (35 m, PS3, husky-paper): " << fmt(first_plan_add, 0) << " ms. Initial upload: "
-       << fmt(base.ms, 0) << " ms.\n\n"
+       << "First plan after the upload, on tiles whose Embree scenes no cast had built (35 m, PS3, husky-paper): "
+       << fmt(first_plan_cold, 0) << " ms; after the scan: " << fmt(first_plan_add, 0) << " ms. Initial upload: "
+       << fmt(base.ms, 0) << " ms. Before each later scan a 24 m plan across where it lands.\n\n"
        << "The scan's update in process (TerrainMap::update, no RPC):\n\n"
        << "| run | apply_edit | update | layout passes and the tiles written | normals and roughness | "
           "Embree tiles | tiles on the version before's pages | memory the version adds (Shmem) |\n"

@@ -80,7 +80,8 @@ int cmd_update(Client& c, const cli::Args& a, const std::string& map) {
   }
   const v1::MapInfo& m = resp.map();
   const std::string how = resp.incremental()
-                              ? "redone near the edit: " + std::to_string(resp.recomputed_points()) + " points"
+                              ? "redone near the edit: " + std::to_string(resp.recomputed_points()) + " points, " +
+                                    std::to_string(resp.surface_tiles_built()) + " ray-cast tiles"
                               : "made whole: " + resp.rebuilt_whole_because();
   std::printf("%s version %llu: %llu points (%llu removed in regions, %llu cleared by the scan's beams, %llu added), "
               "ingest %.0f ms (%s); versions kept %llu to %llu\n",

@@ -5,9 +5,12 @@
 
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,8 +33,7 @@ struct SurfaceCaster::Device {
 struct SurfaceCaster::Tile {
   std::shared_ptr<Device> device;  // outlives the scene
   RTCScene scene = nullptr;
-  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // where its discs reach (centres +- radius)
-  float radius = 0;                      // its largest disc
+  float x0 = 0, y0 = 0;  // the reach grid's corner (its slot's)
   // The tops of the discs that reach each cell of a coarse grid over (x0, y0)-(x1, y1), and
   // the largest radius among them: where a cast starts higher above every disc than Embree's
   // blind stretch, one ray is enough (see surface_below).
@@ -51,105 +53,166 @@ struct SurfaceCaster::Tile {
   }
 };
 
-SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor) {
-  build_tiles(grid, spacing, factor, nullptr, nullptr);
+// Where a tile's discs reach, known before its scene is built: a cast asks only the tiles
+// whose discs can cover it, and builds no scene it does not need.
+struct SurfaceCaster::Slot {
+  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // centres +- radius, with a little slack
+  float slack = 0;
+  float radius = 0;  // its largest disc
+  std::size_t discs = 0;
+  std::mutex building;
+  std::atomic<const Tile*> ready{nullptr};  // set once the scene is committed
+  std::shared_ptr<const Tile> tile;          // owns it; shared by versions whose discs here are the same
+};
+
+SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor)
+    : device_(std::make_shared<Device>()) {
+  lay_out(grid, spacing, factor, nullptr, nullptr);
 }
 
 SurfaceCaster::SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, ArrayView<float> spacing,
-                             float factor, const std::vector<uint8_t>& rebuild) {
-  build_tiles(grid, spacing, factor, &before, &rebuild);
+                             float factor, const std::vector<uint8_t>& rebuild)
+    : device_(before.device_) {
+  lay_out(grid, spacing, factor, &before, &rebuild);
 }
 
 SurfaceCaster::~SurfaceCaster() = default;
 
-void SurfaceCaster::build_tiles(const ColumnGrid& grid, ArrayView<float> spacing, float factor,
-                                const SurfaceCaster* before, const std::vector<uint8_t>* rebuild) {
+void SurfaceCaster::lay_out(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const SurfaceCaster* before,
+                            const std::vector<uint8_t>* rebuild) {
   if (spacing.size() != grid.index_end()) throw std::invalid_argument("SurfaceCaster: one spacing per point");
-  device_ = before ? before->device_ : std::make_shared<Device>();
+  grid_ = &grid;
+  spacing_ = spacing;
+  factor_ = factor;
   lattice_ = grid.lattice();
   tiles_x_ = tiles_along(lattice_.nx);
   tiles_y_ = tiles_along(lattice_.ny);
-  tiles_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, nullptr);
-  if (rebuild && rebuild->size() != tiles_.size()) throw std::invalid_argument("SurfaceCaster: one rebuild flag per tile");
-  std::vector<std::size_t> to_build;
+  slots_.assign(static_cast<std::size_t>(tiles_x_) * tiles_y_, nullptr);
+  if (rebuild && rebuild->size() != slots_.size()) throw std::invalid_argument("SurfaceCaster: one rebuild flag per tile");
+  std::vector<std::size_t> fresh;
+  std::vector<uint8_t> warm(slots_.size(), 0);  // built in the version before: built again now
   for (int tj = 0; tj < tiles_y_; ++tj)
     for (int ti = 0; ti < tiles_x_; ++ti) {
       const std::size_t t = static_cast<std::size_t>(tj) * tiles_x_ + ti;
+      const Slot* old = before && ti < before->tiles_x_ && tj < before->tiles_y_
+                            ? before->slots_[static_cast<std::size_t>(tj) * before->tiles_x_ + ti].get()
+                            : nullptr;
       if (before && !(*rebuild)[t]) {  // unchanged: the same tile of the version before
-        if (ti < before->tiles_x_ && tj < before->tiles_y_)
-          tiles_[t] = before->tiles_[static_cast<std::size_t>(tj) * before->tiles_x_ + ti];
+        if (old) slots_[t] = before->slots_[static_cast<std::size_t>(tj) * before->tiles_x_ + ti];
         continue;
       }
-      to_build.push_back(t);
+      warm[t] = old && old->ready.load(std::memory_order_acquire);
+      fresh.push_back(t);
     }
+  tbb::parallel_for(std::size_t{0}, fresh.size(), [&](std::size_t b) { slots_[fresh[b]] = extent(fresh[b]); });
   // Tiles side by side: filling a tile's discs and its reach grid is serial, Embree's build of
-  // it parallel; together they keep both cores busy. Each tile's scene is its own.
-  tbb::parallel_for(std::size_t{0}, to_build.size(), [&](std::size_t b) {
-    const std::size_t t = to_build[b];
-    const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
-    const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_, kTileColumns);
-    std::size_t n = 0;
-    for (int j = j0; j < j1; ++j) {
-      const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
-      n += grid.column(row + i1 - 1).second - grid.column(row + i0).first;
-    }
-    if (n == 0) return;
-    auto tile = std::make_shared<Tile>();
-    tile->device = device_;
-    tile->scene = rtcNewScene(device_->device);
-    rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_MEDIUM);
-    RTCGeometry geom = rtcNewGeometry(device_->device, RTC_GEOMETRY_TYPE_DISC_POINT);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
-                                                          4 * sizeof(float), n));
-    float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = -x0, y1 = -x0;
-    std::size_t out = 0;
-    for (int j = j0; j < j1; ++j) {
-      const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
-      for (uint32_t k = grid.column(row + i0).first, e = grid.column(row + i1 - 1).second; k < e; ++k, ++out) {
-        const Point& p = grid.points()[k];
-        v[4 * out + 0] = p.x();
-        v[4 * out + 1] = p.y();
-        v[4 * out + 2] = p.z();
-        const float r = spacing[k] * factor;
-        v[4 * out + 3] = r;
-        tile->radius = std::max(tile->radius, r);
-        x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
-        y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
-      }
-    }
-    // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
-    const float slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
-    tile->x0 = x0 - slack, tile->y0 = y0 - slack, tile->x1 = x1 + slack, tile->y1 = y1 + slack;
-    tile->cell = std::max({1.0f, (tile->x1 - tile->x0) / 64, (tile->y1 - tile->y0) / 64});
-    tile->nx = std::max(1, static_cast<int>(std::ceil((tile->x1 - tile->x0) / tile->cell)));
-    tile->ny = std::max(1, static_cast<int>(std::ceil((tile->y1 - tile->y0) / tile->cell)));
-    tile->reach.assign(static_cast<std::size_t>(tile->nx) * tile->ny, {});
-    for (std::size_t q = 0; q < n; ++q) {
-      const float px = v[4 * q], py = v[4 * q + 1], pz = v[4 * q + 2], r = v[4 * q + 3];
-      const auto cell_of = [&](float u, float origin, int count) {
-        return std::clamp(static_cast<int>((u - origin) / tile->cell), 0, count - 1);
-      };
-      const int ia = cell_of(px - r - slack, tile->x0, tile->nx), ib = cell_of(px + r + slack, tile->x0, tile->nx);
-      const int ja = cell_of(py - r - slack, tile->y0, tile->ny), jb = cell_of(py + r + slack, tile->y0, tile->ny);
-      for (int j = ja; j <= jb; ++j)
-        for (int i = ia; i <= ib; ++i) {
-          Tile::Reach& c = tile->reach[static_cast<std::size_t>(j) * tile->nx + i];
-          c.top = std::max(c.top, pz);
-          c.radius = std::max(c.radius, r);
-        }
-    }
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(tile->scene, geom);
-    rtcReleaseGeometry(geom);
-    rtcCommitScene(tile->scene);
-    if (rtcGetDeviceError(device_->device) != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed");
-    tiles_[t] = std::move(tile);
-  });
-  built_ = 0;
-  for (std::size_t t : to_build) built_ += tiles_[t] != nullptr;
+  // it parallel; together they keep both cores busy.
+  std::vector<std::size_t> now;
+  for (std::size_t t : fresh)
+    if (warm[t] && slots_[t]) now.push_back(t);
+  tbb::parallel_for(std::size_t{0}, now.size(), [&](std::size_t b) { scene_of(*slots_[now[b]], now[b]); });
+  built_ = now.size();
+  built_now_.store(0, std::memory_order_relaxed);  // counts the casts' builds from here
   radius_ = 0;
-  for (const auto& t : tiles_)
-    if (t) radius_ = std::max(radius_, t->radius);
+  for (const auto& s : slots_)
+    if (s) radius_ = std::max(radius_, s->radius);
+}
+
+std::shared_ptr<SurfaceCaster::Slot> SurfaceCaster::extent(std::size_t t) const {
+  const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
+  const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_, kTileColumns);
+  auto slot = std::make_shared<Slot>();
+  float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (int j = j0; j < j1; ++j) {
+    const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
+    for (uint32_t k = grid_->column(row + i0).first, e = grid_->column(row + i1 - 1).second; k < e; ++k) {
+      const Point& p = grid_->points()[k];
+      const float r = spacing_[k] * factor_;
+      slot->radius = std::max(slot->radius, r);
+      x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
+      y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
+      ++slot->discs;
+    }
+  }
+  if (slot->discs == 0) return nullptr;
+  // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
+  const float slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
+  slot->slack = slack;
+  slot->x0 = x0 - slack, slot->y0 = y0 - slack, slot->x1 = x1 + slack, slot->y1 = y1 + slack;
+  return slot;
+}
+
+const SurfaceCaster::Tile& SurfaceCaster::scene_of(Slot& slot, std::size_t t) const {
+  if (const Tile* ready = slot.ready.load(std::memory_order_acquire)) return *ready;
+  std::lock_guard<std::mutex> lock(slot.building);
+  if (const Tile* ready = slot.ready.load(std::memory_order_relaxed)) return *ready;  // built meanwhile
+  // Isolated: while Embree's build waits for its own tasks, this thread must not pick up
+  // another cast of the caller's that would wait for this very lock.
+  tbb::this_task_arena::isolate([&] { slot.tile = build(slot, t); });
+  slot.ready.store(slot.tile.get(), std::memory_order_release);
+  built_now_.fetch_add(1, std::memory_order_relaxed);
+  return *slot.tile;
+}
+
+std::shared_ptr<const SurfaceCaster::Tile> SurfaceCaster::build(const Slot& slot, std::size_t t) const {
+  const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
+  const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_, kTileColumns);
+  auto tile = std::make_shared<Tile>();
+  tile->device = device_;
+  tile->scene = rtcNewScene(device_->device);
+  rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_MEDIUM);
+  RTCGeometry geom = rtcNewGeometry(device_->device, RTC_GEOMETRY_TYPE_DISC_POINT);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                                        4 * sizeof(float), slot.discs));
+  std::size_t out = 0;
+  for (int j = j0; j < j1; ++j) {
+    const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
+    for (uint32_t k = grid_->column(row + i0).first, e = grid_->column(row + i1 - 1).second; k < e; ++k, ++out) {
+      const Point& p = grid_->points()[k];
+      v[4 * out + 0] = p.x();
+      v[4 * out + 1] = p.y();
+      v[4 * out + 2] = p.z();
+      v[4 * out + 3] = spacing_[k] * factor_;
+    }
+  }
+  tile->cell = std::max({1.0f, (slot.x1 - slot.x0) / 64, (slot.y1 - slot.y0) / 64});
+  tile->x0 = slot.x0, tile->y0 = slot.y0;
+  tile->nx = std::max(1, static_cast<int>(std::ceil((slot.x1 - slot.x0) / tile->cell)));
+  tile->ny = std::max(1, static_cast<int>(std::ceil((slot.y1 - slot.y0) / tile->cell)));
+  tile->reach.assign(static_cast<std::size_t>(tile->nx) * tile->ny, {});
+  const float slack = slot.slack;
+  for (std::size_t q = 0; q < slot.discs; ++q) {
+    const float px = v[4 * q], py = v[4 * q + 1], pz = v[4 * q + 2], r = v[4 * q + 3];
+    const auto cell_of = [&](float u, float origin, int count) {
+      return std::clamp(static_cast<int>((u - origin) / tile->cell), 0, count - 1);
+    };
+    const int ia = cell_of(px - r - slack, tile->x0, tile->nx), ib = cell_of(px + r + slack, tile->x0, tile->nx);
+    const int ja = cell_of(py - r - slack, tile->y0, tile->ny), jb = cell_of(py + r + slack, tile->y0, tile->ny);
+    for (int j = ja; j <= jb; ++j)
+      for (int i = ia; i <= ib; ++i) {
+        Tile::Reach& c = tile->reach[static_cast<std::size_t>(j) * tile->nx + i];
+        c.top = std::max(c.top, pz);
+        c.radius = std::max(c.radius, r);
+      }
+  }
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(tile->scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(tile->scene);
+  if (rtcGetDeviceError(device_->device) != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed");
+  return tile;
+}
+
+void SurfaceCaster::build_all() const {
+  tbb::parallel_for(std::size_t{0}, slots_.size(), [&](std::size_t t) {
+    if (slots_[t]) scene_of(*slots_[t], t);
+  });
+}
+
+std::size_t SurfaceCaster::tiles_ready() const {
+  std::size_t n = 0;
+  for (const auto& s : slots_) n += s && s->ready.load(std::memory_order_acquire);
+  return n;
 }
 
 std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_from, double max_depth) const {
@@ -159,7 +222,7 @@ std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_f
   constexpr double kFarthest = 1e17;
   if (!(std::abs(x) < kFarthest && std::abs(y) < kFarthest && std::abs(z_from) < kFarthest && max_depth >= 0))
     return std::nullopt;
-  if (tiles_.empty()) return std::nullopt;
+  if (slots_.empty()) return std::nullopt;
   // The tiles whose discs may cover (x, y): the one it lies in and, near its sides, neighbours.
   const double tile = static_cast<double>(lattice_.cell) * kTileColumns;
   const auto range = [&](double v, double origin, int n, int& lo, int& hi) {
@@ -195,8 +258,10 @@ std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_f
   };
   for (int tj = tj0; tj <= tj1; ++tj)
     for (int ti = ti0; ti <= ti1; ++ti) {
-      const Tile* t = tiles_[static_cast<std::size_t>(tj) * tiles_x_ + ti].get();
-      if (!t || fx < t->x0 || fx > t->x1 || fy < t->y0 || fy > t->y1) continue;
+      const std::size_t index = static_cast<std::size_t>(tj) * tiles_x_ + ti;
+      Slot* slot = slots_[index].get();
+      if (!slot || fx < slot->x0 || fx > slot->x1 || fy < slot->y0 || fy > slot->y1) continue;
+      const Tile* t = &scene_of(*slot, index);
       if (const auto d = cast(t->scene, static_cast<float>(z_from), 0.0f, static_cast<float>(best))) {
         best = *d;
         hit = true;

@@ -705,6 +705,7 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
     report->incremental = map->stats().incremental;
     report->rebuilt_whole_because = before ? map->stats().rebuilt_whole_because : "the version before was not in memory";
     report->recomputed_points = map->stats().recomputed_points;
+    report->surface_tiles_built = map->stats().tiles_built;
     report->ingest_ms = map->stats().total_ms;
   }
   rec.version = current.version + 1;

@@ -83,6 +83,7 @@ struct UpdateReport {
   bool incremental = false;           // redone where the edit reached (else built whole)
   std::string rebuilt_whole_because;  // when not (empty: the version before was not in memory)
   uint64_t recomputed_points = 0;     // normals and roughness computed anew
+  uint64_t surface_tiles_built = 0;   // ray-cast tiles built anew (the changed ones casts had built)
   double ingest_ms = 0;
 };
 

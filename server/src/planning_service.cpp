@@ -236,6 +236,7 @@ grpc::Status PlanningService::UpdateMap(grpc::ServerContext* ctx, grpc::ServerRe
     response->set_incremental(report.incremental);
     response->set_rebuilt_whole_because(report.rebuilt_whole_because);
     response->set_recomputed_points(report.recomputed_points);
+    response->set_surface_tiles_built(report.surface_tiles_built);
     call.map = r.id;
     call.outcome = "version " + std::to_string(r.version) + ": " + std::to_string(report.edit.removed_in_regions) +
                    " removed, " + std::to_string(report.edit.cleared_by_beams) + " cleared, " +

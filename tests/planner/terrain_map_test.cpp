@@ -5,9 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <random>
 
+#include <tbb/parallel_for.h>
+
 #include "muons/error.hpp"
+#include "muons/random.hpp"
+#include "muons/surface_caster.hpp"
 #include "muons/synthetic_terrain.hpp"
 #include "test_maps.hpp"
 
@@ -166,6 +171,42 @@ TEST(TerrainMap, RayCastsFindEachLevelOfAMultiLevelMap) {
   EXPECT_NEAR(*map->surface_z(0, 0, 1.0), 0.0, 1e-4);  // from under the deck: the ground
   EXPECT_NEAR(*map->surface_z(5, 0), 0.0, 1e-4);
   EXPECT_FALSE(map->surface_z(11, 0));  // off the map
+}
+
+TEST(TerrainMap, ACastBuildsOnlyTheTilesItNeedsAndFindsWhatEveryTileWouldGive) {
+  // 100 m at 0.1 m: 7 x 7 of Embree's 16 m tiles, none built until a cast needs it.
+  synthetic::RoughTerrainOptions o;
+  o.size = 100;
+  o.seed = 4;
+  const PointList pts = synthetic::rough_terrain(o);
+  const auto cold = TerrainMap::build(PointList(pts));
+  const SurfaceCaster& c = cold->caster();
+  const std::size_t tiles = static_cast<std::size_t>(c.tiles_x()) * c.tiles_y();
+  ASSERT_GE(tiles, 36u);
+  EXPECT_EQ(c.tiles_ready(), 0u);
+  ASSERT_TRUE(cold->surface_z(1.0, 1.0));  // one cast: its tile and at most the three around a corner
+  EXPECT_GE(c.tiles_ready(), 1u);
+  EXPECT_LE(c.tiles_ready(), 4u);
+  EXPECT_EQ(c.tiles_built_on_cast(), c.tiles_ready());
+  const auto warm = TerrainMap::build(PointList(pts));
+  warm->caster().build_all();
+  EXPECT_EQ(warm->caster().tiles_ready(), tiles);
+  // Casts from many threads at once on the cold map, many needing a tile not yet built, give
+  // the bits one thread gives on the map with every tile built.
+  std::vector<double> x(40000), y(40000);
+  Rng rng(9);
+  for (std::size_t k = 0; k < x.size(); ++k) x[k] = rng.uniform(-52, 52), y[k] = rng.uniform(-52, 52);
+  std::vector<std::optional<double>> got(x.size());
+  tbb::parallel_for(std::size_t{0}, x.size(), [&](std::size_t k) { got[k] = cold->surface_z(x[k], y[k]); });
+  int differ = 0, hits = 0;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const auto want = warm->surface_z(x[k], y[k]);
+    differ += got[k] != want;
+    hits += want.has_value();
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(hits, 30000);
+  EXPECT_EQ(c.tiles_ready(), tiles);
 }
 
 TEST(TerrainMap, RayCastsFindGroundUnderDiscsWiderThanTheirHeightAboveIt) {

@@ -114,6 +114,7 @@ class TerrainMapUpdate : public ::testing::Test {
   static void SetUpTestSuite() {
     raw_ = new PointList(base_points());
     map_ = new std::shared_ptr<const TerrainMap>(TerrainMap::build(*raw_));
+    (*map_)->caster().build_all();  // as after plans everywhere: an update builds again what it changed
   }
   static void TearDownTestSuite() {
     delete raw_;
@@ -139,7 +140,20 @@ TEST_F(TerrainMapUpdate, ADenserScanWithItsSensorOriginIsTheWholeBuildsMap) {
   // straddle x = 18 and y = -14, so 4 of the 16 are built anew.
   EXPECT_EQ(m->caster().tiles_x() * m->caster().tiles_y(), 16);
   EXPECT_EQ(m->stats().tiles_built, 4u);
+  EXPECT_EQ(m->caster().tiles_ready(), 16u);  // the other 12 the version before's
   EXPECT_EQ(m->stats().tiles_shared, 3u);  // the other three tiles: the same pages, not copies
+}
+
+TEST_F(TerrainMapUpdate, TilesNoCastNeededStayUnbuiltAcrossAnUpdate) {
+  PointList raw = *raw_;
+  const auto before = TerrainMap::build(raw);
+  ASSERT_TRUE(before->surface_z(-25, -25));  // a corner's tile built, the scan's far from it
+  const std::size_t ready = before->caster().tiles_ready();
+  MapEdit e;
+  e.add = scan(14, -14, 4, 0.05, 21);
+  const auto m = check_update(*before, raw, e);  // then casts everywhere on the new version
+  EXPECT_EQ(m->stats().tiles_built, 0u);
+  EXPECT_EQ(m->caster().tiles_built_on_cast(), 16u - ready);  // the corner's is the version before's
 }
 
 TEST_F(TerrainMapUpdate, AnUpdateOutlivesTheVersionBeforeWhosePagesItShares) {

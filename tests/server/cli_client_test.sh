@@ -179,7 +179,7 @@ grep -q "version 2: [0-9]* points (0 removed in regions, [0-9]* cleared by the s
 expect_status 0 "${c[@]}" update field --remove-box 5,-3,7,3 --remove-polygon 8,-3,10,-3,9,3 --expect-version 2
 grep -q "version 3: .* ([1-9][0-9]* removed in regions, 0 cleared" "$work/out" || fail "update --remove-box: $(cat "$work/out")"
 # The map was in memory: the server redid it only near the edit (a few thousand of 160,000 points).
-grep -q "version 3: .*ms (redone near the edit: [0-9]\{1,5\} points)" "$work/out" || fail "update not incremental: $(cat "$work/out")"
+grep -q "version 3: .*ms (redone near the edit: [0-9]\{1,5\} points, [0-9]\{1,3\} ray-cast tiles)" "$work/out" || fail "update not incremental: $(cat "$work/out")"
 expect_status 0 "${c[@]}" get field@1
 grep -q "160801 points" "$work/out" || fail "get field@1: $(cat "$work/out")"
 expect_status 0 "${c[@]}" plan field@2 --start -15,0 --goal 15,0 --vehicle husky-paper --json

@@ -3,9 +3,13 @@
 // disc (RTC_GEOMETRY_TYPE_DISC_POINT) whose radius covers the gap to its neighbours, so the
 // discs together form the terrain surface. One Embree scene per tile of columns (a square of
 // kTileColumns x kTileColumns columns), so that an update of the map rebuilds the
-// tiles it touches and shares the others with the version before it. A cast asks only the
-// tiles whose discs can reach it; the hit is the same as one scene of all discs would give.
-// Thread-safe once built.
+// tiles it touches and shares the others with the version before it. A tile's scene is built
+// on the first cast that needs it (a plan pays for the ground its search covers, a large map
+// for no more than is used), and an update builds again at once the changed tiles that were
+// built before. A cast asks only the tiles whose discs can reach it; the hit is the same as
+// one scene of all discs would give, whichever tiles are built. Thread-safe. The grid and the
+// spacing must outlive the caster (TerrainMap owns all three).
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -37,22 +41,35 @@ class SurfaceCaster {
   // than max_depth below it; nullopt if the ray hits nothing.
   std::optional<float> surface_below(double x, double y, double z_from, double max_depth) const;
 
+  // Every tile's scene now (a caller about to cast everywhere, or timing the whole cost).
+  void build_all() const;
+
   float disc_radius() const { return radius_; }  // the largest
   int tiles_x() const { return tiles_x_; }
   int tiles_y() const { return tiles_y_; }
-  std::size_t tiles_built() const { return built_; }  // by this constructor (not shared)
+  std::size_t tiles_built() const { return built_; }  // by the constructor (the changed tiles built before)
+  std::size_t tiles_built_on_cast() const { return built_now_.load(std::memory_order_relaxed); }  // by casts since
+  std::size_t tiles_ready() const;  // tiles with a scene, built here or shared
 
  private:
   struct Device;
   struct Tile;
-  void build_tiles(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const SurfaceCaster* before,
-                   const std::vector<uint8_t>* rebuild);
+  struct Slot;
+  void lay_out(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const SurfaceCaster* before,
+               const std::vector<uint8_t>* rebuild);
+  std::shared_ptr<Slot> extent(std::size_t t) const;  // null where the tile holds no point
+  const Tile& scene_of(Slot& slot, std::size_t t) const;  // built on first use
+  std::shared_ptr<const Tile> build(const Slot& slot, std::size_t t) const;
   std::shared_ptr<Device> device_;
-  std::vector<std::shared_ptr<const Tile>> tiles_;  // tiles_y_ x tiles_x_, null where empty
+  std::vector<std::shared_ptr<Slot>> slots_;  // tiles_y_ x tiles_x_, null where empty
+  const ColumnGrid* grid_ = nullptr;
+  ArrayView<float> spacing_;
+  float factor_ = 1;
   ColumnLattice lattice_;
   int tiles_x_ = 0, tiles_y_ = 0;
   float radius_ = 0;
   std::size_t built_ = 0;
+  mutable std::atomic<std::size_t> built_now_{0};
 };
 
 }  // namespace muons
