@@ -13,6 +13,7 @@ add_library(muons_planner
   src/column_grid.cpp
   src/density_grid.cpp
   src/surface_caster.cpp
+  src/map_file.cpp
   src/map_ingest.cpp
   src/terrain_map.cpp
   src/terrain_map_update.cpp

@@ -3,6 +3,7 @@
 add_library(muons_server STATIC
   src/durable_file.cpp
   src/map_store.cpp
+  src/map_saver.cpp
   src/map_log.cpp
   src/profile_store.cpp
   src/plan_pool.cpp

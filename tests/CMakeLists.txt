@@ -22,6 +22,7 @@ add_executable(muons_planner_tests
   planner/map_edit_test.cpp
   planner/terrain_map_update_test.cpp
   planner/tile_pages_test.cpp
+  planner/map_file_test.cpp
   planner/column_grid_test.cpp
   planner/density_grid_test.cpp
 )

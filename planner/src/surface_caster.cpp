@@ -76,6 +76,42 @@ SurfaceCaster::SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid
   lay_out(grid, spacing, factor, &before, &rebuild);
 }
 
+SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor,
+                             const std::vector<Extent>& extents)
+    : device_(std::make_shared<Device>()), grid_(&grid), spacing_(spacing), factor_(factor), lattice_(grid.lattice()) {
+  if (spacing.size() != grid.index_end()) throw std::invalid_argument("SurfaceCaster: one spacing per point");
+  tiles_x_ = tiles_along(lattice_.nx);
+  tiles_y_ = tiles_along(lattice_.ny);
+  if (extents.size() != static_cast<std::size_t>(tiles_x_) * tiles_y_)
+    throw std::invalid_argument("SurfaceCaster: not one ray-cast tile extent per tile");
+  slots_.resize(extents.size());
+  for (std::size_t t = 0; t < extents.size(); ++t) {
+    // A scene is filled with exactly its columns' points: a tile's discs must be that many.
+    const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
+    const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_, kTileColumns);
+    std::size_t n = 0;
+    for (int j = j0; j < j1; ++j) {
+      const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
+      n += grid.column(row + i1 - 1).second - grid.column(row + i0).first;
+    }
+    const Extent& e = extents[t];
+    if (n != e.discs) throw std::invalid_argument("SurfaceCaster: a ray-cast tile's discs are not its columns' points");
+    if (!n) continue;
+    auto slot = std::make_shared<Slot>();
+    slot->x0 = e.x0, slot->y0 = e.y0, slot->x1 = e.x1, slot->y1 = e.y1, slot->slack = e.slack;
+    slot->radius = e.radius, slot->discs = n;
+    radius_ = std::max(radius_, e.radius);
+    slots_[t] = std::move(slot);
+  }
+}
+
+std::vector<SurfaceCaster::Extent> SurfaceCaster::extents() const {
+  std::vector<Extent> out(slots_.size());
+  for (std::size_t t = 0; t < slots_.size(); ++t)
+    if (const Slot* s = slots_[t].get()) out[t] = {s->x0, s->y0, s->x1, s->y1, s->slack, s->radius, s->discs};
+  return out;
+}
+
 SurfaceCaster::~SurfaceCaster() = default;
 
 void SurfaceCaster::lay_out(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const SurfaceCaster* before,

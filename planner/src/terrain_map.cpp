@@ -120,6 +120,11 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   return map;
 }
 
+TerrainMap::TerrainMap() {
+  static std::atomic<uint64_t> next{1};
+  id_ = next.fetch_add(1, std::memory_order_relaxed);
+}
+
 std::optional<double> TerrainMap::surface_z(double x, double y, std::optional<double> z_from) const {
   const double top = bounds().max.z() + 1.0;
   const double from = z_from ? *z_from : top;

@@ -286,6 +286,8 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
   map->isolated_ = TileArray<uint8_t>(extent);
   map->local_spacing_ = TileArray<float>(extent);
   std::vector<std::size_t> redone;  // tiles written anew
+  map->shares_with_ = before.id_;
+  map->shared_tile_.assign(runs.size(), -1);
   for (std::size_t t = 0; t < runs.size(); ++t) {
     if (!runs[t].count) continue;
     if (redo_tile[t]) {
@@ -300,6 +302,7 @@ std::shared_ptr<const TerrainMap> TerrainMap::update(const TerrainMap& before, c
     map->isolated_.share(at, before.isolated_, o.begin, n);
     map->local_spacing_.share(at, before.local_spacing_, o.begin, n);
     runs[t].bounds = o.bounds;
+    map->shared_tile_[t] = static_cast<int32_t>(&o - before.grid_.runs().data());
     ++st.tiles_shared;
   }
   // In the tiles redone: columns no edit reached copied, the rest remade from the window (their

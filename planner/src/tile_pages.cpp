@@ -66,6 +66,16 @@ void TilePages::populate(std::size_t offset, std::size_t bytes) {
 #endif
 }
 
+void TilePages::map_file(std::size_t offset, int fd, std::size_t file_offset, std::size_t bytes) {
+  if (bytes == 0) return;
+  if (offset % kPage || file_offset % kPage || offset + bytes > bytes_)
+    throw std::invalid_argument("TilePages::map_file: a range off the pages");
+  // Shared: a later version maps these pages again (share()), and none is ever written.
+  if (mmap(static_cast<char*>(base_) + offset, bytes, PROT_READ, MAP_SHARED | MAP_FIXED, fd,
+           static_cast<off_t>(file_offset)) == MAP_FAILED)
+    fail("mmap of a map file");
+}
+
 void TilePages::seal() {
   if (base_ && mprotect(base_, bytes_, PROT_READ) != 0) fail("mprotect");
 }

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -192,7 +193,11 @@ MapKey parse_map_key(const std::string& key) {
   return {key.substr(0, at), std::stoull(key.substr(at + 1))};
 }
 
-MapStore::MapStore(std::string data_dir, StoreLimits limits) : dir_(std::move(data_dir)), limits_(limits) {
+MapStore::MapStore(std::string data_dir, StoreLimits limits)
+    : dir_(std::move(data_dir)), limits_(limits), saver_([this](const std::string& id) {
+        std::lock_guard<std::mutex> lock(mu_);
+        return entries_.count(id) > 0;
+      }) {
   make_dir(dir_);
   make_dir(dir_ + "/maps");
   make_dir(dir_ + "/tmp");
@@ -235,6 +240,12 @@ void MapStore::refresh_locked() {
   }
   for (auto it = entries_.begin(); it != entries_.end();)
     it = present.count(it->first) || it->second.loading.valid() ? std::next(it) : entries_.erase(it);
+  // Saved tiles of maps deleted (here while their save ran, or by a server that stopped).
+  for (const std::string& f : list_dir(dir_ + "/maps")) {
+    const std::size_t dot = f.rfind(".tiles");
+    if (dot != std::string::npos && dot + 6 == f.size() && !present.count(f.substr(0, dot)))
+      std::filesystem::remove_all(dir_ + "/maps/" + f);
+  }
   // Versions from the update logs (an unreadable log is tried again on the map's next request).
   for (auto& [id, e] : entries_) {
     try {
@@ -245,6 +256,7 @@ void MapStore::refresh_locked() {
 }
 
 std::string MapStore::map_path(const std::string& id) const { return dir_ + "/maps/" + id + ".pcd"; }
+std::string MapStore::tiles_dir(const std::string& id) const { return dir_ + "/maps/" + id + ".tiles"; }
 
 std::unique_ptr<MapUpload> MapStore::begin_upload(UploadHeader h) {
   if (h.name.empty() || h.name.size() > 128) throw InputError("header.name", "must be 1 to 128 characters");
@@ -321,6 +333,7 @@ MapRecord MapUpload::commit() {
     it->second.raw_version = r.version;
   }
   store_.add_loaded_locked(id_, map);
+  store_.saver_.save(id_, store_.tiles_dir(id_), r.version, map);
   r.loaded = true;
   return r;
 }
@@ -605,6 +618,18 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
   }
   if (wait.valid()) return wait.get();
   const auto build = [&]() -> std::pair<std::shared_ptr<const TerrainMap>, std::shared_ptr<const PointTiles>> {
+    // The latest version's saved tiles when they hold it (its points are read when an update
+    // needs them); else, or when they cannot be opened, the points ingested.
+    const std::string meta = tiles_dir(id) + "/meta.v" + std::to_string(version) + ".bin";
+    if (latest && std::filesystem::exists(meta)) {
+      try {
+        auto map = TerrainMap::open(tiles_dir(id), version);
+        ++loads_opened_;
+        return {map, nullptr};
+      } catch (const std::exception&) {
+      }
+    }
+    if (latest) ++loads_ingested_;
     try {
       PointList points = points_at(id, version);
       auto raw = std::make_shared<const PointTiles>(points);
@@ -729,6 +754,7 @@ MapRecord MapStore::update(const std::string& key, uint64_t expected_version,
     e.raw = points;
     e.raw_version = rec.version;
     add_loaded_locked(id, map);
+    saver_.save(id, tiles_dir(id), rec.version, map, before);
     out = e.record;
     out.loaded = true;
     base = e.base_version;
@@ -802,6 +828,8 @@ std::string MapStore::remove(const std::string& key) {
   if (std::remove(map_path(id).c_str()) != 0 && errno != ENOENT) throw sys_error("cannot delete the map file");
   std::remove(log_path(id).c_str());  // its versions go with it
   std::remove((dir_ + "/maps/" + id + ".lock").c_str());
+  std::error_code ignored;
+  std::filesystem::remove_all(tiles_dir(id), ignored);  // a save under way removes its own after
   fsync_dir(dir_ + "/maps");
   entries_.erase(id);
   return id;

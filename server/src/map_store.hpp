@@ -10,7 +10,11 @@
 // written as that file, fsynced and renamed into maps/, so a crash at any moment leaves the
 // whole map or nothing (tmp/ is emptied at start). At start every file is verified; a
 // damaged one is moved to damaged/ and reported, never served. Maps are ingested on first
-// use and evicted least-recently-used above a bound on points held in memory.
+// use and evicted least-recently-used above a bound on points held in memory. Each version
+// made here is also saved as tiles in maps/<id>.tiles/ (MapSaver, after it is acknowledged):
+// a cache that a load opens instead of ingesting the points again, whenever it holds the
+// latest version; the map file and the log stay the record.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <future>
@@ -21,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "map_saver.hpp"
 #include "muons/map_edit.hpp"
 #include "muons/point_cloud_io.hpp"
 #include "muons/terrain_map.hpp"
@@ -144,6 +149,10 @@ class MapStore {
   // Files found damaged at start and set aside (paths under damaged/).
   std::vector<std::string> set_aside() const;
   const std::string& data_dir() const { return dir_; }
+  // Loads of a latest version so far: from its saved tiles, and from its points (ingested).
+  uint64_t loads_opened() const { return loads_opened_; }
+  uint64_t loads_ingested() const { return loads_ingested_; }
+  void wait_for_saves() { saver_.wait_idle(); }
   const StoreLimits& limits() const { return limits_; }
 
  private:
@@ -187,6 +196,7 @@ class MapStore {
   void compact(const std::string& id, uint64_t keep_from, const PointList& points_at_keep_from);
   void refresh_locked();
   std::string map_path(const std::string& id) const;
+  std::string tiles_dir(const std::string& id) const;
   void add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map);
   void evict_locked();
   MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,
@@ -200,6 +210,8 @@ class MapStore {
   std::map<std::string, Entry> entries_;
   uint64_t clock_ = 0;
   std::vector<std::string> set_aside_;
+  std::atomic<uint64_t> loads_opened_{0}, loads_ingested_{0};
+  MapSaver saver_;  // last: stopped (its queue saved) before the entries it asks about go
 };
 
 }  // namespace muons::server

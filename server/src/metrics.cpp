@@ -33,6 +33,12 @@ struct Metrics::Impl {
       prometheus::BuildGauge().Name("muons_maps").Help("Maps stored on disk and loaded in memory").Register(*registry);
   prometheus::Gauge& maps_stored = maps.Add({{"state", "stored"}});
   prometheus::Gauge& maps_loaded = maps.Add({{"state", "loaded"}});
+  prometheus::Family<prometheus::Gauge>& loads = prometheus::BuildGauge()
+                                                   .Name("muons_map_loads")
+                                                   .Help("Maps loaded into memory since start: opened from their saved tiles, or ingested from their points")
+                                                   .Register(*registry);
+  prometheus::Gauge& loads_opened = loads.Add({{"from", "tiles"}});
+  prometheus::Gauge& loads_ingested = loads.Add({{"from", "points"}});
   prometheus::Gauge& bytes_stored =
       prometheus::BuildGauge().Name("muons_map_bytes_stored").Help("Bytes of map files on disk").Register(*registry).Add({});
   // The Prometheus convention for a version: a gauge of 1 with the version as a label.
@@ -68,6 +74,11 @@ void Metrics::set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes) {
   impl_->maps_stored.Set(static_cast<double>(stored));
   impl_->maps_loaded.Set(static_cast<double>(loaded));
   impl_->bytes_stored.Set(static_cast<double>(bytes));
+}
+
+void Metrics::set_map_loads(uint64_t opened, uint64_t ingested) {
+  impl_->loads_opened.Set(static_cast<double>(opened));
+  impl_->loads_ingested.Set(static_cast<double>(ingested));
 }
 
 int Metrics::port() const {

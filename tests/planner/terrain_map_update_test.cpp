@@ -14,9 +14,13 @@
 #include "muons/synthetic_terrain.hpp"
 #include "muons/terrain_map.hpp"
 #include "muons/vehicle_profile.hpp"
+#include "same_map.hpp"
 
 namespace muons {
 namespace {
+
+using test::expect_same_map;
+using test::same_bits;
 
 PointList base_points(double size = 60, double spacing = 0.1) {
   synthetic::RoughTerrainOptions o;
@@ -46,32 +50,6 @@ PointList scan(double cx, double cy, double half, double spacing, uint64_t seed,
 }
 
 EditRegion box(double x0, double y0, double x1, double y1) { return {{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, {}, {}}; }
-
-bool same_bits(const void* a, const void* b, std::size_t n) { return std::memcmp(a, b, n) == 0; }
-
-void expect_same_map(const TerrainMap& got, const TerrainMap& want) {
-  ASSERT_EQ(got.points().size(), want.points().size());
-  EXPECT_TRUE(same_bits(got.points().data(), want.points().data(), want.points().size() * sizeof(Point))) << "points";
-  EXPECT_TRUE(same_bits(got.normals().data(), want.normals().data(), want.normals().size() * sizeof(Point))) << "normals";
-  EXPECT_TRUE(same_bits(got.roughness().data(), want.roughness().data(), want.roughness().size() * sizeof(float)))
-      << "roughness";
-  EXPECT_EQ(got.stats().outliers_removed, want.stats().outliers_removed);
-  EXPECT_EQ(got.stats().isolated_points, want.stats().isolated_points);
-  EXPECT_EQ(got.stats().spacing, want.stats().spacing);
-  EXPECT_EQ(got.stats().roughness_radius, want.stats().roughness_radius);
-  EXPECT_TRUE(same_bits(&got.bounds(), &want.bounds(), sizeof(Bounds)));
-  // Casts and spacing everywhere, including off the map and at its edges.
-  Rng rng(5);
-  const Bounds& b = want.bounds();
-  int differ = 0;
-  for (int k = 0; k < 20000; ++k) {
-    const double x = rng.uniform(b.min.x() - 1, b.max.x() + 1), y = rng.uniform(b.min.y() - 1, b.max.y() + 1);
-    differ += got.surface_z(x, y) != want.surface_z(x, y);
-    differ += got.spacing_at(x, y) != want.spacing_at(x, y);
-  }
-  EXPECT_EQ(differ, 0);
-  EXPECT_EQ(got.sparse_fraction(0.3f), want.sparse_fraction(0.3f));
-}
 
 PointList sorted(PointList p) {
   std::sort(p.begin(), p.end(), ColumnGrid::below);

@@ -174,6 +174,64 @@ TEST_F(MapUpdateTest, AScanAndARemovedBoxAreNewVersionsThatPlanAsTheSamePointsUp
   EXPECT_EQ(waypoints(after), waypoints(b1));
 }
 
+TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWould) {
+  std::string id;
+  std::vector<std::pair<double, double>> planned[3];
+  {
+    test::ServerProcess server(data());
+    Api api(server);
+    id = upload(api, field_points());
+    Update add;
+    add.header.set_map(id);
+    add.header.set_add_format(v1::MAP_FORMAT_PCD);
+    add.scan = pcd(pile());
+    v1::UpdateMapResponse r;
+    ASSERT_TRUE(update(api, add, &r).ok());
+    for (uint64_t seed : {1, 2, 3}) {
+      v1::PlanResponse p;
+      ASSERT_TRUE(api.plan(plan_request(id, "PS3", seed), &p).ok());
+      planned[seed - 1] = waypoints(p);
+    }
+    server.stop();  // after the saves queued (a graceful stop finishes them)
+  }
+  // Version 2 saved beside the map file (the tiles the pile changed written anew), version 1's
+  // description gone.
+  const std::string tiles = data() + "/maps/" + id + ".tiles";
+  ASSERT_TRUE(fs::exists(tiles + "/meta.v2.bin"));
+  EXPECT_FALSE(fs::exists(tiles + "/meta.v1.bin"));
+  std::size_t v2_tiles = 0;
+  for (const auto& f : fs::directory_iterator(tiles))
+    v2_tiles += f.path().filename().string().rfind("tile_", 0) == 0 && f.path().filename().string().find(".v2.bin") != std::string::npos;
+  EXPECT_GT(v2_tiles, 0u);
+
+  test::ServerProcess server(data());
+  Api api(server);
+  for (uint64_t seed : {1, 2, 3}) {
+    v1::PlanResponse p;
+    ASSERT_TRUE(api.plan(plan_request(id, "PS3", seed), &p).ok());
+    EXPECT_EQ(p.map_version(), 2u);
+    EXPECT_EQ(waypoints(p), planned[seed - 1]) << "seed " << seed;
+  }
+  const std::string metrics = metrics_text(server.metrics_port());
+  EXPECT_NE(metrics.find("muons_map_loads{from=\"tiles\"} 1"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("muons_map_loads{from=\"points\"} 0"), std::string::npos) << metrics;
+  // An update of the opened map is made from it, where the edit reached; a deleted map's tiles go.
+  Update rm;
+  rm.header.set_map(id);
+  *rm.header.add_remove() = box(2.5, -10.5, 5.5, 0);
+  v1::UpdateMapResponse r3;
+  ASSERT_TRUE(update(api, rm, &r3).ok());
+  EXPECT_TRUE(r3.incremental()) << r3.rebuilt_whole_because();
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  v1::DeleteMapRequest del;
+  del.set_map(id);
+  v1::DeleteMapResponse gone;
+  ASSERT_TRUE(api.stub->DeleteMap(&ctx, del, &gone).ok());
+  server.stop();
+  EXPECT_FALSE(fs::exists(tiles));
+}
+
 TEST_F(MapUpdateTest, AScanFromItsSensorClearsThePileItsBeamsPassThrough) {
   test::ServerProcess server(data());
   Api api(server);

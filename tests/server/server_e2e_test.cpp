@@ -1427,15 +1427,7 @@ TEST_F(ServerTest, ServesPrometheusMetrics) {
   const std::string id = upload_field(api);
   v1::PlanResponse resp;
   ASSERT_TRUE(api.plan(plan_request(id), &resp).ok());
-  // A plain HTTP GET over a loopback socket.
-  const std::string cmd = "exec 3<>/dev/tcp/127.0.0.1/" + std::to_string(server.metrics_port()) +
-                          "; printf 'GET /metrics HTTP/1.0\\r\\n\\r\\n' >&3; cat <&3";
-  FILE* p = popen(("bash -c \"" + cmd + "\"").c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string body;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof buf, p)) body.append(buf, n);
-  pclose(p);
+  const std::string body = metrics_text(server.metrics_port());
   EXPECT_NE(body.find("muons_requests_total{code=\"OK\",method=\"Plan\"} 1"), std::string::npos) << body;
   EXPECT_NE(body.find("muons_plans_total{outcome=\"success\"} 1"), std::string::npos);
   EXPECT_NE(body.find("muons_plan_duration_seconds_count 1"), std::string::npos);

@@ -84,6 +84,19 @@ struct Api {
 
 // On the paper's vehicle and planner (husky-paper): these tests are about the planner's and the
 // service's own behaviour; the default profile has its own test.
+// The server's Prometheus page, by a plain HTTP GET over loopback.
+inline std::string metrics_text(int port) {
+  const std::string cmd = "exec 3<>/dev/tcp/127.0.0.1/" + std::to_string(port) +
+                          "; printf 'GET /metrics HTTP/1.0\\r\\n\\r\\n' >&3; cat <&3";
+  FILE* p = popen(("bash -c \"" + cmd + "\"").c_str(), "r");
+  if (!p) return {};
+  std::string body;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, p)) body.append(buf, n);
+  pclose(p);
+  return body;
+}
+
 inline v1::PlanRequest plan_request(const std::string& map, const std::string& preset = "PS3", uint64_t seed = 1) {
   v1::PlanRequest r;
   r.set_map(map);

@@ -12,6 +12,8 @@
 
 namespace muons {
 
+struct MapFile;
+
 class DensityGrid {
  public:
   DensityGrid() = default;
@@ -49,6 +51,7 @@ class DensityGrid {
   bool same_cells(const DensityGrid& o) const;
 
  private:
+  friend struct MapFile;
   struct Level {
     float cell = 0;
     int nx = 0, ny = 0;

@@ -33,6 +33,16 @@ class SurfaceCaster {
   // t = tj * tiles_x + ti on this grid's tiles), new ones for the rest.
   SurfaceCaster(const SurfaceCaster& before, const ColumnGrid& grid, ArrayView<float> spacing, float factor,
                 const std::vector<uint8_t>& rebuild);
+  // Where each tile's discs reach, kept with a saved map so that opening it reads no point.
+  struct Extent {
+    float x0 = 0, y0 = 0, x1 = 0, y1 = 0, slack = 0, radius = 0;
+    uint64_t discs = 0;  // 0: the tile holds no point
+  };
+  std::vector<Extent> extents() const;  // one per tile, tj * tiles_x + ti
+  float disc_factor() const { return factor_; }
+  // No scene built and no point read: `extents` as extents() gave them for this grid and
+  // spacing (throws std::invalid_argument when their count or a tile's discs do not fit the grid).
+  SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const std::vector<Extent>& extents);
   ~SurfaceCaster();
   SurfaceCaster(const SurfaceCaster&) = delete;
   SurfaceCaster& operator=(const SurfaceCaster&) = delete;

@@ -4,6 +4,7 @@
 // Immutable once built, so many planners can share one map across threads.
 #include <memory>
 #include <optional>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,8 @@ struct SurfaceSample {
   std::optional<double> z;  // nullopt: no surface (hole or off the map)
 };
 
+struct MapFile;  // map_file.cpp: save() and open()
+
 class TerrainMap {
  public:
   // A map depends on its points, not their order. Throws InputError("points", ...) on too few
@@ -84,6 +87,20 @@ class TerrainMap {
   static std::shared_ptr<const TerrainMap> update(const TerrainMap& before, const PointTiles& points, const PointList& removed,
                                                   const PointList& added, const MapOptions& options = {},
                                                   const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
+
+  // Saves the map as `version` in the directory `dir` (created if need be): a file per 32 m
+  // tile with its points, normals, roughness, spacing and isolation (tile_T.vG.bin), and
+  // meta.vN.bin with the rest, written last; each file whole (fsync, then renamed into place).
+  // A map updated from `before`, which was saved or opened in `dir`, writes only the tiles it
+  // did not share with it and names before's files for the others.
+  void save(const std::string& dir, uint64_t version = 1, const TerrainMap* before = nullptr) const;
+  // The map save() wrote, bit for bit: the tiles' files mapped, not read, so a query pages in
+  // only the tiles it asks and opening costs the size of meta.vN.bin. Throws
+  // std::runtime_error naming the file on a missing, short or foreign one.
+  static std::shared_ptr<const TerrainMap> open(const std::string& dir, uint64_t version = 1);
+  // Removes from `dir` every other version's meta file and every tile file `version` does not
+  // name (files an open map maps stay readable through it).
+  static void keep_saved(const std::string& dir, uint64_t version);
 
   // Points, normals and roughness by the index the grid gives (its tiled layout leaves gaps:
   // visit the points with for_each_point or the grid's columns).
@@ -116,7 +133,8 @@ class TerrainMap {
                                      double max_rise, std::optional<double> z_from = {}) const;
 
  private:
-  TerrainMap() = default;
+  friend struct MapFile;
+  TerrainMap();  // a fresh id_
   static std::shared_ptr<const TerrainMap> build_whole(PointList points, const MapOptions& options,
                                                        const Eigen::Vector3d& origin, const std::string& why);
   // Indexed like grid_'s points, on pages the next version shares where an update did not reach.
@@ -132,6 +150,16 @@ class TerrainMap {
   bool thinned_ = false, resorted_ = false;
   DensityGrid density_;
   std::unique_ptr<SurfaceCaster> caster_;
+  // For save(): the version before's tile each of this map's tiles shares pages with (-1: its
+  // own), and where this map was saved or opened (the files a successor may name).
+  uint64_t id_ = 0, shares_with_ = 0;
+  std::vector<int32_t> shared_tile_;
+  struct Saved {
+    std::string dir;
+    std::vector<uint64_t> generation;  // per tile: the version whose file holds it (0: empty)
+  };
+  mutable std::mutex saved_mu_;
+  mutable std::shared_ptr<const Saved> saved_;
   MapStats stats_;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
 };

@@ -47,6 +47,10 @@ class TilePages {
   // Allocates the pages of [offset, offset + bytes) now, in one call (an array about to be
   // filled: cheaper than a fault a page); offset on a page.
   void populate(std::size_t offset, std::size_t bytes);
+  // Makes [offset, offset + bytes) the file `fd`'s [file_offset, ...), read-only and paged in
+  // when read (a saved map's tile: TerrainMap::open); offsets on pages. Such a range can be
+  // shared like fresh memory, and the kernel may drop its pages and read them again.
+  void map_file(std::size_t offset, int fd, std::size_t file_offset, std::size_t bytes);
   // Read-only from now on (and so are the pages other versions share from here).
   void seal();
 
@@ -84,6 +88,10 @@ class TileArray {
   }
   // Elements [at, at + n) about to be written: their pages allocated at once (at a multiple of kAlign).
   void populate(std::size_t at, std::size_t n) { pages_.populate(at * sizeof(T), n * sizeof(T)); }
+  // Elements [at, at + capacity_for(n)) become the file's bytes from file_offset (a page multiple).
+  void map_file(std::size_t at, int fd, std::size_t file_offset, std::size_t n) {
+    pages_.map_file(at * sizeof(T), fd, file_offset, capacity_for(n) * sizeof(T));
+  }
   void seal() { pages_.seal(); }
 
  private:

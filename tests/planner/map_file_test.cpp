@@ -1,0 +1,131 @@
+// TerrainMap::save and open: a saved map opens as the same map bit for bit, reading no point
+// until a query asks for it; an update of an opened map is the whole build's; a damaged
+// directory is refused naming the file.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <unistd.h>
+
+#include "muons/map_edit.hpp"
+#include "muons/point_tiles.hpp"
+#include "muons/random.hpp"
+#include "muons/synthetic_terrain.hpp"
+#include "muons/terrain_map.hpp"
+#include "same_map.hpp"
+#include "test_maps.hpp"
+
+namespace muons {
+namespace {
+
+PointList site(double size = 100) {
+  synthetic::RoughTerrainOptions o;
+  o.size = size;
+  o.seed = 6;
+  PointList pts = synthetic::rough_terrain(o);
+  const auto height = synthetic::rough_terrain_height(o);
+  Rng rng(3);  // stray returns: the map has outliers removed, and says so
+  for (int k = 0; k < 20; ++k) {
+    const float x = static_cast<float>(rng.uniform(-40, 40)), y = static_cast<float>(rng.uniform(-40, 40));
+    pts.emplace_back(x, y, static_cast<float>(height(x, y) + 2.5));
+  }
+  return pts;
+}
+
+long resident_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  long size = 0, resident = 0;
+  statm >> size >> resident;
+  return resident * sysconf(_SC_PAGESIZE);
+}
+
+std::uintmax_t directory_bytes(const std::string& dir) {
+  std::uintmax_t n = 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir)) n += f.file_size();
+  return n;
+}
+
+TEST(MapFile, ASavedMapOpensAsTheSameMapReadingNoPointUntilAsked) {
+  const PointList pts = site();
+  const auto built = TerrainMap::build(PointList(pts));
+  ASSERT_GT(built->stats().outliers_removed, 0u);
+  test::TempDir dir;
+  built->save(dir.file("map"));
+  const std::uintmax_t bytes = directory_bytes(dir.file("map"));
+  ASSERT_GT(bytes, 30u * pts.size());  // points, normals, roughness, spacing: 33 B a point
+
+  const long before = resident_bytes();
+  const auto opened = TerrainMap::open(dir.file("map"));
+  const long opening = resident_bytes() - before;
+  EXPECT_LT(opening, static_cast<long>(bytes / 20)) << "opening read the tiles";
+  EXPECT_EQ(opened->caster().tiles_ready(), 0u);
+  ASSERT_TRUE(opened->surface_z(0, 0));  // one cast: the tiles under it paged in, not the map
+  EXPECT_LT(resident_bytes() - before, static_cast<long>(bytes / 4));
+
+  EXPECT_EQ(opened->stats().points, built->stats().points);
+  EXPECT_EQ(opened->stats().thinned, built->stats().thinned);
+  EXPECT_EQ(opened->grid().runs().size(), built->grid().runs().size());
+  EXPECT_EQ(opened->grid().start(), built->grid().start());
+  test::expect_same_map(*opened, *built);
+}
+
+TEST(MapFile, AnUpdateOfAnOpenedMapIsTheWholeBuildsMap) {
+  const PointList pts = site(70);
+  test::TempDir dir;
+  TerrainMap::build(PointList(pts))->save(dir.file("map"));
+  const auto opened = TerrainMap::open(dir.file("map"));
+  MapEdit e;
+  e.remove = {{{{10, 10}, {16, 10}, {16, 16}, {10, 16}}, {}, {}}};
+  PointList removed;
+  const PointTiles edited = apply_edit(PointTiles(pts), e, nullptr, &removed);
+  const auto updated = TerrainMap::update(*opened, edited, removed, e.add);
+  ASSERT_TRUE(updated->stats().incremental) << updated->stats().rebuilt_whole_because;
+  EXPECT_GT(updated->stats().tiles_shared, 0u);  // pages of the opened files, mapped again
+  test::expect_same_map(*updated, *TerrainMap::build(edited.flatten()));
+  // Saved as version 2 beside version 1: only the tiles it did not share are written.
+  updated->save(dir.file("map"), 2, opened.get());
+  std::size_t written = 0, tiles = 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir.file("map")))
+    written += f.path().filename().string().rfind("tile_", 0) == 0 && f.path().filename().string().find(".v2.bin") != std::string::npos;
+  for (const auto& run : updated->grid().runs()) tiles += run.count > 0;
+  EXPECT_EQ(written, tiles - updated->stats().tiles_shared);
+  EXPECT_LT(written, tiles);
+  test::expect_same_map(*TerrainMap::open(dir.file("map"), 2), *updated);
+  // Version 1's own files go; version 2 still opens, whose shared tiles are version 1's files.
+  TerrainMap::keep_saved(dir.file("map"), 2);
+  EXPECT_THROW(TerrainMap::open(dir.file("map"), 1), std::runtime_error);
+  test::expect_same_map(*TerrainMap::open(dir.file("map"), 2), *updated);
+}
+
+TEST(MapFile, AMissingShortOrForeignFileIsRefusedNamingIt) {
+  test::TempDir dir;
+  const auto expect_refused = [&](const std::string& what) {
+    try {
+      TerrainMap::open(dir.file("map"));
+      ADD_FAILURE() << "opened a map with " << what;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  expect_refused("meta.v1.bin: cannot be read");
+  TerrainMap::build(site(40))->save(dir.file("map"));
+  ASSERT_NO_THROW(TerrainMap::open(dir.file("map")));
+  std::string tile;
+  for (const auto& f : std::filesystem::directory_iterator(dir.file("map")))
+    if (f.path().filename().string().rfind("tile_", 0) == 0) tile = f.path().string();
+  ASSERT_FALSE(tile.empty());
+  std::filesystem::resize_file(tile, std::filesystem::file_size(tile) - 4096);
+  expect_refused(std::filesystem::path(tile).filename().string() + ": not the size");
+  std::filesystem::remove(tile);
+  expect_refused(std::filesystem::path(tile).filename().string() + ": cannot be opened");
+  const std::string meta = dir.file("map") + "/meta.v1.bin";
+  std::filesystem::resize_file(meta, std::filesystem::file_size(meta) / 2);
+  expect_refused("meta.v1.bin: ");
+  { std::ofstream(meta, std::ios::binary) << "PLY\nnot a map"; }
+  expect_refused("not a saved muons map");
+}
+
+}  // namespace
+}  // namespace muons
