@@ -100,6 +100,16 @@ Timed update(v1::PlanningService::Stub& stub, const v1::MapUpdateHeader& header,
   return t;
 }
 
+uint64_t get_version(v1::PlanningService::Stub& stub, const std::string& map) {
+  grpc::ClientContext ctx;
+  v1::GetMapRequest r;
+  r.set_map(map);
+  v1::MapInfo info;
+  const grpc::Status st = stub.GetMap(&ctx, r, &info);
+  if (!st.ok()) throw std::runtime_error("GetMap failed: " + st.error_message());
+  return info.version();
+}
+
 v1::PlanResponse plan(v1::PlanningService::Stub& stub, const std::string& map, const bench::Mission& m) {
   v1::PlanRequest r;
   r.set_map(map);
@@ -219,11 +229,35 @@ int main(int argc, char** argv) {
       v_last = apply_edit(v_last, e);
     }
     bool equal_more = true;
+    const v1::PlanResponse after_rm_last = plan(*stub, id, m);  // the latest version's
     if (more > 0) {
-      const v1::PlanResponse after_more = plan(*stub, id, m);
+      const v1::PlanResponse& after_more = after_rm_last;
       const Timed whole_last = upload(*stub, "whole-last", pcd_bytes(v_last, work + "/last.pcd"));
       equal_more = same_path(after_more, plan(*stub, whole_last.info.id(), m));
     }
+    // A restarted server's first plan on the map: its latest version opened from the tiles
+    // saved beside it, against ingesting its points again (the tiles removed first).
+    const std::vector<std::string> flags = {"--max-points", "200000000", "--max-upload-bytes", "4000000000"};
+    const uint64_t latest = get_version(*stub, id);
+    const std::string saved = work + "/data/maps/" + id + ".tiles/meta.v" + std::to_string(latest) + ".bin";
+    for (int k = 0; k < 1200 && !std::filesystem::exists(saved); ++k)  // saved after the update's answer
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const auto first_plan_after_restart = [&](bool keep_tiles, bool* same) {
+      server.stop();
+      if (!keep_tiles) std::filesystem::remove_all(work + "/data/maps/" + id + ".tiles");
+      test::ServerProcess again(work + "/data", flags);
+      auto s2 = v1::PlanningService::NewStub(again.channel());
+      const auto t = Clock::now();
+      const v1::PlanResponse p = plan(*s2, id, m);
+      const double ms = ms_since(t);
+      *same = same_path(p, after_rm_last);
+      again.stop();
+      return ms;
+    };
+    std::fprintf(stderr, "bench: restarting the server...\n");
+    bool same_opened = false, same_ingested = false;
+    const double restart_opened = first_plan_after_restart(true, &same_opened);
+    const double restart_ingested = first_plan_after_restart(false, &same_ingested);
     const auto median = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());
       return v.empty() ? 0.0 : v[v.size() / 2];
@@ -274,6 +308,10 @@ int main(int argc, char** argv) {
        << "First plan after the upload, on tiles whose Embree scenes no cast had built (35 m, PS3, husky-paper): "
        << fmt(first_plan_cold, 0) << " ms; after the scan: " << fmt(first_plan_add, 0) << " ms. Initial upload: "
        << fmt(base.ms, 0) << " ms. Before each later scan a 24 m plan across where it lands.\n\n"
+       << "A restarted server's first plan on the map (its latest version): **" << fmt(restart_opened, 0)
+       << " ms** opened from the tiles saved beside it, " << fmt(restart_ingested, 0)
+       << " ms ingesting its points again (" << fmt(restart_opened / restart_ingested, 3) << " x); the same path as before "
+       << "the restart: " << (same_opened && same_ingested ? "yes" : "NO") << ".\n\n"
        << "The scan's update in process (TerrainMap::update, no RPC):\n\n"
        << "| run | apply_edit | update | layout passes and the tiles written | normals and roughness | "
           "Embree tiles | tiles on the version before's pages | memory the version adds (Shmem) |\n"

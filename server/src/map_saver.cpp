@@ -1,5 +1,9 @@
 #include "map_saver.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <utility>
 
@@ -32,6 +36,11 @@ void MapSaver::wait_idle() {
 }
 
 void MapSaver::run() {
+  // Behind plans and updates, on the CPU and the disk: saving is never what a client waits for.
+  const auto tid = static_cast<id_t>(syscall(SYS_gettid));
+  setpriority(PRIO_PROCESS, tid, 10);
+  constexpr int kWhoProcess = 1, kClassBestEffort = 2, kClassShift = 13, kLowest = 7;  // linux/ioprio.h
+  syscall(SYS_ioprio_set, kWhoProcess, static_cast<int>(tid), (kClassBestEffort << kClassShift) | kLowest);
   for (;;) {
     Job job;
     {
