@@ -242,6 +242,21 @@ int main(int argc, char** argv) {
     const std::string saved = work + "/data/maps/" + id + ".tiles/meta.v" + std::to_string(latest) + ".bin";
     for (int k = 0; k < 1200 && !std::filesystem::exists(saved); ++k)  // saved after the update's answer
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    // A process's resident memory by kind (MB): anonymous, file pages, shared memory.
+    const auto resident = [](int pid) {
+      std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+      std::string key;
+      long kb = 0;
+      std::string out;
+      while (in >> key) {
+        if (key == "RssAnon:" || key == "RssFile:" || key == "RssShmem:") {
+          in >> kb;
+          out += (out.empty() ? "" : ", ") + key.substr(3, key.size() - 4) + " " + std::to_string(kb / 1024) + " MB";
+        }
+      }
+      return out;
+    };
+    std::string rss_opened, rss_ingested;
     const auto first_plan_after_restart = [&](bool keep_tiles, bool* same) {
       server.stop();
       if (!keep_tiles) std::filesystem::remove_all(work + "/data/maps/" + id + ".tiles");
@@ -251,6 +266,7 @@ int main(int argc, char** argv) {
       const v1::PlanResponse p = plan(*s2, id, m);
       const double ms = ms_since(t);
       *same = same_path(p, after_rm_last);
+      (keep_tiles ? rss_opened : rss_ingested) = resident(again.pid());
       again.stop();
       return ms;
     };
@@ -311,7 +327,8 @@ int main(int argc, char** argv) {
        << "A restarted server's first plan on the map (its latest version): **" << fmt(restart_opened, 0)
        << " ms** opened from the tiles saved beside it, " << fmt(restart_ingested, 0)
        << " ms ingesting its points again (" << fmt(restart_opened / restart_ingested, 3) << " x); the same path as before "
-       << "the restart: " << (same_opened && same_ingested ? "yes" : "NO") << ".\n\n"
+       << "the restart: " << (same_opened && same_ingested ? "yes" : "NO") << ". The server's resident memory after that plan: "
+       << rss_opened << " (opened); " << rss_ingested << " (ingested).\n\n"
        << "The scan's update in process (TerrainMap::update, no RPC):\n\n"
        << "| run | apply_edit | update | layout passes and the tiles written | normals and roughness | "
           "Embree tiles | tiles on the version before's pages | memory the version adds (Shmem) |\n"

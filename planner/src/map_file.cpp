@@ -144,7 +144,7 @@ std::size_t tile_file_bytes(uint32_t count) {
 
 struct MapFile {
   static void save(const TerrainMap& m, const std::string& dir, uint64_t version, const TerrainMap* before);
-  static std::shared_ptr<const TerrainMap> open(const std::string& dir, uint64_t version);
+  static std::shared_ptr<const TerrainMap> open(const std::string& dir, uint64_t version, const TerrainMap* saved_from);
 };
 
 void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version, const TerrainMap* before) {
@@ -159,6 +159,7 @@ void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version
   }
   auto saved = std::make_shared<TerrainMap::Saved>();
   saved->dir = dir;
+  saved->version = version;
   saved->generation.assign(g.runs().size(), 0);
   // Tiles first, the description last: a directory with meta.vN.bin holds every tile it names.
   std::vector<char> buf;
@@ -238,11 +239,12 @@ void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version
   m.saved_ = std::move(saved);
 }
 
-std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t version) {
+std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t version, const TerrainMap* saved_from) {
   Reader r = read_meta(dir, version);
   const std::string& meta = r.path();
   auto saved = std::make_shared<TerrainMap::Saved>();
   saved->dir = dir;
+  saved->version = version;
   saved->generation = r.get_vector<uint64_t>(uint64_t{1} << 24);
 
   std::shared_ptr<TerrainMap> m(new TerrainMap());
@@ -348,6 +350,15 @@ std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t
     damaged(meta, e.what());
   }
   if (!r.at_end()) damaged(meta, "more bytes than it describes");
+  if (saved_from) {  // the very map written as this version: its scenes are this map's
+    std::shared_ptr<const TerrainMap::Saved> was;
+    {
+      std::lock_guard<std::mutex> lock(saved_from->saved_mu_);
+      was = saved_from->saved_;
+    }
+    if (was && was->dir == dir && was->version == version && was->generation == saved->generation)
+      m->caster_->share_built(*saved_from->caster_);
+  }
   m->saved_ = std::move(saved);
   return m;
 }
@@ -356,8 +367,8 @@ void TerrainMap::save(const std::string& dir, uint64_t version, const TerrainMap
   MapFile::save(*this, dir, version, before);
 }
 
-std::shared_ptr<const TerrainMap> TerrainMap::open(const std::string& dir, uint64_t version) {
-  return MapFile::open(dir, version);
+std::shared_ptr<const TerrainMap> TerrainMap::open(const std::string& dir, uint64_t version, const TerrainMap* saved_from) {
+  return MapFile::open(dir, version, saved_from);
 }
 
 void TerrainMap::keep_saved(const std::string& dir, uint64_t version) {

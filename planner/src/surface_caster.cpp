@@ -112,6 +112,17 @@ std::vector<SurfaceCaster::Extent> SurfaceCaster::extents() const {
   return out;
 }
 
+void SurfaceCaster::share_built(const SurfaceCaster& same) {
+  if (same.tiles_x_ != tiles_x_ || same.tiles_y_ != tiles_y_ || same.factor_ != factor_) return;
+  for (std::size_t t = 0; t < slots_.size(); ++t) {
+    const Slot* a = slots_[t].get();
+    const Slot* b = same.slots_[t].get();
+    if (a && b && b->ready.load(std::memory_order_acquire) && a->x0 == b->x0 && a->y0 == b->y0 && a->x1 == b->x1 &&
+        a->y1 == b->y1 && a->slack == b->slack && a->radius == b->radius && a->discs == b->discs)
+      slots_[t] = same.slots_[t];
+  }
+}
+
 SurfaceCaster::~SurfaceCaster() = default;
 
 void SurfaceCaster::lay_out(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const SurfaceCaster* before,

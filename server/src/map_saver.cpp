@@ -9,8 +9,8 @@
 
 namespace muons::server {
 
-MapSaver::MapSaver(std::function<bool(const std::string& id)> wanted)
-    : wanted_(std::move(wanted)), thread_([this] { run(); }) {}
+MapSaver::MapSaver(std::function<bool(const std::string& id)> wanted, Saved saved)
+    : wanted_(std::move(wanted)), saved_callback_(std::move(saved)), thread_([this] { run(); }) {}
 
 MapSaver::~MapSaver() {
   {
@@ -56,6 +56,7 @@ void MapSaver::run() {
         job.map->save(job.dir, job.version, job.before.get());
         TerrainMap::keep_saved(job.dir, job.version);
         ++saved_;
+        saved_callback_(job.id, job.dir, job.version, job.map);
       }
       if (!wanted_(job.id)) std::filesystem::remove_all(job.dir);  // deleted meanwhile
     } catch (const std::exception&) {

@@ -3,7 +3,8 @@
 // update that made them is durable and acknowledged: the saved tiles are a cache beside the
 // map file and its update log (which stay the record), so that a map evicted from memory or a
 // restarted server opens them (TerrainMap::open) instead of ingesting the points again. A
-// save that fails leaves the map to be ingested, nothing else.
+// save that fails leaves the map to be ingested, nothing else. Once saved, `saved` is told,
+// so that the map in memory can become the one on its files (pages the kernel may drop).
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -20,8 +21,11 @@ namespace muons::server {
 
 class MapSaver {
  public:
-  // `wanted(id)`: whether the map still exists (a deleted map's tiles are removed, not kept).
-  explicit MapSaver(std::function<bool(const std::string& id)> wanted);
+  // `wanted(id)`: whether the map still exists (a deleted map's tiles are removed, not kept);
+  // `saved(id, dir, version, map)`: after a save succeeded.
+  using Saved = std::function<void(const std::string& id, const std::string& dir, uint64_t version,
+                                   const std::shared_ptr<const TerrainMap>& map)>;
+  MapSaver(std::function<bool(const std::string& id)> wanted, Saved saved);
   ~MapSaver();  // saves what is queued, then stops
   MapSaver(const MapSaver&) = delete;
   MapSaver& operator=(const MapSaver&) = delete;
@@ -42,6 +46,7 @@ class MapSaver {
   };
   void run();
   std::function<bool(const std::string&)> wanted_;
+  Saved saved_callback_;
   std::mutex mu_;
   std::condition_variable cv_, idle_;
   std::deque<Job> jobs_;

@@ -194,10 +194,16 @@ MapKey parse_map_key(const std::string& key) {
 }
 
 MapStore::MapStore(std::string data_dir, StoreLimits limits)
-    : dir_(std::move(data_dir)), limits_(limits), saver_([this](const std::string& id) {
-        std::lock_guard<std::mutex> lock(mu_);
-        return entries_.count(id) > 0;
-      }) {
+    : dir_(std::move(data_dir)),
+      limits_(limits),
+      saver_(
+          [this](const std::string& id) {
+            std::lock_guard<std::mutex> lock(mu_);
+            return entries_.count(id) > 0;
+          },
+          [this](const std::string& id, const std::string& dir, uint64_t version, const std::shared_ptr<const TerrainMap>& map) {
+            use_saved(id, dir, version, map);
+          }) {
   make_dir(dir_);
   make_dir(dir_ + "/maps");
   make_dir(dir_ + "/tmp");
@@ -257,6 +263,28 @@ void MapStore::refresh_locked() {
 
 std::string MapStore::map_path(const std::string& id) const { return dir_ + "/maps/" + id + ".pcd"; }
 std::string MapStore::tiles_dir(const std::string& id) const { return dir_ + "/maps/" + id + ".tiles"; }
+
+void MapStore::use_saved(const std::string& id, const std::string& dir, uint64_t version,
+                         const std::shared_ptr<const TerrainMap>& map) {
+  const auto held = [&] {
+    auto it = entries_.find(id);
+    return it != entries_.end() && it->second.map == map && it->second.record.version == version;
+  };
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!held()) return;  // evicted, updated or deleted meanwhile
+  }
+  // The same map, bit for bit, with the scenes casts built; its arrays now on the tiles' files
+  // (read again when dropped), not in memory that only this process can free.
+  std::shared_ptr<const TerrainMap> opened;
+  try {
+    opened = TerrainMap::open(dir, version, map.get());
+  } catch (const std::exception&) {
+    return;
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  if (held()) entries_.at(id).map = std::move(opened);
+}
 
 std::unique_ptr<MapUpload> MapStore::begin_upload(UploadHeader h) {
   if (h.name.empty() || h.name.size() > 128) throw InputError("header.name", "must be 1 to 128 characters");

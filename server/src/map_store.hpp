@@ -197,6 +197,8 @@ class MapStore {
   void refresh_locked();
   std::string map_path(const std::string& id) const;
   std::string tiles_dir(const std::string& id) const;
+  // After a save: the latest version in memory becomes the one mapped from its saved tiles.
+  void use_saved(const std::string& id, const std::string& dir, uint64_t version, const std::shared_ptr<const TerrainMap>& map);
   void add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map);
   void evict_locked();
   MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,

@@ -64,6 +64,16 @@ TEST(MapFile, ASavedMapOpensAsTheSameMapReadingNoPointUntilAsked) {
   ASSERT_TRUE(opened->surface_z(0, 0));  // one cast: the tiles under it paged in, not the map
   EXPECT_LT(resident_bytes() - before, static_cast<long>(bytes / 4));
 
+  // Opened beside the map it was saved from, it shares the scenes that map's casts built.
+  ASSERT_TRUE(built->surface_z(20, -20));
+  const std::size_t built_scenes = built->caster().tiles_ready();
+  ASSERT_GT(built_scenes, 0u);
+  EXPECT_EQ(TerrainMap::open(dir.file("map"), 1, built.get())->caster().tiles_ready(), built_scenes);
+  const auto other = TerrainMap::build(site(60));
+  other->save(dir.file("other"));
+  ASSERT_TRUE(other->surface_z(20, -20));
+  EXPECT_EQ(TerrainMap::open(dir.file("map"), 1, other.get())->caster().tiles_ready(), 0u) << "not the map saved";
+
   EXPECT_EQ(opened->stats().points, built->stats().points);
   EXPECT_EQ(opened->stats().thinned, built->stats().thinned);
   EXPECT_EQ(opened->grid().runs().size(), built->grid().runs().size());

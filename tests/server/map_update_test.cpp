@@ -3,6 +3,8 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <thread>
 
@@ -191,6 +193,19 @@ TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWo
       v1::PlanResponse p;
       ASSERT_TRUE(api.plan(plan_request(id, "PS3", seed), &p).ok());
       planned[seed - 1] = waypoints(p);
+    }
+    // Once saved, the map in memory is the one on its tiles' files (mapped by the server).
+    const auto maps_tiles = [&] {
+      std::ifstream maps("/proc/" + std::to_string(server.pid()) + "/maps");
+      const std::string text((std::istreambuf_iterator<char>(maps)), {});
+      return text.find(id + ".tiles/tile_") != std::string::npos;
+    };
+    for (int k = 0; k < 600 && !maps_tiles(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_TRUE(maps_tiles());
+    for (uint64_t seed : {1, 2, 3}) {
+      v1::PlanResponse p;
+      ASSERT_TRUE(api.plan(plan_request(id, "PS3", seed), &p).ok());
+      EXPECT_EQ(waypoints(p), planned[seed - 1]) << "seed " << seed << ", on the tiles";
     }
     server.stop();  // after the saves queued (a graceful stop finishes them)
   }

@@ -68,6 +68,7 @@ class ServerProcess {
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int metrics_port() const { return metrics_port_; }
+  int pid() const { return pid_; }
   const std::string& log_path() const { return log_; }
   std::shared_ptr<grpc::Channel> channel() const {
     return grpc::CreateChannel(address(), grpc::InsecureChannelCredentials());

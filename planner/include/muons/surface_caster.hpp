@@ -40,6 +40,9 @@ class SurfaceCaster {
   };
   std::vector<Extent> extents() const;  // one per tile, tj * tiles_x + ti
   float disc_factor() const { return factor_; }
+  // Shares `same`'s built scenes for the tiles whose extents are this caster's: `same` must be a
+  // caster of the same points and spacing (the map in memory that a saved map was written from).
+  void share_built(const SurfaceCaster& same);
   // No scene built and no point read: `extents` as extents() gave them for this grid and
   // spacing (throws std::invalid_argument when their count or a tile's discs do not fit the grid).
   SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, float factor, const std::vector<Extent>& extents);

@@ -96,8 +96,11 @@ class TerrainMap {
   void save(const std::string& dir, uint64_t version = 1, const TerrainMap* before = nullptr) const;
   // The map save() wrote, bit for bit: the tiles' files mapped, not read, so a query pages in
   // only the tiles it asks and opening costs the size of meta.vN.bin. Throws
-  // std::runtime_error naming the file on a missing, short or foreign one.
-  static std::shared_ptr<const TerrainMap> open(const std::string& dir, uint64_t version = 1);
+  // std::runtime_error naming the file on a missing, short or foreign one. `saved_from`: the
+  // map in memory that save() wrote as this version, whose built Embree scenes the opened map
+  // then shares (ignored when it is not that map).
+  static std::shared_ptr<const TerrainMap> open(const std::string& dir, uint64_t version = 1,
+                                                const TerrainMap* saved_from = nullptr);
   // Removes from `dir` every other version's meta file and every tile file `version` does not
   // name (files an open map maps stay readable through it).
   static void keep_saved(const std::string& dir, uint64_t version);
@@ -156,6 +159,7 @@ class TerrainMap {
   std::vector<int32_t> shared_tile_;
   struct Saved {
     std::string dir;
+    uint64_t version = 0;
     std::vector<uint64_t> generation;  // per tile: the version whose file holds it (0: empty)
   };
   mutable std::mutex saved_mu_;
