@@ -83,6 +83,13 @@ class MapUpdateTest : public ::testing::Test {
     return info.id();
   }
   std::string pcd(const PointList& pts) { return encoded(pts, CloudFormat::Pcd, dir); }
+  Update adds_pile(const std::string& id) {  // the pile, as a scan
+    Update u;
+    u.header.set_map(id);
+    u.header.set_add_format(v1::MAP_FORMAT_PCD);
+    u.scan = pcd(pile());
+    return u;
+  }
 };
 
 TEST_F(MapUpdateTest, AScanAndARemovedBoxAreNewVersionsThatPlanAsTheSamePointsUploadedWhole) {
@@ -96,10 +103,7 @@ TEST_F(MapUpdateTest, AScanAndARemovedBoxAreNewVersionsThatPlanAsTheSamePointsUp
   EXPECT_EQ(get(api, id).version(), 1u);
 
   // Version 2: the pile, added as a scan.
-  Update add;
-  add.header.set_map(id);
-  add.header.set_add_format(v1::MAP_FORMAT_PCD);
-  add.scan = pcd(pile());
+  const Update add = adds_pile(id);
   v1::UpdateMapResponse r2;
   grpc::Status st = update(api, add, &r2);
   ASSERT_TRUE(st.ok()) << st.error_message();
@@ -183,10 +187,7 @@ TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWo
     test::ServerProcess server(data());
     Api api(server);
     id = upload(api, field_points());
-    Update add;
-    add.header.set_map(id);
-    add.header.set_add_format(v1::MAP_FORMAT_PCD);
-    add.scan = pcd(pile());
+    const Update add = adds_pile(id);
     v1::UpdateMapResponse r;
     ASSERT_TRUE(update(api, add, &r).ok());
     for (uint64_t seed : {1, 2, 3}) {
@@ -407,10 +408,7 @@ TEST_F(MapUpdateTest, APlanRunningAcrossAnUpdateKeepsTheVersionItStartedOn) {
   v1::PlanResponse during;
   std::thread planner([&] { EXPECT_TRUE(api.plan(slow, &during).ok()); });
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
-  Update u;
-  u.header.set_map(id);
-  u.header.set_add_format(v1::MAP_FORMAT_PCD);
-  u.scan = pcd(pile());
+  const Update u = adds_pile(id);
   v1::UpdateMapResponse r;
   ASSERT_TRUE(update(api, u, &r).ok());
   planner.join();
@@ -430,10 +428,7 @@ TEST_F(MapUpdateTest, ReplicasOnOneDirectorySeeEachOthersVersionsAndNeverWriteTh
   test::ServerProcess a(data()), b(data());
   Api api_a(a), api_b(b);
   const std::string id = upload(api_a, field_points());
-  Update u;
-  u.header.set_map(id);
-  u.header.set_add_format(v1::MAP_FORMAT_PCD);
-  u.scan = pcd(pile());
+  const Update u = adds_pile(id);
   v1::UpdateMapResponse r;
   ASSERT_TRUE(update(api_a, u, &r).ok());
   EXPECT_EQ(get(api_b, id).version(), 2u);
