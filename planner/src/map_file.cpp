@@ -29,6 +29,12 @@ namespace {
 constexpr char kMagic[8] = {'M', 'U', 'O', 'N', 'S', 'M', 'A', 'P'};
 constexpr uint32_t kFormat = 1;
 
+uint64_t fnv1a(const char* p, std::size_t n) {
+  uint64_t h = 1469598103934665603ull;
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 1099511628211ull;
+  return h;
+}
+
 [[noreturn]] void damaged(const std::string& path, const std::string& what) {
   throw std::runtime_error("map file " + path + ": " + what);
 }
@@ -51,6 +57,7 @@ class Writer {
     for (int k = 0; k < 3; ++k) put(b.max[k]);
   }
   const std::vector<char>& bytes() const { return bytes_; }
+  void seal() { put(fnv1a(bytes_.data(), bytes_.size())); }  // the sum of all before it, last
 
  private:
   std::vector<char> bytes_;
@@ -123,6 +130,13 @@ Reader read_meta(const std::string& dir, uint64_t version) {
   std::ifstream in(meta, std::ios::binary);
   if (!in) throw std::runtime_error("map file " + meta + ": cannot be read");
   bytes.assign(std::istreambuf_iterator<char>(in), {});
+  for (std::size_t k = 0; k < sizeof kMagic; ++k)
+    if (k >= bytes.size() || bytes[k] != kMagic[k]) damaged(meta, "not a saved muons map");
+  uint64_t sum = 0;
+  if (bytes.size() < sizeof kMagic + sizeof sum) damaged(meta, "ends early");
+  std::memcpy(&sum, bytes.data() + bytes.size() - sizeof sum, sizeof sum);
+  if (sum != fnv1a(bytes.data(), bytes.size() - sizeof sum)) damaged(meta, "its checksum does not match (torn or changed)");
+  bytes.resize(bytes.size() - sizeof sum);
   Reader r(std::move(bytes), meta);
   for (char c : kMagic)
     if (r.get<char>() != c) damaged(meta, "not a saved muons map");
@@ -234,6 +248,7 @@ void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version
   w.put(m.caster_->disc_factor());
   static_assert(std::is_trivially_copyable_v<SurfaceCaster::Extent>);
   w.put_vector(m.caster_->extents());
+  w.seal();
   write_file(dir + "/" + meta_name(version), w.bytes().data(), w.bytes().size());
   std::lock_guard<std::mutex> lock(m.saved_mu_);
   m.saved_ = std::move(saved);
@@ -280,7 +295,20 @@ std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t
       damaged(meta, "a tile's run off the points");
   }
   std::vector<uint32_t> start = r.get_vector<uint32_t>(lattice.columns() + 1);
-  if (start.size() != lattice.columns() + 1) damaged(meta, "not one start per column");
+  if (start.size() != lattice.columns() + 1 || start.front() != 0) damaged(meta, "not one start per column");
+  for (std::size_t c = 0; c + 1 < start.size(); ++c)
+    if (start[c + 1] < start[c]) damaged(meta, "column starts that go back");
+  // Each tile's columns hold exactly its run's points: no query reads past a run.
+  const int tiles_x = ColumnGrid::tiles_along(lattice.nx);
+  for (std::size_t t = 0; t < runs.size(); ++t) {
+    const ColumnGrid::TileColumns tc = ColumnGrid::tile_columns(static_cast<int>(t % tiles_x), static_cast<int>(t / tiles_x), lattice);
+    uint64_t n = 0;
+    for (int j = tc.j0; j < tc.j1; ++j) {
+      const std::size_t row = static_cast<std::size_t>(j) * lattice.nx;
+      n += start[row + tc.i1] - start[row + tc.i0];
+    }
+    if (n != runs[t].count) damaged(meta, "a tile's columns hold another number of points than its run");
+  }
 
   // The arrays: each tile's run mapped from its file, in place.
   auto points = std::make_shared<TileArray<Point>>(index_end);
@@ -338,6 +366,7 @@ std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t
   if (d.base_.spacing.size() != cells || d.base_.occupied.size() != cells) damaged(meta, "the density cells");
   d.spacing_steps_ = r.get_vector<float>(cells + 1);
   d.cells_up_to_ = r.get_vector<uint32_t>(cells + 1);
+  if (d.spacing_steps_.size() != d.cells_up_to_.size()) damaged(meta, "the density steps");
   d.median_ = r.get<float>(), d.x0_ = r.get<float>(), d.y0_ = r.get<float>();
   d.base_cell_ = r.get<float>(), d.min_count_ = r.get<int>();
 

@@ -131,6 +131,12 @@ TEST(MapFile, AMissingShortOrForeignFileIsRefusedNamingIt) {
   std::filesystem::remove(tile);
   expect_refused(std::filesystem::path(tile).filename().string() + ": cannot be opened");
   const std::string meta = dir.file("map") + "/meta.v1.bin";
+  {
+    std::fstream f(meta, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(std::filesystem::file_size(meta) / 2));
+    f.put('\x5a');  // one byte changed in the middle (a column start, a density count...)
+  }
+  expect_refused("meta.v1.bin: its checksum does not match");
   std::filesystem::resize_file(meta, std::filesystem::file_size(meta) / 2);
   expect_refused("meta.v1.bin: ");
   { std::ofstream(meta, std::ios::binary) << "PLY\nnot a map"; }
