@@ -38,6 +38,9 @@ struct Rock { double x, y, radius, height; };
 struct RoughTerrain {
   std::vector<Wave> waves;
   std::vector<Mound> mounds;
+  // Mounds by 12 m bucket (a mound reaches under 4 sigma < 12 m), each bucket's in their order.
+  std::unordered_map<int64_t, std::vector<uint32_t>> mound_cells;
+  static constexpr double kMoundCell = 12.0;
   std::unordered_map<int64_t, std::vector<Rock>> rock_cells;  // 4 m buckets
   static constexpr double kRockCell = 4.0;
 
@@ -46,7 +49,17 @@ struct RoughTerrain {
   double operator()(double x, double y) const {
     double z = 0;
     for (const Wave& w : waves) z += w.amp * std::cos(w.kx * x + w.ky * y + w.phase);
-    for (const Mound& m : mounds) {
+    // The mounds near enough, summed in their own order: the sum over all of them, bit for bit
+    // (the others add nothing), without visiting a site's thousands.
+    thread_local std::vector<uint32_t> near;
+    near.clear();
+    const long mi = static_cast<long>(std::floor(x / kMoundCell)), mj = static_cast<long>(std::floor(y / kMoundCell));
+    for (long j = mj - 1; j <= mj + 1; ++j)
+      for (long i = mi - 1; i <= mi + 1; ++i)
+        if (auto it = mound_cells.find(key(i, j)); it != mound_cells.end()) near.insert(near.end(), it->second.begin(), it->second.end());
+    std::sort(near.begin(), near.end());
+    for (uint32_t k : near) {
+      const Mound& m = mounds[k];
       const double d2 = (x - m.x) * (x - m.x) + (y - m.y) * (y - m.y);
       if (d2 < 16 * m.sigma * m.sigma) z += m.height * std::exp(-d2 / (2 * m.sigma * m.sigma));
     }
@@ -90,6 +103,9 @@ Heightfield rough_terrain_height(const RoughTerrainOptions& o) {
   for (int n = 0, tries = 0; n < mounds && tries < 100 * mounds; ++tries) {
     Mound m{rng.uniform(-half, half), rng.uniform(-half, half), rng.uniform(1.5, 3.0), rng.uniform(1.5, 3.0)};
     if (!clear_of(m.x, m.y, 2.5 * m.sigma)) continue;
+    t->mound_cells[RoughTerrain::key(static_cast<long>(std::floor(m.x / RoughTerrain::kMoundCell)),
+                                     static_cast<long>(std::floor(m.y / RoughTerrain::kMoundCell)))]
+        .push_back(static_cast<uint32_t>(t->mounds.size()));
     t->mounds.push_back(m);
     ++n;
   }
