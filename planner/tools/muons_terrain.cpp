@@ -18,6 +18,8 @@ Writes a procedural rough terrain (rolling base, steep mounds, rocks) as a point
   --mounds N          steep mounds (default size^2/250)
   --rocks N           rocks (default size^2/25)
   --keep-clear X,Y[,R]  no mounds or rocks within R (default 3) m of (X, Y); repeatable
+  --sample M          sample only the central M x M m of the --size terrain (the same surface:
+                      a small map of a site, to compare plans on the two)
 )";
 }
 
@@ -29,7 +31,7 @@ int main(int argc, char** argv) {
       std::cout << kUsage;
       return 0;
     }
-    cli::Args args(argc, argv, {"out", "size", "spacing", "seed", "relief", "mounds", "rocks", "keep-clear"}, {});
+    cli::Args args(argc, argv, {"out", "size", "spacing", "seed", "relief", "mounds", "rocks", "keep-clear", "sample"}, {});
     synthetic::RoughTerrainOptions o;
     const std::string out = args.require("out");
     if (auto v = args.get("size")) o.size = cli::parse_double("--size", *v);
@@ -47,10 +49,15 @@ int main(int argc, char** argv) {
     if (!(o.size > 0) || o.size > 2000) throw InputError("--size", "must be in (0, 2000] m");
     if (!(o.spacing >= 0.01)) throw InputError("--spacing", "must be >= 0.01 m");
     if ((o.size / o.spacing) * (o.size / o.spacing) > 2.0e8) throw InputError("--spacing", "gives more than 200 M points");
-    const PointList pts = synthetic::rough_terrain(o);
+    double sample = o.size;
+    if (auto v = args.get("sample")) sample = cli::parse_double("--sample", *v);
+    if (!(sample > 0) || sample > o.size) throw InputError("--sample", "must be in (0, --size] m");
+    const PointList pts = sample == o.size ? synthetic::rough_terrain(o)
+                                           : synthetic::sample_heightfield(-sample / 2, -sample / 2, sample / 2, sample / 2, o.spacing,
+                                                                           synthetic::rough_terrain_height(o), o.seed + 1);
     save_point_cloud(out, pts);
-    std::fprintf(stderr, "muons-terrain: wrote %zu points (%.0f x %.0f m at %.3f m, seed %llu) to %s\n", pts.size(),
-                 o.size, o.size, o.spacing, static_cast<unsigned long long>(o.seed), out.c_str());
+    std::fprintf(stderr, "muons-terrain: wrote %zu points (%.0f x %.0f m of a %.0f m terrain at %.3f m, seed %llu) to %s\n",
+                 pts.size(), sample, sample, o.size, o.spacing, static_cast<unsigned long long>(o.seed), out.c_str());
     return 0;
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-terrain: error: %s\n", e.what());
