@@ -49,6 +49,16 @@ execute_process(COMMAND ${TERRAIN} --out ${WORK}/bad.pcd --size 10 --keep-clear 
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--keep-clear: radius must be >= 0")
   message(FATAL_ERROR "negative --keep-clear radius: status ${rc}, stderr: ${err}")
 endif()
+execute_process(COMMAND ${TERRAIN} --out ${WORK}/bad.pcd --size 10 --sample 12 RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--sample: must be in \\(0, --size\\] m")
+  message(FATAL_ERROR "--sample beyond --size: status ${rc}, stderr: ${err}")
+endif()
+# --sample 10 of a 20 m terrain at 0.5 m: 21 x 21 points (raw xyz: 12 bytes each).
+execute_process(COMMAND ${TERRAIN} --out ${WORK}/part.xyz --size 20 --sample 10 --spacing 0.5 --seed 4 RESULT_VARIABLE rc)
+file(SIZE ${WORK}/part.xyz part_bytes)
+if(NOT rc EQUAL 0 OR NOT part_bytes EQUAL 5292)
+  message(FATAL_ERROR "--sample 10 of 20 m: status ${rc}, ${part_bytes} bytes")
+endif()
 # Goal tolerance: a goal whose footprint hangs over the map's edge fails TA (exit 1); with a
 # tolerance the plan ends on the nearest traversable pose and the JSON says why and where.
 # The paper's profile has none; the default (husky) has 1 m.
