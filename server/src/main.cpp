@@ -134,6 +134,9 @@ int main(int argc, char** argv) {
     server->Wait();
     waiter.join();
     server.reset();
+    // The maps are durable already; their tiles (a cache) are saved to the end, so that the
+    // next start opens them rather than ingesting.
+    store.wait_for_saves();
     log.info("stopped");
     // Every map is already durable on disk. Exit now rather than wait the seconds that
     // civetweb (metrics) and gRPC's background threads take to wind down in destructors.

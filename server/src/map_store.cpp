@@ -246,11 +246,14 @@ void MapStore::refresh_locked() {
   }
   for (auto it = entries_.begin(); it != entries_.end();)
     it = present.count(it->first) || it->second.loading.valid() ? std::next(it) : entries_.erase(it);
-  // Saved tiles of maps deleted (here while their save ran, or by a server that stopped).
+  // Saved tiles of maps deleted (here while their save ran, or by a server that stopped). The
+  // map file is looked for now, not in the listing above: another server's upload may have
+  // written its file and its tiles since.
   for (const std::string& f : list_dir(dir_ + "/maps")) {
     const std::size_t dot = f.rfind(".tiles");
-    if (dot != std::string::npos && dot + 6 == f.size() && !present.count(f.substr(0, dot)))
-      std::filesystem::remove_all(dir_ + "/maps/" + f);
+    if (dot == std::string::npos || dot + 6 != f.size() || std::filesystem::exists(map_path(f.substr(0, dot)))) continue;
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_ + "/maps/" + f, ignored);
   }
   // Versions from the update logs (an unreadable log is tried again on the map's next request).
   for (auto& [id, e] : entries_) {

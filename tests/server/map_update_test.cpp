@@ -246,6 +246,16 @@ TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWo
   ASSERT_TRUE(api.stub->DeleteMap(&ctx, del, &gone).ok());
   server.stop();
   EXPECT_FALSE(fs::exists(tiles));
+  // Tiles left by a map deleted while its save ran elsewhere go at the next start; a map's stay.
+  std::string kept;
+  {
+    test::ServerProcess s(data());
+    kept = upload(Api(s), field_points(), "kept");
+  }  // a graceful stop: its save is done
+  fs::create_directories(data() + "/maps/0123456789abcdef.tiles");
+  test::ServerProcess again(data());
+  EXPECT_FALSE(fs::exists(data() + "/maps/0123456789abcdef.tiles"));
+  EXPECT_TRUE(fs::exists(data() + "/maps/" + kept + ".tiles/meta.v1.bin"));
 }
 
 TEST_F(MapUpdateTest, AScanFromItsSensorClearsThePileItsBeamsPassThrough) {
