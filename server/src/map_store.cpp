@@ -126,10 +126,18 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes, uint64_t* b
   if (file_bytes != header_bytes + points * 12)
     throw std::runtime_error("size " + std::to_string(file_bytes) + " bytes, expected " +
                              std::to_string(header_bytes + points * 12));
-  std::vector<char> data(points * 12);
-  in.read(data.data(), static_cast<std::streamsize>(data.size()));
+  // The sum over the points in 1 MiB pieces (FNV-1a carries on from one to the next): a 100 M-point
+  // site is checked without holding its 1.2 GB.
+  std::vector<char> piece(1 << 20);
+  uint64_t sum = 1469598103934665603ull;
+  for (uint64_t left = uint64_t{points} * 12; left > 0;) {
+    const std::size_t n = static_cast<std::size_t>(std::min<uint64_t>(left, piece.size()));
+    if (!in.read(piece.data(), static_cast<std::streamsize>(n))) throw std::runtime_error("ends early");
+    sum = fnv1a64(piece.data(), n, sum);
+    left -= n;
+  }
   char want[17];
-  std::snprintf(want, sizeof want, "%016llx", static_cast<unsigned long long>(fnv1a64(data.data(), data.size())));
+  std::snprintf(want, sizeof want, "%016llx", static_cast<unsigned long long>(sum));
   if (kv["checksum"] != want) throw std::runtime_error("checksum mismatch");
   MapRecord r;
   try {
