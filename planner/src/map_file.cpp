@@ -21,19 +21,14 @@
 #include <vector>
 
 #include "muons/density_grid.hpp"
+#include "muons/hash.hpp"
 #include "muons/surface_caster.hpp"
 
 namespace muons {
 namespace {
 
 constexpr char kMagic[8] = {'M', 'U', 'O', 'N', 'S', 'M', 'A', 'P'};
-constexpr uint32_t kFormat = 1;
-
-uint64_t fnv1a(const char* p, std::size_t n) {
-  uint64_t h = 1469598103934665603ull;
-  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 1099511628211ull;
-  return h;
-}
+constexpr uint32_t kFormat = 2;  // 2: the runs derived from the column starts, not stored
 
 [[noreturn]] void damaged(const std::string& path, const std::string& what) {
   throw std::runtime_error("map file " + path + ": " + what);
@@ -57,7 +52,7 @@ class Writer {
     for (int k = 0; k < 3; ++k) put(b.max[k]);
   }
   const std::vector<char>& bytes() const { return bytes_; }
-  void seal() { put(fnv1a(bytes_.data(), bytes_.size())); }  // the sum of all before it, last
+  void seal() { put(fnv1a64(bytes_.data(), bytes_.size())); }  // the sum of all before it, last
 
  private:
   std::vector<char> bytes_;
@@ -135,7 +130,7 @@ Reader read_meta(const std::string& dir, uint64_t version) {
   uint64_t sum = 0;
   if (bytes.size() < sizeof kMagic + sizeof sum) damaged(meta, "ends early");
   std::memcpy(&sum, bytes.data() + bytes.size() - sizeof sum, sizeof sum);
-  if (sum != fnv1a(bytes.data(), bytes.size() - sizeof sum)) damaged(meta, "its checksum does not match (torn or changed)");
+  if (sum != fnv1a64(bytes.data(), bytes.size() - sizeof sum)) damaged(meta, "its checksum does not match (torn or changed)");
   bytes.resize(bytes.size() - sizeof sum);
   Reader r(std::move(bytes), meta);
   for (char c : kMagic)
@@ -222,15 +217,11 @@ void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version
   w.put(static_cast<uint64_t>(s.thinned));
   w.put(s.total_ms);
 
+  // The runs' places follow from the column starts (ColumnGrid::tile_runs); their bounds do not.
   w.put(g.lattice());
-  w.put(static_cast<uint64_t>(g.index_end()));
-  w.put(static_cast<uint64_t>(g.runs().size()));
-  for (const ColumnGrid::Run& r : g.runs()) {
-    w.put(r.begin);
-    w.put(r.count);
-    w.put_bounds(r.bounds);
-  }
   w.put_vector(g.start());
+  w.put(static_cast<uint64_t>(g.runs().size()));
+  for (const ColumnGrid::Run& r : g.runs()) w.put_bounds(r.bounds);
 
   const DensityGrid& d = m.density_;
   w.put(static_cast<uint64_t>(d.levels_.size()));
@@ -279,36 +270,22 @@ std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t
   s.total_ms = r.get<double>();
 
   const auto lattice = r.get<ColumnLattice>();
-  const auto index_end = r.get<uint64_t>();
-  if (lattice.nx <= 0 || lattice.ny <= 0 || lattice.columns() > (uint64_t{1} << 32) || index_end > (uint64_t{1} << 32))
-    damaged(meta, "a column lattice or point count out of range");
-  const auto run_count = r.get<uint64_t>();
-  if (run_count != static_cast<uint64_t>(ColumnGrid::tiles_along(lattice.nx)) * ColumnGrid::tiles_along(lattice.ny) ||
-      saved->generation.size() != run_count)
-    damaged(meta, "not one run per tile");
-  std::vector<ColumnGrid::Run> runs(run_count);
-  for (auto& run : runs) {
-    run.begin = r.get<uint32_t>();
-    run.count = r.get<uint32_t>();
-    run.bounds = r.get_bounds();
-    if (run.begin % TileArray<Point>::kAlign || run.begin + uint64_t{TileArray<Point>::capacity_for(run.count)} > index_end)
-      damaged(meta, "a tile's run off the points");
-  }
+  if (lattice.nx <= 0 || lattice.ny <= 0 || lattice.columns() > (uint64_t{1} << 32))
+    damaged(meta, "a column lattice out of range");
   std::vector<uint32_t> start = r.get_vector<uint32_t>(lattice.columns() + 1);
   if (start.size() != lattice.columns() + 1 || start.front() != 0) damaged(meta, "not one start per column");
   for (std::size_t c = 0; c + 1 < start.size(); ++c)
     if (start[c + 1] < start[c]) damaged(meta, "column starts that go back");
-  // Each tile's columns hold exactly its run's points: no query reads past a run.
-  const int tiles_x = ColumnGrid::tiles_along(lattice.nx);
-  for (std::size_t t = 0; t < runs.size(); ++t) {
-    const ColumnGrid::TileColumns tc = ColumnGrid::tile_columns(static_cast<int>(t % tiles_x), static_cast<int>(t / tiles_x), lattice);
-    uint64_t n = 0;
-    for (int j = tc.j0; j < tc.j1; ++j) {
-      const std::size_t row = static_cast<std::size_t>(j) * lattice.nx;
-      n += start[row + tc.i1] - start[row + tc.i0];
-    }
-    if (n != runs[t].count) damaged(meta, "a tile's columns hold another number of points than its run");
+  // Placed as every build places them: each tile's columns are exactly its run.
+  std::vector<ColumnGrid::Run> runs;
+  try {
+    runs = ColumnGrid::tile_runs(start, lattice);
+  } catch (const std::exception& e) {
+    damaged(meta, e.what());
   }
+  if (r.get<uint64_t>() != runs.size() || saved->generation.size() != runs.size()) damaged(meta, "not one run per tile");
+  for (auto& run : runs) run.bounds = r.get_bounds();
+  const std::size_t index_end = runs.back().begin + TileArray<Point>::capacity_for(runs.back().count);
 
   // The arrays: each tile's run mapped from its file, in place.
   auto points = std::make_shared<TileArray<Point>>(index_end);

@@ -56,10 +56,7 @@ struct SurfaceCaster::Tile {
 // Where a tile's discs reach, known before its scene is built: a cast asks only the tiles
 // whose discs can cover it, and builds no scene it does not need.
 struct SurfaceCaster::Slot {
-  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // centres +- radius, with a little slack
-  float slack = 0;
-  float radius = 0;  // its largest disc
-  std::size_t discs = 0;
+  Extent at;  // centres +- radius, with a little slack; the largest disc; how many
   std::mutex building;
   std::atomic<const Tile*> ready{nullptr};  // set once the scene is committed
   std::shared_ptr<const Tile> tile;          // owns it; shared by versions whose discs here are the same
@@ -97,18 +94,16 @@ SurfaceCaster::SurfaceCaster(const ColumnGrid& grid, ArrayView<float> spacing, f
     const Extent& e = extents[t];
     if (n != e.discs) throw std::invalid_argument("SurfaceCaster: a ray-cast tile's discs are not its columns' points");
     if (!n) continue;
-    auto slot = std::make_shared<Slot>();
-    slot->x0 = e.x0, slot->y0 = e.y0, slot->x1 = e.x1, slot->y1 = e.y1, slot->slack = e.slack;
-    slot->radius = e.radius, slot->discs = n;
+    slots_[t] = std::make_shared<Slot>();
+    slots_[t]->at = e;
     radius_ = std::max(radius_, e.radius);
-    slots_[t] = std::move(slot);
   }
 }
 
 std::vector<SurfaceCaster::Extent> SurfaceCaster::extents() const {
   std::vector<Extent> out(slots_.size());
   for (std::size_t t = 0; t < slots_.size(); ++t)
-    if (const Slot* s = slots_[t].get()) out[t] = {s->x0, s->y0, s->x1, s->y1, s->slack, s->radius, s->discs};
+    if (const Slot* s = slots_[t].get()) out[t] = s->at;
   return out;
 }
 
@@ -117,9 +112,7 @@ void SurfaceCaster::share_built(const SurfaceCaster& same) {
   for (std::size_t t = 0; t < slots_.size(); ++t) {
     const Slot* a = slots_[t].get();
     const Slot* b = same.slots_[t].get();
-    if (a && b && b->ready.load(std::memory_order_acquire) && a->x0 == b->x0 && a->y0 == b->y0 && a->x1 == b->x1 &&
-        a->y1 == b->y1 && a->slack == b->slack && a->radius == b->radius && a->discs == b->discs)
-      slots_[t] = same.slots_[t];
+    if (a && b && b->ready.load(std::memory_order_acquire) && a->at == b->at) slots_[t] = same.slots_[t];
   }
 }
 
@@ -162,30 +155,30 @@ void SurfaceCaster::lay_out(const ColumnGrid& grid, ArrayView<float> spacing, fl
   built_now_.store(0, std::memory_order_relaxed);  // counts the casts' builds from here
   radius_ = 0;
   for (const auto& s : slots_)
-    if (s) radius_ = std::max(radius_, s->radius);
+    if (s) radius_ = std::max(radius_, s->at.radius);
 }
 
 std::shared_ptr<SurfaceCaster::Slot> SurfaceCaster::extent(std::size_t t) const {
   const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
   const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_, kTileColumns);
   auto slot = std::make_shared<Slot>();
+  Extent& at = slot->at;
   float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = -x0, y1 = -x0;
   for (int j = j0; j < j1; ++j) {
     const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
     for (uint32_t k = grid_->column(row + i0).first, e = grid_->column(row + i1 - 1).second; k < e; ++k) {
       const Point& p = grid_->points()[k];
       const float r = spacing_[k] * factor_;
-      slot->radius = std::max(slot->radius, r);
+      at.radius = std::max(at.radius, r);
       x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
       y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
-      ++slot->discs;
+      ++at.discs;
     }
   }
-  if (slot->discs == 0) return nullptr;
+  if (at.discs == 0) return nullptr;
   // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
-  const float slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
-  slot->slack = slack;
-  slot->x0 = x0 - slack, slot->y0 = y0 - slack, slot->x1 = x1 + slack, slot->y1 = y1 + slack;
+  at.slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
+  at.x0 = x0 - at.slack, at.y0 = y0 - at.slack, at.x1 = x1 + at.slack, at.y1 = y1 + at.slack;
   return slot;
 }
 
@@ -210,7 +203,7 @@ std::shared_ptr<const SurfaceCaster::Tile> SurfaceCaster::build(const Slot& slot
   rtcSetSceneBuildQuality(tile->scene, RTC_BUILD_QUALITY_MEDIUM);
   RTCGeometry geom = rtcNewGeometry(device_->device, RTC_GEOMETRY_TYPE_DISC_POINT);
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
-                                                        4 * sizeof(float), slot.discs));
+                                                        4 * sizeof(float), slot.at.discs));
   std::size_t out = 0;
   for (int j = j0; j < j1; ++j) {
     const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
@@ -222,13 +215,13 @@ std::shared_ptr<const SurfaceCaster::Tile> SurfaceCaster::build(const Slot& slot
       v[4 * out + 3] = spacing_[k] * factor_;
     }
   }
-  tile->cell = std::max({1.0f, (slot.x1 - slot.x0) / 64, (slot.y1 - slot.y0) / 64});
-  tile->x0 = slot.x0, tile->y0 = slot.y0;
-  tile->nx = std::max(1, static_cast<int>(std::ceil((slot.x1 - slot.x0) / tile->cell)));
-  tile->ny = std::max(1, static_cast<int>(std::ceil((slot.y1 - slot.y0) / tile->cell)));
+  tile->cell = std::max({1.0f, (slot.at.x1 - slot.at.x0) / 64, (slot.at.y1 - slot.at.y0) / 64});
+  tile->x0 = slot.at.x0, tile->y0 = slot.at.y0;
+  tile->nx = std::max(1, static_cast<int>(std::ceil((slot.at.x1 - slot.at.x0) / tile->cell)));
+  tile->ny = std::max(1, static_cast<int>(std::ceil((slot.at.y1 - slot.at.y0) / tile->cell)));
   tile->reach.assign(static_cast<std::size_t>(tile->nx) * tile->ny, {});
-  const float slack = slot.slack;
-  for (std::size_t q = 0; q < slot.discs; ++q) {
+  const float slack = slot.at.slack;
+  for (std::size_t q = 0; q < slot.at.discs; ++q) {
     const float px = v[4 * q], py = v[4 * q + 1], pz = v[4 * q + 2], r = v[4 * q + 3];
     const auto cell_of = [&](float u, float origin, int count) {
       return std::clamp(static_cast<int>((u - origin) / tile->cell), 0, count - 1);
@@ -307,7 +300,7 @@ std::optional<float> SurfaceCaster::surface_below(double x, double y, double z_f
     for (int ti = ti0; ti <= ti1; ++ti) {
       const std::size_t index = static_cast<std::size_t>(tj) * tiles_x_ + ti;
       Slot* slot = slots_[index].get();
-      if (!slot || fx < slot->x0 || fx > slot->x1 || fy < slot->y0 || fy > slot->y1) continue;
+      if (!slot || fx < slot->at.x0 || fx > slot->at.x1 || fy < slot->at.y0 || fy > slot->at.y1) continue;
       const Tile* t = &scene_of(*slot, index);
       if (const auto d = cast(t->scene, static_cast<float>(z_from), 0.0f, static_cast<float>(best))) {
         best = *d;

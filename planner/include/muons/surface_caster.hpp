@@ -37,6 +37,9 @@ class SurfaceCaster {
   struct Extent {
     float x0 = 0, y0 = 0, x1 = 0, y1 = 0, slack = 0, radius = 0;
     uint64_t discs = 0;  // 0: the tile holds no point
+    bool operator==(const Extent& o) const {
+      return x0 == o.x0 && y0 == o.y0 && x1 == o.x1 && y1 == o.y1 && slack == o.slack && radius == o.radius && discs == o.discs;
+    }
   };
   std::vector<Extent> extents() const;  // one per tile, tj * tiles_x + ti
   float disc_factor() const { return factor_; }
