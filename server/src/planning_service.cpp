@@ -55,6 +55,10 @@ grpc::Status PlanningService::check_auth(grpc::ServerContext* ctx) const {
 
 void PlanningService::update_map_gauges() {
   metrics_.set_maps(store_.stored_count(), store_.loaded_count(), store_.stored_bytes());
+  update_load_gauges();
+}
+
+void PlanningService::update_load_gauges() {  // two counters: cheap enough for every request
   metrics_.set_map_loads(store_.loads_opened(), store_.loads_ingested());
 }
 
@@ -282,7 +286,7 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
   std::string map_id;
   uint64_t map_version = 0;
   auto map = store_.load(in.map(), &map_id, &map_version);
-  update_map_gauges();  // a load may have opened or ingested a map
+  update_load_gauges();  // a load may have opened or ingested a map
   call.map = map_id;
   std::optional<PlanPool::Ticket> ticket;
   const auto deadline = rpc_deadline(ctx);
@@ -338,7 +342,7 @@ grpc::Status PlanningService::AssessTerrain(grpc::ServerContext* ctx, const v1::
       throw InputError("poses", std::to_string(request->poses_size()) + " poses, more than " +
                                     std::to_string(kMaxPoses) + " per request");
     auto map = store_.load(request->map(), &map_id);
-    update_map_gauges();  // a load may have opened or ingested a map
+    update_load_gauges();  // a load may have opened or ingested a map
     call.map = map_id;
     const int passed =
         assess_poses(map, *request, profiles_.find(request->vehicle_profile(), "vehicle_profile"), response);
@@ -355,7 +359,7 @@ grpc::Status PlanningService::AssessRegion(grpc::ServerContext* ctx, const v1::A
     std::string map_id;
     uint64_t version = 0;
     auto map = store_.load(request->map(), &map_id, &version);
-    update_map_gauges();  // a load may have opened or ingested a map
+    update_load_gauges();  // a load may have opened or ingested a map
     call.map = map_id;
     const MapRecord record = store_.find(map_id + "@" + std::to_string(version));  // its CRS and units
     const RegionSpec spec = to_region_spec(*request, *map);

@@ -65,6 +65,7 @@ class PlanningService final : public v1::PlanningService::Service {
   grpc::Status run_plan(grpc::ServerContext* ctx, const v1::PlanRequest& request, v1::PlanResponse* response,
                         const PlanControl& listeners, Call& call);
   void update_map_gauges();
+  void update_load_gauges();
 
   MapStore& store_;
   ProfileStore& profiles_;
