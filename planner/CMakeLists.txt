@@ -17,6 +17,7 @@ add_library(muons_planner
   src/map_ingest.cpp
   src/terrain_map.cpp
   src/terrain_map_update.cpp
+  src/terrain_map_tiled.cpp
   src/map_edit.cpp
   src/vehicle_model.cpp
   src/keep_out.cpp

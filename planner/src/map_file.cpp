@@ -20,6 +20,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "map_file.hpp"
 #include "muons/density_grid.hpp"
 #include "muons/hash.hpp"
 #include "muons/surface_caster.hpp"
@@ -151,10 +152,6 @@ std::size_t tile_file_bytes(uint32_t count) {
 
 }  // namespace
 
-struct MapFile {
-  static void save(const TerrainMap& m, const std::string& dir, uint64_t version, const TerrainMap* before);
-  static std::shared_ptr<const TerrainMap> open(const std::string& dir, uint64_t version, const TerrainMap* saved_from);
-};
 
 void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version, const TerrainMap* before) {
   if (version == 0) throw std::invalid_argument("TerrainMap::save: versions start at 1");
@@ -181,33 +178,47 @@ void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version
       continue;
     }
     saved->generation[t] = version;
-    buf.assign(tile_file_bytes(r.count), 0);
-    std::size_t at = 0;
-    const auto section = [&](const void* data, std::size_t elem, std::size_t bytes) {
-      std::memcpy(buf.data() + at, static_cast<const char*>(data) + r.begin * elem, r.count * elem);
-      at += bytes;
-    };
-    section(g.points().data(), sizeof(Point), section_bytes<Point>(r.count));
-    section(m.normals_.data(), sizeof(Point), section_bytes<Point>(r.count));
-    section(m.roughness_.data(), sizeof(float), section_bytes<float>(r.count));
-    section(m.local_spacing_.data(), sizeof(float), section_bytes<float>(r.count));
-    section(m.isolated_.data(), sizeof(uint8_t), section_bytes<uint8_t>(r.count));
-    write_file(dir + "/" + tile_name(t, version), buf.data(), buf.size());
+    write_tile(dir, t, version, {g.points().data() + r.begin, m.normals_.data() + r.begin, m.roughness_.data() + r.begin,
+                                 m.local_spacing_.data() + r.begin, m.isolated_.data() + r.begin, r.count}, buf);
   }
+  const std::vector<SurfaceCaster::Extent> extents = m.caster_->extents();
+  write_meta(dir, version,
+             {saved->generation, m.options_, m.stray_lattice_, m.thinned_, m.resorted_, m.origin_, m.stats_, g.lattice(),
+              g.start(), g.runs(), m.density_, m.caster_->disc_factor(), extents});
+  std::lock_guard<std::mutex> lock(m.saved_mu_);
+  m.saved_ = std::move(saved);
+}
 
+void MapFile::write_tile(const std::string& dir, std::size_t t, uint64_t generation, const TileArrays& a,
+                         std::vector<char>& buf) {
+  buf.assign(tile_file_bytes(a.count), 0);
+  std::size_t at = 0;
+  const auto section = [&](const void* data, std::size_t elem, std::size_t bytes) {
+    std::memcpy(buf.data() + at, data, a.count * elem);
+    at += bytes;
+  };
+  section(a.points, sizeof(Point), section_bytes<Point>(a.count));
+  section(a.normals, sizeof(Point), section_bytes<Point>(a.count));
+  section(a.roughness, sizeof(float), section_bytes<float>(a.count));
+  section(a.local_spacing, sizeof(float), section_bytes<float>(a.count));
+  section(a.isolated, sizeof(uint8_t), section_bytes<uint8_t>(a.count));
+  write_file(dir + "/" + tile_name(t, generation), buf.data(), buf.size());
+}
+
+void MapFile::write_meta(const std::string& dir, uint64_t version, const Meta& m) {
   Writer w;
   for (char c : kMagic) w.put(c);
   w.put(kFormat);
   w.put(static_cast<uint32_t>(sizeof(Point)));
   w.put(version);
-  w.put_vector(saved->generation);
+  w.put_vector(m.generation);
   static_assert(std::is_trivially_copyable_v<MapOptions> && std::is_trivially_copyable_v<ColumnLattice>);
-  w.put(m.options_);
-  w.put(m.stray_lattice_);
-  w.put(static_cast<uint8_t>(m.thinned_));
-  w.put(static_cast<uint8_t>(m.resorted_));
-  for (int k = 0; k < 3; ++k) w.put(m.origin_[k]);
-  const MapStats& s = m.stats_;
+  w.put(m.options);
+  w.put(m.stray_lattice);
+  w.put(static_cast<uint8_t>(m.thinned));
+  w.put(static_cast<uint8_t>(m.resorted));
+  for (int k = 0; k < 3; ++k) w.put(m.origin[k]);
+  const MapStats& s = m.stats;
   w.put(static_cast<uint64_t>(s.points));
   w.put_bounds(s.bounds);
   w.put(s.spacing);
@@ -218,12 +229,12 @@ void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version
   w.put(s.total_ms);
 
   // The runs' places follow from the column starts (ColumnGrid::tile_runs); their bounds do not.
-  w.put(g.lattice());
-  w.put_vector(g.start());
-  w.put(static_cast<uint64_t>(g.runs().size()));
-  for (const ColumnGrid::Run& r : g.runs()) w.put_bounds(r.bounds);
+  w.put(m.lattice);
+  w.put_vector(m.start);
+  w.put(static_cast<uint64_t>(m.runs.size()));
+  for (const ColumnGrid::Run& r : m.runs) w.put_bounds(r.bounds);
 
-  const DensityGrid& d = m.density_;
+  const DensityGrid& d = m.density;
   w.put(static_cast<uint64_t>(d.levels_.size()));
   for (const DensityGrid::Level& l : d.levels_) {
     w.put(l.cell), w.put(l.nx), w.put(l.ny);
@@ -236,13 +247,11 @@ void MapFile::save(const TerrainMap& m, const std::string& dir, uint64_t version
   w.put_vector(d.cells_up_to_);
   w.put(d.median_), w.put(d.x0_), w.put(d.y0_), w.put(d.base_cell_), w.put(d.min_count_);
 
-  w.put(m.caster_->disc_factor());
+  w.put(m.disc_factor);
   static_assert(std::is_trivially_copyable_v<SurfaceCaster::Extent>);
-  w.put_vector(m.caster_->extents());
+  w.put_vector(m.extents);
   w.seal();
   write_file(dir + "/" + meta_name(version), w.bytes().data(), w.bytes().size());
-  std::lock_guard<std::mutex> lock(m.saved_mu_);
-  m.saved_ = std::move(saved);
 }
 
 std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t version, const TerrainMap* saved_from) {

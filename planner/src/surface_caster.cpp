@@ -158,27 +158,34 @@ void SurfaceCaster::lay_out(const ColumnGrid& grid, ArrayView<float> spacing, fl
     if (s) radius_ = std::max(radius_, s->at.radius);
 }
 
+void SurfaceCaster::ExtentOf::add(const Point& p, float r) {
+  e_.radius = std::max(e_.radius, r);
+  x0_ = std::min(x0_, p.x() - r), x1_ = std::max(x1_, p.x() + r);
+  y0_ = std::min(y0_, p.y() - r), y1_ = std::max(y1_, p.y() + r);
+  ++e_.discs;
+}
+
+SurfaceCaster::Extent SurfaceCaster::ExtentOf::done() const {
+  if (e_.discs == 0) return {};
+  Extent at = e_;
+  // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
+  at.slack = 1e-3f + 1e-6f * std::max({std::abs(x0_), std::abs(x1_), std::abs(y0_), std::abs(y1_)});
+  at.x0 = x0_ - at.slack, at.y0 = y0_ - at.slack, at.x1 = x1_ + at.slack, at.y1 = y1_ + at.slack;
+  return at;
+}
+
 std::shared_ptr<SurfaceCaster::Slot> SurfaceCaster::extent(std::size_t t) const {
   const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);
   const auto [i0, i1, j0, j1] = ColumnGrid::tile_columns(ti, tj, lattice_, kTileColumns);
-  auto slot = std::make_shared<Slot>();
-  Extent& at = slot->at;
-  float x0 = std::numeric_limits<float>::max(), y0 = x0, x1 = -x0, y1 = -x0;
+  ExtentOf of;
   for (int j = j0; j < j1; ++j) {
     const std::size_t row = static_cast<std::size_t>(j) * lattice_.nx;
-    for (uint32_t k = grid_->column(row + i0).first, e = grid_->column(row + i1 - 1).second; k < e; ++k) {
-      const Point& p = grid_->points()[k];
-      const float r = spacing_[k] * factor_;
-      at.radius = std::max(at.radius, r);
-      x0 = std::min(x0, p.x() - r), x1 = std::max(x1, p.x() + r);
-      y0 = std::min(y0, p.y() - r), y1 = std::max(y1, p.y() + r);
-      ++at.discs;
-    }
+    for (uint32_t k = grid_->column(row + i0).first, e = grid_->column(row + i1 - 1).second; k < e; ++k)
+      of.add(grid_->points()[k], spacing_[k] * factor_);
   }
-  if (at.discs == 0) return nullptr;
-  // A little slack: the cast's own rounding must never skip a tile whose disc it would hit.
-  at.slack = 1e-3f + 1e-6f * std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});
-  at.x0 = x0 - at.slack, at.y0 = y0 - at.slack, at.x1 = x1 + at.slack, at.y1 = y1 + at.slack;
+  auto slot = std::make_shared<Slot>();
+  slot->at = of.done();
+  if (slot->at.discs == 0) return nullptr;
   return slot;
 }
 

@@ -225,7 +225,10 @@ MapStore::MapStore(std::string data_dir, StoreLimits limits)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '_';
   tmp_ = dir_ + "/tmp/" + h;
   make_dir(tmp_);
-  for (const std::string& f : list_dir(tmp_)) std::remove((tmp_ + "/" + f).c_str());
+  for (const std::string& f : list_dir(tmp_)) {  // an unfinished upload's file, or the tiles it was building
+    std::error_code ignored;
+    std::filesystem::remove_all(tmp_ + "/" + f, ignored);
+  }
   std::lock_guard<std::mutex> lock(mu_);
   refresh_locked();
 }
@@ -350,29 +353,49 @@ MapRecord MapUpload::commit() {
   if (cloud.points.size() > store_.limits_.max_points)
     throw LimitError("map has " + std::to_string(cloud.points.size()) + " points, more than the server's limit of " +
                      std::to_string(store_.limits_.max_points));
+  // The raw points in squares, kept with the map: the next update edits the squares it
+  // reaches and redoes the map only there. The map is built tile by tile straight into its
+  // saved tiles, so that a site larger than memory's share for it never has its arrays in
+  // memory whole: in this server's temporary directory until the map file exists (no
+  // replica takes them for a deleted map's), then moved beside it.
+  auto points = std::make_shared<const PointTiles>(cloud.points);
+  const std::string tiles = store_.tmp_ + "/" + id_ + ".tiles";
   std::shared_ptr<const TerrainMap> map;
   try {
     MapOptions mo;
     mo.remove_outliers = !header_.keep_outliers;
     mo.max_extent = store_.limits_.max_extent_m;
-    map = TerrainMap::build(cloud.points, mo, cloud.origin);
+    map = TerrainMap::build_saved(*points, mo, cloud.origin, tiles, 1);
   } catch (const InputError& e) {
+    std::filesystem::remove_all(tiles);
     throw InputError("map '" + header_.name + "'", e.what());
+  } catch (...) {
+    std::filesystem::remove_all(tiles);
+    throw;
   }
-  // Stored in upload order; the map reorders its copy. Kept in memory with the map, in
-  // squares (the upload's list freed): the next update edits the squares it reaches and
-  // redoes the map only there.
-  MapRecord r = store_.store_ingested(header_, id_, cloud.points, *map, bytes_, cloud.report);
+  // Stored in upload order; the map reorders its copy.
+  MapRecord r;
+  try {
+    r = store_.store_ingested(header_, id_, cloud.points, *map, bytes_, cloud.report);
+  } catch (...) {
+    std::filesystem::remove_all(tiles);
+    throw;
+  }
   committed_ = true;
-  auto points = std::make_shared<const PointTiles>(cloud.points);
   cloud.points = PointList();
+  try {  // the map opened where its tiles now lie, for the saves of its next versions
+    std::filesystem::rename(tiles, store_.tiles_dir(id_));
+    map = TerrainMap::open(store_.tiles_dir(id_), r.version);
+  } catch (const std::exception&) {  // a cache: the map is stored, and loads ingest it without
+    std::error_code ignored;
+    std::filesystem::remove_all(tiles, ignored);
+  }
   std::lock_guard<std::mutex> lock(store_.mu_);
   if (auto it = store_.entries_.find(id_); it != store_.entries_.end()) {
     it->second.raw = points;
     it->second.raw_version = r.version;
   }
   store_.add_loaded_locked(id_, map);
-  store_.saver_.save(id_, store_.tiles_dir(id_), r.version, map);
   r.loaded = true;
   return r;
 }
@@ -411,12 +434,11 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
 }
 
 uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, const PointList& points) {
-  std::vector<float> data(points.size() * 3);
-  for (std::size_t i = 0; i < points.size(); ++i)
-    for (int a = 0; a < 3; ++a) data[3 * i + a] = points[i][a];
+  // The points' own bytes are the file's body (x y z float32 each, no copy of a site's points).
+  static_assert(sizeof(Point) == 3 * sizeof(float), "a point is its three floats");
+  const std::string_view body(reinterpret_cast<const char*>(points.data()), points.size() * sizeof(Point));
   char checksum[17];
-  std::snprintf(checksum, sizeof checksum, "%016llx",
-                static_cast<unsigned long long>(fnv1a64(reinterpret_cast<const char*>(data.data()), data.size() * 4)));
+  std::snprintf(checksum, sizeof checksum, "%016llx", static_cast<unsigned long long>(fnv1a64(body.data(), body.size())));
   std::ostringstream hdr;
   hdr.precision(17);
   hdr << "# .PCD v0.7 - muons map\n# muons version 1\n# muons id " << r.id << "\n# muons name " << encode(r.name)
@@ -434,9 +456,8 @@ uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, con
   hdr << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
       << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size() << "\nDATA binary\n";
   const std::string header = hdr.str();
-  const std::string_view body(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(float));
   write_file_durably(dir_ + "/maps", r.id + ".pcd", {header, body}, tmp_ + "/" + r.id + ".pcd.partial");
-  return header.size() + data.size() * 4;
+  return header.size() + body.size();
 }
 
 std::string MapStore::resolve_locked(const std::string& key) {

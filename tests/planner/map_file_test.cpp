@@ -109,6 +109,61 @@ TEST(MapFile, AnUpdateOfAnOpenedMapIsTheWholeBuildsMap) {
   test::expect_same_map(*TerrainMap::open(dir.file("map"), 2), *updated);
 }
 
+// A map built tile by tile into its files is the whole build's, bit for bit, whatever its
+// strays, sparse parts or thread count.
+TEST(MapFile, ABuildStraightIntoFilesIsTheWholeBuildsMap) {
+  test::TempDir dir;
+  int n = 0;
+  const auto expect_same_build = [&](const PointList& pts, const MapOptions& o, const char* what) {
+    SCOPED_TRACE(what);
+    const std::string at = dir.file("map" + std::to_string(n++));
+    const auto want = TerrainMap::build(PointList(pts), o);
+    const auto got = TerrainMap::build_saved(PointTiles(pts), o, Eigen::Vector3d::Zero(), at);
+    EXPECT_EQ(got->grid().lattice().nx, want->grid().lattice().nx);
+    EXPECT_EQ(got->grid().start(), want->grid().start());
+    EXPECT_EQ(got->stats().thinned, want->stats().thinned);
+    EXPECT_EQ(got->caster().extents().size(), want->caster().extents().size());
+    EXPECT_TRUE(got->caster().extents() == want->caster().extents());
+    test::expect_same_map(*got, *want);
+    EXPECT_TRUE(std::filesystem::exists(at + "/meta.v1.bin"));
+    return got;
+  };
+  PointList pts = site();  // 100 m: 4 x 4 tiles, strays inside
+  const auto built = expect_same_build(pts, {}, "strays");
+  ASSERT_GT(built->stats().outliers_removed, 0u);
+  ASSERT_GE(built->grid().runs().size(), 9u);
+  MapOptions one_thread;
+  one_thread.threads = 1;
+  expect_same_build(pts, one_thread, "one thread");
+  MapOptions keep;
+  keep.remove_outliers = false;
+  expect_same_build(pts, keep, "outliers kept");
+  // A stray beyond every other point's x: removing it moves the lattice's far side.
+  const Bounds b = bounds_of(pts);
+  const auto height = synthetic::rough_terrain_height([] {
+    synthetic::RoughTerrainOptions o;
+    o.size = 100;
+    o.seed = 6;
+    return o;
+  }());
+  pts.emplace_back(b.max.x() + 0.03f, 5.f, static_cast<float>(height(b.max.x(), 5) + 6.0));
+  const auto edge = expect_same_build(pts, {}, "a stray at the edge");
+  EXPECT_EQ(edge->stats().outliers_removed, built->stats().outliers_removed + 1);
+  // A sparse part (1 m posts over a third of the map): neighbourhoods four times as wide there.
+  PointList sparse;
+  for (const Point& p : pts)
+    if (p.x() < 15 || (std::fmod(std::abs(p.x()), 1.0f) < 0.1f && std::fmod(std::abs(p.y()), 1.0f) < 0.1f)) sparse.push_back(p);
+  const auto wide = expect_same_build(sparse, {}, "a sparse part");
+  EXPECT_GT(wide->spacing_at(30, 0), 0.5f);
+  // A patch dense enough to thin: built whole, then saved.
+  PointList dense = site(40);
+  Rng rng(9);
+  const Point at = dense[dense.size() / 2];
+  for (int k = 0; k < 50000; ++k)  // 1 mm apart, as by a terrestrial scanner's tripod
+    dense.emplace_back(at.x() + static_cast<float>(rng.uniform(0, 0.3)), at.y() + static_cast<float>(rng.uniform(0, 0.3)), at.z());
+  EXPECT_GT(expect_same_build(dense, {}, "thinned")->stats().thinned, 0u);
+}
+
 TEST(MapFile, AMissingShortOrForeignFileIsRefusedNamingIt) {
   test::TempDir dir;
   const auto expect_refused = [&](const std::string& what) {

@@ -187,6 +187,17 @@ TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWo
     test::ServerProcess server(data());
     Api api(server);
     id = upload(api, field_points());
+    const auto maps_tiles = [&](int version) {  // whether the server maps a tile file written for `version`
+      std::ifstream maps("/proc/" + std::to_string(server.pid()) + "/maps");
+      for (std::string line; std::getline(maps, line);)
+        if (line.find(id + ".tiles/tile_") != std::string::npos && line.find(".v" + std::to_string(version) + ".bin") != std::string::npos)
+          return true;
+      return false;
+    };
+    // An upload is built tile by tile straight into its saved tiles: on disk, and the map the
+    // server holds, by the time it is acknowledged.
+    EXPECT_TRUE(fs::exists(data() + "/maps/" + id + ".tiles/meta.v1.bin"));
+    EXPECT_TRUE(maps_tiles(1));
     const Update add = adds_pile(id);
     v1::UpdateMapResponse r;
     ASSERT_TRUE(update(api, add, &r).ok());
@@ -195,14 +206,9 @@ TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWo
       ASSERT_TRUE(api.plan(plan_request(id, "PS3", seed), &p).ok());
       planned[seed - 1] = waypoints(p);
     }
-    // Once saved, the map in memory is the one on its tiles' files (mapped by the server).
-    const auto maps_tiles = [&] {
-      std::ifstream maps("/proc/" + std::to_string(server.pid()) + "/maps");
-      const std::string text((std::istreambuf_iterator<char>(maps)), {});
-      return text.find(id + ".tiles/tile_") != std::string::npos;
-    };
-    for (int k = 0; k < 600 && !maps_tiles(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    EXPECT_TRUE(maps_tiles());
+    // Once the update is saved, the map in memory is again the one on its tiles' files.
+    for (int k = 0; k < 600 && !maps_tiles(2); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_TRUE(maps_tiles(2));
     for (uint64_t seed : {1, 2, 3}) {
       v1::PlanResponse p;
       ASSERT_TRUE(api.plan(plan_request(id, "PS3", seed), &p).ok());

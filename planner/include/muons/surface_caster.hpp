@@ -11,6 +11,7 @@
 // spacing must outlive the caster (TerrainMap owns all three).
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -40,6 +41,16 @@ class SurfaceCaster {
     bool operator==(const Extent& o) const {
       return x0 == o.x0 && y0 == o.y0 && x1 == o.x1 && y1 == o.y1 && slack == o.slack && radius == o.radius && discs == o.discs;
     }
+  };
+  // A tile's Extent from its discs given one by one, in any order (a tiled build's, tile by tile).
+  class ExtentOf {
+   public:
+    void add(const Point& p, float radius);
+    Extent done() const;  // discs == 0 when none was added
+
+   private:
+    Extent e_;
+    float x0_ = std::numeric_limits<float>::max(), y0_ = x0_, x1_ = -x0_, y1_ = -x0_;
   };
   std::vector<Extent> extents() const;  // one per tile, tj * tiles_x + ti
   float disc_factor() const { return factor_; }

@@ -94,6 +94,13 @@ class TerrainMap {
   // A map updated from `before`, which was saved or opened in `dir`, writes only the tiles it
   // did not share with it and names before's files for the others.
   void save(const std::string& dir, uint64_t version = 1, const TerrainMap* before = nullptr) const;
+  // build(points.flatten(), options, origin) saved as `version` in `dir` and opened, bit for bit
+  // the same map, made tile by tile straight into the files: it holds the raw points, the
+  // column starts and, per thread, one 32 m tile's neighbourhood, not the map's arrays (a map
+  // that must be thinned is built whole, then saved).
+  static std::shared_ptr<const TerrainMap> build_saved(const PointTiles& points, const MapOptions& options,
+                                                       const Eigen::Vector3d& origin, const std::string& dir,
+                                                       uint64_t version = 1);
   // The map save() wrote, bit for bit: the tiles' files mapped, not read, so a query pages in
   // only the tiles it asks and opening costs the size of meta.vN.bin. Throws
   // std::runtime_error naming the file on a missing, short or foreign one. `saved_from`: the
