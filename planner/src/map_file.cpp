@@ -375,6 +375,7 @@ std::shared_ptr<const TerrainMap> MapFile::open(const std::string& dir, uint64_t
       m->caster_->share_built(*saved_from->caster_);
   }
   m->saved_ = std::move(saved);
+  m->on_files_ = true;
   return m;
 }
 

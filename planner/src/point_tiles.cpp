@@ -1,5 +1,8 @@
 #include "muons/point_tiles.hpp"
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -32,31 +35,57 @@ PointTiles::Tile PointTiles::make_tile(int i, int j, std::shared_ptr<const Point
   return t;
 }
 
-PointTiles::PointTiles(const PointList& points) {
+PointTiles::PointTiles(const PointList& points) { fill(points, false); }
+
+PointTiles::PointTiles(PointList&& points) {
+  fill(points, true);
+  points = PointList();
+}
+
+void PointTiles::fill(const PointList& points, bool release) {
+  // Counted first, then filled: each square's list is exactly its points (a site's squares
+  // hold a gigabyte; grown by doubling they would hold more, and copy it).
   std::unordered_map<int64_t, std::size_t> slot;
-  std::vector<std::pair<std::pair<int, int>, PointList>> lists;
-  int64_t last = 0;
-  std::size_t last_slot = SIZE_MAX;
-  for (std::size_t k = 0; k < points.size(); ++k) {
-    const Point& p = points[k];
-    if (!p.allFinite()) throw InputError("points", "point " + std::to_string(k) + " is not finite");
+  std::vector<std::pair<std::pair<int, int>, std::size_t>> counts;
+  auto square_of = [&, last = int64_t{0}, last_slot = SIZE_MAX](const Point& p) mutable {
     const auto [i, j] = tile_of(p);
     const int64_t key = (static_cast<int64_t>(j) << 32) | static_cast<uint32_t>(i);
     if (key != last || last_slot == SIZE_MAX) {  // scans come in runs of nearby points
-      auto [it, fresh] = slot.try_emplace(key, lists.size());
-      if (fresh) lists.push_back({{i, j}, {}});
+      auto [it, fresh] = slot.try_emplace(key, counts.size());
+      if (fresh) counts.push_back({{i, j}, 0});
       last = key;
       last_slot = it->second;
     }
-    lists[last_slot].second.push_back(p);
+    return last_slot;
+  };
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const Point& p = points[k];
+    if (!p.allFinite()) throw InputError("points", "point " + std::to_string(k) + " is not finite");
+    ++counts[square_of(p)].second;
   }
-  std::sort(lists.begin(), lists.end(), [](const auto& a, const auto& b) {
-    return std::make_pair(a.first.second, a.first.first) < std::make_pair(b.first.second, b.first.first);
+  std::vector<PointList> lists(counts.size());
+  for (std::size_t n = 0; n < counts.size(); ++n) lists[n].reserve(counts[n].second);
+  // A list given away is let go of as it is copied: its pages leave memory a piece at a time
+  // (whole pages inside it only), so that a site's points are not held twice.
+  constexpr std::size_t kPiece = 1 << 20;
+  const auto page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    lists[square_of(points[k])].push_back(points[k]);
+    if (release && (k + 1) % kPiece == 0) {
+      const auto b = (reinterpret_cast<std::uintptr_t>(points.data() + (k + 1 - kPiece)) + page - 1) / page * page;
+      const auto e = reinterpret_cast<std::uintptr_t>(points.data() + k + 1) / page * page;
+      if (e > b) madvise(reinterpret_cast<void*>(b), e - b, MADV_DONTNEED);
+    }
+  }
+  std::vector<std::size_t> order(counts.size());
+  for (std::size_t n = 0; n < order.size(); ++n) order[n] = n;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return std::make_pair(counts[a].first.second, counts[a].first.first) < std::make_pair(counts[b].first.second, counts[b].first.first);
   });
   tiles_.resize(lists.size());
-  tbb::parallel_for(std::size_t{0}, lists.size(), [&](std::size_t n) {
-    auto& [ij, pts] = lists[n];
-    tiles_[n] = make_tile(ij.first, ij.second, std::make_shared<const PointList>(std::move(pts)));
+  tbb::parallel_for(std::size_t{0}, order.size(), [&](std::size_t n) {
+    const auto [i, j] = counts[order[n]].first;
+    tiles_[n] = make_tile(i, j, std::make_shared<const PointList>(std::move(lists[order[n]])));
   });
   size_ = points.size();
 }

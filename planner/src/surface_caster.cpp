@@ -55,8 +55,13 @@ struct SurfaceCaster::Tile {
 
 // Where a tile's discs reach, known before its scene is built: a cast asks only the tiles
 // whose discs can cover it, and builds no scene it does not need.
+namespace {
+std::atomic<uint64_t> g_epoch{1};  // advance_epoch(): what built_tiles() calls recent
+}  // namespace
+
 struct SurfaceCaster::Slot {
   Extent at;  // centres +- radius, with a little slack; the largest disc; how many
+  std::atomic<uint64_t> used{0};  // the epoch of the last cast that asked for the scene
   std::mutex building;
   std::atomic<const Tile*> ready{nullptr};  // set once the scene is committed
   std::shared_ptr<const Tile> tile;          // owns it; shared by versions whose discs here are the same
@@ -190,6 +195,9 @@ std::shared_ptr<SurfaceCaster::Slot> SurfaceCaster::extent(std::size_t t) const 
 }
 
 const SurfaceCaster::Tile& SurfaceCaster::scene_of(Slot& slot, std::size_t t) const {
+  // Written only when the epoch moved: casts mostly read a line they share.
+  const uint64_t epoch = g_epoch.load(std::memory_order_relaxed);
+  if (slot.used.load(std::memory_order_relaxed) != epoch) slot.used.store(epoch, std::memory_order_relaxed);
   if (const Tile* ready = slot.ready.load(std::memory_order_acquire)) return *ready;
   std::lock_guard<std::mutex> lock(slot.building);
   if (const Tile* ready = slot.ready.load(std::memory_order_relaxed)) return *ready;  // built meanwhile
@@ -200,6 +208,24 @@ const SurfaceCaster::Tile& SurfaceCaster::scene_of(Slot& slot, std::size_t t) co
   built_now_.fetch_add(1, std::memory_order_relaxed);
   return *slot.tile;
 }
+
+std::vector<SurfaceCaster::BuiltTile> SurfaceCaster::built_tiles() const {
+  std::vector<BuiltTile> out;
+  for (std::size_t t = 0; t < slots_.size(); ++t)
+    if (const Slot* s = slots_[t].get(); s && s->ready.load(std::memory_order_acquire))
+      out.push_back({t, s->used.load(std::memory_order_relaxed), s->at.discs});
+  return out;
+}
+
+void SurfaceCaster::release(std::size_t t) const {
+  if (t >= slots_.size() || !slots_[t]) return;
+  Slot& slot = *slots_[t];
+  std::lock_guard<std::mutex> lock(slot.building);
+  slot.ready.store(nullptr, std::memory_order_release);
+  slot.tile.reset();
+}
+
+uint64_t SurfaceCaster::advance_epoch() { return g_epoch.fetch_add(1, std::memory_order_relaxed) + 1; }
 
 std::shared_ptr<const SurfaceCaster::Tile> SurfaceCaster::build(const Slot& slot, std::size_t t) const {
   const int ti = static_cast<int>(t % tiles_x_), tj = static_cast<int>(t / tiles_x_);

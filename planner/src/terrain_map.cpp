@@ -120,6 +120,21 @@ std::shared_ptr<const TerrainMap> TerrainMap::build_whole(PointList points, cons
   return map;
 }
 
+void TerrainMap::release_tile(std::size_t t) const {
+  caster_->release(t);
+  const int disc_x = caster_->tiles_x();
+  const std::size_t grid_tile =
+      static_cast<std::size_t>(t / disc_x / 2) * ColumnGrid::tiles_along(grid_.lattice().nx) + (t % disc_x) / 2;
+  if (grid_tile >= grid_.runs().size()) return;
+  const ColumnGrid::Run& r = grid_.runs()[grid_tile];
+  if (!r.count || !grid_.tile_points()) return;
+  grid_.tile_points()->drop(r.begin, r.count);
+  normals_.drop(r.begin, r.count);
+  roughness_.drop(r.begin, r.count);
+  local_spacing_.drop(r.begin, r.count);
+  isolated_.drop(r.begin, r.count);
+}
+
 TerrainMap::TerrainMap() {
   static std::atomic<uint64_t> next{1};
   id_ = next.fetch_add(1, std::memory_order_relaxed);

@@ -66,6 +66,13 @@ void TilePages::populate(std::size_t offset, std::size_t bytes) {
 #endif
 }
 
+void TilePages::drop(std::size_t offset, std::size_t bytes) const {
+  if (bytes == 0) return;
+  if (offset % kPage || offset + bytes > bytes_) throw std::invalid_argument("TilePages::drop: a range off the pages");
+  // Shared mappings (a file, shmem): the pages' contents stay behind the mapping.
+  madvise(static_cast<char*>(base_) + offset, whole_pages(bytes), MADV_DONTNEED);
+}
+
 void TilePages::map_file(std::size_t offset, int fd, std::size_t file_offset, std::size_t bytes) {
   if (bytes == 0) return;
   if (offset % kPage || file_offset % kPage || offset + bytes > bytes_)

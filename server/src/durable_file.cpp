@@ -51,7 +51,7 @@ std::vector<std::string> list_dir(const std::string& dir) {
   return out;
 }
 
-void write_file_durably(const std::string& dir, const std::string& name, std::initializer_list<std::string_view> parts,
+void write_file_durably(const std::string& dir, const std::string& name, const std::vector<std::string_view>& parts,
                         const std::string& tmp_path) {
   const int fd = open(tmp_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw sys_error("cannot create " + tmp_path);

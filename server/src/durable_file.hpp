@@ -19,7 +19,7 @@ void write_all(int fd, const void* data, std::size_t n, const std::string& path)
 std::vector<std::string> list_dir(const std::string& dir);
 // `parts`, one after the other, as dir/name: written to `tmp_path`, fsynced, renamed into
 // place, dir fsynced. A crash leaves the old file or the new one, never part of it.
-void write_file_durably(const std::string& dir, const std::string& name, std::initializer_list<std::string_view> parts,
+void write_file_durably(const std::string& dir, const std::string& name, const std::vector<std::string_view>& parts,
                         const std::string& tmp_path);
 
 // A file written once and removed when it goes out of scope (an update's scan while it is read).

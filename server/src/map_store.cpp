@@ -2,6 +2,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -52,6 +53,11 @@ std::string decode(const std::string& s) {
   }
   return out;
 }
+
+// After a map is built, or memory let go of within --max-loaded-points: what a build's windows,
+// raw squares and Embree scenes held goes back to the system, not kept by the allocator's
+// arenas for the next one (a site's squares are a gigabyte in pieces of a megabyte).
+void release_freed_memory() { malloc_trim(0); }
 
 std::string new_id() {
   static std::mutex mu;
@@ -297,7 +303,7 @@ void MapStore::use_saved(const std::string& id, const std::string& dir, uint64_t
     return;
   }
   std::lock_guard<std::mutex> lock(mu_);
-  if (held()) entries_.at(id).map = std::move(opened);
+  if (held()) hold_locked(entries_.at(id), std::move(opened));
 }
 
 std::unique_ptr<MapUpload> MapStore::begin_upload(UploadHeader h) {
@@ -358,7 +364,7 @@ MapRecord MapUpload::commit() {
   // saved tiles, so that a site larger than memory's share for it never has its arrays in
   // memory whole: in this server's temporary directory until the map file exists (no
   // replica takes them for a deleted map's), then moved beside it.
-  auto points = std::make_shared<const PointTiles>(cloud.points);
+  auto points = std::make_shared<const PointTiles>(std::move(cloud.points));
   const std::string tiles = store_.tmp_ + "/" + id_ + ".tiles";
   std::shared_ptr<const TerrainMap> map;
   try {
@@ -373,16 +379,15 @@ MapRecord MapUpload::commit() {
     std::filesystem::remove_all(tiles);
     throw;
   }
-  // Stored in upload order; the map reorders its copy.
+  // Stored square by square (a map depends on its points, not their order).
   MapRecord r;
   try {
-    r = store_.store_ingested(header_, id_, cloud.points, *map, bytes_, cloud.report);
+    r = store_.store_ingested(header_, id_, *points, *map, bytes_, cloud.report);
   } catch (...) {
     std::filesystem::remove_all(tiles);
     throw;
   }
   committed_ = true;
-  cloud.points = PointList();
   try {  // the map opened where its tiles now lie, for the saves of its next versions
     std::filesystem::rename(tiles, store_.tiles_dir(id_));
     map = TerrainMap::open(store_.tiles_dir(id_), r.version);
@@ -390,17 +395,20 @@ MapRecord MapUpload::commit() {
     std::error_code ignored;
     std::filesystem::remove_all(tiles, ignored);
   }
-  std::lock_guard<std::mutex> lock(store_.mu_);
-  if (auto it = store_.entries_.find(id_); it != store_.entries_.end()) {
-    it->second.raw = points;
-    it->second.raw_version = r.version;
+  {
+    std::lock_guard<std::mutex> lock(store_.mu_);
+    if (auto it = store_.entries_.find(id_); it != store_.entries_.end()) {
+      it->second.raw = points;
+      it->second.raw_version = r.version;
+    }
+    store_.add_loaded_locked(id_, map);
   }
-  store_.add_loaded_locked(id_, map);
+  release_freed_memory();
   r.loaded = true;
   return r;
 }
 
-MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,
+MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id, const PointTiles& points,
                                    const TerrainMap& map, uint64_t upload_bytes, const LoadReport& report) {
   MapRecord r;
   r.id = id;
@@ -433,12 +441,32 @@ MapRecord MapStore::store_ingested(const UploadHeader& h, const std::string& id,
   return r;
 }
 
+namespace {
+
+// The points' own bytes are a map file's body (x y z float32 each): no copy of a site's points.
+static_assert(sizeof(Point) == 3 * sizeof(float), "a point is its three floats");
+std::string_view bytes_of(const PointList& points) {
+  return {reinterpret_cast<const char*>(points.data()), points.size() * sizeof(Point)};
+}
+
+}  // namespace
+
 uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, const PointList& points) {
-  // The points' own bytes are the file's body (x y z float32 each, no copy of a site's points).
-  static_assert(sizeof(Point) == 3 * sizeof(float), "a point is its three floats");
-  const std::string_view body(reinterpret_cast<const char*>(points.data()), points.size() * sizeof(Point));
+  return write_map_file(r, base_version, {bytes_of(points)}, points.size());
+}
+
+uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, const PointTiles& points) {
+  std::vector<std::string_view> body;
+  for (const PointTiles::Tile& t : points.tiles()) body.push_back(bytes_of(*t.points));
+  return write_map_file(r, base_version, body, points.size());
+}
+
+uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, const std::vector<std::string_view>& body,
+                                  std::size_t points) {
+  uint64_t sum = fnv1a64(nullptr, 0);  // the sum of nothing, then chained over the parts
+  for (std::string_view part : body) sum = fnv1a64(part.data(), part.size(), sum);
   char checksum[17];
-  std::snprintf(checksum, sizeof checksum, "%016llx", static_cast<unsigned long long>(fnv1a64(body.data(), body.size())));
+  std::snprintf(checksum, sizeof checksum, "%016llx", static_cast<unsigned long long>(sum));
   std::ostringstream hdr;
   hdr.precision(17);
   hdr << "# .PCD v0.7 - muons map\n# muons version 1\n# muons id " << r.id << "\n# muons name " << encode(r.name)
@@ -454,10 +482,12 @@ uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, con
       << "\n# muons origin " << r.origin.x() << "," << r.origin.y() << "," << r.origin.z();
   if (base_version > 1) hdr << "\n# muons base_version " << base_version << "\n# muons updated_ms " << r.updated_unix_ms;
   hdr << "\n# muons checksum " << checksum << "\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
-      << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size() << "\nDATA binary\n";
+      << points << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points << "\nDATA binary\n";
   const std::string header = hdr.str();
-  write_file_durably(dir_ + "/maps", r.id + ".pcd", {header, body}, tmp_ + "/" + r.id + ".pcd.partial");
-  return header.size() + body.size();
+  std::vector<std::string_view> parts{header};
+  parts.insert(parts.end(), body.begin(), body.end());
+  write_file_durably(dir_ + "/maps", r.id + ".pcd", parts, tmp_ + "/" + r.id + ".pcd.partial");
+  return header.size() + points * sizeof(Point);
 }
 
 std::string MapStore::resolve_locked(const std::string& key) {
@@ -628,27 +658,93 @@ PointList MapStore::points_at(const std::string& id, uint64_t version) {
 void MapStore::add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map) {
   auto it = entries_.find(id);
   if (it == entries_.end()) return;  // deleted meanwhile
-  it->second.map = std::move(map);
+  hold_locked(it->second, std::move(map));
   it->second.loading = {};
   it->second.last_used = ++clock_;
   evict_locked();
 }
 
-void MapStore::evict_locked() {
-  for (;;) {
-    uint64_t held = 0;
-    Entry* oldest = nullptr;
-    std::size_t loaded = 0;
-    for (auto& [id, e] : entries_) {
-      if (!e.map) continue;
-      ++loaded;
-      held += e.record.points;
-      if (!oldest || e.last_used < oldest->last_used) oldest = &e;
-    }
-    if (held <= limits_.max_loaded_points || loaded <= 1) return;
-    oldest->map.reset();  // in-flight requests keep their own reference
-    oldest->raw.reset();
+void MapStore::hold_locked(Entry& e, std::shared_ptr<const TerrainMap> map) {
+  if (e.map && e.map != map) e.earlier.push_back(e.map);
+  e.map = std::move(map);
+}
+
+uint64_t MapStore::keep_within_limit() {
+  bool freed = false;
+  uint64_t held = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    SurfaceCaster::advance_epoch();  // the tiles used from here on are the recent ones
+    freed = evict_locked();
+    for (const auto& [id, e] : entries_) held += held_by(e);
   }
+  if (freed) release_freed_memory();
+  return held;
+}
+
+uint64_t MapStore::held_by(const Entry& e) {
+  if (!e.map) return 0;
+  uint64_t n = e.raw ? e.record.points : 0;
+  if (!e.map->on_files()) return n + e.record.points;
+  for (const SurfaceCaster::BuiltTile& t : e.map->caster().built_tiles()) n += t.discs;
+  return n;
+}
+
+// Within --max-loaded-points, the cheapest loss first: the raw squares of the maps used least
+// recently (their next update reads its points again), then the ray-cast tiles no cast used for
+// longest, of maps held on their tiles' files that no request holds (a tile's scene and pages
+// come back when a query returns there), then whole maps, never the last one.
+bool MapStore::evict_locked() {
+  const uint64_t limit = limits_.max_loaded_points;
+  uint64_t held = 0;
+  std::vector<Entry*> by_age;
+  for (auto& [id, e] : entries_) {
+    if (!e.map) continue;
+    held += held_by(e);
+    by_age.push_back(&e);
+  }
+  if (held <= limit) return false;
+  std::sort(by_age.begin(), by_age.end(), [](const Entry* a, const Entry* b) { return a->last_used < b->last_used; });
+  bool freed = false;
+  for (Entry* e : by_age) {
+    if (held <= limit) return freed;
+    if (!e->raw) continue;
+    held -= e->record.points;
+    e->raw.reset();
+    freed = true;
+  }
+  struct Candidate {
+    uint64_t used;
+    std::size_t age;
+    std::size_t tile;
+    uint64_t discs;
+  };
+  std::vector<Candidate> tiles;
+  for (std::size_t a = 0; a < by_age.size(); ++a) {
+    Entry& e = *by_age[a];
+    // Only the store holds it (a request gets a map from the store, under this lock), and no
+    // version it replaced is held: no cast can run on its tiles.
+    e.earlier.erase(std::remove_if(e.earlier.begin(), e.earlier.end(), [](const auto& w) { return w.expired(); }),
+                    e.earlier.end());
+    if (!e.map->on_files() || e.map.use_count() != 1 || !e.earlier.empty()) continue;
+    for (const SurfaceCaster::BuiltTile& t : e.map->caster().built_tiles()) tiles.push_back({t.used, a, t.tile, t.discs});
+  }
+  std::sort(tiles.begin(), tiles.end(), [](const Candidate& x, const Candidate& y) {
+    return std::tie(x.used, x.age, x.tile) < std::tie(y.used, y.age, y.tile);
+  });
+  for (const Candidate& c : tiles) {
+    if (held <= limit) return freed;
+    by_age[c.age]->map->release_tile(c.tile);
+    held -= c.discs;
+    freed = true;
+  }
+  for (std::size_t a = 0, loaded = by_age.size(); a < by_age.size() && held > limit && loaded > 1; ++a, --loaded) {
+    held -= held_by(*by_age[a]);
+    by_age[a]->map.reset();  // in-flight requests keep their own reference
+    by_age[a]->raw.reset();
+    freed = true;
+  }
+  return freed;
 }
 
 std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::string* id_out, uint64_t* version_out) {
@@ -706,15 +802,18 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
   if (!latest) return build().first;  // an older version: for this caller alone
   try {
     auto [map, raw] = build();
-    std::lock_guard<std::mutex> lock(mu_);
-    if (auto it = entries_.find(id); it != entries_.end()) {
-      it->second.loading = {};
-      if (it->second.record.version == version) {  // not updated meanwhile
-        it->second.raw = raw;
-        it->second.raw_version = version;
-        add_loaded_locked(id, map);
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (auto it = entries_.find(id); it != entries_.end()) {
+        it->second.loading = {};
+        if (it->second.record.version == version) {  // not updated meanwhile
+          it->second.raw = raw;
+          it->second.raw_version = version;
+          add_loaded_locked(id, map);
+        }
       }
     }
+    release_freed_memory();
     promise.set_value(map);
     return map;
   } catch (...) {
@@ -908,6 +1007,13 @@ std::size_t MapStore::stored_count() const {
 std::size_t MapStore::loaded_count() const {
   std::lock_guard<std::mutex> lock(mu_);
   return std::count_if(entries_.begin(), entries_.end(), [](const auto& kv) { return kv.second.map != nullptr; });
+}
+
+uint64_t MapStore::points_held() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  uint64_t n = 0;
+  for (const auto& [id, e] : entries_) n += held_by(e);
+  return n;
 }
 
 uint64_t MapStore::stored_bytes() const {

@@ -145,6 +145,10 @@ class MapStore {
 
   std::size_t stored_count() const;
   std::size_t loaded_count() const;
+  uint64_t points_held() const;  // as --max-loaded-points counts them
+  // After a request let go of its map: what the maps hold back within --max-loaded-points
+  // (the tiles its casts built count), least recently used first. Returns the points held.
+  uint64_t keep_within_limit();
   uint64_t stored_bytes() const;
   // Files found damaged at start and set aside (paths under damaged/).
   std::vector<std::string> set_aside() const;
@@ -175,6 +179,9 @@ class MapStore {
     std::vector<Version> versions;   // base_version .. latest
     uint64_t log_end = 0, log_inode = 0;  // how much of the update log is read
     std::shared_ptr<const TerrainMap> map;  // the latest version, ingested
+    // The versions it replaced, while requests still hold them: they may share its ray-cast
+    // tiles, whose scenes are released only when no request holds any of them.
+    std::vector<std::weak_ptr<const TerrainMap>> earlier;
     std::shared_ptr<const PointTiles> raw;  // its points in squares (what updates edit), with map
     uint64_t raw_version = 0;
     std::shared_future<std::shared_ptr<const TerrainMap>> loading;
@@ -200,11 +207,18 @@ class MapStore {
   // After a save: the latest version in memory becomes the one mapped from its saved tiles.
   void use_saved(const std::string& id, const std::string& dir, uint64_t version, const std::shared_ptr<const TerrainMap>& map);
   void add_loaded_locked(const std::string& id, std::shared_ptr<const TerrainMap> map);
-  void evict_locked();
-  MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointList& points,
+  // The points a loaded map holds as --max-loaded-points counts them: its raw squares', and its
+  // own (on its tiles' files: those of its ray-cast tiles with a scene; in memory: all).
+  static uint64_t held_by(const Entry& e);
+  void hold_locked(Entry& e, std::shared_ptr<const TerrainMap> map);  // e.map = map, the one before in e.earlier
+  bool evict_locked();  // true: raw squares, tiles or a whole map went (memory for release_freed_memory)
+  MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointTiles& points,
                            const TerrainMap& map, uint64_t upload_bytes, const LoadReport& report);
   // Writes maps/<id>.pcd: `r` and `points` (as stored), durably; returns the file's size.
   uint64_t write_map_file(const MapRecord& r, uint64_t base_version, const PointList& points);
+  uint64_t write_map_file(const MapRecord& r, uint64_t base_version, const PointTiles& points);
+  uint64_t write_map_file(const MapRecord& r, uint64_t base_version, const std::vector<std::string_view>& body,
+                          std::size_t points);
 
   std::string dir_, tmp_;
   StoreLimits limits_;

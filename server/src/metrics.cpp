@@ -39,6 +39,11 @@ struct Metrics::Impl {
                                                    .Register(*registry);
   prometheus::Gauge& loads_opened = loads.Add({{"from", "tiles"}});
   prometheus::Gauge& loads_ingested = loads.Add({{"from", "points"}});
+  prometheus::Gauge& points_held = prometheus::BuildGauge()
+                                      .Name("muons_points_held")
+                                      .Help("Points the loaded maps hold, as --max-loaded-points counts them (raw squares, ray-cast tiles with a scene)")
+                                      .Register(*registry)
+                                      .Add({});
   prometheus::Gauge& bytes_stored =
       prometheus::BuildGauge().Name("muons_map_bytes_stored").Help("Bytes of map files on disk").Register(*registry).Add({});
   // The Prometheus convention for a version: a gauge of 1 with the version as a label.
@@ -80,6 +85,8 @@ void Metrics::set_map_loads(uint64_t opened, uint64_t ingested) {
   impl_->loads_opened.Set(static_cast<double>(opened));
   impl_->loads_ingested.Set(static_cast<double>(ingested));
 }
+
+void Metrics::set_points_held(uint64_t points) { impl_->points_held.Set(static_cast<double>(points)); }
 
 int Metrics::port() const {
   if (!impl_->exposer) return 0;

@@ -17,6 +17,7 @@ class Metrics {
   void observe_queue_wait(double seconds);  // time a plan waited for a worker
   void set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes);
   void set_map_loads(uint64_t opened_from_tiles, uint64_t ingested);
+  void set_points_held(uint64_t points);  // as --max-loaded-points counts them
   int port() const;  // 0 when not served
 
  private:

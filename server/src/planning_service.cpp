@@ -12,6 +12,25 @@
 namespace muons::server {
 namespace {
 
+// Declared before a request's map, so that it runs once the request has let go of it: the
+// store then holds its maps back within --max-loaded-points (the tiles its casts built count).
+class WithinLimitAfter {
+ public:
+  WithinLimitAfter(MapStore& store, Metrics& metrics) : store_(store), metrics_(metrics) {}
+  ~WithinLimitAfter() {
+    try {
+      metrics_.set_points_held(store_.keep_within_limit());
+    } catch (...) {  // memory comes back on the next request
+    }
+  }
+  WithinLimitAfter(const WithinLimitAfter&) = delete;
+  WithinLimitAfter& operator=(const WithinLimitAfter&) = delete;
+
+ private:
+  MapStore& store_;
+  Metrics& metrics_;
+};
+
 using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxChunk = 1 << 20;
 constexpr int kMaxPoses = 100000;
@@ -55,6 +74,7 @@ grpc::Status PlanningService::check_auth(grpc::ServerContext* ctx) const {
 
 void PlanningService::update_map_gauges() {
   metrics_.set_maps(store_.stored_count(), store_.loaded_count(), store_.stored_bytes());
+  metrics_.set_points_held(store_.points_held());
   update_load_gauges();
 }
 
@@ -285,6 +305,7 @@ grpc::Status PlanningService::run_plan(grpc::ServerContext* ctx, const v1::PlanR
   const PlanRequest req = to_plan_request(in, profiles_.find(in.vehicle_profile(), "vehicle_profile"));
   std::string map_id;
   uint64_t map_version = 0;
+  const WithinLimitAfter within(store_, metrics_);
   auto map = store_.load(in.map(), &map_id, &map_version);
   update_load_gauges();  // a load may have opened or ingested a map
   call.map = map_id;
@@ -341,6 +362,7 @@ grpc::Status PlanningService::AssessTerrain(grpc::ServerContext* ctx, const v1::
     if (request->poses_size() > kMaxPoses)
       throw InputError("poses", std::to_string(request->poses_size()) + " poses, more than " +
                                     std::to_string(kMaxPoses) + " per request");
+    const WithinLimitAfter within(store_, metrics_);
     auto map = store_.load(request->map(), &map_id);
     update_load_gauges();  // a load may have opened or ingested a map
     call.map = map_id;
@@ -358,6 +380,7 @@ grpc::Status PlanningService::AssessRegion(grpc::ServerContext* ctx, const v1::A
     const VehicleProfile& profile = profiles_.find(request->vehicle_profile(), "vehicle_profile");
     std::string map_id;
     uint64_t version = 0;
+    const WithinLimitAfter within(store_, metrics_);
     auto map = store_.load(request->map(), &map_id, &version);
     update_load_gauges();  // a load may have opened or ingested a map
     call.map = map_id;

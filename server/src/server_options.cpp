@@ -19,7 +19,7 @@ The muons planning service (gRPC): map uploads, MUONS plans and terrain assessme
   --max-upload-bytes N     largest upload accepted (default 536870912)
   --max-points N           most points in one map (default 20000000)
   --max-map-extent M       widest map in x or y, metres (default 100000); wider uploads are refused
-  --max-loaded-points N    points of ingested maps kept in memory (default 60000000); least recently used go first
+  --max-loaded-points N    points the maps hold in memory (default 60000000): raw squares, then ray-cast tiles, then whole maps least recently used go first
   --map-versions-kept N    versions of each map kept for plans that name one ("id@3"; default 16); older ones are
                            folded into the map's file
   --tls-cert FILE --tls-key FILE   serve TLS with this PEM certificate chain and key

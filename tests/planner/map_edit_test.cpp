@@ -224,5 +224,25 @@ TEST(MapEditTiles, ANonFinitePointIsRefusedNamingIt) {
   }
 }
 
+// Squares made from a list given away are those made from a copy, and the list is let go of.
+TEST(MapEditTiles, SquaresFromAListGivenAwayAreTheSquaresOfACopy) {
+  synthetic::RoughTerrainOptions o;
+  o.size = 120;  // 1.4 M points: past the pieces the list is let go of in
+  PointList pts = synthetic::rough_terrain(o);
+  const PointTiles copied(pts);
+  PointList given = pts;
+  const PointTiles moved(std::move(given));
+  EXPECT_TRUE(given.empty());
+  ASSERT_EQ(moved.size(), pts.size());
+  ASSERT_EQ(moved.tiles().size(), copied.tiles().size());
+  for (std::size_t n = 0; n < copied.tiles().size(); ++n) {
+    const PointTiles::Tile &a = moved.tiles()[n], &b = copied.tiles()[n];
+    EXPECT_EQ(std::tie(a.i, a.j), std::tie(b.i, b.j));
+    ASSERT_EQ(a.points->size(), b.points->size());
+    EXPECT_TRUE(std::equal(a.points->begin(), a.points->end(), b.points->begin())) << "square " << n;
+    EXPECT_EQ(a.points->capacity(), a.points->size()) << "a square's list is exactly its points";
+  }
+}
+
 }  // namespace
 }  // namespace muons

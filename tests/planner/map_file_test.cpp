@@ -5,8 +5,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include "muons/map_edit.hpp"
@@ -162,6 +164,40 @@ TEST(MapFile, ABuildStraightIntoFilesIsTheWholeBuildsMap) {
   for (int k = 0; k < 50000; ++k)  // 1 mm apart, as by a terrestrial scanner's tripod
     dense.emplace_back(at.x() + static_cast<float>(rng.uniform(0, 0.3)), at.y() + static_cast<float>(rng.uniform(0, 0.3)), at.z());
   EXPECT_GT(expect_same_build(dense, {}, "thinned")->stats().thinned, 0u);
+}
+
+// A ray-cast tile released (its scene, its arrays' pages) comes back as it was on the next
+// cast that needs it; the tiles a cast used carry the epoch it ran in.
+TEST(MapFile, AReleasedTileIsBuiltAgainAsItWas) {
+  test::TempDir dir;
+  const auto map = TerrainMap::build_saved(PointTiles(site()), {}, Eigen::Vector3d::Zero(), dir.file("map"));
+  ASSERT_TRUE(map->on_files());
+  EXPECT_FALSE(TerrainMap::build(site(40))->on_files());
+  Rng rng(4);
+  std::vector<std::pair<double, double>> at(3000);
+  for (auto& p : at) p = {rng.uniform(-49, 49), rng.uniform(-49, 49)};
+  std::vector<std::optional<double>> before;
+  for (const auto& [x, y] : at) before.push_back(map->surface_z(x, y));
+  const std::size_t built = map->caster().tiles_ready();
+  ASSERT_EQ(built, map->caster().built_tiles().size());
+  ASSERT_GT(built, 4u);
+  const long held = resident_bytes();
+  for (const SurfaceCaster::BuiltTile& t : map->caster().built_tiles()) map->release_tile(t.tile);
+  EXPECT_EQ(map->caster().tiles_ready(), 0u);
+  malloc_trim(0);  // the scenes' memory back to the system, as the server does after releasing
+  EXPECT_LT(resident_bytes(), held - static_cast<long>(20 * map->stats().points)) << "scenes and pages let go of";
+  // One cast in a new epoch: only the tiles it asks are built, and they carry that epoch.
+  const uint64_t epoch = SurfaceCaster::advance_epoch();
+  ASSERT_TRUE(map->surface_z(10, 10));
+  const auto again = map->caster().built_tiles();
+  ASSERT_FALSE(again.empty());
+  EXPECT_LE(again.size(), 4u);
+  for (const SurfaceCaster::BuiltTile& t : again) EXPECT_EQ(t.used, epoch);
+  std::size_t same = 0;
+  for (std::size_t k = 0; k < at.size(); ++k) same += map->surface_z(at[k].first, at[k].second) == before[k];
+  EXPECT_EQ(same, at.size());
+  EXPECT_EQ(map->caster().tiles_ready(), built);
+  test::expect_same_map(*map, *TerrainMap::build(site()));
 }
 
 TEST(MapFile, AMissingShortOrForeignFileIsRefusedNamingIt) {

@@ -264,6 +264,46 @@ TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWo
   EXPECT_TRUE(fs::exists(data() + "/maps/" + kept + ".tiles/meta.v1.bin"));
 }
 
+// A map larger than --max-loaded-points stays loaded and plans: after each request the server
+// lets go of its raw squares and of the ray-cast tiles used least recently (their scenes and
+// pages), and a plan that needs them again builds them again, to the same path.
+TEST_F(MapUpdateTest, AMapLargerThanTheLoadedLimitKeepsItsRecentTilesAndPlansTheSame) {
+  constexpr uint64_t kLimit = 20000;  // the field holds 60 k points in 6 ray-cast tiles
+  test::ServerProcess server(data(), {"--max-loaded-points", std::to_string(kLimit)});
+  Api api(server);
+  const std::string id = upload(api, field_points());
+  const auto gauge = [&](const std::string& name) {
+    const std::string text = metrics_text(server.metrics_port());
+    const std::size_t at = text.find("\n" + name + " ");
+    return at == std::string::npos ? -1.0 : std::stod(text.substr(at + name.size() + 2));
+  };
+  std::vector<std::pair<double, double>> first;
+  for (int round = 0; round < 3; ++round) {
+    v1::PlanResponse p;
+    ASSERT_TRUE(api.plan(plan_request(id), &p).ok());
+    ASSERT_EQ(p.outcome(), v1::PLAN_OUTCOME_SUCCESS);
+    if (round == 0) first = waypoints(p);
+    EXPECT_EQ(waypoints(p), first) << "round " << round;
+    const double held = gauge("muons_points_held");
+    EXPECT_GT(held, 0.0) << "the tiles used last are kept";  // a plan across the field uses two 25 k-point tiles or more
+    EXPECT_LE(held, static_cast<double>(kLimit)) << "round " << round;
+    EXPECT_TRUE(get(api, id).loaded()) << "evicted whole";
+  }
+  const std::string metrics = metrics_text(server.metrics_port());
+  EXPECT_NE(metrics.find("muons_map_loads{from=\"tiles\"} 0"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("muons_map_loads{from=\"points\"} 0"), std::string::npos) << metrics;
+  // Its raw squares went: an update reads its points again, and is made where the edit reached.
+  v1::UpdateMapResponse r;
+  ASSERT_TRUE(update(api, adds_pile(id), &r).ok());
+  EXPECT_EQ(r.map().version(), 2u);
+  EXPECT_TRUE(r.incremental()) << r.rebuilt_whole_because();
+  v1::PlanResponse after;
+  ASSERT_TRUE(api.plan(plan_request(id), &after).ok());
+  EXPECT_EQ(after.map_version(), 2u);
+  EXPECT_LE(gauge("muons_points_held"), static_cast<double>(kLimit) + field_points().size() + pile().size())
+      << "version 2 counts whole until its save";
+}
+
 TEST_F(MapUpdateTest, AScanFromItsSensorClearsThePileItsBeamsPassThrough) {
   test::ServerProcess server(data());
   Api api(server);

@@ -31,6 +31,9 @@ class PointTiles {
   PointTiles() = default;
   // Throws InputError("points", ...) on a point that is not finite.
   explicit PointTiles(const PointList& points);
+  // The same, letting go of `points` as they are copied (left empty): a site's points are never
+  // in memory twice.
+  explicit PointTiles(PointList&& points);
   // Squares already made (sorted by j, then i; none empty), as an edit gives them.
   explicit PointTiles(std::vector<Tile> tiles);
   // The square a point falls in.
@@ -46,6 +49,7 @@ class PointTiles {
   PointList flatten() const;
 
  private:
+  void fill(const PointList& points, bool release);
   std::vector<Tile> tiles_;
   std::size_t size_ = 0;
 };

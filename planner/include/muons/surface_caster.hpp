@@ -71,6 +71,20 @@ class SurfaceCaster {
   // Every tile's scene now (a caller about to cast everywhere, or timing the whole cost).
   void build_all() const;
 
+  // Memory within a budget (a server's --max-loaded-points): the tiles with a scene, each with
+  // its discs and the epoch of the last cast that used it (epochs advance by advance_epoch(),
+  // one counter for the process), and dropping a tile's scene, built again by the next cast
+  // that needs it. release() must not race a cast of this caster or of one sharing the tile
+  // (the versions of a map before and after it, the map it was saved from): the caller knows
+  // that none runs.
+  struct BuiltTile {
+    std::size_t tile;
+    uint64_t used, discs;
+  };
+  std::vector<BuiltTile> built_tiles() const;
+  void release(std::size_t t) const;
+  static uint64_t advance_epoch();
+
   float disc_radius() const { return radius_; }  // the largest
   int tiles_x() const { return tiles_x_; }
   int tiles_y() const { return tiles_y_; }

@@ -127,6 +127,13 @@ class TerrainMap {
   const Eigen::Vector3d& origin() const { return origin_; }  // world = local + origin
   WorldBounds world_bounds() const;
   const SurfaceCaster& caster() const { return *caster_; }
+  // Ray-cast tile t out of memory (SurfaceCaster::release, under its rule: no cast may run on
+  // this map or one sharing its tiles), with the pages of the 32 m tile's arrays around it: read
+  // again from the map's files or shared memory, its scene built again, when a query returns.
+  void release_tile(std::size_t t) const;
+  // Whether every array is mapped from saved tiles' files (open, build_saved): memory the
+  // kernel may take back, which release_tile returns at once.
+  bool on_files() const { return on_files_; }
   // Local point spacing (m) around (x, y): see DensityGrid.
   float spacing_at(double x, double y) const { return density_.spacing_at(x, y); }
   // The share of the map's area (its occupied 0.5 m cells) where the spacing exceeds s.
@@ -173,6 +180,7 @@ class TerrainMap {
   mutable std::shared_ptr<const Saved> saved_;
   MapStats stats_;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  bool on_files_ = false;
 };
 
 }  // namespace muons

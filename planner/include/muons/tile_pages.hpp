@@ -47,6 +47,9 @@ class TilePages {
   // Allocates the pages of [offset, offset + bytes) now, in one call (an array about to be
   // filled: cheaper than a fault a page); offset on a page.
   void populate(std::size_t offset, std::size_t bytes);
+  // Bytes [offset, offset + bytes) (a page multiple) leave this process's resident memory, their
+  // contents kept: the next read maps them again from the file or the shared memory behind them.
+  void drop(std::size_t offset, std::size_t bytes) const;
   // Makes [offset, offset + bytes) the file `fd`'s [file_offset, ...), read-only and paged in
   // when read (a saved map's tile: TerrainMap::open); offsets on pages. Such a range can be
   // shared like fresh memory, and the kernel may drop its pages and read them again.
@@ -88,6 +91,8 @@ class TileArray {
   }
   // Elements [at, at + n) about to be written: their pages allocated at once (at a multiple of kAlign).
   void populate(std::size_t at, std::size_t n) { pages_.populate(at * sizeof(T), n * sizeof(T)); }
+  // Elements [at, at + capacity_for(n)) out of resident memory until read again (a multiple of kAlign).
+  void drop(std::size_t at, std::size_t n) const { pages_.drop(at * sizeof(T), capacity_for(n) * sizeof(T)); }
   // Elements [at, at + capacity_for(n)) become the file's bytes from file_offset (a page multiple).
   void map_file(std::size_t at, int fd, std::size_t file_offset, std::size_t n) {
     pages_.map_file(at * sizeof(T), fd, file_offset, capacity_for(n) * sizeof(T));
