@@ -2,16 +2,22 @@
 # A site larger than a server should hold whole: a 1 km procedural terrain at 0.1 m (100 M
 # points) uploaded to muons-server with --max-loaded-points 20000000, saved as tiles, planned
 # on, the server restarted and planned on again from the tiles; beside it the central 100 m of
-# the same surface (1 M points) and the same 35 m mission. Prints times and the server's memory.
+# the same surface (1 M points) and the same 35 m mission. Prints times and the server's memory,
+# and the restarted server's warm plans on the two maps taken in turn, with their medians' ratio.
 #
-#   bash bench/site_bench.sh [BUILD_DIR] [WORK_DIR] [SIZE_M]     (needs ~6 GB of disk, ~8 GB of RAM)
+#   bash bench/site_bench.sh [BUILD_DIR] [WORK_DIR] [SIZE_M] [ROUNDS]   (needs ~6 GB of disk, ~3 GB of RAM)
+#   SITE_BENCH_REUSE=1 bash bench/site_bench.sh ...   the restarted part alone, on WORK_DIR's maps
 set -euo pipefail
 B=${1:-build}
 W=${2:-/tmp/muons-site-bench}
 SIZE=${3:-1000}
+ROUNDS=${4:-8}
 D=$W/data
-rm -rf "$W"
-mkdir -p "$D"
+REUSE=${SITE_BENCH_REUSE:-0}
+if [ "$REUSE" != 1 ]; then
+  rm -rf "$W"
+  mkdir -p "$D"
+fi
 trap 'kill $PID 2>/dev/null || true' EXIT
 
 rss() { grep -E "VmHWM|VmRSS|RssAnon|RssFile|RssShmem" /proc/$PID/status | tr -s ' \t' ' ' | tr '\n' ';'; echo; }
@@ -30,31 +36,32 @@ plan() {  # plan NAME MAP: the 35 m mission, PS3, seed 1, the paper's Husky
   t0=$(now)
   "$B/client/muons-client" --server "$S" plan "$2" --start -17.5,0 --goal 17.5,0 --params PS3 --seed 1 \
     --vehicle husky-paper --json > "$W/plan_$1.json"
-  echo "plan $1 on $2: $(since "$t0") s in all, $(grep -oE '"planningTimeMs": *[0-9.]*' "$W/plan_$1.json" | grep -oE '[0-9.]+$') ms planning," \
+  echo "plan $1 on $2: $(since "$t0") s in all, $(planning_ms "$1") ms planning," \
        "$(grep -oE '"outcome": *"[A-Z_]*"' "$W/plan_$1.json" | grep -oE '[A-Z_]+"$' | tr -d '"')"
 }
+planning_ms() { grep -oE '"planningTimeMs": *[0-9.]*' "$W/plan_$1.json" | grep -oE '[0-9.]+$'; }
+median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2) }'; }
 
-echo "== generating the site ($SIZE m at 0.1 m) and its central 100 m"
-"$B/planner/muons-terrain" --out "$W/site.pcd" --size "$SIZE" --spacing 0.1 --seed 1
-"$B/planner/muons-terrain" --out "$W/small.pcd" --size "$SIZE" --sample 100 --spacing 0.1 --seed 1
+if [ "$REUSE" != 1 ]; then
+  echo "== generating the site ($SIZE m at 0.1 m) and its central 100 m"
+  "$B/planner/muons-terrain" --out "$W/site.pcd" --size "$SIZE" --spacing 0.1 --seed 1
+  "$B/planner/muons-terrain" --out "$W/small.pcd" --size "$SIZE" --sample 100 --spacing 0.1 --seed 1
 
-start
-echo "== upload"
-t0=$(now)
-"$B/client/muons-client" --server "$S" upload "$W/site.pcd" --name site 2>/dev/null | head -3
-echo "upload: $(since "$t0") s; server: $(rss)"
-ID=$(ls "$D/maps" | grep '\.pcd$' | sed 's/\.pcd$//')
-t0=$(now)
-for _ in $(seq 12000); do [ -e "$D/maps/$ID.tiles/meta.v1.bin" ] && break; sleep 0.1; done
-echo "saved as tiles $(since "$t0") s after the upload's answer ($(du -sh "$D/maps/$ID.tiles" | cut -f1) on disk)"
-t0=$(now)
-for _ in $(seq 1200); do [ "$(grep RssShmem /proc/$PID/status | tr -s ' \t' ' ' | cut -d' ' -f2)" -lt 51200 ] && break; sleep 0.1; done
-echo "held from its tiles $(since "$t0") s after that; server: $(rss)"
-plan first site; plan warm1 site; plan warm2 site; plan warm3 site
-"$B/client/muons-client" --server "$S" upload "$W/small.pcd" --name small 2>/dev/null | head -1
-plan small1 small; plan small2 small; plan small3 small; plan small4 small
-echo "server after the plans: $(rss)"
-kill -TERM $PID; wait $PID || true
+  start
+  echo "== upload"
+  t0=$(now)
+  "$B/client/muons-client" --server "$S" upload "$W/site.pcd" --name site 2>/dev/null | head -3
+  echo "upload: $(since "$t0") s; server: $(rss)"
+  ID=$(ls "$D/maps" | grep '\.pcd$' | sed 's/\.pcd$//')
+  # An upload is built straight into its saved tiles: there when the answer comes.
+  if [ -e "$D/maps/$ID.tiles/meta.v1.bin" ]; then echo "its tiles at the answer: $(du -sh "$D/maps/$ID.tiles" | cut -f1) on disk"
+  else echo "its tiles at the answer: MISSING"; fi
+  plan first site; plan warm1 site; plan warm2 site; plan warm3 site
+  "$B/client/muons-client" --server "$S" upload "$W/small.pcd" --name small 2>/dev/null | head -1
+  plan small1 small; plan small2 small; plan small3 small; plan small4 small
+  echo "server after the plans: $(rss)"
+  kill -TERM $PID; wait $PID || true
+fi
 
 echo "== restarted"
 start
@@ -62,4 +69,16 @@ echo "server: $(rss)"
 plan restart_first site; plan restart_warm1 site; plan restart_warm2 site; plan restart_warm3 site
 plan restart_small1 small; plan restart_small2 small; plan restart_small3 small; plan restart_small4 small
 echo "server after the plans: $(rss)"
+# Warm plans taken in turn, so that whatever else the machine runs weighs on both alike.
+: > "$W/turns"
+for r in $(seq "$ROUNDS"); do
+  plan "turn${r}_site" site > /dev/null
+  plan "turn${r}_small" small > /dev/null
+  echo "$(planning_ms "turn${r}_site") $(planning_ms "turn${r}_small")" >> "$W/turns"
+done
+SITE_MS=$(cut -d' ' -f1 "$W/turns" | median)
+SMALL_MS=$(cut -d' ' -f2 "$W/turns" | median)
+echo "warm plans in turn, $ROUNDS rounds: site $(cut -d' ' -f1 "$W/turns" | tr '\n' ' ')ms; small $(cut -d' ' -f2 "$W/turns" | tr '\n' ' ')ms"
+echo "medians: site $SITE_MS ms, small $SMALL_MS ms: $(echo "scale=3; $SITE_MS / $SMALL_MS" | bc) x"
+echo "server after them: $(rss)"
 kill -TERM $PID; wait $PID || true
