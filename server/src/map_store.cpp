@@ -787,9 +787,21 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
     }
     if (latest) ++loads_ingested_;
     try {
-      PointList points = points_at(id, version);
-      auto raw = std::make_shared<const PointTiles>(points);
-      return {TerrainMap::build(std::move(points), ingest_options(record), record.origin), raw};
+      // Built tile by tile, as an upload is, into files of its own that it maps and that go at
+      // once (the map keeps them while it lives): a site is never in memory whole.
+      auto raw = std::make_shared<const PointTiles>(points_at(id, version));
+      const std::string scratch = tmp_ + "/" + id + ".v" + std::to_string(version) + "." + new_id() + ".tiles";
+      std::shared_ptr<const TerrainMap> map;
+      try {
+        map = TerrainMap::build_saved(*raw, ingest_options(record), record.origin, scratch, version);
+      } catch (...) {
+        std::error_code ignored;
+        std::filesystem::remove_all(scratch, ignored);
+        throw;
+      }
+      std::error_code ignored;
+      std::filesystem::remove_all(scratch, ignored);
+      return {map, raw};
     } catch (const InputError& e) {  // verified at start, so the disk changed under us
       const std::string aside = dir_ + "/damaged/" + id + ".pcd." + std::to_string(now_unix_ms());
       std::rename(map_path(id).c_str(), aside.c_str());

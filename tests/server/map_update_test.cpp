@@ -259,9 +259,26 @@ TEST_F(MapUpdateTest, ALoadOpensTheLatestVersionsSavedTilesAndPlansAsIngestingWo
     kept = upload(Api(s), field_points(), "kept");
   }  // a graceful stop: its save is done
   fs::create_directories(data() + "/maps/0123456789abcdef.tiles");
-  test::ServerProcess again(data());
-  EXPECT_FALSE(fs::exists(data() + "/maps/0123456789abcdef.tiles"));
-  EXPECT_TRUE(fs::exists(data() + "/maps/" + kept + ".tiles/meta.v1.bin"));
+  std::vector<std::pair<double, double>> on_tiles;
+  {
+    test::ServerProcess again(data());
+    EXPECT_FALSE(fs::exists(data() + "/maps/0123456789abcdef.tiles"));
+    EXPECT_TRUE(fs::exists(data() + "/maps/" + kept + ".tiles/meta.v1.bin"));
+    v1::PlanResponse p;
+    ASSERT_TRUE(Api(again).plan(plan_request(kept), &p).ok());
+    on_tiles = waypoints(p);
+  }
+  // Without its tiles a map is ingested from its points (tile by tile, into files it maps and
+  // removes at once), to the same plan.
+  fs::remove_all(data() + "/maps/" + kept + ".tiles");
+  test::ServerProcess ingesting(data());
+  v1::PlanResponse p;
+  ASSERT_TRUE(Api(ingesting).plan(plan_request(kept), &p).ok());
+  EXPECT_EQ(waypoints(p), on_tiles);
+  EXPECT_NE(metrics_text(ingesting.metrics_port()).find("muons_map_loads{from=\"points\"} 1"), std::string::npos);
+  std::size_t scratch = 0;
+  for (const auto& f : fs::recursive_directory_iterator(data() + "/tmp")) scratch += f.path().string().find(".tiles") != std::string::npos;
+  EXPECT_EQ(scratch, 0u) << "the ingest's files stay only as the map's mappings";
 }
 
 // A map larger than --max-loaded-points stays loaded and plans: after each request the server
