@@ -53,12 +53,12 @@ struct SurfaceCaster::Tile {
   }
 };
 
-// Where a tile's discs reach, known before its scene is built: a cast asks only the tiles
-// whose discs can cover it, and builds no scene it does not need.
 namespace {
 std::atomic<uint64_t> g_epoch{1};  // advance_epoch(): what built_tiles() calls recent
 }  // namespace
 
+// Where a tile's discs reach, known before its scene is built: a cast asks only the tiles
+// whose discs can cover it, and builds no scene it does not need.
 struct SurfaceCaster::Slot {
   Extent at;  // centres +- radius, with a little slack; the largest disc; how many
   std::atomic<uint64_t> used{0};  // the epoch of the last cast that asked for the scene

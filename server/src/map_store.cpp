@@ -366,6 +366,10 @@ MapRecord MapUpload::commit() {
   // replica takes them for a deleted map's), then moved beside it.
   auto points = std::make_shared<const PointTiles>(std::move(cloud.points));
   const std::string tiles = store_.tmp_ + "/" + id_ + ".tiles";
+  const auto drop_tiles = [&] {
+    std::error_code ignored;
+    std::filesystem::remove_all(tiles, ignored);
+  };
   std::shared_ptr<const TerrainMap> map;
   try {
     MapOptions mo;
@@ -373,10 +377,10 @@ MapRecord MapUpload::commit() {
     mo.max_extent = store_.limits_.max_extent_m;
     map = TerrainMap::build_saved(*points, mo, cloud.origin, tiles, 1);
   } catch (const InputError& e) {
-    std::filesystem::remove_all(tiles);
+    drop_tiles();
     throw InputError("map '" + header_.name + "'", e.what());
   } catch (...) {
-    std::filesystem::remove_all(tiles);
+    drop_tiles();
     throw;
   }
   // Stored square by square (a map depends on its points, not their order).
@@ -384,7 +388,7 @@ MapRecord MapUpload::commit() {
   try {
     r = store_.store_ingested(header_, id_, *points, *map, bytes_, cloud.report);
   } catch (...) {
-    std::filesystem::remove_all(tiles);
+    drop_tiles();
     throw;
   }
   committed_ = true;
@@ -392,8 +396,7 @@ MapRecord MapUpload::commit() {
     std::filesystem::rename(tiles, store_.tiles_dir(id_));
     map = TerrainMap::open(store_.tiles_dir(id_), r.version);
   } catch (const std::exception&) {  // a cache: the map is stored, and loads ingest it without
-    std::error_code ignored;
-    std::filesystem::remove_all(tiles, ignored);
+    drop_tiles();
   }
   {
     std::lock_guard<std::mutex> lock(store_.mu_);
