@@ -54,6 +54,13 @@ std::string decode(const std::string& s) {
   return out;
 }
 
+// A file or directory removed, if it is there; a failure leaves it (a cache, or scratch the next
+// start removes) without hiding the error that led here.
+void remove_quietly(const std::string& path) {
+  std::error_code ignored;
+  std::filesystem::remove_all(path, ignored);
+}
+
 // After a map is built, or memory let go of within --max-loaded-points: what a build's windows,
 // raw squares and Embree scenes held goes back to the system, not kept by the allocator's
 // arenas for the next one (a site's squares are a gigabyte in pieces of a megabyte).
@@ -135,7 +142,7 @@ MapRecord read_record(const std::string& path, uint64_t& file_bytes, uint64_t* b
   // The sum over the points in 1 MiB pieces (FNV-1a carries on from one to the next): a 100 M-point
   // site is checked without holding its 1.2 GB.
   std::vector<char> piece(1 << 20);
-  uint64_t sum = 1469598103934665603ull;
+  uint64_t sum = kFnv1a64Empty;
   for (uint64_t left = uint64_t{points} * 12; left > 0;) {
     const std::size_t n = static_cast<std::size_t>(std::min<uint64_t>(left, piece.size()));
     if (!in.read(piece.data(), static_cast<std::streamsize>(n))) throw std::runtime_error("ends early");
@@ -231,10 +238,7 @@ MapStore::MapStore(std::string data_dir, StoreLimits limits)
     if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '.') c = '_';
   tmp_ = dir_ + "/tmp/" + h;
   make_dir(tmp_);
-  for (const std::string& f : list_dir(tmp_)) {  // an unfinished upload's file, or the tiles it was building
-    std::error_code ignored;
-    std::filesystem::remove_all(tmp_ + "/" + f, ignored);
-  }
+  for (const std::string& f : list_dir(tmp_)) remove_quietly(tmp_ + "/" + f);  // an unfinished upload's file or tiles
   std::lock_guard<std::mutex> lock(mu_);
   refresh_locked();
 }
@@ -269,8 +273,7 @@ void MapStore::refresh_locked() {
   for (const std::string& f : list_dir(dir_ + "/maps")) {
     const std::size_t dot = f.rfind(".tiles");
     if (dot == std::string::npos || dot + 6 != f.size() || std::filesystem::exists(map_path(f.substr(0, dot)))) continue;
-    std::error_code ignored;
-    std::filesystem::remove_all(dir_ + "/maps/" + f, ignored);
+    remove_quietly(dir_ + "/maps/" + f);
   }
   // Versions from the update logs (an unreadable log is tried again on the map's next request).
   for (auto& [id, e] : entries_) {
@@ -366,10 +369,6 @@ MapRecord MapUpload::commit() {
   // replica takes them for a deleted map's), then moved beside it.
   auto points = std::make_shared<const PointTiles>(std::move(cloud.points));
   const std::string tiles = store_.tmp_ + "/" + id_ + ".tiles";
-  const auto drop_tiles = [&] {
-    std::error_code ignored;
-    std::filesystem::remove_all(tiles, ignored);
-  };
   std::shared_ptr<const TerrainMap> map;
   try {
     MapOptions mo;
@@ -377,10 +376,10 @@ MapRecord MapUpload::commit() {
     mo.max_extent = store_.limits_.max_extent_m;
     map = TerrainMap::build_saved(*points, mo, cloud.origin, tiles, 1);
   } catch (const InputError& e) {
-    drop_tiles();
+    remove_quietly(tiles);
     throw InputError("map '" + header_.name + "'", e.what());
   } catch (...) {
-    drop_tiles();
+    remove_quietly(tiles);
     throw;
   }
   // Stored square by square (a map depends on its points, not their order).
@@ -388,7 +387,7 @@ MapRecord MapUpload::commit() {
   try {
     r = store_.store_ingested(header_, id_, *points, *map, bytes_, cloud.report);
   } catch (...) {
-    drop_tiles();
+    remove_quietly(tiles);
     throw;
   }
   committed_ = true;
@@ -396,7 +395,7 @@ MapRecord MapUpload::commit() {
     std::filesystem::rename(tiles, store_.tiles_dir(id_));
     map = TerrainMap::open(store_.tiles_dir(id_), r.version);
   } catch (const std::exception&) {  // a cache: the map is stored, and loads ingest it without
-    drop_tiles();
+    remove_quietly(tiles);
   }
   {
     std::lock_guard<std::mutex> lock(store_.mu_);
@@ -466,7 +465,7 @@ uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, con
 
 uint64_t MapStore::write_map_file(const MapRecord& r, uint64_t base_version, const std::vector<std::string_view>& body,
                                   std::size_t points) {
-  uint64_t sum = fnv1a64(nullptr, 0);  // the sum of nothing, then chained over the parts
+  uint64_t sum = kFnv1a64Empty;
   for (std::string_view part : body) sum = fnv1a64(part.data(), part.size(), sum);
   char checksum[17];
   std::snprintf(checksum, sizeof checksum, "%016llx", static_cast<unsigned long long>(sum));
@@ -798,12 +797,10 @@ std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::st
       try {
         map = TerrainMap::build_saved(*raw, ingest_options(record), record.origin, scratch, version);
       } catch (...) {
-        std::error_code ignored;
-        std::filesystem::remove_all(scratch, ignored);
+        remove_quietly(scratch);
         throw;
       }
-      std::error_code ignored;
-      std::filesystem::remove_all(scratch, ignored);
+      remove_quietly(scratch);
       return {map, raw};
     } catch (const InputError& e) {  // verified at start, so the disk changed under us
       const std::string aside = dir_ + "/damaged/" + id + ".pcd." + std::to_string(now_unix_ms());
@@ -1002,8 +999,7 @@ std::string MapStore::remove(const std::string& key) {
   if (std::remove(map_path(id).c_str()) != 0 && errno != ENOENT) throw sys_error("cannot delete the map file");
   std::remove(log_path(id).c_str());  // its versions go with it
   std::remove((dir_ + "/maps/" + id + ".lock").c_str());
-  std::error_code ignored;
-  std::filesystem::remove_all(tiles_dir(id), ignored);  // a save under way removes its own after
+  remove_quietly(tiles_dir(id));  // a save under way removes its own after
   fsync_dir(dir_ + "/maps");
   entries_.erase(id);
   return id;

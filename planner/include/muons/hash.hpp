@@ -6,7 +6,10 @@
 
 namespace muons {
 
-inline uint64_t fnv1a64(const void* data, std::size_t n, uint64_t h = 1469598103934665603ull) {
+// The sum of no bytes: where a sum over pieces starts (each piece's sum carries on from h).
+constexpr uint64_t kFnv1a64Empty = 1469598103934665603ull;
+
+inline uint64_t fnv1a64(const void* data, std::size_t n, uint64_t h = kFnv1a64Empty) {
   const auto* p = static_cast<const unsigned char*>(data);
   for (std::size_t i = 0; i < n; ++i) {
     h ^= p[i];
