@@ -44,22 +44,38 @@ PlanRequest wall_request(uint64_t seed, double budget) {
   return r;
 }
 
-TEST(Anytime, OneSecondOnAWallWithAGapComesWithinThreePercentOfTheShortestPath) {
+// The quality is asserted on a work bound (about a second's refinement on an idle core), so a
+// loaded machine cannot fail it; what the clock is asserted for is that it ends the plan on time.
+TEST(Anytime, ASecondsRefinementOnAWallWithAGapComesWithinThreePercentOfTheShortestPath) {
   auto map = wall_gap_map();
   const TerrainAssessor ta(map, VehicleModel{});
   for (uint64_t seed : {1u, 2u, 3u, 4u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     const PlanResult paper = plan(map, wall_request(seed, 0));
-    const PlanResult res = plan(map, wall_request(seed, 1.0));
+    PlanRequest r = wall_request(seed, 0);
+    r.options.refine_evaluations = 400000;
+    const PlanResult res = plan(map, r);
     ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
     EXPECT_EQ(first_invalid_segment(ta, res.waypoints, 0.25), -1);
     ASSERT_EQ(res.phases.size(), 4u);
     EXPECT_EQ(res.phases[3].name, "refine");
-    std::printf("seed %d: paper %.2f m, 1 s %.2f m, bound %.2f m (%.1f %%)\n", static_cast<int>(seed),
-                paper.path_length, res.path_length, lower_bound(), 100 * (res.path_length / lower_bound() - 1));
+    std::printf("seed %d: paper %.2f m, refined %.2f m in %.0f ms, bound %.2f m (%.1f %%)\n",
+                static_cast<int>(seed), paper.path_length, res.path_length, res.time_ms, lower_bound(),
+                100 * (res.path_length / lower_bound() - 1));
     EXPECT_LE(res.path_length, 1.03 * lower_bound());
-    EXPECT_LT(res.time_ms, 1050);
   }
+}
+
+TEST(Anytime, ATimeBudgetEndsThePlanOnTimeWithAPathNoLongerThanThePapers) {
+  auto map = wall_gap_map();
+  const PlanResult paper = plan(map, wall_request(1, 0));
+  const PlanResult res = plan(map, wall_request(1, 1.0));
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  ASSERT_EQ(res.phases.size(), 4u);
+  EXPECT_EQ(res.phases[3].exit, "budget");
+  EXPECT_LE(res.path_length, paper.path_length + 1e-6);
+  EXPECT_EQ(first_invalid_segment(TerrainAssessor(map, VehicleModel{}), res.waypoints, 0.25), -1);
+  EXPECT_LT(res.time_ms, 1050);
 }
 
 // Bounded by work, not the clock, so that a loaded machine cannot cut a budget short.
@@ -83,7 +99,7 @@ TEST(Anytime, MoreBudgetNeverGivesALongerPath) {
 TEST(Anytime, ABudgetLeavesThePapersPhasesAsTheyWere) {
   auto map = wall_gap_map();
   const PlanResult paper = plan(map, wall_request(7, 0));
-  const PlanResult res = plan(map, wall_request(7, 0.3));
+  const PlanResult res = plan(map, wall_request(7, 1.0));  // the phases take ~35 ms idle
   ASSERT_EQ(paper.phases.size(), 3u);
   ASSERT_EQ(res.phases.size(), 4u);
   for (int i = 0; i < 3; ++i) {
@@ -103,7 +119,9 @@ TEST(Anytime, EachImprovementIsReportedShorterThanTheLastAndTheResultIsTheLast) 
   std::vector<PathImprovement> seen;
   PlanControl control;
   control.on_improvement = [&](const PathImprovement& i) { seen.push_back(i); };
-  const PlanResult res = plan(map, wall_request(8, 0.5), control);
+  PlanRequest r = wall_request(8, 0);
+  r.options.refine_evaluations = 100000;
+  const PlanResult res = plan(map, r, control);
   ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
   ASSERT_GE(seen.size(), 4u);  // bi-rrt, rrt*, lto, and at least one refinement
   EXPECT_EQ(seen[0].phase, "bi-rrt");
@@ -136,10 +154,10 @@ TEST(Anytime, RefinedPathsOnRoughTerrainPassTheCheckPieceByPiece) {
   req.params = *find_parameter_set("PS3");
   for (uint64_t seed : {1013u, 1u, 2u}) {
     req.seed = seed;
-    req.options.time_budget_s = 0;
+    req.options.refine_evaluations = 0;
     const PlanResult paper = plan(map, req);
     ASSERT_EQ(paper.outcome, PlanOutcome::Success) << "seed " << seed << ": " << paper.message;
-    req.options.time_budget_s = 0.5;
+    req.options.refine_evaluations = 200000;  // by work: the phases alone take ~0.4 s here
     const PlanResult res = plan(map, req);
     ASSERT_EQ(res.outcome, PlanOutcome::Success) << "seed " << seed << ": " << res.message;
     EXPECT_EQ(first_invalid_segment(ta, res.waypoints, 0.25), -1) << "seed " << seed;
@@ -347,13 +365,17 @@ TEST(Anytime, ARefinementTimeComesAfterThePhasesAndNeverCutsOneShort) {
   EXPECT_LT(res.path_length, paper.path_length);
   EXPECT_EQ(first_invalid_segment(TerrainAssessor(map, VehicleModel{}), res.waypoints, 0.25), -1);
   EXPECT_LE(res.phases[3].time_ms, 500 + 100);
-  // With a budget as well, whichever ends first ends the refinement: a budget 0.2 s beyond
-  // what the phases took (on a loaded machine they take longer than on an idle one).
+  // With a budget as well, whichever ends first ends the refinement: a budget well short of
+  // the refinement time and well beyond what the phases took (4 x, for a machine whose load
+  // grows between the two plans).
   const double phases_ms = res.time_ms - res.phases[3].time_ms;
-  r.options.time_budget_s = (phases_ms + 200) / 1000;
+  r.options.refine_time_s = 30;
+  const double budget_ms = 4 * phases_ms + 300;
+  r.options.time_budget_s = budget_ms / 1000;
   const PlanResult both = plan(map, r);
   ASSERT_EQ(both.outcome, PlanOutcome::Success) << both.message;
-  EXPECT_LT(both.time_ms, phases_ms + 200 + 100);
+  EXPECT_EQ(both.phases[3].exit, "budget");
+  EXPECT_LT(both.time_ms, budget_ms + 100);
   r.options.refine_time_s = -1;
   try {
     plan(map, r);
@@ -441,7 +463,7 @@ TEST(Anytime, NoRefinementWithoutABudgetOrInPaperModeAndACancelKeepsTheBestPath)
   EXPECT_EQ(a.phases.size(), 3u);
   EXPECT_LT(a.time_ms, 5000);
   // The paper's waypoint-only check cannot vouch for shortcuts: no refinement.
-  PlanRequest paper = wall_request(9, 0.2);
+  PlanRequest paper = wall_request(9, 5.0);
   paper.options.check_edges = false;
   EXPECT_EQ(plan(map, paper).phases.size(), 3u);
   // Cancelled while refining: the outcome says so and the waypoints are the best path found.
