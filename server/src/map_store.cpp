@@ -224,6 +224,7 @@ MapStore::MapStore(std::string data_dir, StoreLimits limits)
           },
           [this](const std::string& id, const std::string& dir, uint64_t version, const std::shared_ptr<const TerrainMap>& map) {
             use_saved(id, dir, version, map);
+            measure_tiles();
           }) {
   make_dir(dir_);
   make_dir(dir_ + "/maps");
@@ -239,8 +240,26 @@ MapStore::MapStore(std::string data_dir, StoreLimits limits)
   tmp_ = dir_ + "/tmp/" + h;
   make_dir(tmp_);
   for (const std::string& f : list_dir(tmp_)) remove_quietly(tmp_ + "/" + f);  // an unfinished upload's file or tiles
-  std::lock_guard<std::mutex> lock(mu_);
-  refresh_locked();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    refresh_locked();
+  }
+  measure_tiles();
+}
+
+void MapStore::measure_tiles() {
+  uint64_t n = 0;
+  std::error_code ec;
+  for (const std::string& f : list_dir(dir_ + "/maps")) {
+    if (f.size() < 6 || f.compare(f.size() - 6, 6, ".tiles") != 0) continue;
+    for (std::filesystem::directory_iterator it(dir_ + "/maps/" + f, ec), end; !ec && it != end; it.increment(ec)) {
+      const auto bytes = it->is_regular_file(ec) ? it->file_size(ec) : 0;
+      if (!ec) n += bytes;
+      ec.clear();
+    }
+    ec.clear();
+  }
+  tile_bytes_ = n;
 }
 
 // Brings the registry in line with maps/: new files (another replica's uploads) are verified
@@ -397,6 +416,7 @@ MapRecord MapUpload::commit() {
   } catch (const std::exception&) {  // a cache: the map is stored, and loads ingest it without
     remove_quietly(tiles);
   }
+  store_.measure_tiles();
   {
     std::lock_guard<std::mutex> lock(store_.mu_);
     if (auto it = store_.entries_.find(id_); it != store_.entries_.end()) {
@@ -994,14 +1014,18 @@ void MapStore::compact(const std::string& id, uint64_t keep_from, const PointLis
 }
 
 std::string MapStore::remove(const std::string& key) {
-  std::lock_guard<std::mutex> lock(mu_);
-  const std::string id = resolve_locked(key);
-  if (std::remove(map_path(id).c_str()) != 0 && errno != ENOENT) throw sys_error("cannot delete the map file");
-  std::remove(log_path(id).c_str());  // its versions go with it
-  std::remove((dir_ + "/maps/" + id + ".lock").c_str());
-  remove_quietly(tiles_dir(id));  // a save under way removes its own after
-  fsync_dir(dir_ + "/maps");
-  entries_.erase(id);
+  std::string id;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    id = resolve_locked(key);
+    if (std::remove(map_path(id).c_str()) != 0 && errno != ENOENT) throw sys_error("cannot delete the map file");
+    std::remove(log_path(id).c_str());  // its versions go with it
+    std::remove((dir_ + "/maps/" + id + ".lock").c_str());
+    remove_quietly(tiles_dir(id));  // a save under way removes its own after
+    fsync_dir(dir_ + "/maps");
+    entries_.erase(id);
+  }
+  measure_tiles();
   return id;
 }
 

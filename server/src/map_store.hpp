@@ -149,7 +149,8 @@ class MapStore {
   // After a request let go of its map: what the maps hold back within --max-loaded-points
   // (the tiles its casts built count), least recently used first. Returns the points held.
   uint64_t keep_within_limit();
-  uint64_t stored_bytes() const;
+  uint64_t stored_bytes() const;  // the map files
+  uint64_t tile_bytes() const { return tile_bytes_; }  // their saved tiles, as last measured
   // Files found damaged at start and set aside (paths under damaged/).
   std::vector<std::string> set_aside() const;
   const std::string& data_dir() const { return dir_; }
@@ -227,6 +228,10 @@ class MapStore {
   uint64_t clock_ = 0;
   std::vector<std::string> set_aside_;
   std::atomic<uint64_t> loads_opened_{0}, loads_ingested_{0};
+  // Measured again whenever this server writes or removes tiles (a walk of maps/*.tiles, not
+  // done per request: a site has thousands of tile files).
+  void measure_tiles();
+  std::atomic<uint64_t> tile_bytes_{0};
   MapSaver saver_;  // last: stopped (its queue saved) before the entries it asks about go
 };
 

@@ -46,6 +46,11 @@ struct Metrics::Impl {
                                       .Add({});
   prometheus::Gauge& bytes_stored =
       prometheus::BuildGauge().Name("muons_map_bytes_stored").Help("Bytes of map files on disk").Register(*registry).Add({});
+  prometheus::Gauge& tile_bytes_stored = prometheus::BuildGauge()
+                                            .Name("muons_map_tile_bytes_stored")
+                                            .Help("Bytes of the maps' saved tiles on disk (a cache beside the map files)")
+                                            .Register(*registry)
+                                            .Add({});
   // The Prometheus convention for a version: a gauge of 1 with the version as a label.
   prometheus::Gauge& build_info = prometheus::BuildGauge()
                                       .Name("muons_build_info")
@@ -75,7 +80,8 @@ void Metrics::observe_plan(const std::string& outcome, double seconds) {
 
 void Metrics::observe_queue_wait(double seconds) { impl_->queue_wait_seconds.Observe(seconds); }
 
-void Metrics::set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes) {
+void Metrics::set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes, uint64_t tile_bytes) {
+  impl_->tile_bytes_stored.Set(static_cast<double>(tile_bytes));
   impl_->maps_stored.Set(static_cast<double>(stored));
   impl_->maps_loaded.Set(static_cast<double>(loaded));
   impl_->bytes_stored.Set(static_cast<double>(bytes));

@@ -15,7 +15,7 @@ class Metrics {
   void count_request(const std::string& method, const std::string& code);
   void observe_plan(const std::string& outcome, double seconds);
   void observe_queue_wait(double seconds);  // time a plan waited for a worker
-  void set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes);
+  void set_maps(std::size_t stored, std::size_t loaded, uint64_t bytes, uint64_t tile_bytes);
   void set_map_loads(uint64_t opened_from_tiles, uint64_t ingested);
   void set_points_held(uint64_t points);  // as --max-loaded-points counts them
   int port() const;  // 0 when not served

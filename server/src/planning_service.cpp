@@ -73,7 +73,7 @@ grpc::Status PlanningService::check_auth(grpc::ServerContext* ctx) const {
 }
 
 void PlanningService::update_map_gauges() {
-  metrics_.set_maps(store_.stored_count(), store_.loaded_count(), store_.stored_bytes());
+  metrics_.set_maps(store_.stored_count(), store_.loaded_count(), store_.stored_bytes(), store_.tile_bytes());
   metrics_.set_points_held(store_.points_held());
   update_load_gauges();
 }

@@ -221,7 +221,9 @@ TEST(TerrainMap, RayCastsFindGroundUnderDiscsWiderThanTheirHeightAboveIt) {
         missed += !map->surface_z(x, y);
         const auto z = map->caster().surface_below(x, y, 5.5, 2.0);  // from 0.5 m above
         near_missed += !z;
-        if (z) EXPECT_NEAR(*z, 5.0, 1e-5);
+        if (z) {
+          EXPECT_NEAR(*z, 5.0, 1e-5);
+        }
       }
     EXPECT_EQ(missed, 0) << post << " m posts";
     EXPECT_EQ(near_missed, 0) << post << " m posts";

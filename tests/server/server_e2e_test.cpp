@@ -1438,6 +1438,26 @@ TEST_F(ServerTest, ServesPrometheusMetrics) {
   EXPECT_LT(std::stod(body.substr(sum_at + std::strlen("muons_plan_queue_wait_seconds_sum "))), 1.0);
   EXPECT_NE(body.find("muons_maps{state=\"stored\"} 1"), std::string::npos);
   EXPECT_NE(body.find("muons_build_info{version=\"" + std::string(kVersion) + "\"} 1"), std::string::npos);
+
+  // The saved tiles beside the map file are counted as the files on disk hold them, and go
+  // with the map.
+  const auto gauge = [&](const std::string& name) {
+    const std::string text = metrics_text(server.metrics_port());
+    const std::size_t at = text.find("\n" + name + " ");
+    return at == std::string::npos ? -1.0 : std::stod(text.substr(at + name.size() + 2));
+  };
+  uint64_t on_disk = 0;
+  for (const auto& f : std::filesystem::directory_iterator(data() + "/maps/" + id + ".tiles")) on_disk += f.file_size();
+  EXPECT_GT(on_disk, 0u);
+  EXPECT_EQ(gauge("muons_map_tile_bytes_stored"), static_cast<double>(on_disk));
+  grpc::ClientContext ctx;
+  api.prepare(ctx);
+  v1::DeleteMapRequest d;
+  d.set_map(id);
+  v1::DeleteMapResponse out;
+  ASSERT_TRUE(api.stub->DeleteMap(&ctx, d, &out).ok());
+  EXPECT_EQ(gauge("muons_map_tile_bytes_stored"), 0.0);
+  EXPECT_EQ(gauge("muons_map_bytes_stored"), 0.0);
 }
 
 }  // namespace
