@@ -697,8 +697,7 @@ uint64_t MapStore::keep_within_limit() {
   {
     std::lock_guard<std::mutex> lock(mu_);
     SurfaceCaster::advance_epoch();  // the tiles used from here on are the recent ones
-    freed = evict_locked();
-    for (const auto& [id, e] : entries_) held += held_by(e);
+    freed = evict_locked(&held);
   }
   if (freed) release_freed_memory();
   return held;
@@ -716,20 +715,24 @@ uint64_t MapStore::held_by(const Entry& e) {
 // recently (their next update reads its points again), then the ray-cast tiles no cast used for
 // longest, of maps held on their tiles' files that no request holds (a tile's scene and pages
 // come back when a query returns there), then whole maps, never the last one.
-bool MapStore::evict_locked() {
+bool MapStore::evict_locked(uint64_t* held_after) {
   const uint64_t limit = limits_.max_loaded_points;
   uint64_t held = 0;
+  bool freed = false;
+  const auto done = [&] {
+    if (held_after) *held_after = held;
+    return freed;
+  };
   std::vector<Entry*> by_age;
   for (auto& [id, e] : entries_) {
     if (!e.map) continue;
     held += held_by(e);
     by_age.push_back(&e);
   }
-  if (held <= limit) return false;
+  if (held <= limit) return done();
   std::sort(by_age.begin(), by_age.end(), [](const Entry* a, const Entry* b) { return a->last_used < b->last_used; });
-  bool freed = false;
   for (Entry* e : by_age) {
-    if (held <= limit) return freed;
+    if (held <= limit) return done();
     if (!e->raw) continue;
     held -= e->record.points;
     e->raw.reset();
@@ -755,7 +758,7 @@ bool MapStore::evict_locked() {
     return std::tie(x.used, x.age, x.tile) < std::tie(y.used, y.age, y.tile);
   });
   for (const Candidate& c : tiles) {
-    if (held <= limit) return freed;
+    if (held <= limit) return done();
     by_age[c.age]->map->release_tile(c.tile);
     held -= c.discs;
     freed = true;
@@ -766,7 +769,7 @@ bool MapStore::evict_locked() {
     by_age[a]->raw.reset();
     freed = true;
   }
-  return freed;
+  return done();
 }
 
 std::shared_ptr<const TerrainMap> MapStore::load(const std::string& key, std::string* id_out, uint64_t* version_out) {

@@ -212,7 +212,9 @@ class MapStore {
   // own (on its tiles' files: those of its ray-cast tiles with a scene; in memory: all).
   static uint64_t held_by(const Entry& e);
   void hold_locked(Entry& e, std::shared_ptr<const TerrainMap> map);  // e.map = map, the one before in e.earlier
-  bool evict_locked();  // true: raw squares, tiles or a whole map went (memory for release_freed_memory)
+  // True: raw squares, tiles or a whole map went (memory for release_freed_memory); `held`:
+  // the points held after it, as held_by counts them.
+  bool evict_locked(uint64_t* held = nullptr);
   MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointTiles& points,
                            const TerrainMap& map, uint64_t upload_bytes, const LoadReport& report);
   // Writes maps/<id>.pcd: `r` and `points` (as stored), durably; returns the file's size.
