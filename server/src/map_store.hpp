@@ -215,6 +215,9 @@ class MapStore {
   // True: raw squares, tiles or a whole map went (memory for release_freed_memory); `held`:
   // the points held after it, as held_by counts them.
   bool evict_locked(uint64_t* held = nullptr);
+  // tile_bytes_ measured again, whenever this server writes or removes tiles (a walk of
+  // maps/*.tiles, not done per request: a site has thousands of tile files).
+  void measure_tiles();
   MapRecord store_ingested(const UploadHeader& h, const std::string& id, const PointTiles& points,
                            const TerrainMap& map, uint64_t upload_bytes, const LoadReport& report);
   // Writes maps/<id>.pcd: `r` and `points` (as stored), durably; returns the file's size.
@@ -230,10 +233,7 @@ class MapStore {
   uint64_t clock_ = 0;
   std::vector<std::string> set_aside_;
   std::atomic<uint64_t> loads_opened_{0}, loads_ingested_{0};
-  // Measured again whenever this server writes or removes tiles (a walk of maps/*.tiles, not
-  // done per request: a site has thousands of tile files).
-  void measure_tiles();
-  std::atomic<uint64_t> tile_bytes_{0};
+  std::atomic<uint64_t> tile_bytes_{0};  // measure_tiles()
   MapSaver saver_;  // last: stopped (its queue saved) before the entries it asks about go
 };
 

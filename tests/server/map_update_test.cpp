@@ -289,11 +289,7 @@ TEST_F(MapUpdateTest, AMapLargerThanTheLoadedLimitKeepsItsRecentTilesAndPlansThe
   test::ServerProcess server(data(), {"--max-loaded-points", std::to_string(kLimit)});
   Api api(server);
   const std::string id = upload(api, field_points());
-  const auto gauge = [&](const std::string& name) {
-    const std::string text = metrics_text(server.metrics_port());
-    const std::size_t at = text.find("\n" + name + " ");
-    return at == std::string::npos ? -1.0 : std::stod(text.substr(at + name.size() + 2));
-  };
+  const auto gauge = [&](const std::string& name) { return metric_value(server.metrics_port(), name); };
   std::vector<std::pair<double, double>> first;
   for (int round = 0; round < 3; ++round) {
     v1::PlanResponse p;

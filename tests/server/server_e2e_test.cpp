@@ -1441,11 +1441,7 @@ TEST_F(ServerTest, ServesPrometheusMetrics) {
 
   // The saved tiles beside the map file are counted as the files on disk hold them, and go
   // with the map.
-  const auto gauge = [&](const std::string& name) {
-    const std::string text = metrics_text(server.metrics_port());
-    const std::size_t at = text.find("\n" + name + " ");
-    return at == std::string::npos ? -1.0 : std::stod(text.substr(at + name.size() + 2));
-  };
+  const auto gauge = [&](const std::string& name) { return metric_value(server.metrics_port(), name); };
   uint64_t on_disk = 0;
   for (const auto& f : std::filesystem::directory_iterator(data() + "/maps/" + id + ".tiles")) on_disk += f.file_size();
   EXPECT_GT(on_disk, 0u);

@@ -82,8 +82,6 @@ struct Api {
   }
 };
 
-// On the paper's vehicle and planner (husky-paper): these tests are about the planner's and the
-// service's own behaviour; the default profile has its own test.
 // The server's Prometheus page, by a plain HTTP GET over loopback.
 inline std::string metrics_text(int port) {
   const std::string cmd = "exec 3<>/dev/tcp/127.0.0.1/" + std::to_string(port) +
@@ -96,6 +94,16 @@ inline std::string metrics_text(int port) {
   pclose(p);
   return body;
 }
+
+// One unlabelled metric's value on that page; -1 when it is not there.
+inline double metric_value(int port, const std::string& name) {
+  const std::string text = metrics_text(port);
+  const std::size_t at = text.find("\n" + name + " ");
+  return at == std::string::npos ? -1.0 : std::stod(text.substr(at + name.size() + 2));
+}
+
+// On the paper's vehicle and planner (husky-paper): these tests are about the planner's and the
+// service's own behaviour; the default profile has its own test.
 
 inline v1::PlanRequest plan_request(const std::string& map, const std::string& preset = "PS3", uint64_t seed = 1) {
   v1::PlanRequest r;
