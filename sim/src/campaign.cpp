@@ -241,6 +241,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::validate_keep_out(c.dry_run_keep_out_m(), "dry_run_keep_out_m");
   TrialRequest::require_dry_runs(c.dry_run_keep_out_m() != 0, c.dry_run_plans(), "dry_run_keep_out_m", "dry_run_plans");
   plan.dry_run_keep_out = c.dry_run_keep_out_m();
+  TrialRequest::require_dry_runs(c.dry_run_every_drive(), c.dry_run_plans(), "dry_run_every_drive", "dry_run_plans");
+  plan.dry_run_every_drive = c.dry_run_every_drive();
   TrialRequest::validate_live_scan_every(c.live_scan_every_m(), "live_scan_every_m");
   plan.live_scan_every = c.live_scan_every_m();
   if (!c.server_profile().empty()) {
@@ -518,6 +520,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_start_offsets = plan.dry_run_start_offsets;
     req.dry_run_min_progress = plan.dry_run_min_progress;
     req.dry_run_sharpen = plan.dry_run_sharpen;
+    req.dry_run_every_drive = plan.dry_run_every_drive;
     req.dry_run_keep_out = plan.dry_run_keep_out;
     req.live_scan_every = plan.live_scan_every;
     req.vehicle = vehicle;

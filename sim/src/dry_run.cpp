@@ -103,27 +103,42 @@ DriveResult drive_plan(const Heightmap& ground, const HuskyParams& vehicle, cons
   return drive_path(husky, ground, path, options, hook);
 }
 
-int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
-            const DriveOptions& options, const std::vector<double>& start_offsets, double min_progress,
-            Eigen::Vector2d* failed_at) {
+namespace {
+
+// The drives of one ground in dry_run's order, up to the first failure (stop_at_failure) or
+// all of them; how many passed. `failed_at` gets where the first failing drive ended, once.
+int drive_each(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path,
+               const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
+               const std::vector<double>& start_offsets, double min_progress, bool stop_at_failure,
+               Eigen::Vector2d* failed_at) {
+  bool failed = false;
   const auto drives = [&](const HuskyParams& v, const std::vector<Eigen::Vector2d>& p) {
     const DriveResult r = drive_plan(ground, v, p, options);
     const bool ok = r.outcome == DriveOutcome::Success && r.least_progress >= min_progress;
-    if (!ok && failed_at) *failed_at = Eigen::Vector2d(r.final_state.x, r.final_state.y);
+    if (!ok && !failed && failed_at) *failed_at = Eigen::Vector2d(r.final_state.x, r.final_state.y);
+    failed = failed || !ok;
     return ok;
   };
   int passed = 0;
   for (const HuskyParams& v : vehicles) {
-    if (!drives(v, path)) return passed;
-    ++passed;
+    if (drives(v, path)) ++passed;
+    else if (stop_at_failure) return passed;
   }
   if (vehicles.empty()) return passed;
   for (double d : start_offsets)
     for (double side : {1.0, -1.0}) {
-      if (!drives(vehicles.front(), offset_start(path, side * d))) return passed;
-      ++passed;
+      if (drives(vehicles.front(), offset_start(path, side * d))) ++passed;
+      else if (stop_at_failure) return passed;
     }
   return passed;
+}
+
+}  // namespace
+
+int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
+            const DriveOptions& options, const std::vector<double>& start_offsets, double min_progress,
+            Eigen::Vector2d* failed_at) {
+  return drive_each(ground, path, vehicles, options, start_offsets, min_progress, true, failed_at);
 }
 
 int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
@@ -136,6 +151,22 @@ int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eige
     passed += here;
     if (here < per_ground) break;
   }
+  return passed;
+}
+
+int dry_run_every_drive(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
+                        const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
+                        const std::vector<double>& start_offsets, double min_progress, Eigen::Vector2d* failed_at) {
+  int passed = 0;
+  Eigen::Vector2d first_failure;
+  bool failed = false;
+  for (const Heightmap* g : grounds) {
+    const int here = drive_each(*g, path, vehicles, options, start_offsets, min_progress, false,
+                                failed ? nullptr : &first_failure);
+    failed = failed || here < static_cast<int>(vehicles.size() + 2 * start_offsets.size());
+    passed += here;
+  }
+  if (failed && failed_at) *failed_at = first_failure;
   return passed;
 }
 

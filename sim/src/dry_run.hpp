@@ -52,6 +52,16 @@ int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eige
             const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
             const std::vector<double>& start_offsets = {}, double min_progress = 0, Eigen::Vector2d* failed_at = nullptr);
 
+// The same drives on every ground, none skipped after a failure: how many pass (`failed_at`:
+// where the first failing one ended). Slower where a plan fails, but a finer score: when
+// every plan of a trial fails somewhere, the first failure alone ranks most of them equal
+// (on T3 most fail the first drive on the sharpened map), and the count of the rest is an
+// estimate of how often the plan's drive goes wrong.
+int dry_run_every_drive(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
+                        const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
+                        const std::vector<double>& start_offsets = {}, double min_progress = 0,
+                        Eigen::Vector2d* failed_at = nullptr);
+
 // `path` with its first point moved `offset` m to the left of its first segment (negative:
 // right).
 std::vector<Eigen::Vector2d> offset_start(std::vector<Eigen::Vector2d> path, double offset);

@@ -106,6 +106,8 @@ trial:
                           heightmap sharpened by S (in [0, 2]; 1: the map's blur undone; default 0)
   --dry-run-keep-out R    each failed dry run adds a keep-out zone of R m where its Husky stopped
                           or tipped, kept out of by the next plans (in [0, 5]; default 0: none)
+  --dry-run-every-drive   the dry runs make every drive, none skipped after a failure, and the
+                          plan that passed most is driven (default: stop at the first failure)
   --live-scans M          live mapping: every M m the Husky's lidar scans, the scan updates the
                           trial's own copy of the map on the server and the Husky plans again
                           from where it is (0 or in [1, 1000]; default 0: off)
@@ -170,7 +172,7 @@ int main(int argc, char** argv) {
                  "ta-vehicle", "ta-resolution", "paths-file"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
-                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "no-capability-search", "paths", "json", "trajectory", "quiet", "worker",
+                {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "no-capability-search", "dry-run-every-drive", "paths", "json", "trajectory", "quiet", "worker",
                  "rough-climb", "ta", "on-map"}, true);
     if (a.positional().empty()) throw InputError("command", "give one of map, missions, trial, picture, campaign, merge");
     // The thread count changes how fast, never what: maps, missions and rows are the same.
@@ -371,6 +373,9 @@ int main(int argc, char** argv) {
         TrialRequest::validate_sharpen(req.dry_run_sharpen, "--dry-run-sharpen");
         TrialRequest::require_dry_runs(true, req.dry_run_plans, "--dry-run-sharpen", "--dry-run-plans");
       }
+      req.dry_run_every_drive = a.flag("dry-run-every-drive");
+      TrialRequest::require_dry_runs(req.dry_run_every_drive, req.dry_run_plans, "--dry-run-every-drive",
+                                     "--dry-run-plans");
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
       if (auto v = a.get("goal-tolerance")) {

@@ -562,6 +562,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     TrialRequest::require_dry_runs(req.dry_run_sharpen > 0, req.dry_run_plans, "dry_run_sharpen", "dry_run_plans");
     TrialRequest::validate_keep_out(req.dry_run_keep_out, "dry_run_keep_out");
     TrialRequest::require_dry_runs(req.dry_run_keep_out > 0, req.dry_run_plans, "dry_run_keep_out", "dry_run_plans");
+    TrialRequest::require_dry_runs(req.dry_run_every_drive, req.dry_run_plans, "dry_run_every_drive", "dry_run_plans");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     // The map's heightmap, then (dry_run_sharpen) it sharpened: a plan must pass on both.
     std::vector<const Heightmap*> grounds{world.map_ground.get()};
@@ -580,7 +581,10 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
         [&](const std::vector<Eigen::Vector2d>& xy) {
           Eigen::Vector2d stopped = Eigen::Vector2d::Zero();
           const int passed =
-              dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
+              req.dry_run_every_drive
+                  ? dry_run_every_drive(grounds, xy, vehicles, drive, req.dry_run_start_offsets,
+                                        req.dry_run_min_progress, &stopped)
+                  : dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
           if (passed < req.dry_runs())
             if (const auto zone = dry_run_keep_out_zone(stopped, m, req.dry_run_keep_out)) zones.push_back(*zone);
           return passed;

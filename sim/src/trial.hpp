@@ -135,6 +135,9 @@ struct TrialRequest {
   // InputError naming `field` unless r is in [0, kMaxKeepOut].
   static void validate_keep_out(double r, const std::string& field);
   std::vector<KeepOutZone> keep_out;  // the plan request's (the map's frame)
+  // Every dry-run drive is made, none skipped after a failure (dry_run_every_drive), so that
+  // plans which all fail somewhere are ranked by how many drives they pass, not by the first.
+  bool dry_run_every_drive = false;
   // Live mapping (0: off): the plan is driven while the Husky maps. Every live_scan_every m
   // it covers, its lidar (the map's model, kLiveScanHeight above the ground) scans the
   // terrain and the scan goes to the trial's own copy of the map on the server as an update

@@ -172,6 +172,39 @@ TEST(DryRun, SecondGroundIsDrivenOnlyAfterTheFirstPassedInFull) {
   EXPECT_EQ(r.dry_runs(), 12);  // what a plan passing both grounds counts
 }
 
+// Every drive made: a failure no longer hides the drives after it, on its ground or the next,
+// and the spot reported is where the first failure stopped.
+TEST(DryRun, EveryDriveCountsThePassesAfterAFailure) {
+  const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
+  const Heightmap open = grid(20, 0);
+  Heightmap wall = grid(20, 0);
+  for (int j = 0; j < wall.ny; ++j)
+    for (int i = 0; i < wall.nx; ++i)
+      if (wall.x(i) > 0) wall.at(i, j) = 0.5f;
+  HuskyParams stalled;
+  stalled.wheel_torque_limit = 0;
+  const std::vector<HuskyParams> stall_first{stalled, HuskyParams{}};
+  EXPECT_EQ(dry_run({&open}, path, stall_first, {}), 0);
+  EXPECT_EQ(dry_run_every_drive({&open}, path, stall_first, {}), 1);  // the nominal Husky after it
+  const std::vector<HuskyParams> vehicles = dry_run_vehicles();
+  Eigen::Vector2d stopped(99, 99);
+  EXPECT_EQ(dry_run_every_drive({&open, &open}, path, vehicles, {}, {0.02}, 0, &stopped), 8);
+  EXPECT_DOUBLE_EQ(stopped.x(), 99) << "no failure, no spot";
+  EXPECT_EQ(dry_run({&wall, &open}, path, vehicles, {}, {0.02}), 0);
+  EXPECT_EQ(dry_run_every_drive({&wall, &open}, path, vehicles, {}, {0.02}, 0, &stopped), 4);  // the open ground's
+  EXPECT_LT(stopped.x(), 0.3) << "the first failure's spot: at the wall";
+  EXPECT_GT(stopped.x(), -1.5);
+  // A trench beside the start: the left start drops in alone, and the right one still counts.
+  Heightmap trench = grid(20, 0);
+  for (int j = 0; j < trench.ny; ++j)
+    for (int i = 0; i < trench.nx; ++i)
+      if (trench.x(i) > -7 && trench.x(i) < -3 && trench.y(j) > 0.45 && trench.y(j) < 1.2) trench.at(i, j) = -1.0f;
+  EXPECT_EQ(dry_run({&trench}, path, vehicles, {}, {0.3}), 2);
+  EXPECT_EQ(dry_run_every_drive({&trench}, path, vehicles, {}, {0.3}), 3);
+  TrialRequest r;
+  EXPECT_FALSE(r.dry_run_every_drive);  // today's dry runs by default
+}
+
 PlanningClient::Plan plan_of(const std::string& outcome, double x, double ms) {
   PlanningClient::Plan p;
   p.outcome = outcome;
