@@ -24,6 +24,24 @@ Heightmap grid(double size, float fill) {
 
 double plane_z(double x, double y) { return 0.2 * x - 0.1 * y + 3.0; }
 
+// A 1 m deep trench 0.45–1.2 m to the left (side 1) or right (−1) of a path starting at
+// (−6, 0) along x: the path's own start clears it, a start 0.3 m towards it drops in.
+Heightmap trench_beside_start(double side) {
+  Heightmap h = grid(20, 0);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i)
+      if (h.x(i) > -7 && h.x(i) < -3 && side * h.y(j) > 0.45 && side * h.y(j) < 1.2) h.at(i, j) = -1.0f;
+  return h;
+}
+
+// `h` with a 0.5 m wall across it at x > 0, which no Husky climbs.
+Heightmap walled(Heightmap h) {
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i)
+      if (h.x(i) > 0) h.at(i, j) = 0.5f;
+  return h;
+}
+
 constexpr double kRampDeg = 44, kRampRun = 2;  // a climb near the Husky's 45 degrees: it slows
 
 TEST(DryRun, MapHeightmapIsTheMapsSurfaceWithHolesFilled) {
@@ -55,9 +73,7 @@ TEST(DryRun, PassesOpenGroundAndStopsAtAWall) {
   EXPECT_DOUBLE_EQ(vehicles[0].friction, HuskyParams{}.friction);  // the study's Husky first
   EXPECT_LT(vehicles[1].friction, vehicles[0].friction);           // then its weaker twin
   EXPECT_EQ(dry_run(h, path, vehicles, {}), 2);
-  for (int j = 0; j < h.ny; ++j)
-    for (int i = 0; i < h.nx; ++i)
-      if (h.x(i) > 0) h.at(i, j) = 0.5f;  // a 0.5 m wall across the path
+  h = walled(h);  // a 0.5 m wall across the path
   Eigen::Vector2d stopped(99, 99);
   EXPECT_EQ(dry_run(h, path, vehicles, {}, {}, 0, &stopped), 0);
   EXPECT_GT(stopped.x(), -1.5) << "where the Husky stopped: at the wall";
@@ -77,18 +93,11 @@ TEST(DryRun, StartOffsetsFindAPlanWhoseDriveTurnsOnWhereItStarts) {
   EXPECT_TRUE(offset_start(path, 0.3)[0].isApprox(Eigen::Vector2d(-6, 0.3)));  // left of the heading
   EXPECT_TRUE(offset_start(path, -0.3)[0].isApprox(Eigen::Vector2d(-6, -0.3)));
   EXPECT_TRUE(offset_start(path, 0.3)[1].isApprox(path[1]));
-  const auto trench = [](double side) {
-    Heightmap h = grid(20, 0);
-    for (int j = 0; j < h.ny; ++j)
-      for (int i = 0; i < h.nx; ++i)
-        if (h.x(i) > -7 && h.x(i) < -3 && side * h.y(j) > 0.45 && side * h.y(j) < 1.2) h.at(i, j) = -1.0f;
-    return h;
-  };
   const std::vector<HuskyParams> vehicles = dry_run_vehicles();
   EXPECT_EQ(dry_run(grid(20, 0), path, vehicles, {}, {0.3}), 4);  // both vehicles, then both sides
-  EXPECT_EQ(dry_run(trench(1), path, vehicles, {}), 2);           // without offsets it passes
-  EXPECT_EQ(dry_run(trench(1), path, vehicles, {}, {0.3}), 2);    // the left start drops in
-  EXPECT_EQ(dry_run(trench(-1), path, vehicles, {}, {0.3}), 3);   // the right one, after the left
+  EXPECT_EQ(dry_run(trench_beside_start(1), path, vehicles, {}), 2);          // without offsets it passes
+  EXPECT_EQ(dry_run(trench_beside_start(1), path, vehicles, {}, {0.3}), 2);   // the left start drops in
+  EXPECT_EQ(dry_run(trench_beside_start(-1), path, vehicles, {}, {0.3}), 3);  // the right one, after the left
   TrialRequest r;
   r.dry_run_start_offsets = {0.02, 0.05};
   EXPECT_EQ(r.dry_runs(), 6);
@@ -158,10 +167,7 @@ TEST(DryRun, SharpeningUndoesTheMapsBlurAndKeepsAPlane) {
 TEST(DryRun, SecondGroundIsDrivenOnlyAfterTheFirstPassedInFull) {
   const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
   const Heightmap open = grid(20, 0);
-  Heightmap wall = grid(20, 0);
-  for (int j = 0; j < wall.ny; ++j)
-    for (int i = 0; i < wall.nx; ++i)
-      if (wall.x(i) > 0) wall.at(i, j) = 0.5f;
+  const Heightmap wall = walled(grid(20, 0));
   const std::vector<HuskyParams> vehicles = dry_run_vehicles();
   EXPECT_EQ(dry_run({&open, &open}, path, vehicles, {}, {0.02}), 8);
   EXPECT_EQ(dry_run({&open, &wall}, path, vehicles, {}, {0.02}), 4);
@@ -177,10 +183,7 @@ TEST(DryRun, SecondGroundIsDrivenOnlyAfterTheFirstPassedInFull) {
 TEST(DryRun, EveryDriveCountsThePassesAfterAFailure) {
   const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
   const Heightmap open = grid(20, 0);
-  Heightmap wall = grid(20, 0);
-  for (int j = 0; j < wall.ny; ++j)
-    for (int i = 0; i < wall.nx; ++i)
-      if (wall.x(i) > 0) wall.at(i, j) = 0.5f;
+  const Heightmap wall = walled(grid(20, 0));
   HuskyParams stalled;
   stalled.wheel_torque_limit = 0;
   const std::vector<HuskyParams> stall_first{stalled, HuskyParams{}};
@@ -195,10 +198,7 @@ TEST(DryRun, EveryDriveCountsThePassesAfterAFailure) {
   EXPECT_LT(stopped.x(), 0.3) << "the first failure's spot: at the wall";
   EXPECT_GT(stopped.x(), -1.5);
   // A trench beside the start: the left start drops in alone, and the right one still counts.
-  Heightmap trench = grid(20, 0);
-  for (int j = 0; j < trench.ny; ++j)
-    for (int i = 0; i < trench.nx; ++i)
-      if (trench.x(i) > -7 && trench.x(i) < -3 && trench.y(j) > 0.45 && trench.y(j) < 1.2) trench.at(i, j) = -1.0f;
+  const Heightmap trench = trench_beside_start(1);
   EXPECT_EQ(dry_run({&trench}, path, vehicles, {}, {0.3}), 2);
   EXPECT_EQ(dry_run_every_drive({&trench}, path, vehicles, {}, {0.3}), 3);
   TrialRequest r;
