@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "muons/error.hpp"
 
@@ -157,16 +158,16 @@ int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eige
 int dry_run_every_drive(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
                         const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
                         const std::vector<double>& start_offsets, double min_progress, Eigen::Vector2d* failed_at) {
+  const int per_ground = static_cast<int>(vehicles.size() + 2 * start_offsets.size());
   int passed = 0;
-  Eigen::Vector2d first_failure;
-  bool failed = false;
+  std::optional<Eigen::Vector2d> first_failure;
   for (const Heightmap* g : grounds) {
-    const int here = drive_each(*g, path, vehicles, options, start_offsets, min_progress, false,
-                                failed ? nullptr : &first_failure);
-    failed = failed || here < static_cast<int>(vehicles.size() + 2 * start_offsets.size());
+    Eigen::Vector2d stopped = Eigen::Vector2d::Zero();
+    const int here = drive_each(*g, path, vehicles, options, start_offsets, min_progress, false, &stopped);
+    if (here < per_ground && !first_failure) first_failure = stopped;
     passed += here;
   }
-  if (failed && failed_at) *failed_at = first_failure;
+  if (first_failure && failed_at) *failed_at = *first_failure;
   return passed;
 }
 
