@@ -139,7 +139,8 @@ class Shortener {
   // the stop condition says stop. Adds the attempts to `attempts`; true when it stalled.
   bool shorten(Route& r, int stall, int gains, int& attempts) const {
     for (int fails = 0; !ctx_.stop.should_stop(); ++attempts) {
-      if (fails >= stall || (r.corners.size() <= 2 && !terrain())) return true;
+      // One corner (start and goal the same place) has no edge to shorten or nudge.
+      if (fails >= stall || r.corners.size() < 2 || (r.corners.size() <= 2 && !terrain())) return true;
       if (!attempt(r)) {
         ++fails;
       } else if (--gains == 0) {
