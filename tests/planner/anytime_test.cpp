@@ -12,6 +12,7 @@
 
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
+#include "muons/vehicle_profile.hpp"
 #include "test_maps.hpp"
 
 namespace muons {
@@ -451,6 +452,27 @@ TEST(Anytime, ARefinementWorkBoundGivesTheSamePathUnderAnyLoad) {
       EXPECT_EQ(e.field(), "options.refine_evaluations");
     }
   }
+}
+
+// A goal at the start, on ground that fails TA (the husky profile forgives the start and
+// ends within its goal tolerance), is a route of one corner: nothing to shorten or nudge, so
+// the refinement ends at once (the request fuzzer found it dividing by zero there).
+TEST(Anytime, AGoalAtAForgivenStartIsRefinedToItselfAtOnce) {
+  auto map = wall_gap_map();
+  PlanRequest r = wall_request(4, 0);
+  find_builtin_profile("husky")->apply_to(r);
+  ASSERT_GT(r.options.refine_evaluations, 0);
+  r.start = {0, -5};  // on the wall
+  r.goal = r.start;
+  const PlanResult res = plan(map, r);
+  ASSERT_EQ(res.outcome, PlanOutcome::Success) << res.message;
+  EXPECT_TRUE(res.start_forgiven);
+  ASSERT_FALSE(res.waypoints.empty());
+  for (const auto& w : res.waypoints) {
+    EXPECT_DOUBLE_EQ(w.x, 0);
+    EXPECT_DOUBLE_EQ(w.y, -5);
+  }
+  EXPECT_EQ(res.path_length, 0.0);
 }
 
 TEST(Anytime, NoRefinementWithoutABudgetOrInPaperModeAndACancelKeepsTheBestPath) {
