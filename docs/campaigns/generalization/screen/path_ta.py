@@ -4,9 +4,12 @@
 For each results CSV (with its .paths.jsonl beside it), every map's paths are checked with
 `muons-plan --check-paths` for a vehicle profile, and the largest and mean TA cost along
 each path are set against the trial's outcome: do the plans that fail drive nearer the
-limits than those that succeed? Usage:
+limits than those that succeed? With --drift-margin M each path is checked with the vehicle
+displaced M m to either side too, and its failing edges per TA sample (failing_share) say how much of it
+runs beside ground TA refuses. Usage:
 
-  path_ta.py --muons-plan build/planner/muons-plan --cache-dir CACHE [--vehicle husky] A.csv [B.csv ...]
+  path_ta.py --muons-plan build/planner/muons-plan --cache-dir CACHE [--vehicle husky]
+             [--drift-margin M] [--terrain T3] A.csv [B.csv ...]
 """
 import argparse
 import csv
@@ -23,6 +26,8 @@ def main():
     ap.add_argument("--muons-plan", required=True)
     ap.add_argument("--cache-dir", required=True, help="the campaign's map cache (LABEL-*.pcd with .checksum)")
     ap.add_argument("--vehicle", default="husky")
+    ap.add_argument("--drift-margin", type=float, default=0, help="m (0: the profile's own)")
+    ap.add_argument("--terrain", help="only this class's maps (e.g. T3)")
     ap.add_argument("results", nargs="+")
     a = ap.parse_args()
     rows = []
@@ -38,6 +43,8 @@ def main():
                 if t["straight_line"] == "0" and t["key"] in paths:
                     by_map.setdefault((t["key"].split("/")[0], t["map_checksum"]), []).append(t)
             for (label, checksum), ts in sorted(by_map.items()):
+                if a.terrain and not label.startswith(a.terrain):
+                    continue
                 maps = [f[: -len(".checksum")] for f in glob.glob(os.path.join(a.cache_dir, label + "-*.pcd.checksum"))
                         if open(f).read().strip() == checksum]
                 if not maps:
@@ -45,11 +52,14 @@ def main():
                 todo = os.path.join(tmp, label + ".jsonl")
                 with open(todo, "w") as f:
                     f.writelines(paths[t["key"]] for t in ts)
+                drift = ["--drift-margin", str(a.drift_margin)] if a.drift_margin > 0 else []
                 out = subprocess.run([a.muons_plan, "--map", maps[0], "--check-paths", todo, "--vehicle", a.vehicle,
-                                      "--json"], capture_output=True, text=True)
+                                      "--json"] + drift, capture_output=True, text=True)
                 if out.returncode not in (0, 1):
                     sys.exit(f"muons-plan on {label}: {out.stderr}")
                 checked = {j["key"]: j for j in map(json.loads, out.stdout.splitlines()) if "max_ta_cost" in j}
+                for j in checked.values():
+                    j["failing_share"] = j["failing_edges"] / max(1, j["samples"])
                 for t in ts:
                     if t["key"] in checked:
                         rows.append((t["outcome"], checked[t["key"]]))
@@ -69,7 +79,7 @@ def main():
     print(f"paths: {len(ok)} driven to success, {len(bad)} driven and failed")
     print("| | success | failed drives | AUC (failed above success) |")
     print("|---|---:|---:|---:|")
-    for key in ("max_ta_cost", "mean_ta_cost"):
+    for key in ("max_ta_cost", "mean_ta_cost", "failing_share"):
         print(f"| median {key} | {median([j[key] for j in ok]):.3f} | {median([j[key] for j in bad]):.3f} | {auc(key):.3f} |")
     print("\n| a limit on the largest TA cost | successful paths above it | failed drives' paths above it |")
     print("|---:|---:|---:|")
