@@ -211,7 +211,13 @@ void print_plan(const v1::PlanResponse& r) {
     std::printf("terrain     TA cost mean %.2f, max %.2f at (%.2f, %.2f): roll %.3f, pitch %.3f rad, roughness %.3f m",
                 t.mean_ta_cost(), t.max_ta_cost(), h.pose().x(), h.pose().y(), h.pose().roll(), h.pose().pitch(),
                 h.roughness());
-    if (t.failing_edges() > 0) std::printf(", %d edges fail TA between waypoints", t.failing_edges());
+    if (t.failing_edges() > 0) {
+      std::printf(", %d edges fail TA between waypoints (", t.failing_edges());
+      for (int i = 0; i < t.failing_by_size(); ++i)
+        std::printf("%s%s %lld", i ? ", " : "", t.failing_by(i).reason().c_str(), static_cast<long long>(t.failing_by(i).count()));
+      if (t.failing_beside() > 0) std::printf("; %d beside", t.failing_beside());
+      std::printf(")");
+    }
     std::printf("\n");
   }
   if (r.has_vehicle()) {  // the limits the path keeps (the profile's, with the request's overrides)

@@ -118,8 +118,17 @@ endif()
 file(WRITE ${WORK}/off.jsonl "{\"key\": \"inside\", \"waypoints\": [[-15, 0], [-10, 0]]}\n{\"key\": \"off\", \"waypoints\": [[-15, 0], [25, 0]]}\n")
 execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --check-paths ${WORK}/off.jsonl
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-if(NOT rc EQUAL 1 OR NOT out MATCHES "off: 1 edges fail TA" OR NOT err MATCHES "2 paths checked, 1 fail TA")
+if(NOT rc EQUAL 1 OR NOT out MATCHES "off: 1 edges fail TA \\([a-z_]+ 1\\)" OR NOT err MATCHES "2 paths checked, 1 fail TA")
   message(FATAL_ERROR "--check-paths off the map: status ${rc}: ${out} ${err}")
+endif()
+# ... and its JSON line counts that edge under its reason, none of it beside the pose.
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --check-paths ${WORK}/off.jsonl --json
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+string(REGEX MATCH "{\"key\": \"off\"[^\n]*" off_line "${out}")
+string(JSON reasons ERROR_VARIABLE json_err LENGTH "${off_line}" failing_by)
+string(JSON beside ERROR_VARIABLE json_err2 GET "${off_line}" failing_beside)
+if(NOT rc EQUAL 1 OR NOT reasons EQUAL 1 OR NOT beside EQUAL 0)
+  message(FATAL_ERROR "--check-paths --json off the map: status ${rc}: ${out} ${json_err} ${json_err2}")
 endif()
 file(WRITE ${WORK}/bad.jsonl "{\"key\": \"a\", \"waypoints\": [[-15, 0], [-10, 0]]}\n{\"key\": \"b\", \"waypoints\": [[-15, 0], [\"x\", 0]]}\n")
 execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --check-paths ${WORK}/bad.jsonl

@@ -104,6 +104,12 @@ std::string path_terrain_json(const PathTerrain& t) {
                   ", \"mean_ta_cost\": " + num(t.mean_ta_cost) + ", \"max_ta_cost\": " + num(t.max_ta_cost);
   if (t.samples > 0)
     s += ", \"hardest\": {\"roughness\": " + num(t.hardest.roughness) + ", \"pose\": " + pose_json(t.hardest.pose) + "}";
+  if (t.failing_edges > 0) {
+    s += ", \"failing_by\": {";
+    for (std::size_t i = 0; i < t.failing_by.size(); ++i)
+      s += (i ? ", " : "") + quote(t.failing_by[i].first) + ": " + std::to_string(t.failing_by[i].second);
+    s += "}, \"failing_beside\": " + std::to_string(t.failing_beside);
+  }
   return s + "}";
 }
 

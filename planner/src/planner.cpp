@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "muons/error.hpp"
 #include "endpoints.hpp"
@@ -88,6 +89,7 @@ namespace {
 // PlanResult::path_terrain of `path` (local coordinates; a NaN z: no surface there).
 PathTerrain assess_path3(const TerrainAssessor& ta, const Path3& path, double spacing) {
   PathTerrain out;
+  std::map<TaReason, int> failing;
   double sum = 0;
   const auto take = [&](const Assessment& s) {
     const double c = ta.ta_cost(s);
@@ -99,14 +101,21 @@ PathTerrain assess_path3(const TerrainAssessor& ta, const Path3& path, double sp
     if ((b - a).head<2>().norm() < 1e-9) continue;
     if (std::isnan(a.z())) {
       ++out.failing_edges;
+      ++failing[TaReason::Hole];
       continue;
     }
     const double yaw = std::atan2(b.y() - a.y(), b.x() - a.x());
     const TerrainAssessor::Walk w = ta.walk_edge(Pose{a.x(), a.y(), a.z(), 0, 0, yaw}, b.x(), b.y(), spacing, yaw,
                                                  out.samples == 0 ? 0 : 1,
                                                  [&](int, double, const Assessment& s) { take(s); });
-    if (w.failure) ++out.failing_edges;
+    if (w.failure) {
+      ++out.failing_edges;
+      ++failing[w.failure->reason];
+      if (w.failure->beside) ++out.failing_beside;
+    }
   }
+  for (const auto& [reason, n] : failing) out.failing_by.emplace_back(reason.name(), n);
+  std::stable_sort(out.failing_by.begin(), out.failing_by.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
   out.mean_ta_cost = out.samples > 0 ? sum / out.samples : 0.0;
   return out;
 }

@@ -4,6 +4,7 @@
 #include "ply_reader.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <map>
@@ -82,7 +83,8 @@ class Cursor {
 
 // A list's length, which must be a whole number no larger than what can follow.
 std::size_t list_length(const std::string& path, double n, std::size_t limit, const std::string& where) {
-  if (!(n >= 0) || n != static_cast<double>(static_cast<std::size_t>(n)) || n > static_cast<double>(limit))
+  // The limit first: a double beyond size_t's range may not be converted to one.
+  if (!(n >= 0) || n > static_cast<double>(limit) || n != std::floor(n))
     throw InputError(path, where + ": list length " + std::to_string(n) + " is not possible here");
   return static_cast<std::size_t>(n);
 }

@@ -91,6 +91,16 @@ std::string terrain_summary(const muons::PathTerrain& t) {
   return b;
 }
 
+// "3 edges fail TA (rough 2, roll 1; 1 beside)", or "" when none does.
+std::string failing_summary(const muons::PathTerrain& t) {
+  if (t.failing_edges == 0) return "";
+  std::string s = std::to_string(t.failing_edges) + " edges fail TA (";
+  for (std::size_t i = 0; i < t.failing_by.size(); ++i)
+    s += (i ? ", " : "") + t.failing_by[i].first + " " + std::to_string(t.failing_by[i].second);
+  if (t.failing_beside > 0) s += "; " + std::to_string(t.failing_beside) + " beside";
+  return s + ")";
+}
+
 // --check-paths: TA along each path on the map; 0 when every edge of every path passes.
 int check_paths(const std::shared_ptr<const muons::TerrainMap>& map, const muons::PlanRequest& req,
                 const std::string& file, bool json) {
@@ -115,7 +125,7 @@ int check_paths(const std::shared_ptr<const muons::TerrainMap>& map, const muons
       std::printf("{\"key\": \"%s\", %s\n", json_escape(p.name).c_str(), path_terrain_json(t).substr(1).c_str());
     else
       std::printf("%s: %s, %s\n", p.name.c_str(),
-                  t.failing_edges ? (std::to_string(t.failing_edges) + " edges fail TA").c_str() : "passes",
+                  t.failing_edges ? failing_summary(t).c_str() : "passes",
                   terrain_summary(t).c_str());
   }
   std::fprintf(stderr, "muons-plan: %zu paths checked, %d fail TA%s\n", paths.size() - unchecked, failing,
@@ -263,8 +273,7 @@ int main(int argc, char** argv) {
       if (res.path_terrain) {
         const PathTerrain& t = *res.path_terrain;
         std::printf("terrain     %s%s\n", terrain_summary(t).c_str(),
-                    t.failing_edges ? (", " + std::to_string(t.failing_edges) + " edges fail TA between waypoints").c_str()
-                                    : "");
+                    t.failing_edges ? (", " + failing_summary(t) + " between waypoints").c_str() : "");
       }
       std::printf("planning    %.1f ms, %llu TA evaluations\n", res.time_ms,
                   static_cast<unsigned long long>(res.ta_evaluations));

@@ -31,6 +31,17 @@ CapabilityLimits with_set_fields(const v1::CapabilityLimits& in, CapabilityLimit
   return base;
 }
 
+// (reason, count) pairs as ReasonCount messages, in order.
+template <typename Count>
+void add_reason_counts(const std::vector<std::pair<std::string, Count>>& in,
+                       google::protobuf::RepeatedPtrField<v1::ReasonCount>* out) {
+  for (const auto& [reason, n] : in) {
+    v1::ReasonCount* r = out->Add();
+    r->set_reason(reason);
+    r->set_count(n);
+  }
+}
+
 }  // namespace
 
 VehicleModel to_vehicle(const v1::VehicleLimits& in, VehicleModel v) {
@@ -330,6 +341,8 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
     o->set_mean_ta_cost(t.mean_ta_cost);
     o->set_max_ta_cost(t.max_ta_cost);
     to_proto(t.hardest, o->mutable_hardest());
+    add_reason_counts(t.failing_by, o->mutable_failing_by());
+    o->set_failing_beside(t.failing_beside);
   }
   if (in.frontier) {
     const SearchFrontier& f = *in.frontier;
@@ -341,11 +354,7 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
     o->set_gap_m(f.gap);
     o->set_start_tree_vertices(f.start_tree_vertices);
     o->set_goal_tree_vertices(f.goal_tree_vertices);
-    for (const auto& [reason, n] : f.blocked_by) {
-      auto* r = o->add_blocked_by();
-      r->set_reason(reason);
-      r->set_count(n);
-    }
+    add_reason_counts(f.blocked_by, o->mutable_blocked_by());
   }
 }
 

@@ -369,7 +369,19 @@ TEST(Planner, EdgeChecksKeepPathsOffTerrainBetweenWaypoints) {
     if (paper.outcome == PlanOutcome::Success && first_invalid_segment(ta, paper.waypoints, 0.25) >= 0) {
       ++paper_crossings;
       ASSERT_TRUE(paper.path_terrain);
-      EXPECT_GE(paper.path_terrain->failing_edges, 1) << "seed " << seed << ": the path's TA must see the crossing";
+      const PathTerrain& t = *paper.path_terrain;
+      EXPECT_GE(t.failing_edges, 1) << "seed " << seed << ": the path's TA must see the crossing";
+      // Each failing edge is counted under the reason it failed for, most frequent first.
+      int counted = 0;
+      for (std::size_t i = 0; i < t.failing_by.size(); ++i) {
+        EXPECT_NE(t.failing_by[i].first, "traversable");
+        if (i > 0) {
+          EXPECT_LE(t.failing_by[i].second, t.failing_by[i - 1].second);
+        }
+        counted += t.failing_by[i].second;
+      }
+      EXPECT_EQ(counted, t.failing_edges);
+      EXPECT_EQ(t.failing_beside, 0);  // no drift margin: every failure is the pose's own
     }
   }
   EXPECT_GE(paper_crossings, 2) << "waypoint-only checks should let edges cross kerbs";
@@ -431,6 +443,23 @@ TEST(Planner, AGivenPathIsAssessedAsThePlansOwn) {
   EXPECT_TRUE(std::isnan(read[0].waypoints[0].z));
   const PathTerrain hand = assess_path(ta, read[0].waypoints, 0.25);
   EXPECT_EQ(hand.failing_edges, 1) << "the last edge runs off the map";
+  ASSERT_EQ(hand.failing_by.size(), 1u);
+  EXPECT_EQ(hand.failing_by[0], std::make_pair(std::string("hole"), 1));  // the footprint overhangs the edge
+  EXPECT_TRUE(again.failing_by.empty());
+  // Along the map's edge, 1 m inside it, the vehicle passes; displaced 1.5 m outwards (a
+  // drift margin) it is off the map: each edge fails beside the pose, not at it.
+  VehicleModel drifting = req.vehicle;
+  drifting.drift_margin = 1.5;
+  const TerrainAssessor beside(map, drifting);
+  const std::vector<NamedPath> along = read_paths_json("[[430994, 4512005], [430998, 4512005], [431002, 4512005]]", "along.json");
+  const PathTerrain plain = assess_path(ta, along[0].waypoints, 0.25);
+  EXPECT_EQ(plain.failing_edges, 0);
+  const PathTerrain drifted = assess_path(beside, along[0].waypoints, 0.25);
+  EXPECT_EQ(drifted.failing_edges, 2);
+  EXPECT_EQ(drifted.failing_beside, 2);
+  int counted = 0;
+  for (const auto& [reason, n] : drifted.failing_by) counted += n;
+  EXPECT_EQ(counted, 2);
   EXPECT_GE(hand.samples, static_cast<int>(12 / 0.25));
   EXPECT_NEAR(std::abs(hand.hardest.pose.roll), kTilt, 0.01);  // along the contour
   EXPECT_THROW(assess_path(ta, read[0].waypoints, 0), InputError);

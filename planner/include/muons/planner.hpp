@@ -163,6 +163,11 @@ struct PathTerrain {
   double mean_ta_cost = 0;    // TerrainAssessor::ta_cost: 0 level and smooth, ~1 at the limits
   double max_ta_cost = 0;     // above 1 only inside a forgiven start's footprint
   Assessment hardest;         // the sample of max_ta_cost (none when samples is 0)
+  // Why the failing edges fail: the TA reason of each one's first failing sample, counted,
+  // most frequent first ("hole" where no surface is under a waypoint), and how many of them
+  // failed at the vehicle displaced beside the pose (drift margin or slide), not at the pose.
+  std::vector<std::pair<std::string, int>> failing_by;
+  int failing_beside = 0;
 };
 
 struct PlanResult {
