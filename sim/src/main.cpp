@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <filesystem>
 #include <thread>
 #include <fstream>
 #include <iostream>
@@ -25,6 +26,7 @@
 #include "dry_run.hpp"
 #include "muons/error.hpp"
 #include "muons/planner.hpp"
+#include "muons/point_cloud_io.hpp"
 #include "muons/region_assessment.hpp"
 #include "muons/vehicle_profile.hpp"
 #include "path_drive.hpp"
@@ -67,6 +69,9 @@ options:
   --distance M            start-goal distance of the missions (default 35)
   --cache-dir DIR         where lidar maps are kept (default ./muons-sim-cache)
   --out FILE              map: copy the map PCD there; trial: write the JSON record; picture: the PNG
+  --truth-out FILE        map: write the ground truth there too, the terrain's heightmap as a point
+                          cloud (one point per cell, the map's frame; .pcd, .ply or .xyz), e.g. to
+                          check paths with muons-plan on what the lidar map does not show
 trial:
   --mission N             1..the missions drawn
   --params PS3 | --param-values r_bi,k,r_rrt,alpha,n_max,d_max,d_min
@@ -169,7 +174,7 @@ int main(int argc, char** argv) {
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
-                 "ta-vehicle", "ta-resolution", "paths-file"};
+                 "ta-vehicle", "ta-resolution", "paths-file", "truth-out"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "no-capability-search", "dry-run-every-drive", "paths", "json", "trajectory", "quiet", "worker",
@@ -291,6 +296,12 @@ int main(int argc, char** argv) {
     }
     if (auto v = a.get("embree-config")) spec.lidar.embree_config = *v;
     const std::string cache = a.get("cache-dir").value_or("muons-sim-cache");
+    if (auto out = a.get("truth-out")) {  // refused before the scan, not after it
+      if (cmd != "map") throw InputError("--truth-out", "only the map command writes the ground truth");
+      const std::string ext = std::filesystem::path(*out).extension().string();
+      if (ext != ".pcd" && ext != ".ply" && ext != ".xyz")
+        throw InputError("--truth-out", "must end in .pcd, .ply or .xyz, got '" + *out + "'");
+    }
 
     if (cmd == "missions") {
       const World w = make_world(spec, cache, progress);
@@ -471,6 +482,19 @@ int main(int argc, char** argv) {
         std::ofstream o(*out, std::ios::binary);
         o << in.rdbuf();
         if (!o) throw InputError("--out", "cannot write " + *out);
+      }
+      if (auto out = a.get("truth-out")) {
+        PointList truth;
+        truth.reserve(world.terrain.z.size());
+        for (int j = 0; j < world.terrain.ny; ++j)
+          for (int i = 0; i < world.terrain.nx; ++i)
+            truth.emplace_back(static_cast<float>(world.terrain.x(i)), static_cast<float>(world.terrain.y(j)), world.terrain.at(i, j));
+        try {
+          save_point_cloud(*out, truth);
+        } catch (const InputError& e) {
+          throw InputError("--truth-out", e.what());
+        }
+        progress("wrote the ground truth (" + std::to_string(truth.size()) + " points) to " + *out);
       }
       return 0;
     }

@@ -36,5 +36,12 @@ expect "--slide-per-roll: must be a finite number >= 0" trial --terrain T2 --siz
 expect "--roll-limit: overrides a field of the server's profile: give --vehicle NAME|FILE too" trial --terrain T2 --size 30 --distance 12 --mission 1 --roll-limit 0.3 --server 127.0.0.1:1
 expect "--no-capability-search: needs --vehicle NAME|FILE" trial --terrain T2 --size 30 --distance 12 --mission 1 --no-capability-search --server 127.0.0.1:1
 expect "--measured-margin: with --vehicle the vehicle is the server's profile 'husky'" trial --terrain T2 --size 30 --distance 12 --mission 1 --vehicle husky --measured-margin 0.9 --server 127.0.0.1:1
+expect "--truth-out: must end in .pcd, .ply or .xyz, got 'truth.txt'" map --terrain T2 --size 30 --truth-out truth.txt
+expect "--truth-out: only the map command writes the ground truth" missions --terrain T2 --size 30 --truth-out truth.pcd
+expect "--truth-out: $work/none/truth.pcd: cannot write" map --terrain T2 --size 30 --truth-out "$work/none/truth.pcd"
+# ... and given a path it can write, one point per cell of the 30 m terrain's 0.1 m grid.
+"$sim" map --terrain T2 --size 30 --cache-dir "$work/cache" --truth-out "$work/truth.pcd" >/dev/null 2>"$work/err" &&
+  grep -aq "^POINTS 90601$" "$work/truth.pcd" && grep -q "wrote the ground truth (90601 points)" "$work/err" ||
+  { echo "FAIL: map --truth-out: $(cat "$work/err")"; exit 1; }
 expect "--jobs: must be in [1, 64]" campaign "$(dirname "$0")/../../sim/campaigns/small.json" --jobs 0
 echo "1 passed, 0 failed"

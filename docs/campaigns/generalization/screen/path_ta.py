@@ -6,10 +6,11 @@ For each results CSV (with its .paths.jsonl beside it), every map's paths are ch
 each path are set against the trial's outcome: do the plans that fail drive nearer the
 limits than those that succeed? With --drift-margin M each path is checked with the vehicle
 displaced M m to either side too, and its failing edges per TA sample (failing_share) say how much of it
-runs beside ground TA refuses. Usage:
+runs beside ground TA refuses. With --truth-dir the paths are checked on the ground truth
+instead (DIR/<label>.pcd, written by `muons-sim map --truth-out`). Usage:
 
-  path_ta.py --muons-plan build/planner/muons-plan --cache-dir CACHE [--vehicle husky]
-             [--drift-margin M] [--terrain T3] A.csv [B.csv ...]
+  path_ta.py --muons-plan build/planner/muons-plan --cache-dir CACHE|--truth-dir DIR [--vehicle husky]
+             [--drift-margin M] [--terrain T3] [--vehicle-flags "..."] A.csv [B.csv ...]
 """
 import argparse
 import csv
@@ -24,12 +25,16 @@ import tempfile
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--muons-plan", required=True)
-    ap.add_argument("--cache-dir", required=True, help="the campaign's map cache (LABEL-*.pcd with .checksum)")
+    ap.add_argument("--cache-dir", help="the campaign's map cache (LABEL-*.pcd with .checksum)")
     ap.add_argument("--vehicle", default="husky")
     ap.add_argument("--drift-margin", type=float, default=0, help="m (0: the profile's own)")
     ap.add_argument("--terrain", help="only this class's maps (e.g. T3)")
+    ap.add_argument("--truth-dir", help="check on DIR/<label>.pcd, the ground truth, not the lidar map")
+    ap.add_argument("--vehicle-flags", default="", help='more muons-plan vehicle flags, e.g. "--ground-clearance 0.159"')
     ap.add_argument("results", nargs="+")
     a = ap.parse_args()
+    if not a.cache_dir and not a.truth_dir:
+        ap.error("give --cache-dir (the lidar maps) or --truth-dir (the ground truth)")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for results in a.results:
@@ -45,8 +50,11 @@ def main():
             for (label, checksum), ts in sorted(by_map.items()):
                 if a.terrain and not label.startswith(a.terrain):
                     continue
-                maps = [f[: -len(".checksum")] for f in glob.glob(os.path.join(a.cache_dir, label + "-*.pcd.checksum"))
-                        if open(f).read().strip() == checksum]
+                if a.truth_dir:
+                    maps = [os.path.join(a.truth_dir, label + ".pcd")]
+                else:
+                    maps = [f[: -len(".checksum")] for f in glob.glob(os.path.join(a.cache_dir, label + "-*.pcd.checksum"))
+                            if open(f).read().strip() == checksum]
                 if not maps:
                     sys.exit(f"no map of {label} with checksum {checksum} in {a.cache_dir}")
                 todo = os.path.join(tmp, label + ".jsonl")
@@ -54,7 +62,7 @@ def main():
                     f.writelines(paths[t["key"]] for t in ts)
                 drift = ["--drift-margin", str(a.drift_margin)] if a.drift_margin > 0 else []
                 out = subprocess.run([a.muons_plan, "--map", maps[0], "--check-paths", todo, "--vehicle", a.vehicle,
-                                      "--json"] + drift, capture_output=True, text=True)
+                                      "--json"] + drift + a.vehicle_flags.split(), capture_output=True, text=True)
                 if out.returncode not in (0, 1):
                     sys.exit(f"muons-plan on {label}: {out.stderr}")
                 checked = {j["key"]: j for j in map(json.loads, out.stdout.splitlines()) if "max_ta_cost" in j}
