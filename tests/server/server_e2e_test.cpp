@@ -669,6 +669,29 @@ TEST_F(ServerTest, KeepOutZonesOverTheNetwork) {
   ASSERT_EQ(around.outcome(), v1::PLAN_OUTCOME_SUCCESS) << around.message();
   EXPECT_GT(clearance(around), 2.5) << "no waypoint or edge inside the zone";
 
+  // A row of zones across the whole map: NO_PATH, and the frontier names what blocked the
+  // trees' steps, keep_out first, most frequent first.
+  v1::PlanRequest walled = req;
+  walled.clear_keep_out();
+  for (int y = -8; y <= 8; y += 2) {
+    v1::KeepOutZone* z = walled.add_keep_out();
+    z->set_y(y);
+    z->set_radius(1.5);
+  }
+  walled.set_birrt_max_iterations(2000);
+  v1::PlanResponse blocked;
+  ASSERT_TRUE(api.plan(walled, &blocked).ok());
+  EXPECT_EQ(blocked.outcome(), v1::PLAN_OUTCOME_NO_PATH) << blocked.message();
+  ASSERT_TRUE(blocked.has_frontier());
+  ASSERT_GT(blocked.frontier().blocked_by_size(), 0);
+  EXPECT_EQ(blocked.frontier().blocked_by(0).reason(), "keep_out");
+  for (int i = 0; i < blocked.frontier().blocked_by_size(); ++i) {
+    EXPECT_GT(blocked.frontier().blocked_by(i).count(), 0);
+    if (i > 0) {
+      EXPECT_LE(blocked.frontier().blocked_by(i).count(), blocked.frontier().blocked_by(i - 1).count());
+    }
+  }
+
   // Refused naming the zone: one that holds the goal, a radius of 0, too many zones.
   const auto refused = [&](const v1::PlanRequest& r, const std::string& field) {
     v1::PlanResponse resp;
