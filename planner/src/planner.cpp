@@ -86,6 +86,16 @@ double path_length(const Path3& path) {
 
 namespace {
 
+// Each reason's count, most frequent first (ties in the reasons' order): what a frontier's
+// steps or a path's edges were blocked by.
+template <typename Count>
+std::vector<std::pair<std::string, Count>> by_count(const std::map<TaReason, Count>& counts) {
+  std::vector<std::pair<std::string, Count>> out;
+  for (const auto& [reason, n] : counts) out.emplace_back(reason.name(), n);
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  return out;
+}
+
 // PlanResult::path_terrain of `path` (local coordinates; a NaN z: no surface there).
 PathTerrain assess_path3(const TerrainAssessor& ta, const Path3& path, double spacing) {
   PathTerrain out;
@@ -114,8 +124,7 @@ PathTerrain assess_path3(const TerrainAssessor& ta, const Path3& path, double sp
       if (w.failure->beside) ++out.failing_beside;
     }
   }
-  for (const auto& [reason, n] : failing) out.failing_by.emplace_back(reason.name(), n);
-  std::stable_sort(out.failing_by.begin(), out.failing_by.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  out.failing_by = by_count(failing);
   out.mean_ta_cost = out.samples > 0 ? sum / out.samples : 0.0;
   return out;
 }
@@ -318,9 +327,7 @@ PlanResult search_once(std::shared_ptr<const TerrainMap> map, const PlanRequest&
   PhaseOutput bi = run_bi_rrt(search, ends[0], ends[1]);
   record(bi);
   if (bi.frontier) {
-    for (const auto& [reason, n] : blocked) bi.frontier->blocked_by.emplace_back(reason.name(), n);
-    std::stable_sort(bi.frontier->blocked_by.begin(), bi.frontier->blocked_by.end(),
-                     [](const auto& a, const auto& b) { return a.second > b.second; });
+    bi.frontier->blocked_by = by_count(blocked);
     if (bi.path.empty()) res.frontier = bi.frontier;
   }
   if (bi.stats.exit == "near_goal") {  // the trees never met; the start's came within goal_tolerance

@@ -136,6 +136,10 @@ int drive_each(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path
 
 }  // namespace
 
+int drives_per_ground(std::size_t vehicles, std::size_t start_offsets) {
+  return static_cast<int>(vehicles + 2 * start_offsets);
+}
+
 int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, const std::vector<HuskyParams>& vehicles,
             const DriveOptions& options, const std::vector<double>& start_offsets, double min_progress,
             Eigen::Vector2d* failed_at) {
@@ -145,7 +149,7 @@ int dry_run(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path, c
 int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
             const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
             const std::vector<double>& start_offsets, double min_progress, Eigen::Vector2d* failed_at) {
-  const int per_ground = static_cast<int>(vehicles.size() + 2 * start_offsets.size());
+  const int per_ground = drives_per_ground(vehicles.size(), start_offsets.size());
   int passed = 0;
   for (const Heightmap* g : grounds) {
     const int here = dry_run(*g, path, vehicles, options, start_offsets, min_progress, failed_at);
@@ -158,7 +162,7 @@ int dry_run(const std::vector<const Heightmap*>& grounds, const std::vector<Eige
 int dry_run_every_drive(const std::vector<const Heightmap*>& grounds, const std::vector<Eigen::Vector2d>& path,
                         const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
                         const std::vector<double>& start_offsets, double min_progress, Eigen::Vector2d* failed_at) {
-  const int per_ground = static_cast<int>(vehicles.size() + 2 * start_offsets.size());
+  const int per_ground = drives_per_ground(vehicles.size(), start_offsets.size());
   int passed = 0;
   std::optional<Eigen::Vector2d> first_failure;
   for (const Heightmap* g : grounds) {

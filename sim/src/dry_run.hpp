@@ -5,6 +5,7 @@
 // a rise, bumps in series on a climb) passes TA's patch-wise limits but stops or tips the
 // vehicle model; the trial then asks for another plan (docs/SIMULATION.md, "Dry runs").
 #include <Eigen/Core>
+#include <cstddef>
 #include <vector>
 
 #include "drive.hpp"
@@ -31,10 +32,14 @@ Heightmap sharpened(const Heightmap& map, double amount);
 // nominal Husky passes by luck is caught too.
 std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal = {}, double weak_friction = 0.8);
 
+// The drives of one ground's dry runs: each of `vehicles`, then the first of them from each
+// of `start_offsets` to either side (what dry_run returns for a plan that passes them all).
+int drives_per_ground(std::size_t vehicles, std::size_t start_offsets);
+
 // How many of `vehicles` drive `path` to its goal on `ground`, in order, then the first of
 // them again from starts moved each of `start_offsets` (m) to either side of the first
 // segment, stopping at the first drive that fails (so a plan that passes all has
-// dry_run(...) == vehicles.size() + 2 x start_offsets.size()). A drive is chaotic where a
+// dry_run(...) == drives_per_ground(vehicles.size(), start_offsets.size())). A drive is chaotic where a
 // plan skims a knife edge: the same plan from a start 2 cm aside may stall or tip, and the
 // offsets find such plans (docs/SIMULATION.md, "Dry runs"). With `min_progress` > 0 a drive
 // passes only if it also covers that many metres in every options.progress_window s: where

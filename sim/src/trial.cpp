@@ -434,7 +434,7 @@ void TrialRequest::validate_min_progress(double m, const std::string& field) con
 }
 
 int TrialRequest::dry_runs() const {
-  return static_cast<int>(dry_run_vehicles().size() + 2 * dry_run_start_offsets.size()) * (dry_run_sharpen > 0 ? 2 : 1);
+  return drives_per_ground(dry_run_vehicles().size(), dry_run_start_offsets.size()) * (dry_run_sharpen > 0 ? 2 : 1);
 }
 
 void TrialRequest::validate_vehicle_field(double VehicleModel::*field, double value, const std::string& name) {
