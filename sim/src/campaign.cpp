@@ -141,7 +141,7 @@ const std::string& results_header() {
       "drive_time_s,plan_wall_ms,drive_wall_ms,max_cross_track_m,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,"
       "fail_roughness,fail_cross_track_m,fail_in_corridor,plans,driven_plan,dry_runs_passed,dry_run_wall_ms,terrain_seed,"
       "map_checksum,reference_length_m,excess_over_reference_m,start_forgiven,planned_mean_ta_cost,planned_max_ta_cost,at_capability,"
-      "live_updates,live_replans,live_replans_driven,live_update_ms\n";
+      "live_updates,live_replans,live_replans_driven,live_update_ms,driven_cautious\n";
   return h;
 }
 
@@ -243,6 +243,10 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.dry_run_keep_out = c.dry_run_keep_out_m();
   TrialRequest::require_dry_runs(c.dry_run_every_drive(), c.dry_run_plans(), "dry_run_every_drive", "dry_run_plans");
   plan.dry_run_every_drive = c.dry_run_every_drive();
+  TrialRequest::validate_cautious_margin(c.dry_run_cautious_margin(), "dry_run_cautious_margin");
+  TrialRequest::require_dry_runs(c.dry_run_cautious_margin() != 0, c.dry_run_plans(), "dry_run_cautious_margin",
+                                 "dry_run_plans");
+  plan.dry_run_cautious_margin = c.dry_run_cautious_margin();
   TrialRequest::validate_live_scan_every(c.live_scan_every_m(), "live_scan_every_m");
   plan.live_scan_every = c.live_scan_every_m();
   if (!c.server_profile().empty()) {
@@ -480,6 +484,9 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     vehicle->slide_per_roll = plan.slide_per_roll;
   }
 
+  std::optional<VehicleModel> cautious;  // the replans' after a failed dry run
+  if (plan.dry_run_cautious_margin > 0) cautious = measured_vehicle(cached_capability(run.cache_dir), plan.dry_run_cautious_margin);
+
   std::size_t finished = 0;
   ResultsTally tally;  // this run's trials, the planned and the straight line apart
   const bool tty = isatty(STDERR_FILENO);
@@ -521,6 +528,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_min_progress = plan.dry_run_min_progress;
     req.dry_run_sharpen = plan.dry_run_sharpen;
     req.dry_run_every_drive = plan.dry_run_every_drive;
+    req.dry_run_cautious_vehicle = cautious;
     req.dry_run_keep_out = plan.dry_run_keep_out;
     req.live_scan_every = plan.live_scan_every;
     req.vehicle = vehicle;
@@ -558,7 +566,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     if (r.planned_max_ta_cost) row << num(*r.planned_mean_ta_cost) << "," << num(*r.planned_max_ta_cost);
     else row << ",";
     row << "," << (r.at_capability ? 1 : 0) << "," << r.live_updates << "," << r.live_replans << ","
-        << r.live_replans_driven << "," << num(r.live_update_ms) << "\n";
+        << r.live_replans_driven << "," << num(r.live_update_ms) << "," << (r.driven_cautious ? 1 : 0) << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
     // trial in flight, and a torn row (no newline) is cut when the campaign resumes.

@@ -482,6 +482,40 @@ void TrialRequest::require_dry_runs(bool used, int dry_run_plans, const std::str
   if (used && dry_run_plans == 0) throw InputError(field, "needs " + plans_field + " >= 1 (there are no dry runs)");
 }
 
+void TrialRequest::validate_cautious_margin(double m, const std::string& field) {
+  if (!std::isfinite(m) || m < 0 || m > 1) {
+    std::ostringstream o;
+    o << "must be in (0, 1] (the share of the measured capability the cautious replans allow; 0: off), got " << m;
+    throw InputError(field, o.str());
+  }
+}
+
+namespace {
+
+// `attempt` asked for `cautious`'s limits (the rest of its vehicle as it was) and without the
+// second search at the capability, which would loosen them again.
+TrialRequest cautious_request(TrialRequest attempt, const VehicleModel& cautious) {
+  attempt.no_capability_search = true;
+  if (!attempt.server_profile.empty()) {
+    attempt.vehicle_fields.insert(attempt.vehicle_fields.end(), {{"roll_limit", cautious.roll_limit},
+                                                                 {"pitch_min", cautious.pitch_min},
+                                                                 {"pitch_max", cautious.pitch_max},
+                                                                 {"roughness_limit", cautious.roughness_limit},
+                                                                 {"ground_clearance", cautious.ground_clearance}});
+    return attempt;
+  }
+  VehicleModel v = attempt.vehicle.value_or(VehicleModel{});
+  v.roll_limit = cautious.roll_limit;
+  v.pitch_min = cautious.pitch_min;
+  v.pitch_max = cautious.pitch_max;
+  v.roughness_limit = cautious.roughness_limit;
+  v.ground_clearance = cautious.ground_clearance;
+  attempt.vehicle = v;
+  return attempt;
+}
+
+}  // namespace
+
 std::optional<KeepOutZone> dry_run_keep_out_zone(const Eigen::Vector2d& stopped, const Mission& m, double radius) {
   if (radius <= 0) return std::nullopt;
   const VehicleModel husky;  // its footprint
@@ -563,6 +597,8 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     TrialRequest::validate_keep_out(req.dry_run_keep_out, "dry_run_keep_out");
     TrialRequest::require_dry_runs(req.dry_run_keep_out > 0, req.dry_run_plans, "dry_run_keep_out", "dry_run_plans");
     TrialRequest::require_dry_runs(req.dry_run_every_drive, req.dry_run_plans, "dry_run_every_drive", "dry_run_plans");
+    TrialRequest::require_dry_runs(req.dry_run_cautious_vehicle.has_value(), req.dry_run_plans, "dry_run_cautious_margin",
+                                   "dry_run_plans");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     // The map's heightmap, then (dry_run_sharpen) it sharpened: a plan must pass on both.
     std::vector<const Heightmap*> grounds{world.map_ground.get()};
@@ -570,13 +606,21 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     if (req.dry_run_sharpen > 0) grounds.push_back(&sharp.emplace(sharpened(*world.map_ground, req.dry_run_sharpen)));
     // Where failed dry runs stopped: the next plans keep out (dry_run_keep_out).
     std::vector<KeepOutZone> zones = req.keep_out;
+    bool dry_run_failed = false;  // the next plan is asked cautiously first (dry_run_cautious_vehicle)
     PlanChoice c = choose_plan(
         req.dry_run_plans, req.dry_runs(),
         [&](int k) {
           TrialRequest attempt = req;
           attempt.seed = req.seed + static_cast<uint64_t>(k);
           attempt.keep_out = zones;
-          return client.plan(map_id, m, attempt);
+          if (!dry_run_failed || !req.dry_run_cautious_vehicle) return client.plan(map_id, m, attempt);
+          PlanningClient::Plan cautious = client.plan(map_id, m, cautious_request(attempt, *req.dry_run_cautious_vehicle));
+          cautious.cautious = true;
+          if (cautious.outcome == "SUCCESS") return cautious;
+          PlanningClient::Plan own = client.plan(map_id, m, attempt);  // the slot's plan after all
+          own.planning_ms += cautious.planning_ms;
+          own.wall_ms += cautious.wall_ms;
+          return own;
         },
         [&](const std::vector<Eigen::Vector2d>& xy) {
           Eigen::Vector2d stopped = Eigen::Vector2d::Zero();
@@ -585,12 +629,15 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
                   ? dry_run_every_drive(grounds, xy, vehicles, drive, req.dry_run_start_offsets,
                                         req.dry_run_min_progress, &stopped)
                   : dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
-          if (passed < req.dry_runs())
+          if (passed < req.dry_runs()) {
+            dry_run_failed = true;
             if (const auto zone = dry_run_keep_out_zone(stopped, m, req.dry_run_keep_out)) zones.push_back(*zone);
+          }
           return passed;
         });
     r.plans = c.plans;
     r.driven_plan = c.driven_plan;
+    r.driven_cautious = c.driven && c.driven->cautious;
     r.dry_runs_passed = c.dry_runs_passed;
     r.pt_ms = c.pt_ms;
     r.plan_wall_ms = c.wall_ms;
@@ -713,7 +760,8 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << r.plan_wall_ms << ", \"drive_wall_ms\": " << r.drive_wall_ms << ", \"max_cross_track_m\": " << r.max_cross_track
     << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
     << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms << ", \"start_forgiven\": " << (r.start_forgiven ? "true" : "false")
-    << ", \"at_capability\": " << (r.at_capability ? "true" : "false");
+    << ", \"at_capability\": " << (r.at_capability ? "true" : "false")
+    << ", \"driven_cautious\": " << (r.driven_cautious ? "true" : "false");
   if (r.live_updates > 0)
     o << ", \"live\": {\"updates\": " << r.live_updates << ", \"replans\": " << r.live_replans
       << ", \"replans_driven\": " << r.live_replans_driven << ", \"map_version\": " << r.live_map_version

@@ -36,6 +36,7 @@ class PlanningClient {
     // TA along the path on the map (PlanResponse.path_terrain), when the plan has one.
     std::optional<double> mean_ta_cost, max_ta_cost;
     std::optional<VehicleModel> vehicle;  // the vehicle it was judged for (PlanResponse.vehicle)
+    bool cautious = false;  // the trial asked it for TrialRequest::dry_run_cautious_vehicle
   };
   // Uploads the world's map under `name` and returns its id (ensure_map's upload; a live
   // trial's own copy).
@@ -138,6 +139,14 @@ struct TrialRequest {
   // Every dry-run drive is made, none skipped after a failure (dry_run_every_drive), so that
   // plans which all fail somewhere are ranked by how many drives they pass, not by the first.
   bool dry_run_every_drive = false;
+  // Set: each plan after one whose dry runs failed is asked first for this vehicle (its
+  // roll, pitch, roughness and clearance limits; no second search at the capability), a
+  // cautious plan that keeps off the marginal ground another seed would cross again; where it
+  // finds none, the request's own vehicle is asked in the same slot. Campaigns and the CLI set
+  // it to the measured Husky at dry_run_cautious_margin (measured_vehicle).
+  std::optional<VehicleModel> dry_run_cautious_vehicle;
+  // InputError naming `field` unless m is 0 (off) or in (0, 1].
+  static void validate_cautious_margin(double m, const std::string& field);
   // Live mapping (0: off): the plan is driven while the Husky maps. Every live_scan_every m
   // it covers, its lidar (the map's model, kLiveScanHeight above the ground) scans the
   // terrain and the scan goes to the trial's own copy of the map on the server as an update
@@ -180,6 +189,7 @@ struct TrialRecord {
   double plan_wall_ms = 0, drive_wall_ms = 0;  // of all the trial's plans, and of the drive
   int plans = 0;          // plan requests made (1 without dry runs; 0 for the baseline)
   int driven_plan = 0;    // which of them was driven (1-based; its seed is seed + driven_plan - 1)
+  bool driven_cautious = false;  // it was asked for the cautious vehicle (dry_run_cautious_vehicle)
   int dry_runs_passed = -1;  // dry runs the driven plan passed (-1: none asked for)
   double dry_run_wall_ms = 0;
   // The start failed TA on the map and the plan left it anyway (allow_untraversable_start):
