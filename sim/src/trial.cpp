@@ -490,10 +490,6 @@ void TrialRequest::validate_cautious_margin(double m, const std::string& field) 
   }
 }
 
-namespace {
-
-// `attempt` asked for `cautious`'s limits (the rest of its vehicle as it was) and without the
-// second search at the capability, which would loosen them again.
 TrialRequest cautious_request(TrialRequest attempt, const VehicleModel& cautious) {
   attempt.no_capability_search = true;
   if (!attempt.server_profile.empty()) {
@@ -514,7 +510,15 @@ TrialRequest cautious_request(TrialRequest attempt, const VehicleModel& cautious
   return attempt;
 }
 
-}  // namespace
+PlanningClient::Plan cautious_first(const std::function<PlanningClient::Plan(bool cautious)>& ask) {
+  PlanningClient::Plan cautious = ask(true);
+  cautious.cautious = true;
+  if (cautious.outcome == "SUCCESS") return cautious;
+  PlanningClient::Plan own = ask(false);
+  own.planning_ms += cautious.planning_ms;
+  own.wall_ms += cautious.wall_ms;
+  return own;
+}
 
 std::optional<KeepOutZone> dry_run_keep_out_zone(const Eigen::Vector2d& stopped, const Mission& m, double radius) {
   if (radius <= 0) return std::nullopt;
@@ -614,13 +618,9 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
           attempt.seed = req.seed + static_cast<uint64_t>(k);
           attempt.keep_out = zones;
           if (!dry_run_failed || !req.dry_run_cautious_vehicle) return client.plan(map_id, m, attempt);
-          PlanningClient::Plan cautious = client.plan(map_id, m, cautious_request(attempt, *req.dry_run_cautious_vehicle));
-          cautious.cautious = true;
-          if (cautious.outcome == "SUCCESS") return cautious;
-          PlanningClient::Plan own = client.plan(map_id, m, attempt);  // the slot's plan after all
-          own.planning_ms += cautious.planning_ms;
-          own.wall_ms += cautious.wall_ms;
-          return own;
+          return cautious_first([&](bool cautious) {
+            return client.plan(map_id, m, cautious ? cautious_request(attempt, *req.dry_run_cautious_vehicle) : attempt);
+          });
         },
         [&](const std::vector<Eigen::Vector2d>& xy) {
           Eigen::Vector2d stopped = Eigen::Vector2d::Zero();

@@ -238,6 +238,14 @@ struct PlanChoice {
 PlanChoice choose_plan(int dry_run_plans, int dry_runs, const std::function<PlanningClient::Plan(int k)>& plan_k,
                        const std::function<int(const std::vector<Eigen::Vector2d>&)>& dry_run);
 
+// `attempt` asked for `cautious`'s roll, pitch, roughness and clearance limits (the rest of
+// its vehicle as it was: the server profile's, or its own) and without the second search at
+// the capability, which would loosen them again (TrialRequest::dry_run_cautious_vehicle).
+TrialRequest cautious_request(TrialRequest attempt, const VehicleModel& cautious);
+// A plan slot after a failed dry run: ask(true), the cautious request, marked `cautious`;
+// where it finds no path, ask(false), the slot's own request, with both asks' times.
+PlanningClient::Plan cautious_first(const std::function<PlanningClient::Plan(bool cautious)>& ask);
+
 // The keep-out zone a failed dry run adds where its vehicle stopped (`radius`,
 // TrialRequest::dry_run_keep_out; 0: none), none within the radius and the Husky's
 // half-diagonal of the mission's start or goal.

@@ -30,6 +30,8 @@ expect "--dry-run-min-progress: must be in [0, 3) m" trial --terrain T2 --size 3
 expect "--dry-run-sharpen: needs --dry-run-plans >= 1 (there are no dry runs)" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-sharpen 1 --server 127.0.0.1:1
 expect "--dry-run-sharpen: must be in [0, 2]" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 2 --dry-run-sharpen 3 --server 127.0.0.1:1
 expect "--dry-run-every-drive: needs --dry-run-plans >= 1 (there are no dry runs)" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-every-drive --server 127.0.0.1:1
+expect "--dry-run-cautious-margin: needs --dry-run-plans >= 1 (there are no dry runs)" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-cautious-margin 0.8 --server 127.0.0.1:1
+expect "--dry-run-cautious-margin: must be in (0, 1]" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 2 --dry-run-cautious-margin 1.3 --server 127.0.0.1:1
 expect "--dry-run-sharpen: needs --on-map" drive --terrain T2 --size 30 --paths-file /dev/null --dry-run-sharpen 1
 expect "--slide-per-roll: must be at most 20" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll 25 --server 127.0.0.1:1
 expect "--slide-per-roll: must be a finite number >= 0" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll -1 --server 127.0.0.1:1

@@ -254,6 +254,64 @@ TEST(DryRun, TrialDrivesTheFirstPlanThatPassesOrTheOneThatPassedMost) {
   EXPECT_EQ(c.plans, 2);
 }
 
+TEST(DryRun, ACautiousReplanIsAskedFirstAndTheSlotsOwnWhereItFindsNone) {
+  std::vector<bool> asked;
+  const auto ask = [&](const std::string& cautious_outcome) {
+    return [&asked, cautious_outcome](bool cautious) {
+      asked.push_back(cautious);
+      return cautious ? plan_of(cautious_outcome, 5, 30) : plan_of("SUCCESS", 7, 4);
+    };
+  };
+  PlanningClient::Plan p = cautious_first(ask("SUCCESS"));
+  EXPECT_EQ(asked, std::vector<bool>{true});  // the cautious plan, the own never asked
+  EXPECT_TRUE(p.cautious);
+  EXPECT_DOUBLE_EQ(p.waypoints.back().x(), 5);
+  EXPECT_DOUBLE_EQ(p.planning_ms, 30);
+  asked.clear();
+  p = cautious_first(ask("NO_PATH"));
+  EXPECT_EQ(asked, (std::vector<bool>{true, false}));
+  EXPECT_FALSE(p.cautious);
+  EXPECT_EQ(p.outcome, "SUCCESS");
+  EXPECT_DOUBLE_EQ(p.waypoints.back().x(), 7);
+  EXPECT_DOUBLE_EQ(p.planning_ms, 34);  // both asks' time
+  EXPECT_DOUBLE_EQ(p.wall_ms, 36);
+
+  // The cautious request: the vehicle's four limits and clearance, no capability search.
+  VehicleModel strict;
+  strict.roll_limit = 0.3, strict.pitch_min = -0.2, strict.pitch_max = 0.25, strict.roughness_limit = 0.05,
+  strict.ground_clearance = 0.07;
+  TrialRequest named;
+  named.server_profile = "husky";
+  named.vehicle_fields = {{"ta_cost_limit", 0.9}};
+  const TrialRequest c = cautious_request(named, strict);
+  EXPECT_TRUE(c.no_capability_search);
+  EXPECT_EQ(c.server_profile, "husky");
+  EXPECT_FALSE(c.vehicle);
+  const std::vector<std::pair<std::string, double>> fields{{"ta_cost_limit", 0.9},  {"roll_limit", 0.3},
+                                                           {"pitch_min", -0.2},      {"pitch_max", 0.25},
+                                                           {"roughness_limit", 0.05}, {"ground_clearance", 0.07}};
+  EXPECT_EQ(c.vehicle_fields, fields);
+  TrialRequest own;
+  own.vehicle = VehicleModel{};
+  own.vehicle->drift_margin = 0.1;
+  const TrialRequest d = cautious_request(own, strict);
+  ASSERT_TRUE(d.vehicle);
+  EXPECT_DOUBLE_EQ(d.vehicle->roll_limit, 0.3);
+  EXPECT_DOUBLE_EQ(d.vehicle->pitch_min, -0.2);
+  EXPECT_DOUBLE_EQ(d.vehicle->pitch_max, 0.25);
+  EXPECT_DOUBLE_EQ(d.vehicle->roughness_limit, 0.05);
+  EXPECT_DOUBLE_EQ(d.vehicle->ground_clearance, 0.07);
+  EXPECT_DOUBLE_EQ(d.vehicle->drift_margin, 0.1);  // the rest of its vehicle kept
+  EXPECT_TRUE(d.vehicle_fields.empty());
+
+  EXPECT_THROW(TrialRequest::validate_cautious_margin(1.2, "dry_run_cautious_margin"), InputError);
+  EXPECT_THROW(TrialRequest::validate_cautious_margin(-0.1, "dry_run_cautious_margin"), InputError);
+  EXPECT_THROW(TrialRequest::validate_cautious_margin(NAN, "dry_run_cautious_margin"), InputError);
+  EXPECT_NO_THROW(TrialRequest::validate_cautious_margin(0, "dry_run_cautious_margin"));
+  EXPECT_NO_THROW(TrialRequest::validate_cautious_margin(0.8, "dry_run_cautious_margin"));
+  EXPECT_FALSE(TrialRequest{}.dry_run_cautious_vehicle);  // off by default
+}
+
 TEST(DryRun, AFailedDryRunKeepsTheNextPlansOutOfWhereItStopped) {
   Mission m;
   m.sx = -10, m.sy = 0, m.gx = 10, m.gy = 0;

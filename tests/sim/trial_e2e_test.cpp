@@ -271,6 +271,45 @@ TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
   EXPECT_THROW(run_trial(client, world, id, 1, bad), InputError);
 }
 
+TEST(SimTrial, CautiousReplansAskForTheStricterVehicleAndFallBackWhereItFindsNone) {
+  test::TempDir dir;
+  test::ServerProcess server(dir.file("data"));
+  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
+  PlanningClient client(server.address());
+  const std::string id = client.ensure_map(world);
+  const Mission& m = world.missions[0];
+  TrialRequest husky;
+  husky.server_profile = "husky";
+  husky.seed = 3;
+  VehicleModel impossible;  // TA passes nothing for it
+  impossible.roll_limit = 1e-3, impossible.pitch_min = -1e-3, impossible.pitch_max = 1e-3,
+  impossible.roughness_limit = 1e-3, impossible.ground_clearance = 1e-3;
+  // The cautious request reaches the server with its limits.
+  ASSERT_EQ(client.plan(id, m, husky).outcome, "SUCCESS");
+  EXPECT_NE(client.plan(id, m, cautious_request(husky, impossible)).outcome, "SUCCESS");
+
+  // Every dry run fails (no drive from rest covers 2.99 m in its first 3 s), so the second
+  // plan is a replan after a failed dry run; a cautious ask that finds nothing leaves the
+  // trial as it was: the same plans, the first driven.
+  TrialRequest checked = husky;
+  checked.dry_run_plans = 2;
+  checked.dry_run_min_progress = 2.99;
+  TrialRequest cautious = checked;
+  cautious.dry_run_cautious_vehicle = impossible;
+  const TrialRecord a = run_trial(client, world, id, 1, checked), b = run_trial(client, world, id, 1, cautious);
+  EXPECT_EQ(a.plans, 2);
+  EXPECT_EQ(a.dry_runs_passed, 0);
+  EXPECT_EQ(b.plans, 2);
+  EXPECT_EQ(b.driven_plan, a.driven_plan);
+  EXPECT_FALSE(b.driven_cautious);
+  EXPECT_EQ(b.planned, a.planned);
+  EXPECT_EQ(b.outcome, a.outcome);
+  EXPECT_NE(trial_json(b, false).find("\"driven_cautious\": false"), std::string::npos);
+  TrialRequest paper;  // no dry runs: nothing to be cautious after
+  paper.dry_run_cautious_vehicle = impossible;
+  EXPECT_THROW(run_trial(client, world, id, 1, paper), InputError);
+}
+
 // Live mapping: the Husky's scans update the trial's own copy of the map while it drives, and
 // it plans again where the rest of its path fails TA on a new version; the map every other
 // trial plans on stays as it was, and the copy is gone afterwards.
