@@ -27,13 +27,19 @@ std::string bytes_of(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
+// A real server on a free loopback port and the small T2 world most trials here plan on, its
+// map uploaded.
+class SimTrialOnT2 : public ::testing::Test {
+ protected:
   test::TempDir dir;
-  test::ServerProcess server(dir.file("data"));
-  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
-  ASSERT_EQ(world.missions.size(), 5u);
-  PlanningClient client(server.address());
+  test::ServerProcess server{dir.file("data")};
+  World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
+  PlanningClient client{server.address()};
   const std::string id = client.ensure_map(world);
+};
+
+TEST_F(SimTrialOnT2, PlansAndDrivesAMissionToSuccessThroughTheServer) {
+  ASSERT_EQ(world.missions.size(), 5u);
   EXPECT_EQ(client.ensure_map(world), id);  // uploaded once
   int successes = 0;
   for (int m = 1; m <= 5; ++m) {
@@ -100,12 +106,7 @@ TEST(SimTrial, PlansAndDrivesAMissionToSuccessThroughTheServer) {
   EXPECT_EQ(bytes_of(dir.file("t.png")).substr(1, 3), "PNG");
 }
 
-TEST(SimTrial, ARowSaysWhenTheStartFailedTaAndThePlanLeftItAnyway) {
-  test::TempDir dir;
-  test::ServerProcess server(dir.file("data"));
-  World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
-  PlanningClient client(server.address());
-  const std::string id = client.ensure_map(world);
+TEST_F(SimTrialOnT2, ARowSaysWhenTheStartFailedTaAndThePlanLeftItAnyway) {
   // A start on the map's edge: its footprint hangs over it, so TA refuses it (a hole).
   Mission edge = world.missions[0];
   edge.sx = world.map->bounds().min.x() + world.map->origin().x() + 0.1;
@@ -234,10 +235,7 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   EXPECT_EQ(explained, failed);
 }
 
-TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
-  test::TempDir dir;
-  test::ServerProcess server(dir.file("data"));
-  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
+TEST_F(SimTrialOnT2, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
   // What the dry runs drive on: the lidar map on the terrain's grid, close to the ground.
   ASSERT_TRUE(world.map_ground);
   ASSERT_EQ(world.map_ground->z.size(), world.terrain.z.size());
@@ -245,8 +243,6 @@ TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
   for (std::size_t k = 0; k < world.terrain.z.size(); ++k) diff += std::abs(world.map_ground->z[k] - world.terrain.z[k]);
   EXPECT_LT(diff / world.terrain.z.size(), 0.04);  // voxel centroids on 0.1 m voxels of rough ground
   EXPECT_NE(world.map_ground->z, world.terrain.z);  // rebuilt from the map, not copied
-  PlanningClient client(server.address());
-  const std::string id = client.ensure_map(world);
   for (int m = 1; m <= 2; ++m) {
     TrialRequest paper;
     paper.seed = 4;
@@ -271,12 +267,7 @@ TEST(SimTrial, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
   EXPECT_THROW(run_trial(client, world, id, 1, bad), InputError);
 }
 
-TEST(SimTrial, CautiousReplansAskForTheStricterVehicleAndFallBackWhereItFindsNone) {
-  test::TempDir dir;
-  test::ServerProcess server(dir.file("data"));
-  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
-  PlanningClient client(server.address());
-  const std::string id = client.ensure_map(world);
+TEST_F(SimTrialOnT2, CautiousReplansAskForTheStricterVehicleAndFallBackWhereItFindsNone) {
   const Mission& m = world.missions[0];
   TrialRequest husky;
   husky.server_profile = "husky";
@@ -313,12 +304,7 @@ TEST(SimTrial, CautiousReplansAskForTheStricterVehicleAndFallBackWhereItFindsNon
 // Live mapping: the Husky's scans update the trial's own copy of the map while it drives, and
 // it plans again where the rest of its path fails TA on a new version; the map every other
 // trial plans on stays as it was, and the copy is gone afterwards.
-TEST(SimTrial, ALiveTrialMapsAsItDrivesOnItsOwnCopyOfTheMap) {
-  test::TempDir dir;
-  test::ServerProcess server(dir.file("data"));
-  const World world = make_world(world_preset("T2", 30, 12, 1), dir.file("cache"));
-  PlanningClient client(server.address());
-  const std::string id = client.ensure_map(world);
+TEST_F(SimTrialOnT2, ALiveTrialMapsAsItDrivesOnItsOwnCopyOfTheMap) {
   auto stub = v1::PlanningService::NewStub(server.channel());
   const auto maps = [&] {
     grpc::ClientContext ctx;
