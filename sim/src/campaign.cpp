@@ -247,6 +247,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   TrialRequest::require_dry_runs(c.dry_run_cautious_margin() != 0, c.dry_run_plans(), "dry_run_cautious_margin",
                                  "dry_run_plans");
   plan.dry_run_cautious_margin = c.dry_run_cautious_margin();
+  if (!c.dry_run_hole_fill().empty()) plan.dry_run_hole_fill = parse_hole_fill(c.dry_run_hole_fill(), "dry_run_hole_fill");
+  TrialRequest::require_dry_runs(plan.dry_run_hole_fill != HoleFill::Mean, c.dry_run_plans(), "dry_run_hole_fill",
+                                 "dry_run_plans");
   TrialRequest::validate_live_scan_every(c.live_scan_every_m(), "live_scan_every_m");
   plan.live_scan_every = c.live_scan_every_m();
   if (!c.server_profile().empty()) {
@@ -529,6 +532,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_sharpen = plan.dry_run_sharpen;
     req.dry_run_every_drive = plan.dry_run_every_drive;
     req.dry_run_cautious_vehicle = cautious;
+    req.dry_run_hole_fill = plan.dry_run_hole_fill;
     req.dry_run_keep_out = plan.dry_run_keep_out;
     req.live_scan_every = plan.live_scan_every;
     req.vehicle = vehicle;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "dry_run.hpp"
 #include "muons/parameters.hpp"
 #include "world.hpp"
 
@@ -56,6 +57,7 @@ struct CampaignPlan {
   double dry_run_keep_out = 0;   // radius of the keep-out zone a failed dry run adds (0: none)
   bool dry_run_every_drive = false;  // dry runs do not stop at the first failed drive
   double dry_run_cautious_margin = 0;  // replans after a failed dry run: the measured Husky at this margin (0: off)
+  HoleFill dry_run_hole_fill = HoleFill::Mean;  // how the dry runs' heightmap fills lidar shadows
   double live_scan_every = 0;    // m between a planned trial's live scans and plans (0: none)
   std::string server_profile;    // plan requests name this server profile and carry only what is set
   int missions_per_terrain = 5;

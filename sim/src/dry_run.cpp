@@ -8,7 +8,13 @@
 
 namespace muons::sim {
 
-Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid) {
+HoleFill parse_hole_fill(const std::string& name, const std::string& field) {
+  if (name == "mean") return HoleFill::Mean;
+  if (name == "lowest") return HoleFill::Lowest;
+  throw InputError(field, "must be mean or lowest (how the dry runs' heightmap fills lidar shadows), got '" + name + "'");
+}
+
+Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid, HoleFill fill) {
   Heightmap h = grid;
   std::fill(h.z.begin(), h.z.end(), 0.0f);  // only the map's heights count
   std::vector<double> sum(h.z.size(), 0.0);
@@ -37,17 +43,18 @@ Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid) {
     for (int j = 0; j < h.ny; ++j)
       for (int i = 0; i < h.nx; ++i) {
         if (known[j * h.nx + i]) continue;
-        double s = 0;
+        double s = 0, lowest = INFINITY;
         int n = 0;
         for (int dj = -1; dj <= 1; ++dj)
           for (int di = -1; di <= 1; ++di) {
             const int a = i + di, b = j + dj;
             if (a < 0 || b < 0 || a >= h.nx || b >= h.ny || !known[b * h.nx + a]) continue;
             s += h.at(a, b);
+            lowest = std::min(lowest, double(h.at(a, b)));
             ++n;
           }
         if (n) {
-          h.at(i, j) = static_cast<float>(s / n);
+          h.at(i, j) = static_cast<float>(fill == HoleFill::Lowest ? lowest : s / n);
           next[j * h.nx + i] = 1;
         } else {
           unknown_left = true;

@@ -6,6 +6,7 @@
 // vehicle model; the trial then asks for another plan (docs/SIMULATION.md, "Dry runs").
 #include <Eigen/Core>
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "drive.hpp"
@@ -15,10 +16,20 @@
 
 namespace muons::sim {
 
+// How map_heightmap fills the cells without points (lidar shadows behind crests), ring by ring
+// inward from their known rim: Mean, each from the mean of its known neighbours (a bridge at
+// the rim's height); Lowest, from the lowest of them. A shadow is ground the beams passed
+// above, so the truth lies below the rim: on T3's train maps the mean fill stands 6.7 cm
+// above the truth on average (20 cm or more in a tenth of the shadow cells), the lowest 2 cm.
+enum class HoleFill { Mean, Lowest };
+// "mean" or "lowest"; InputError naming `field` otherwise.
+HoleFill parse_hole_fill(const std::string& name, const std::string& field);
+
 // The lidar map on `grid`'s cells (its extent and resolution; its heights are not read): each
 // cell the mean height of the map points within half a cell, cells without points filled
-// from their neighbours. The sim's terrains have one level, as DART's heightmap does.
-Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid);
+// from their neighbours as `fill` says. The sim's terrains have one level, as DART's
+// heightmap does.
+Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid, HoleFill fill = HoleFill::Mean);
 
 // `map` with its blur undone to first order: map + amount x (map - B map), B the [1 2 1] / 4
 // blur along x then y (edges repeated). The lidar map is a blurred view of the ground (the

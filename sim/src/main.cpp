@@ -115,6 +115,8 @@ trial:
                           plan that passed most is driven (default: stop at the first failure)
   --dry-run-cautious-margin M  each plan after one whose dry runs failed is asked first for the
                           measured Husky at M of its capability (in (0, 1]; default 0: off)
+  --dry-run-hole-fill F   how the dry runs' heightmap fills lidar shadows: mean (default, from
+                          the known rim's mean) or lowest (from its lowest)
   --live-scans M          live mapping: every M m the Husky's lidar scans, the scan updates the
                           trial's own copy of the map on the server and the Husky plans again
                           from where it is (0 or in [1, 1000]; default 0: off)
@@ -175,7 +177,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "dry-run-cautious-margin", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "dry-run-cautious-margin", "dry-run-hole-fill", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file", "truth-out"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -391,6 +393,11 @@ int main(int argc, char** argv) {
         TrialRequest::validate_cautious_margin(margin, "--dry-run-cautious-margin");
         TrialRequest::require_dry_runs(margin > 0, req.dry_run_plans, "--dry-run-cautious-margin", "--dry-run-plans");
         if (margin > 0) req.dry_run_cautious_vehicle = measured_vehicle(cached_capability(cache), margin);
+      }
+      if (auto v = a.get("dry-run-hole-fill")) {
+        req.dry_run_hole_fill = parse_hole_fill(*v, "--dry-run-hole-fill");
+        TrialRequest::require_dry_runs(req.dry_run_hole_fill != HoleFill::Mean, req.dry_run_plans, "--dry-run-hole-fill",
+                                       "--dry-run-plans");
       }
       req.dry_run_every_drive = a.flag("dry-run-every-drive");
       TrialRequest::require_dry_runs(req.dry_run_every_drive, req.dry_run_plans, "--dry-run-every-drive",

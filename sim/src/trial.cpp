@@ -604,10 +604,15 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     TrialRequest::require_dry_runs(req.dry_run_cautious_vehicle.has_value(), req.dry_run_plans, "dry_run_cautious_margin",
                                    "dry_run_plans");
     const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
+    TrialRequest::require_dry_runs(req.dry_run_hole_fill != HoleFill::Mean, req.dry_run_plans, "dry_run_hole_fill",
+                                   "dry_run_plans");
     // The map's heightmap, then (dry_run_sharpen) it sharpened: a plan must pass on both.
-    std::vector<const Heightmap*> grounds{world.map_ground.get()};
+    std::optional<Heightmap> lowest;
+    const Heightmap* plain = world.map_ground.get();
+    if (req.dry_run_hole_fill == HoleFill::Lowest) plain = &lowest.emplace(map_heightmap(*world.map, world.terrain, HoleFill::Lowest));
+    std::vector<const Heightmap*> grounds{plain};
     std::optional<Heightmap> sharp;
-    if (req.dry_run_sharpen > 0) grounds.push_back(&sharp.emplace(sharpened(*world.map_ground, req.dry_run_sharpen)));
+    if (req.dry_run_sharpen > 0) grounds.push_back(&sharp.emplace(sharpened(*plain, req.dry_run_sharpen)));
     // Where failed dry runs stopped: the next plans keep out (dry_run_keep_out).
     std::vector<KeepOutZone> zones = req.keep_out;
     bool dry_run_failed = false;  // the next plan is asked cautiously first (dry_run_cautious_vehicle)

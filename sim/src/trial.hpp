@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "drive.hpp"
+#include "dry_run.hpp"
 #include "muons/keep_out.hpp"
 #include "muons/parameters.hpp"
 #include "muons/vehicle_model.hpp"
@@ -145,6 +146,9 @@ struct TrialRequest {
   // finds none, the request's own vehicle is asked in the same slot. Campaigns and the CLI set
   // it to the measured Husky at dry_run_cautious_margin (measured_vehicle).
   std::optional<VehicleModel> dry_run_cautious_vehicle;
+  // How the dry runs' heightmap of the map fills lidar shadows (dry_run.hpp's HoleFill; Mean:
+  // the world's map_ground; Lowest: rebuilt per trial, and sharpened from that).
+  HoleFill dry_run_hole_fill = HoleFill::Mean;
   // InputError naming `field` unless m is 0 (off) or in (0, 1].
   static void validate_cautious_margin(double m, const std::string& field);
   // Live mapping (0: off): the plan is driven while the Husky maps. Every live_scan_every m
