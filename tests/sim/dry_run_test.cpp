@@ -65,6 +65,37 @@ TEST(DryRun, MapHeightmapIsTheMapsSurfaceWithHolesFilled) {
   EXPECT_THROW(map_heightmap(*TerrainMap::build(far), grid(10, 0)), InputError);
 }
 
+TEST(DryRun, AShadowFilledFromItsLowestRimLiesBelowTheMeanFill) {
+  // A step up of 0.3 m at x = 0 with a shadow one cell wide along its foot (the cells at
+  // x = 0, |y| < 2 have no points): the mean fill bridges it halfway up the step, the lowest
+  // fill leaves it at the foot's height, and the cells the map saw are alike.
+  PointList pts;
+  for (int a = -80; a <= 80; ++a)
+    for (int b = -80; b <= 80; ++b) {
+      const double x = a * 0.05, y = b * 0.05;
+      if (std::abs(x) > 0.075 || std::abs(y) > 2) pts.emplace_back(x, y, x > 0 ? 0.3 : 0.0);
+    }
+  const auto map = TerrainMap::build(pts);
+  const Heightmap mean = map_heightmap(*map, grid(8, 99.0f));
+  const Heightmap low = map_heightmap(*map, grid(8, 99.0f), HoleFill::Lowest);
+  const int foot = low.nx / 2;  // x = 0
+  ASSERT_NEAR(low.x(foot), 0, 1e-9);
+  for (int j = 0; j < low.ny; ++j) {
+    if (std::abs(low.y(j)) < 1.9) {
+      EXPECT_NEAR(mean.at(foot, j), 0.15, 1e-6) << low.y(j);  // three neighbours at 0, three at 0.3
+      EXPECT_NEAR(low.at(foot, j), 0.0, 1e-6) << low.y(j);
+    }
+    for (int i = 0; i < low.nx; ++i) {
+      EXPECT_LE(low.at(i, j), mean.at(i, j) + 1e-6);  // never above the mean fill
+      if (i != foot) EXPECT_EQ(low.at(i, j), mean.at(i, j));  // seen cells alike
+    }
+  }
+  EXPECT_EQ(parse_hole_fill("mean", "f"), HoleFill::Mean);
+  EXPECT_EQ(parse_hole_fill("lowest", "f"), HoleFill::Lowest);
+  EXPECT_THROW(parse_hole_fill("min", "dry_run_hole_fill"), InputError);
+  EXPECT_EQ(TrialRequest{}.dry_run_hole_fill, HoleFill::Mean);  // today's fill by default
+}
+
 TEST(DryRun, PassesOpenGroundAndStopsAtAWall) {
   Heightmap h = grid(20, 0);
   const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};

@@ -265,6 +265,18 @@ TEST_F(SimTrialOnT2, DryRunsCheckThePlanOnTheMapAndLeaveThePapersPlanAlone) {
   TrialRequest bad;
   bad.dry_run_plans = 21;
   EXPECT_THROW(run_trial(client, world, id, 1, bad), InputError);
+  // Shadows filled from their lowest rim: the same plan, dry-run on that heightmap.
+  TrialRequest low;
+  low.seed = 4;
+  low.dry_run_hole_fill = HoleFill::Lowest;
+  EXPECT_THROW(run_trial(client, world, id, 1, low), InputError) << "no dry runs to fill for";
+  low.dry_run_plans = 1;
+  TrialRequest mean = low;
+  mean.dry_run_hole_fill = HoleFill::Mean;
+  const TrialRecord a = run_trial(client, world, id, 1, mean), b = run_trial(client, world, id, 1, low);
+  EXPECT_EQ(b.planned, a.planned);
+  EXPECT_GE(b.dry_runs_passed, 0);
+  EXPECT_LE(b.dry_runs_passed, 2);
 }
 
 TEST_F(SimTrialOnT2, CautiousReplansAskForTheStricterVehicleAndFallBackWhereItFindsNone) {
