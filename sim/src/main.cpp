@@ -127,7 +127,8 @@ drive:
   --paths-file FILE       the paths: a muons-plan --out result, a JSON array of [x, y], or JSON
                           lines of {"key": ..., "waypoints": [[x, y], ...]} (a campaign's paths file)
   --on-map                drive on the dry runs' heightmap of the lidar map instead of the terrain
-                          (with --dry-run-sharpen S: on that heightmap sharpened by S)
+                          (with --dry-run-sharpen S: on that heightmap sharpened by S; with
+                          --dry-run-hole-fill lowest: its shadows filled from their lowest rim)
   --json                  print the JSON record instead of a summary
   --trajectory            with --json: each record also holds the driven trajectory ([x, y, z]
                           of the Husky's base every 0.1 s)
@@ -471,7 +472,12 @@ int main(int argc, char** argv) {
     }
     std::vector<NamedPath> given;  // drive: read before the world is made (a scan takes a while)
     double drive_sharpen = 0;
+    HoleFill drive_fill = HoleFill::Mean;
     if (cmd == "drive") {
+      if (auto v = a.get("dry-run-hole-fill")) {
+        drive_fill = parse_hole_fill(*v, "--dry-run-hole-fill");
+        if (!a.flag("on-map")) throw InputError("--dry-run-hole-fill", "needs --on-map (it fills the map's heightmap)");
+      }
       if (a.flag("trajectory") && !a.flag("json")) throw InputError("--trajectory", "needs --json (it is a field of the JSON record)");
       if (auto v = a.get("dry-run-sharpen")) {
         drive_sharpen = cli::parse_double("--dry-run-sharpen", *v);
@@ -574,7 +580,7 @@ int main(int argc, char** argv) {
       }
       return r.outcome == "success" ? 0 : 1;
     }
-    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"), a.flag("trajectory"), drive_sharpen);
+    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"), a.flag("trajectory"), drive_sharpen, drive_fill);
     throw InputError("command", "unknown command '" + cmd + "' (map, missions, trial, picture, drive, campaign, merge)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-sim: error: %s\n", e.what());

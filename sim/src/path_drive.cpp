@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "drive.hpp"
 #include "dry_run.hpp"
@@ -10,11 +11,16 @@
 namespace muons::sim {
 
 int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json, bool trajectory,
-                double sharpen) {
+                double sharpen, HoleFill fill) {
   if (on_map && !world.map_ground) throw InputError("--on-map", "the world has no lidar map");
   if (sharpen > 0 && !on_map) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
-  const Heightmap sharp = sharpen > 0 ? sharpened(*world.map_ground, sharpen) : Heightmap{};
-  const Heightmap& ground = sharpen > 0 ? sharp : on_map ? *world.map_ground : world.terrain;
+  if (fill != HoleFill::Mean && !on_map) throw InputError("--dry-run-hole-fill", "needs --on-map (it fills the map's heightmap)");
+  const Heightmap* chosen = &world.terrain;
+  std::optional<Heightmap> low, sharp;
+  if (on_map)
+    chosen = fill == HoleFill::Mean ? world.map_ground.get() : &low.emplace(map_heightmap(*world.map, world.terrain, fill));
+  if (sharpen > 0) chosen = &sharp.emplace(sharpened(*chosen, sharpen));
+  const Heightmap& ground = *chosen;
   const DriveOptions options;  // a trial's
   int reached = 0, driven = 0;
   for (const NamedPath& p : paths) {

@@ -100,6 +100,17 @@ for j in driven:
     length = sum(sum((b - a) ** 2 for a, b in zip(p, q)) ** 0.5 for p, q in zip(t, t[1:]))
     assert abs(length - j["tpl_m"]) < 0.02 + 0.002 * j["tpl_m"], (j["key"], length, j["tpl_m"])
 PY
+# The same paths on the dry runs' heightmap, its shadows filled from their lowest rim: a
+# record for every path the plain replay drove.
+"$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" --on-map \
+  --dry-run-hole-fill lowest --paths-file "$work/full.csv.paths.jsonl" --json >"$work/low.out" 2>"$work/low.err"
+[ $? -le 1 ] || fail "drive --on-map --dry-run-hole-fill lowest: $(tail -3 "$work/low.err")"
+/usr/bin/python3 - "$work/replay.out" "$work/low.out" <<'PY' || fail "low-filled replays missing"
+import json, sys
+plain, low = ([json.loads(l) for l in open(f)] for f in sys.argv[1:3])
+assert [j["key"] for j in plain] == [j["key"] for j in low]
+assert all((a["outcome"] is None) == (b["outcome"] is None) for a, b in zip(plain, low))
+PY
 # --trajectory is a field of the JSON record only.
 "$build/sim/muons-sim" drive --terrain T2 --size 30 --paths-file "$work/full.csv.paths.jsonl" --trajectory \
   >/dev/null 2>"$work/traj.err" && fail "drive --trajectory without --json passed"

@@ -35,6 +35,8 @@ expect "--dry-run-cautious-margin: must be in (0, 1]" trial --terrain T2 --size 
 expect "--dry-run-hole-fill: needs --dry-run-plans >= 1 (there are no dry runs)" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-hole-fill lowest --server 127.0.0.1:1
 expect "--dry-run-hole-fill: must be mean or lowest" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 2 --dry-run-hole-fill low --server 127.0.0.1:1
 expect "--dry-run-sharpen: needs --on-map" drive --terrain T2 --size 30 --paths-file /dev/null --dry-run-sharpen 1
+expect "--dry-run-hole-fill: needs --on-map" drive --terrain T2 --size 30 --paths-file /dev/null --dry-run-hole-fill lowest
+expect "--dry-run-hole-fill: must be mean or lowest" drive --terrain T2 --size 30 --paths-file /dev/null --on-map --dry-run-hole-fill min
 expect "--slide-per-roll: must be at most 20" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll 25 --server 127.0.0.1:1
 expect "--slide-per-roll: must be a finite number >= 0" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll -1 --server 127.0.0.1:1
 expect "--roll-limit: overrides a field of the server's profile: give --vehicle NAME|FILE too" trial --terrain T2 --size 30 --distance 12 --mission 1 --roll-limit 0.3 --server 127.0.0.1:1
