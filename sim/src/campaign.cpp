@@ -141,7 +141,7 @@ const std::string& results_header() {
       "drive_time_s,plan_wall_ms,drive_wall_ms,max_cross_track_m,fail_x,fail_y,fail_ta_reason,fail_roll,fail_pitch,"
       "fail_roughness,fail_cross_track_m,fail_in_corridor,plans,driven_plan,dry_runs_passed,dry_run_wall_ms,terrain_seed,"
       "map_checksum,reference_length_m,excess_over_reference_m,start_forgiven,planned_mean_ta_cost,planned_max_ta_cost,at_capability,"
-      "live_updates,live_replans,live_replans_driven,live_update_ms,driven_cautious\n";
+      "live_updates,live_replans,live_replans_driven,live_update_ms,driven_cautious,recoveries\n";
   return h;
 }
 
@@ -252,6 +252,8 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
                                  "dry_run_plans");
   TrialRequest::validate_live_scan_every(c.live_scan_every_m(), "live_scan_every_m");
   plan.live_scan_every = c.live_scan_every_m();
+  validate_recoveries(c.drive_recoveries(), "drive_recoveries");
+  plan.drive_recoveries = c.drive_recoveries();
   if (!c.server_profile().empty()) {
     for (const auto& [set, name] : {std::pair{!c.vehicle_profile().empty(), "vehicle_profile"},
                                     {c.measured_margin() != 0, "measured_margin"}, {c.rough_climb(), "rough_climb"},
@@ -535,6 +537,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.dry_run_hole_fill = plan.dry_run_hole_fill;
     req.dry_run_keep_out = plan.dry_run_keep_out;
     req.live_scan_every = plan.live_scan_every;
+    req.drive.recovery.attempts = plan.drive_recoveries;
     req.vehicle = vehicle;
     if (!plan.server_profile.empty() && plan.ta_cost_limit > 0) req.vehicle_fields.emplace_back("ta_cost_limit", plan.ta_cost_limit);
     if (!plan.server_profile.empty() && plan.slide_per_roll > 0) req.vehicle_fields.emplace_back("slide_per_roll", plan.slide_per_roll);
@@ -570,7 +573,8 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     if (r.planned_max_ta_cost) row << num(*r.planned_mean_ta_cost) << "," << num(*r.planned_max_ta_cost);
     else row << ",";
     row << "," << (r.at_capability ? 1 : 0) << "," << r.live_updates << "," << r.live_replans << ","
-        << r.live_replans_driven << "," << num(r.live_update_ms) << "," << (r.driven_cautious ? 1 : 0) << "\n";
+        << r.live_replans_driven << "," << num(r.live_update_ms) << "," << (r.driven_cautious ? 1 : 0) << "," << r.recoveries
+        << "\n";
     const std::string line = row.str();
     // One write per row on an O_APPEND descriptor, then fsync: a kill loses at most the
     // trial in flight, and a torn row (no newline) is cut when the campaign resumes.

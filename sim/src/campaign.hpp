@@ -59,6 +59,7 @@ struct CampaignPlan {
   double dry_run_cautious_margin = 0;  // replans after a failed dry run: the measured Husky at this margin (0: off)
   HoleFill dry_run_hole_fill = HoleFill::Mean;  // how the dry runs' heightmap fills lidar shadows
   double live_scan_every = 0;    // m between a planned trial's live scans and plans (0: none)
+  int drive_recoveries = 0;      // stall recoveries per judged drive (drive.hpp; 0: the paper's trial)
   std::string server_profile;    // plan requests name this server profile and carry only what is set
   int missions_per_terrain = 5;
   int sets_per_mission = 0;      // 0: every set on every mission

@@ -3,8 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include "muons/error.hpp"
 
 namespace muons::sim {
+
+void validate_recoveries(int n, const std::string& field) {
+  if (n < 0 || n > DriveOptions::StallRecovery::kMaxAttempts)
+    throw InputError(field, "must be in [0, " + std::to_string(DriveOptions::StallRecovery::kMaxAttempts) +
+                                "] (stall recoveries per drive), got " + std::to_string(n));
+}
 
 const char* drive_outcome_name(DriveOutcome o) {
   switch (o) {
@@ -34,8 +41,11 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
   std::deque<std::pair<double, Eigen::Vector2d>> window;  // recent positions, for the stuck test
   const double progress_window = std::min(o.progress_window, o.stuck_seconds);  // the window holds stuck_seconds
   double next_record = t0 + o.record_period;
+  bool backing = false;  // up, out of a stall
+  Eigen::Vector2d stalled_at = Eigen::Vector2d::Zero();
+  double backing_since = 0;
   for (;;) {
-    husky.step(pursuit.command(s.x, s.y, s.yaw));
+    husky.step(backing ? DriveCommand{-o.recovery.speed, 0} : pursuit.command(s.x, s.y, s.yaw));
     s = husky.state();
     const double t = s.time - t0;
     const Eigen::Vector3d here(s.x, s.y, s.z);
@@ -45,7 +55,7 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
       last = here;
       r.trajectory.push_back(here);
       next_record += o.record_period;
-      if (hook.every > 0 && since_hook >= hook.every) {
+      if (hook.every > 0 && since_hook >= hook.every && !backing) {
         since_hook = 0;
         if (auto next = hook.call(s); next && next->size() >= 2) {
           pursuit = PurePursuit(std::move(*next), o.pursuit);
@@ -79,9 +89,23 @@ DriveResult drive_path(Husky& husky, const Heightmap& terrain, const std::vector
     if (std::abs(s.roll) > o.rollover_angle || std::abs(s.pitch) > o.rollover_angle || s.up_z < 0.3)
       return finish(DriveOutcome::RolledOver);
     if (!terrain.contains(s.x, s.y)) return finish(DriveOutcome::LeftMap);
-    if (t > o.stuck_seconds && !window.empty() && window.front().first <= t - o.stuck_seconds + 2 * o.record_period &&
-        (window.back().second - window.front().second).norm() < o.stuck_distance)
-      return finish(DriveOutcome::Stuck);
+    if (backing) {
+      if ((here.head<2>() - stalled_at).norm() >= o.recovery.backup) {
+        backing = false;
+        window.clear();  // a new stall is judged over stuck_seconds from here
+      } else if (t - backing_since > o.stuck_seconds) {
+        return finish(DriveOutcome::Stuck);  // it cannot back out either
+      }
+    } else if (t > o.stuck_seconds && !window.empty() && window.front().first <= t - o.stuck_seconds + 2 * o.record_period &&
+               (window.back().second - window.front().second).norm() < o.stuck_distance) {
+      if (r.recoveries >= o.recovery.attempts) return finish(DriveOutcome::Stuck);
+      ++r.recoveries;
+      backing = true;
+      stalled_at = here.head<2>();
+      backing_since = t;
+      // The time the stall, the backup and driving that ground again take is not held against it.
+      limit += o.stuck_seconds + o.recovery.backup / o.recovery.speed + o.recovery.backup / o.pursuit.speed;
+    }
     if (t > limit) return finish(DriveOutcome::TimedOut);
   }
 }

@@ -34,7 +34,20 @@ struct DriveOptions {
   double record_period = 0.1;   // s between trajectory samples
   double progress_window = 3;   // s over which DriveResult::least_progress is measured (<= stuck_seconds)
   PursuitParams pursuit;
+  // A stall (stuck_seconds without stuck_distance) ends the drive as stuck unless a recovery
+  // is left: then the Husky backs straight up `backup` m at `speed` and tracks the path again,
+  // as a navigation stack's back-up recovery would. Only when a backup itself stalls, or no
+  // recovery is left, is the drive stuck. 0 recoveries: the paper's trial.
+  struct StallRecovery {
+    int attempts = 0;
+    double backup = 1.0;  // m
+    double speed = 0.5;   // m/s, reversing
+    static constexpr int kMaxAttempts = 10;
+  } recovery;
 };
+
+// InputError naming `field` unless n is in [0, StallRecovery::kMaxAttempts].
+void validate_recoveries(int n, const std::string& field);
 
 struct DriveResult {
   DriveOutcome outcome = DriveOutcome::TimedOut;
@@ -44,6 +57,7 @@ struct DriveResult {
   // The least xy distance covered in any progress_window s of the drive (infinity when it
   // lasted less): how near it came to stalling, since a stall is judged over stuck_seconds.
   double least_progress = std::numeric_limits<double>::infinity();
+  int recoveries = 0;  // stalls backed out of (DriveOptions::recovery)
   HuskyState final_state;
 };
 

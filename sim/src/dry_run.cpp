@@ -83,6 +83,11 @@ Heightmap sharpened(const Heightmap& map, double amount) {
   return out;
 }
 
+DryRunGrounds::DryRunGrounds(const Heightmap& mean_filled, const TerrainMap& map, HoleFill fill, double sharpen) {
+  grounds_.push_back(fill == HoleFill::Mean ? &mean_filled : &filled_.emplace(map_heightmap(map, mean_filled, fill)));
+  if (sharpen > 0) grounds_.push_back(&sharp_.emplace(sharpened(*grounds_.front(), sharpen)));
+}
+
 std::vector<HuskyParams> dry_run_vehicles(const HuskyParams& nominal, double weak_friction) {
   HuskyParams weak = nominal;
   weak.friction = weak_friction;

@@ -6,6 +6,7 @@
 // vehicle model; the trial then asks for another plan (docs/SIMULATION.md, "Dry runs").
 #include <Eigen/Core>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,22 @@ Heightmap map_heightmap(const TerrainMap& map, const Heightmap& grid, HoleFill f
 // the truth's on T3's train surfaces), so a dry run on it is kinder than the drive; amount 1
 // is B's first-order inverse. A plane stays as it is (away from the edges).
 Heightmap sharpened(const Heightmap& map, double amount);
+
+// The grounds a plan's dry runs drive, in order: the map's heightmap (`mean_filled`, the
+// world's, or rebuilt on its cells from `map` for another fill), then with sharpen > 0 that
+// heightmap sharpened. Holds what it rebuilds, so it is neither copied nor moved.
+class DryRunGrounds {
+ public:
+  DryRunGrounds(const Heightmap& mean_filled, const TerrainMap& map, HoleFill fill, double sharpen);
+  DryRunGrounds(const DryRunGrounds&) = delete;
+  DryRunGrounds& operator=(const DryRunGrounds&) = delete;
+  const std::vector<const Heightmap*>& all() const { return grounds_; }
+  const Heightmap& last() const { return *grounds_.back(); }  // the sharpened one, if any
+
+ private:
+  std::optional<Heightmap> filled_, sharp_;
+  std::vector<const Heightmap*> grounds_;
+};
 
 // The vehicles a plan must drive in its dry runs: the study's Husky and a weaker twin with
 // less tyre-ground friction (the least known of the model's figures), so that a spot the

@@ -117,6 +117,9 @@ trial:
                           measured Husky at M of its capability (in (0, 1]; default 0: off)
   --dry-run-hole-fill F   how the dry runs' heightmap fills lidar shadows: mean (default, from
                           the known rim's mean) or lowest (from its lowest)
+  --drive-recoveries N    where the drive stalls the Husky backs up 1 m and tracks the path again,
+                          up to N times (in [0, 10]; default 0: a stall ends the trial stuck,
+                          as in the paper; never in dry runs)
   --live-scans M          live mapping: every M m the Husky's lidar scans, the scan updates the
                           trial's own copy of the map on the server and the Husky plans again
                           from where it is (0 or in [1, 1000]; default 0: off)
@@ -130,6 +133,7 @@ drive:
                           (with --dry-run-sharpen S: on that heightmap sharpened by S; with
                           --dry-run-hole-fill lowest: its shadows filled from their lowest rim)
   --json                  print the JSON record instead of a summary
+  --drive-recoveries N    back out of up to N stalls per drive, as a trial with it does
   --trajectory            with --json: each record also holds the driven trajectory ([x, y, z]
                           of the Husky's base every 0.1 s)
 picture:
@@ -178,7 +182,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
-                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "dry-run-cautious-margin", "dry-run-hole-fill", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
+                 "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "dry-run-cautious-margin", "dry-run-hole-fill", "drive-recoveries", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file", "truth-out"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
@@ -400,6 +404,9 @@ int main(int argc, char** argv) {
         TrialRequest::require_dry_runs(req.dry_run_hole_fill != HoleFill::Mean, req.dry_run_plans, "--dry-run-hole-fill",
                                        "--dry-run-plans");
       }
+      if (auto v = a.get("drive-recoveries"))
+        req.drive.recovery.attempts =
+            static_cast<int>(cli::parse_int("--drive-recoveries", *v, 0, DriveOptions::StallRecovery::kMaxAttempts));
       req.dry_run_every_drive = a.flag("dry-run-every-drive");
       TrialRequest::require_dry_runs(req.dry_run_every_drive, req.dry_run_plans, "--dry-run-every-drive",
                                      "--dry-run-plans");
@@ -471,19 +478,23 @@ int main(int argc, char** argv) {
       }
     }
     std::vector<NamedPath> given;  // drive: read before the world is made (a scan takes a while)
-    double drive_sharpen = 0;
-    HoleFill drive_fill = HoleFill::Mean;
+    PathDriveOptions replay;
     if (cmd == "drive") {
+      replay.on_map = a.flag("on-map");
+      replay.json = a.flag("json");
+      replay.trajectory = a.flag("trajectory");
       if (auto v = a.get("dry-run-hole-fill")) {
-        drive_fill = parse_hole_fill(*v, "--dry-run-hole-fill");
-        if (!a.flag("on-map")) throw InputError("--dry-run-hole-fill", "needs --on-map (it fills the map's heightmap)");
+        replay.fill = parse_hole_fill(*v, "--dry-run-hole-fill");
+        if (!replay.on_map) throw InputError("--dry-run-hole-fill", "needs --on-map (it fills the map's heightmap)");
       }
-      if (a.flag("trajectory") && !a.flag("json")) throw InputError("--trajectory", "needs --json (it is a field of the JSON record)");
+      if (replay.trajectory && !replay.json) throw InputError("--trajectory", "needs --json (it is a field of the JSON record)");
       if (auto v = a.get("dry-run-sharpen")) {
-        drive_sharpen = cli::parse_double("--dry-run-sharpen", *v);
-        TrialRequest::validate_sharpen(drive_sharpen, "--dry-run-sharpen");
-        if (!a.flag("on-map")) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
+        replay.sharpen = cli::parse_double("--dry-run-sharpen", *v);
+        TrialRequest::validate_sharpen(replay.sharpen, "--dry-run-sharpen");
+        if (!replay.on_map) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
       }
+      if (auto v = a.get("drive-recoveries"))
+        replay.recoveries = static_cast<int>(cli::parse_int("--drive-recoveries", *v, 0, DriveOptions::StallRecovery::kMaxAttempts));
       const std::string file = a.require("paths-file");
       given = read_paths_json(cli::read_file(file, "--paths-file"), file);
     }
@@ -580,7 +591,7 @@ int main(int argc, char** argv) {
       }
       return r.outcome == "success" ? 0 : 1;
     }
-    if (cmd == "drive") return drive_paths(world, given, a.flag("on-map"), a.flag("json"), a.flag("trajectory"), drive_sharpen, drive_fill);
+    if (cmd == "drive") return drive_paths(world, given, replay);
     throw InputError("command", "unknown command '" + cmd + "' (map, missions, trial, picture, drive, campaign, merge)");
   } catch (const InputError& e) {
     std::fprintf(stderr, "muons-sim: error: %s\n", e.what());

@@ -10,12 +10,20 @@
 
 namespace muons::sim {
 
+struct PathDriveOptions {
+  bool json = false;        // JSON lines instead of a summary per path
+  bool trajectory = false;  // with json: each line holds the driven trajectory too
+  // On the dry runs' heightmap of the map instead of the terrain: its shadows filled as `fill`
+  // says, and with sharpen > 0 that heightmap sharpened (dry_run.hpp's DryRunGrounds).
+  bool on_map = false;
+  double sharpen = 0;
+  HoleFill fill = HoleFill::Mean;
+  int recoveries = 0;  // stall recoveries per drive (DriveOptions::recovery)
+};
+
 // Drives every path (xy only; muons::read_paths_json reads them) from its first waypoint as
-// a trial does, prints one line per path (JSON lines with `json`, each with the driven
-// trajectory too with `trajectory`) and returns 0 when all reach their goal, 1 otherwise.
-// With `on_map` the ground is the dry runs' heightmap of the map, its shadows filled as `fill`
-// says, and with sharpen > 0 that heightmap sharpened (dry_run.hpp).
-int drive_paths(const World& world, const std::vector<NamedPath>& paths, bool on_map, bool json,
-                bool trajectory = false, double sharpen = 0, HoleFill fill = HoleFill::Mean);
+// a trial does, prints one line per path and returns 0 when all reach their goal, 1
+// otherwise. InputError for options that need on_map without it.
+int drive_paths(const World& world, const std::vector<NamedPath>& paths, const PathDriveOptions& options);
 
 }  // namespace muons::sim

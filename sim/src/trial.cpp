@@ -580,6 +580,11 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   // Judged at the mission's goal, also when a plan ends short of it (a goal tolerance).
   DriveOptions drive = req.drive;
   drive.goal = Eigen::Vector2d(m.gx, m.gy);
+  validate_recoveries(drive.recovery.attempts, "drive_recoveries");
+  // Dry runs judge a plan by a drive without recoveries: one the Husky must back out of is
+  // the plan to avoid, and whether one is needed is for the judged drive alone.
+  DriveOptions dry = drive;
+  dry.recovery.attempts = 0;
   if (req.straight_line) {
     r.preset = "straight-line";
     r.plan_outcome = "-";
@@ -603,16 +608,13 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
     TrialRequest::require_dry_runs(req.dry_run_every_drive, req.dry_run_plans, "dry_run_every_drive", "dry_run_plans");
     TrialRequest::require_dry_runs(req.dry_run_cautious_vehicle.has_value(), req.dry_run_plans, "dry_run_cautious_margin",
                                    "dry_run_plans");
-    const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
     TrialRequest::require_dry_runs(req.dry_run_hole_fill != HoleFill::Mean, req.dry_run_plans, "dry_run_hole_fill",
                                    "dry_run_plans");
-    // The map's heightmap, then (dry_run_sharpen) it sharpened: a plan must pass on both.
-    std::optional<Heightmap> lowest;
-    const Heightmap* plain = world.map_ground.get();
-    if (req.dry_run_hole_fill == HoleFill::Lowest) plain = &lowest.emplace(map_heightmap(*world.map, world.terrain, HoleFill::Lowest));
-    std::vector<const Heightmap*> grounds{plain};
-    std::optional<Heightmap> sharp;
-    if (req.dry_run_sharpen > 0) grounds.push_back(&sharp.emplace(sharpened(*plain, req.dry_run_sharpen)));
+    const std::vector<HuskyParams> vehicles = dry_run_vehicles(HuskyParams{}, req.dry_run_weak_friction);
+    // A plan must pass on every ground: the map's heightmap, then (dry_run_sharpen) it sharpened.
+    std::optional<DryRunGrounds> ground_set;
+    if (req.dry_run_plans > 0) ground_set.emplace(*world.map_ground, *world.map, req.dry_run_hole_fill, req.dry_run_sharpen);
+    const std::vector<const Heightmap*> grounds = ground_set ? ground_set->all() : std::vector<const Heightmap*>{};
     // Where failed dry runs stopped: the next plans keep out (dry_run_keep_out).
     std::vector<KeepOutZone> zones = req.keep_out;
     bool dry_run_failed = false;  // the next plan is asked cautiously first (dry_run_cautious_vehicle)
@@ -631,9 +633,9 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
           Eigen::Vector2d stopped = Eigen::Vector2d::Zero();
           const int passed =
               req.dry_run_every_drive
-                  ? dry_run_every_drive(grounds, xy, vehicles, drive, req.dry_run_start_offsets,
+                  ? dry_run_every_drive(grounds, xy, vehicles, dry, req.dry_run_start_offsets,
                                         req.dry_run_min_progress, &stopped)
-                  : dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
+                  : dry_run(grounds, xy, vehicles, dry, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
           if (passed < req.dry_runs()) {
             dry_run_failed = true;
             if (const auto zone = dry_run_keep_out_zone(stopped, m, req.dry_run_keep_out)) zones.push_back(*zone);
@@ -730,6 +732,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   r.excess = dr.traversed - r.distance;
   r.excess_over_reference = dr.traversed - r.reference_length;
   r.drive_time_s = dr.time_s;
+  r.recoveries = dr.recoveries;
   r.trajectory = dr.trajectory;
   // From the paths driven (with live replans the trajectory follows several).
   for (const auto& p : dr.trajectory) {
@@ -766,7 +769,7 @@ std::string trial_json(const TrialRecord& r, bool keep_paths) {
     << ", \"plans\": " << r.plans << ", \"driven_plan\": " << r.driven_plan << ", \"dry_runs_passed\": " << r.dry_runs_passed
     << ", \"dry_run_wall_ms\": " << r.dry_run_wall_ms << ", \"start_forgiven\": " << (r.start_forgiven ? "true" : "false")
     << ", \"at_capability\": " << (r.at_capability ? "true" : "false")
-    << ", \"driven_cautious\": " << (r.driven_cautious ? "true" : "false");
+    << ", \"driven_cautious\": " << (r.driven_cautious ? "true" : "false") << ", \"recoveries\": " << r.recoveries;
   if (r.live_updates > 0)
     o << ", \"live\": {\"updates\": " << r.live_updates << ", \"replans\": " << r.live_replans
       << ", \"replans_driven\": " << r.live_replans_driven << ", \"map_version\": " << r.live_map_version

@@ -194,6 +194,7 @@ struct TrialRecord {
   int plans = 0;          // plan requests made (1 without dry runs; 0 for the baseline)
   int driven_plan = 0;    // which of them was driven (1-based; its seed is seed + driven_plan - 1)
   bool driven_cautious = false;  // it was asked for the cautious vehicle (dry_run_cautious_vehicle)
+  int recoveries = 0;     // stalls the judged drive backed out of (DriveOptions::recovery)
   int dry_runs_passed = -1;  // dry runs the driven plan passed (-1: none asked for)
   double dry_run_wall_ms = 0;
   // The start failed TA on the map and the plan left it anyway (allow_untraversable_start):

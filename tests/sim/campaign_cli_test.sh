@@ -66,6 +66,7 @@ rows = list(csv.DictReader(open(sys.argv[1])))
 planned = {r["map_checksum"] for r in rows if r["straight_line"] == "0"}
 assert len(planned) == 1 and re.fullmatch(r"[0-9a-f]{16}", planned.pop()), "one map, one checksum"
 assert all(r["terrain_seed"] == "1" for r in rows)
+assert all(r["recoveries"] == "0" for r in rows), "stall recoveries are off unless the campaign asks"
 assert all(float(r["reference_length_m"]) >= float(r["distance_m"]) - 0.75 for r in rows), "reference shorter than the line"
 # The driven plan's TA on the map: set exactly where a plan was driven.
 for r in rows:
@@ -110,6 +111,23 @@ import json, sys
 plain, low = ([json.loads(l) for l in open(f)] for f in sys.argv[1:3])
 assert [j["key"] for j in plain] == [j["key"] for j in low]
 assert all((a["outcome"] is None) == (b["outcome"] is None) for a, b in zip(plain, low))
+PY
+# With stall recoveries: a drive that never stalled is the same, one that stalled backed up.
+"$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" \
+  --drive-recoveries 2 --paths-file "$work/full.csv.paths.jsonl" --json >"$work/rec.out" 2>"$work/rec.err"
+[ $? -le 1 ] || fail "drive --drive-recoveries 2: $(tail -3 "$work/rec.err")"
+/usr/bin/python3 - "$work/replay.out" "$work/rec.out" <<'PY' || fail "replays with stall recoveries"
+import json, sys
+plain, rec = ([json.loads(l) for l in open(f)] for f in sys.argv[1:3])
+assert [j["key"] for j in plain] == [j["key"] for j in rec]
+for a, b in zip(plain, rec):
+    if a["outcome"] is None:
+        continue
+    assert a["recoveries"] == 0, a
+    if a["outcome"] != "stuck":
+        assert (b["outcome"], b["tpl_m"], b["recoveries"]) == (a["outcome"], a["tpl_m"], 0), (a, b)
+    else:
+        assert b["recoveries"] >= 1 and b["tpl_m"] > a["tpl_m"], (a, b)
 PY
 # --trajectory is a field of the JSON record only.
 "$build/sim/muons-sim" drive --terrain T2 --size 30 --paths-file "$work/full.csv.paths.jsonl" --trajectory \

@@ -110,6 +110,8 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_cautious_margin": 1.5})"), "dry_run_cautious_margin");
   EXPECT_EQ(field(ok + R"("dry_run_plans": 3, "dry_run_cautious_margin": -0.8})"), "dry_run_cautious_margin");
   EXPECT_EQ(field(ok + R"("live_scan_every_m": 0.5})"), "live_scan_every_m");
+  EXPECT_EQ(field(ok + R"("drive_recoveries": -1})"), "drive_recoveries");
+  EXPECT_EQ(field(ok + R"("drive_recoveries": 11})"), "drive_recoveries");
   EXPECT_EQ(field(ok + R"("live_scan_every_m": -3})"), "live_scan_every_m");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "measured_margin": 0.9})"), "measured_margin");
   EXPECT_EQ(field(ok + R"("server_profile": "husky", "vehicle_profile": "measured"})"), "vehicle_profile");
@@ -248,7 +250,8 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
     "w_turn": 1, "dry_run_plans": 3, "allow_untraversable_start": true, "drift_margin_m": 0.3, "refine_evaluations": 200000,
     "dry_run_weak_friction": 0.6, "w_terrain": 1.5, "dry_run_start_offsets": [0.02, 0.05], "ta_cost_limit": 0.8,
     "dry_run_min_progress_m": 1.2, "slide_per_roll": 2.5, "dry_run_sharpen": 1, "dry_run_keep_out_m": 1.5,
-    "live_scan_every_m": 5, "dry_run_every_drive": true, "dry_run_cautious_margin": 0.8, "dry_run_hole_fill": "lowest"})",
+    "live_scan_every_m": 5, "dry_run_every_drive": true, "dry_run_cautious_margin": 0.8, "dry_run_hole_fill": "lowest",
+    "drive_recoveries": 2})",
                                        "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
   EXPECT_DOUBLE_EQ(p.dry_run_min_progress, 1.2);
@@ -258,6 +261,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_TRUE(p.dry_run_every_drive);
   EXPECT_DOUBLE_EQ(p.dry_run_cautious_margin, 0.8);
   EXPECT_EQ(p.dry_run_hole_fill, HoleFill::Lowest);
+  EXPECT_EQ(p.drive_recoveries, 2);
   EXPECT_EQ(p.dry_run_start_offsets, (std::vector<double>{0.02, 0.05}));
   EXPECT_DOUBLE_EQ(p.ta_cost_limit, 0.8);
   EXPECT_DOUBLE_EQ(p.slide_per_roll, 2.5);
@@ -292,6 +296,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_EQ(paper.dry_run_cautious_margin, 0);  // replans ask as the first plan did
   EXPECT_EQ(paper.dry_run_hole_fill, HoleFill::Mean);  // shadows bridged at their rim's mean
   EXPECT_EQ(paper.live_scan_every, 0);  // the paper's trial: one plan, driven as it comes
+  EXPECT_EQ(paper.drive_recoveries, 0);  // the paper's trial: a stall ends it stuck
   const CampaignPlan off = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}],
     "server_profile": "husky", "no_capability_search": true})", "c.json");
   EXPECT_TRUE(off.no_capability_search);

@@ -5,6 +5,7 @@
 
 #include "drive.hpp"
 #include "husky.hpp"
+#include "muons/error.hpp"
 #include "test_heightmaps.hpp"
 
 namespace muons::sim {
@@ -121,6 +122,71 @@ TEST(Husky, ClimbsA40DegreeRampButGetsStuckAt50) {
       EXPECT_LT(r.final_state.x, 1.5);  // no further than the foot of the ramp
     }
   }
+}
+
+// Flat ground with a step up of `height` m at x = 0.
+Heightmap step_up(double height) {
+  Heightmap h = plane(30, 0);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(h.x(i) >= 0 ? height : 0.0);
+  return h;
+}
+
+DriveResult drive_into_step(double height, double from, int recoveries) {
+  const Heightmap h = step_up(height);
+  Husky husky(h);
+  husky.place(from, 0, 0);
+  DriveOptions o;
+  o.recovery.attempts = recoveries;
+  return drive_path(husky, h, {{from, 0}, {6, 0}}, o);
+}
+
+// Where the drive stalls, a recovery backs the Husky straight up 1 m and it tracks the path
+// again; without one left (or none given, the paper's trial) the stall ends it stuck. The
+// time the recoveries take is not held against the drive: a 25 cm step stops it three times
+// over 37 s, past the 30 s a 9 m path is given, and it still ends stuck, not timed out.
+TEST(Husky, AStallIsBackedOutOfAndTriedAgainAsOftenAsRecoveriesAllow) {
+  const DriveResult none = drive_into_step(0.25, -3, 0), two = drive_into_step(0.25, -3, 2);
+  EXPECT_EQ(none.outcome, DriveOutcome::Stuck);
+  EXPECT_EQ(none.recoveries, 0);
+  EXPECT_EQ(two.outcome, DriveOutcome::Stuck) << drive_outcome_name(two.outcome);
+  EXPECT_EQ(two.recoveries, 2);
+  EXPECT_GT(two.time_s, 30 + 1);
+  // Each backup shows in the trajectory as a retreat of 1 m from the step's foot.
+  const auto retreats = [](const DriveResult& r) {
+    int n = 0;
+    bool back = false;
+    double front = -1e9;
+    for (const auto& p : r.trajectory) {
+      front = std::max(front, p.x());
+      if (!back && p.x() < front - 0.9) ++n, back = true;
+      if (back && p.x() > front - 0.2) back = false;
+    }
+    return n;
+  };
+  EXPECT_EQ(retreats(none), 0);
+  EXPECT_EQ(retreats(two), 2);
+  EXPECT_GT(two.traversed, none.traversed + 2 * 2 * 0.9);  // each backup is driven twice
+  // A stall the second approach passes: a 20 cm step met from standing starts a few
+  // centimetres apart, where the first approach stalls on some and not on others.
+  int rescued = 0;
+  for (double from = -0.60; from < -0.495; from += 0.01) {
+    const DriveResult once = drive_into_step(0.20, from, 0), again = drive_into_step(0.20, from, 2);
+    if (once.outcome == DriveOutcome::Success) {  // never stalled: the recoveries change nothing
+      EXPECT_EQ(again.outcome, DriveOutcome::Success) << from;
+      EXPECT_EQ(again.recoveries, 0) << from;
+      EXPECT_EQ(again.time_s, once.time_s) << from;
+    } else if (once.outcome == DriveOutcome::Stuck && again.outcome == DriveOutcome::Success) {
+      ++rescued;
+      EXPECT_GE(again.recoveries, 1) << from;
+    }
+  }
+  EXPECT_GE(rescued, 1) << "no stall on the 20 cm step was backed out of";
+  EXPECT_NO_THROW(validate_recoveries(0, "f"));
+  EXPECT_NO_THROW(validate_recoveries(DriveOptions::StallRecovery::kMaxAttempts, "f"));
+  EXPECT_THROW(validate_recoveries(-1, "drive_recoveries"), InputError);
+  EXPECT_THROW(validate_recoveries(DriveOptions::StallRecovery::kMaxAttempts + 1, "drive_recoveries"), InputError);
+  EXPECT_EQ(DriveOptions{}.recovery.attempts, 0);  // the paper's trial by default
 }
 
 TEST(Husky, RollsOverWhereTheGroundTiltsBeyondItsTippingAngle) {

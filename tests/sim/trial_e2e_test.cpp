@@ -313,6 +313,39 @@ TEST_F(SimTrialOnT2, CautiousReplansAskForTheStricterVehicleAndFallBackWhereItFi
   EXPECT_THROW(run_trial(client, world, id, 1, paper), InputError);
 }
 
+// Stall recoveries (drive_recoveries) act on the drive a trial judges, the straight line's
+// too: a drive that never stalls is the same to the step, one that stalled backs out of it
+// and tries again, and on T2's own surface (seed 0; its straight lines need no map) one
+// straight line stuck without them reaches its goal.
+TEST_F(SimTrialOnT2, StallRecoveriesBackTheJudgedDriveOutOfAStall) {
+  const World seed0 = make_world(world_preset("T2", 30, 12), dir.file("cache"), nullptr, {false, true});
+  int stalled = 0, rescued = 0;
+  for (int m = 1; m <= 5; ++m) {
+    TrialRequest paper, recovering;
+    paper.straight_line = recovering.straight_line = true;
+    recovering.drive.recovery.attempts = 2;
+    const TrialRecord a = run_trial(client, seed0, "", m, paper), b = run_trial(client, seed0, "", m, recovering);
+    EXPECT_EQ(a.recoveries, 0);
+    if (a.outcome != "stuck") {  // no stall: nothing to recover from
+      EXPECT_EQ(b.outcome, a.outcome) << m;
+      EXPECT_EQ(b.recoveries, 0) << m;
+      EXPECT_EQ(b.tpl, a.tpl) << m;
+      continue;
+    }
+    ++stalled;
+    EXPECT_GE(b.recoveries, 1) << m;
+    EXPECT_GT(b.tpl, a.tpl) << m << ": it backed up and drove that ground again";
+    if (b.outcome == "success") ++rescued;
+    EXPECT_NE(trial_json(b, false).find("\"recoveries\": " + std::to_string(b.recoveries)), std::string::npos);
+  }
+  EXPECT_GE(stalled, 1);
+  EXPECT_GE(rescued, 1);
+  TrialRequest bad;
+  bad.straight_line = true;
+  bad.drive.recovery.attempts = DriveOptions::StallRecovery::kMaxAttempts + 1;
+  EXPECT_THROW(run_trial(client, seed0, "", 1, bad), InputError);
+}
+
 // Live mapping: the Husky's scans update the trial's own copy of the map while it drives, and
 // it plans again where the rest of its path fails TA on a new version; the map every other
 // trial plans on stays as it was, and the copy is gone afterwards.

@@ -3,7 +3,8 @@
 
 A procedure that can only change some trials (e.g. the replans after a failed dry run) is
 screened on just those: the rows picked by --where, each run again with the campaign's own
-request (terrain, seed, mission, set, planner seed) and the trial's flags, the JSON records
+request (terrain, seed, mission, set, planner seed; a straight-line row as the baseline's
+trial) and the trial's flags, the JSON records
 appended to --out (resumed: keys already there are skipped). Parallel with --jobs.
 """
 import argparse, json, os, subprocess, sys
@@ -31,9 +32,11 @@ def main():
     print(f'{len(rows)} trials picked, {len(todo)} to run', file=sys.stderr)
 
     def run(r):
+        # A straight-line row is the baseline's trial: no parameter set, no planner seed.
+        trial = ['--straight-line'] if int(r.straight_line) else ['--params', r.set, '--seed', str(int(r.seed))]
         cmd = [a.muons_sim, 'trial', '--terrain', r.terrain, '--terrain-seed', str(int(r.terrain_seed)),
                '--missions', str(a.missions), '--separation', str(a.separation), '--mission', str(int(r.mission)),
-               '--params', r.set, '--seed', str(int(r.seed)), '--json'] + a.flags.split()
+               '--json'] + trial + a.flags.split()
         p = subprocess.run(cmd, capture_output=True, text=True)
         if p.returncode not in (0, 1):
             raise RuntimeError(f'{r.key}: {" ".join(cmd)}\n{p.stderr}')
