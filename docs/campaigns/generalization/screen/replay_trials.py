@@ -23,8 +23,11 @@ def main():
     ap.add_argument('--missions', type=int, default=30)
     ap.add_argument('--separation', type=float, default=5)
     ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--sample', type=int, default=0, help='only this many of the rows picked (seeded: random_state 1)')
     a = ap.parse_args()
     rows = pd.read_csv(a.csv).query(a.where)
+    if a.sample:
+        rows = rows.sample(n=min(a.sample, len(rows)), random_state=1)
     done = set()
     if os.path.exists(a.out):
         done = {json.loads(l)['key'] for l in open(a.out) if l.strip()}
