@@ -4,7 +4,10 @@
 // headers under the fuzzer, are no longer used.
 #include "muons/point_cloud_io.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cstdlib>
 #include <cstring>
@@ -158,7 +161,10 @@ void save_point_cloud(const std::string& path, const PointList& points, CloudFor
   format = resolve_format(path, format);
   if (format == CloudFormat::Las || format == CloudFormat::GeoTiff)
     throw InputError(path, "muons reads LAS and GeoTIFF but writes PCD, PLY or xyz");
-  const std::string tmp = path + ".tmp";
+  // A temporary file of this writer's own: processes and threads that save the same path at
+  // once (simulation clients filling one cache) each rename a whole file into place.
+  static std::atomic<unsigned> writes{0};
+  const std::string tmp = path + ".tmp." + std::to_string(getpid()) + "." + std::to_string(writes++);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw InputError(path, "cannot write file");
@@ -174,9 +180,15 @@ void save_point_cloud(const std::string& path, const PointList& points, CloudFor
     for (std::size_t i = 0; i < points.size(); ++i)
       for (int a = 0; a < 3; ++a) buf[3 * i + a] = points[i][a];
     out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size() * 4));
-    if (!out) throw InputError(path, "write failed");
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw InputError(path, "write failed");
+    }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw InputError(path, "cannot rename temporary file into place");
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw InputError(path, "cannot rename temporary file into place");
+  }
 }
 
 }  // namespace muons

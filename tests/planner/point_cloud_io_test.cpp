@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <thread>
+#include <vector>
 
 #include "muons/error.hpp"
 #include "muons/terrain_map.hpp"
@@ -53,6 +56,32 @@ TEST(PointCloudIo, RoundTripsEveryFormat) {
     for (std::size_t i = 0; i < pts.size(); ++i) EXPECT_EQ(c.points[i], pts[i]) << name << " point " << i;
     EXPECT_EQ(c.report.points_in_file, pts.size());
   }
+}
+
+// Writers saving the same path at once (muons-sim clients filling one cache) each put a
+// whole file in place: every save succeeds, the file is one of theirs, no temporary is left.
+TEST(PointCloudIo, SavesOfOnePathAtOnceEachPutAWholeFileInPlace) {
+  test::TempDir dir;
+  const std::string path = dir.file("map.pcd");
+  PointList a = sample_points(), b;
+  for (int i = 0; i < 20000; ++i) b.emplace_back(0.5f * i, 1.0f, -2.0f);
+  std::vector<std::thread> writers;
+  std::atomic<int> failed{0};
+  for (int w = 0; w < 4; ++w)
+    writers.emplace_back([&, w] {
+      for (int k = 0; k < 20; ++k) try {
+          save_point_cloud(path, w % 2 ? b : a);
+        } catch (const InputError&) {
+          ++failed;
+        }
+    });
+  for (auto& t : writers) t.join();
+  EXPECT_EQ(failed.load(), 0);
+  const std::size_t n = load_point_cloud(path).points.size();
+  EXPECT_TRUE(n == a.size() || n == b.size()) << n;
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(std::filesystem::path(path).parent_path())) ++files;
+  EXPECT_EQ(files, 1) << "a temporary file was left behind";
 }
 
 TEST(PointCloudIo, ReadsAsciiPcdAndPlyWithExtraFields) {
