@@ -6,9 +6,10 @@ lengths, times, plan counts, failure forensics and stall recoveries in place of 
 CSV from before the `recoveries` column gets it, 0 where not run again). The output is what
 the campaign would have written with the replays' flags wherever the procedure can change a
 trial only in the rows run again; criteria.py and the report read it as any results file.
-Usage: replay_merge.py RESULTS.csv OUT.csv REPLAYED.jsonl [REPLAYED2.jsonl ...]
+Usage: replay_merge.py RESULTS.csv OUT.csv REPLAYED.jsonl [REPLAYED2.jsonl ...] [--campaign NAME]
+(--campaign: the campaign column of every row, as the campaign file with the replays' flags names it)
 """
-import json, sys
+import argparse, json, sys
 
 import pandas as pd
 
@@ -24,20 +25,26 @@ FAILURE = {'x': 'fail_x', 'y': 'fail_y', 'ta_reason': 'fail_ta_reason', 'roll': 
 
 
 def main():
-    if len(sys.argv) < 4:
-        sys.exit(__doc__.splitlines()[-1])
-    d = pd.read_csv(sys.argv[1], dtype=str, keep_default_na=False).set_index('key')
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('results')
+    ap.add_argument('out')
+    ap.add_argument('replayed', nargs='+')
+    ap.add_argument('--campaign')
+    a = ap.parse_args()
+    d = pd.read_csv(a.results, dtype=str, keep_default_na=False).set_index('key')
+    if a.campaign:
+        d['campaign'] = a.campaign
     if 'recoveries' not in d.columns:
         d['recoveries'] = '0'
     replaced = 0
-    for path in sys.argv[3:]:
+    for path in a.replayed:
         for line in open(path):
             if not line.strip():
                 continue
             rec = json.loads(line)
             key = rec['key']
             if key not in d.index:
-                sys.exit(f'{path}: {key} is not a row of {sys.argv[1]}')
+                sys.exit(f'{path}: {key} is not a row of {a.results}')
             for field, column in FIELDS.items():
                 if field in rec:
                     v = rec[field]
@@ -47,8 +54,8 @@ def main():
                 v = f.get(field) if f else None
                 d.at[key, column] = '' if v is None else (str(int(v)) if isinstance(v, bool) else str(v))
             replaced += 1
-    d.reset_index().to_csv(sys.argv[2], index=False)
-    print(f'{sys.argv[2]}: {len(d)} rows, {replaced} from replays', file=sys.stderr)
+    d.reset_index().to_csv(a.out, index=False)
+    print(f'{a.out}: {len(d)} rows, {replaced} from replays', file=sys.stderr)
 
 
 if __name__ == '__main__':
