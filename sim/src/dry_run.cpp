@@ -124,9 +124,13 @@ int drive_each(const Heightmap& ground, const std::vector<Eigen::Vector2d>& path
                const std::vector<HuskyParams>& vehicles, const DriveOptions& options,
                const std::vector<double>& start_offsets, double min_progress, bool stop_at_failure,
                Eigen::Vector2d* failed_at) {
+  // A dry run never backs out of a stall (DriveOptions::recovery): a plan the Husky would
+  // have to back out of is the plan to avoid, and recoveries are for the drive a trial judges.
+  DriveOptions once = options;
+  once.recovery.attempts = 0;
   bool failed = false;
   const auto drives = [&](const HuskyParams& v, const std::vector<Eigen::Vector2d>& p) {
-    const DriveResult r = drive_plan(ground, v, p, options);
+    const DriveResult r = drive_plan(ground, v, p, once);
     const bool ok = r.outcome == DriveOutcome::Success && r.least_progress >= min_progress;
     if (!ok && !failed && failed_at) *failed_at = Eigen::Vector2d(r.final_state.x, r.final_state.y);
     failed = failed || !ok;

@@ -580,11 +580,7 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
   // Judged at the mission's goal, also when a plan ends short of it (a goal tolerance).
   DriveOptions drive = req.drive;
   drive.goal = Eigen::Vector2d(m.gx, m.gy);
-  validate_recoveries(drive.recovery.attempts, "drive_recoveries");
-  // Dry runs judge a plan by a drive without recoveries: one the Husky must back out of is
-  // the plan to avoid, and whether one is needed is for the judged drive alone.
-  DriveOptions dry = drive;
-  dry.recovery.attempts = 0;
+  validate_recoveries(drive.recovery.attempts, "drive_recoveries");  // the judged drive's; dry runs make none
   if (req.straight_line) {
     r.preset = "straight-line";
     r.plan_outcome = "-";
@@ -633,9 +629,9 @@ TrialRecord run_trial(PlanningClient& client, const World& world, const std::str
           Eigen::Vector2d stopped = Eigen::Vector2d::Zero();
           const int passed =
               req.dry_run_every_drive
-                  ? dry_run_every_drive(grounds, xy, vehicles, dry, req.dry_run_start_offsets,
+                  ? dry_run_every_drive(grounds, xy, vehicles, drive, req.dry_run_start_offsets,
                                         req.dry_run_min_progress, &stopped)
-                  : dry_run(grounds, xy, vehicles, dry, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
+                  : dry_run(grounds, xy, vehicles, drive, req.dry_run_start_offsets, req.dry_run_min_progress, &stopped);
           if (passed < req.dry_runs()) {
             dry_run_failed = true;
             if (const auto zone = dry_run_keep_out_zone(stopped, m, req.dry_run_keep_out)) zones.push_back(*zone);

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "muons/error.hpp"
+#include "test_heightmaps.hpp"
 #include "trial.hpp"
 
 namespace muons::sim {
@@ -119,6 +120,24 @@ TEST(DryRun, PassesOpenGroundAndStopsAtAWall) {
 
 // A 1 m deep trench 0.45 m beside the path's start: the plan's own start clears it, a start 0.3 m
 // towards it drops the wheels in. The offset dry runs drive from either side.
+// Dry runs make no stall recoveries, whatever the drive options say: where the judged drive
+// backs out of a stall at a 20 cm step and reaches the goal, its dry run fails.
+TEST(DryRun, NeverBacksOutOfAStall) {
+  const Heightmap step = test::step_up(0.20);
+  DriveOptions recovering;
+  recovering.recovery.attempts = 2;
+  int rescued = 0;
+  for (double from = -0.60; from < -0.495; from += 0.01) {
+    const std::vector<Eigen::Vector2d> path{{from, 0}, {6, 0}};
+    const DriveResult judged = drive_plan(step, HuskyParams{}, path, recovering);
+    if (judged.outcome != DriveOutcome::Success || judged.recoveries == 0) continue;
+    ++rescued;
+    EXPECT_EQ(dry_run(step, path, {HuskyParams{}}, recovering), 0) << from;
+    EXPECT_EQ(dry_run_every_drive({&step}, path, {HuskyParams{}}, recovering), 0) << from;
+  }
+  EXPECT_GE(rescued, 1) << "no drive at the step backed out of a stall";
+}
+
 TEST(DryRun, StartOffsetsFindAPlanWhoseDriveTurnsOnWhereItStarts) {
   const std::vector<Eigen::Vector2d> path{{-6, 0}, {6, 0}};
   EXPECT_TRUE(offset_start(path, 0.3)[0].isApprox(Eigen::Vector2d(-6, 0.3)));  // left of the heading

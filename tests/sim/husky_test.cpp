@@ -12,6 +12,7 @@ namespace muons::sim {
 namespace {
 
 using test::plane;
+using test::step_up;
 
 TEST(Husky, DrivesStraightOnFlatGround) {
   const Heightmap flat = plane(30, 0);
@@ -122,14 +123,6 @@ TEST(Husky, ClimbsA40DegreeRampButGetsStuckAt50) {
       EXPECT_LT(r.final_state.x, 1.5);  // no further than the foot of the ramp
     }
   }
-}
-
-// Flat ground with a step up of `height` m at x = 0.
-Heightmap step_up(double height) {
-  Heightmap h = plane(30, 0);
-  for (int j = 0; j < h.ny; ++j)
-    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(h.x(i) >= 0 ? height : 0.0);
-  return h;
 }
 
 DriveResult drive_into_step(double height, double from, int recoveries) {

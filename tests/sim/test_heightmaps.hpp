@@ -1,5 +1,6 @@
 #pragma once
-// Heightmaps for the sim's tests: a square plane centred on the origin, tilted or flat.
+// Heightmaps for the sim's tests: a square plane centred on the origin, tilted or flat, and
+// flat ground with a step.
 #include <cmath>
 
 #include "heightmap.hpp"
@@ -14,6 +15,14 @@ inline Heightmap plane(double size, double slope_x = 0, double slope_y = 0, doub
   h.z.resize(static_cast<std::size_t>(h.nx) * h.ny);
   for (int j = 0; j < h.ny; ++j)
     for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(slope_x * h.x(i) + slope_y * h.y(j));
+  return h;
+}
+
+// Flat ground (30 m square) with a step up of `height` m at x = 0.
+inline Heightmap step_up(double height) {
+  Heightmap h = plane(30, 0);
+  for (int j = 0; j < h.ny; ++j)
+    for (int i = 0; i < h.nx; ++i) h.at(i, j) = static_cast<float>(h.x(i) >= 0 ? height : 0.0);
   return h;
 }
 
