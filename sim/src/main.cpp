@@ -194,6 +194,10 @@ int main(int argc, char** argv) {
     if (auto v = a.get("threads"))
       threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(cli::parse_int("--threads", *v, 1, 1024)));
     const std::string cmd = a.positional()[0];
+    // Stall recoveries of the drive a trial judges, and of each drive a replay makes.
+    int recoveries = 0;
+    if (auto v = a.get("drive-recoveries"))
+      recoveries = static_cast<int>(cli::parse_int("--drive-recoveries", *v, 0, DriveOptions::StallRecovery::kMaxAttempts));
     const char* env_server = std::getenv("MUONS_SERVER");
     const char* env_token = std::getenv("MUONS_TOKEN");
     if (cmd == "campaign") {
@@ -404,9 +408,7 @@ int main(int argc, char** argv) {
         TrialRequest::require_dry_runs(req.dry_run_hole_fill != HoleFill::Mean, req.dry_run_plans, "--dry-run-hole-fill",
                                        "--dry-run-plans");
       }
-      if (auto v = a.get("drive-recoveries"))
-        req.drive.recovery.attempts =
-            static_cast<int>(cli::parse_int("--drive-recoveries", *v, 0, DriveOptions::StallRecovery::kMaxAttempts));
+      req.drive.recovery.attempts = recoveries;
       req.dry_run_every_drive = a.flag("dry-run-every-drive");
       TrialRequest::require_dry_runs(req.dry_run_every_drive, req.dry_run_plans, "--dry-run-every-drive",
                                      "--dry-run-plans");
@@ -493,8 +495,7 @@ int main(int argc, char** argv) {
         TrialRequest::validate_sharpen(replay.sharpen, "--dry-run-sharpen");
         if (!replay.on_map) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
       }
-      if (auto v = a.get("drive-recoveries"))
-        replay.recoveries = static_cast<int>(cli::parse_int("--drive-recoveries", *v, 0, DriveOptions::StallRecovery::kMaxAttempts));
+      replay.recoveries = recoveries;
       const std::string file = a.require("paths-file");
       given = read_paths_json(cli::read_file(file, "--paths-file"), file);
     }
