@@ -48,6 +48,7 @@ commands:
        [--seed N] [--time-budget S] [--paper-mode] [--stream] [--out FILE]
        [--goal-tolerance M] [--allow-untraversable-start] [--partial-extensions]
        [--birrt-iterations N]          Bi-RRT's iteration cap (default: the profile's)
+       [--birrt-focus N]               after the cap, N more iterations where the trees came nearest (0: none)
        [--no-capability-search]        no second search at the profile's capability after NO_PATH (husky: on)
        [--keep-out X,Y,R] ...          no pose of the path reaches into this disc (m; repeatable)
        [--birrt-fixed-cap]             keep that cap on maps larger than 100 m x 100 m (husky: it grows)
@@ -88,10 +89,10 @@ void print_profile(const v1::VehicleProfile& p) {
   std::printf("    %.2f x %.2f m  roll %.3f  pitch [%.3f, %.3f]  roughness %.3f m  clearance %.3f m  tracking %.2f m\n",
               v.length(), v.width(), v.roll_limit(), v.pitch_min(), v.pitch_max(), v.roughness_limit(),
               v.ground_clearance(), v.tracking_margin());
-  std::printf("    partial extensions %s  Bi-RRT cap %d%s  refinement %lld TA evaluations  turn cost %.2f  terrain cost %.2f"
+  std::printf("    partial extensions %s  Bi-RRT cap %d%s  focus %d  refinement %lld TA evaluations  turn cost %.2f  terrain cost %.2f"
               "  start forgiven %s  goal tolerance %.2f m\n",
               pl.partial_extensions() ? "on" : "off", pl.birrt_max_iterations(),
-              pl.birrt_scale_with_map() ? " (grows with the map)" : "",
+              pl.birrt_scale_with_map() ? " (grows with the map)" : "", pl.birrt_focus_iterations(),
               static_cast<long long>(pl.refine_evaluations()), pl.w_turn(), pl.w_terrain(),
               pl.allow_untraversable_start() ? "on" : "off", pl.goal_tolerance_m());
   if (p.has_capability()) {
@@ -193,8 +194,9 @@ void print_plan(const v1::PlanResponse& r) {
                 r.nearest_passing().x(), r.nearest_passing().y(), r.nearest_passing().z());
   if (r.has_frontier()) {  // one line: where the search stopped and what blocked it
     const auto& f = r.frontier();
-    std::printf("frontier    start tree %.2f m from the goal at (%.2f, %.2f), trees %.2f m apart, blocked by",
-                f.distance_to_goal_m(), f.nearest_to_goal().x(), f.nearest_to_goal().y(), f.gap_m());
+    std::printf("frontier    start tree %.2f m from the goal at (%.2f, %.2f), trees %.2f m apart at (%.2f, %.2f), blocked by",
+                f.distance_to_goal_m(), f.nearest_to_goal().x(), f.nearest_to_goal().y(), f.gap_m(),
+                0.5 * (f.gap_start().x() + f.gap_goal().x()), 0.5 * (f.gap_start().y() + f.gap_goal().y()));
     for (int i = 0; i < f.blocked_by_size() && i < 4; ++i)
       std::printf("%s %s %lld", i ? "," : "", f.blocked_by(i).reason().c_str(), static_cast<long long>(f.blocked_by(i).count()));
     std::printf("%s\n", f.blocked_by_size() ? "" : " nothing");
@@ -281,6 +283,7 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
     req.set_partial_extensions(pl.partial_extensions());
     req.set_birrt_max_iterations(pl.birrt_max_iterations());
     req.set_birrt_scale_with_map(pl.birrt_scale_with_map());
+    req.set_birrt_focus_iterations(pl.birrt_focus_iterations());
     req.set_refine_evaluations(pl.refine_evaluations());
     req.set_w_turn(pl.w_turn());
     req.set_w_terrain(pl.w_terrain());
@@ -310,6 +313,8 @@ int cmd_plan(Client& c, const muons::cli::Args& a, const std::string& map) {
   if (auto v = a.get("w-terrain")) req.set_w_terrain(muons::cli::parse_double("--w-terrain", *v));
   if (auto v = a.get("birrt-iterations"))  // the server checks the range and names the field
     req.set_birrt_max_iterations(static_cast<int32_t>(muons::cli::parse_int("--birrt-iterations", *v, 1, INT32_MAX)));
+  if (auto v = a.get("birrt-focus"))  // the server checks the range and names the field
+    req.set_birrt_focus_iterations(static_cast<int32_t>(muons::cli::parse_int("--birrt-focus", *v, 0, INT32_MAX)));
   grpc::ClientContext ctx;
   c.prepare(ctx);
   v1::PlanResponse resp;
@@ -428,7 +433,7 @@ int main(int argc, char** argv) {
     std::set<std::string> value_options{"server", "token", "token-file", "tls-ca", "tls-server-name", "timeout",
                                         "name", "format", "frame", "start", "goal", "start-z", "goal-z", "params",
                                         "param-values", "seed", "time-budget", "out", "pose", "goal-tolerance",
-                                        "good-enough", "birrt-iterations", "refine-time", "refine-evaluations",
+                                        "good-enough", "birrt-iterations", "birrt-focus", "refine-time", "refine-evaluations",
                                         "w-turn", "w-terrain", "units", "box", "res", "heading", "headings", "z-from", "layer",
                                         "plan", "png", "geotiff", "geojson", "add", "origin", "remove-box", "remove-polygon",
                                         "expect-version", "versions-before", "keep-out"};

@@ -8,6 +8,7 @@ add_executable(muons_planner_tests
   planner/planner_test.cpp
   planner/endpoints_test.cpp
   planner/capability_search_test.cpp
+  planner/birrt_focus_test.cpp
   planner/keep_out_test.cpp
   planner/las_test.cpp
   planner/outliers_test.cpp

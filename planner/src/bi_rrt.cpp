@@ -1,9 +1,12 @@
 // Phase 1: bidirectional RRT from start and goal. Each tree extends towards a random
 // surface sample by at most r_exp^bi-rrt; the other tree then greedily extends towards the
-// new vertex (RRT-Connect), and the trees join when an edge links them.
+// new vertex (RRT-Connect), and the trees join when an edge links them. Not the paper's:
+// when the cap ends it without a join, a focus round samples only around the place where
+// the trees came nearest each other (PlanOptions::birrt_focus_iterations).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "phases.hpp"
@@ -46,8 +49,8 @@ int extend(const PhaseContext& ctx, Tree& t, const Eigen::Vector2d& target, doub
   return v ? t.add(*v, q) : -1;
 }
 
-// How near the trees came: each to the other end, and to each other (the smaller tree's
-// vertices looked up in the larger one's grid).
+// How near the trees came: each to the other end, and to each other, and where (the smaller
+// tree's vertices looked up in the larger one's grid).
 SearchFrontier frontier(const Tree& from_start, const Tree& from_goal, const Eigen::Vector3d& start,
                         const Eigen::Vector3d& goal) {
   SearchFrontier f;
@@ -62,8 +65,14 @@ SearchFrontier frontier(const Tree& from_start, const Tree& from_goal, const Eig
   const Tree& small = start_smaller ? from_start : from_goal;
   const Tree& large = start_smaller ? from_goal : from_start;
   f.gap = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& v : small.p)
-    f.gap = std::min(f.gap, (large.p[large.grid.nearest(v.x(), v.y())] - v).head<2>().norm());
+  for (const Eigen::Vector3d& v : small.p) {
+    const Eigen::Vector3d& u = large.p[large.grid.nearest(v.x(), v.y())];
+    const double d = (u - v).head<2>().norm();
+    if (d >= f.gap) continue;
+    f.gap = d;
+    f.gap_start = pose(start_smaller ? v : u);
+    f.gap_goal = pose(start_smaller ? u : v);
+  }
   f.start_tree_vertices = static_cast<int>(from_start.p.size());
   f.goal_tree_vertices = static_cast<int>(from_goal.p.size());
   return f;
@@ -85,6 +94,20 @@ int nearest_on_level(const PhaseContext& ctx, const Tree& from_start, const Eige
   return best;
 }
 
+// Samples in the square `half_side` m either side of the midpoint of the trees' nearest
+// vertices, cut to the map's sampling area (half a footprint inside its bounds).
+std::function<Eigen::Vector2d()> focus_sampler(const PhaseContext& ctx, const SearchFrontier& f, double half_side) {
+  const Bounds& b = ctx.ta.map().bounds();
+  const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
+  const double cx = 0.5 * (f.gap_start.x + f.gap_goal.x), cy = 0.5 * (f.gap_start.y + f.gap_goal.y);
+  const double x0 = std::max(cx - half_side, b.min.x() + margin), x1 = std::min(cx + half_side, b.max.x() - margin);
+  const double y0 = std::max(cy - half_side, b.min.y() + margin), y1 = std::min(cy + half_side, b.max.y() - margin);
+  return [&ctx, x0, x1, y0, y1] {
+    const double x = ctx.rng.uniform(x0, x1);
+    return Eigen::Vector2d(x, ctx.rng.uniform(y0, y1));
+  };
+}
+
 }  // namespace
 
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal) {
@@ -98,6 +121,8 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
   // Within goal_tolerance of the requested goal, wherever a goal that failed TA moved to.
   const double moved = std::hypot(goal.x() - ctx.request.goal.x, goal.y() - ctx.request.goal.y);
   paper.end_near_goal = std::max(0.0, ctx.request.goal_tolerance - moved);
+  paper.focus_iterations = ctx.request.options.birrt_focus_iterations;
+  paper.focus_half_side = PlanOptions::kFocusHalfSideLengths * ctx.ta.vehicle().length;
   paper.sample = [&] {  // one expression as before, so the seed's sequence of draws is today's
     return Eigen::Vector2d(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),
                            ctx.rng.uniform(b.min.y() + margin, b.max.y() - margin));
@@ -118,9 +143,18 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
   PhaseOutput out;
   out.stats.name = "bi-rrt";
   out.stats.ran = true;
-  const int cap = setup.max_iterations;
+  int cap = setup.max_iterations;
+  std::function<Eigen::Vector2d()> sample = setup.sample;
+  bool focused = false;
   int it = 0;
-  for (; it < cap; ++it) {
+  for (;; ++it) {
+    if (it >= cap) {
+      if (focused || setup.focus_iterations <= 0) break;
+      // The trees have not met: look where they came nearest, the passage between them.
+      focused = true;
+      cap += setup.focus_iterations;
+      sample = focus_sampler(ctx, frontier(trees[0], trees[1], start, goal), setup.focus_half_side);
+    }
     if (ctx.stop.should_stop()) {
       out.end = PhaseEnd::Stopped;
       out.stats.exit = "stopped";
@@ -128,8 +162,7 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
     }
     Tree& a = trees[it % 2];
     Tree& other = trees[1 - it % 2];
-    const Eigen::Vector2d sample = setup.sample();
-    const int ia = extend(ctx, a, sample, r);
+    const int ia = extend(ctx, a, sample(), r);
     if (ia < 0) continue;
     // Connect: the other tree walks towards the new vertex until it reaches it or is blocked.
     const Eigen::Vector2d target = a.p[ia].head<2>();
@@ -155,7 +188,7 @@ PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, co
       out.path.assign(head.rbegin(), head.rend());
       const bool same = (head.front() - tail.front()).norm() <= 1e-9;
       out.path.insert(out.path.end(), tail.begin() + (same ? 1 : 0), tail.end());
-      out.stats.exit = "joined";
+      out.stats.exit = focused ? "focused" : "joined";
       ++it;
       break;
     }

@@ -64,6 +64,10 @@ struct BiRrtSetup {
   // When the trees never meet: end at the start tree's vertex nearest the goal, on its level,
   // if one lies within this many metres of it in xy (0: fail). Its path, exit "near_goal".
   double end_near_goal = 0;
+  // When max_iterations end without the trees meeting: this many more, sampling the square
+  // focus_half_side m either side of where the trees came nearest (0: none).
+  int focus_iterations = 0;
+  double focus_half_side = 0;
 };
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal,
                        const BiRrtSetup& setup);

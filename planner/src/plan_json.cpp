@@ -89,6 +89,7 @@ std::string plan_result_json(const PlanResult& r, const PlanRequest& q, const st
     o << ",\n  \"frontier\": {\"nearest_to_goal\": " << pose_json(f.nearest_to_goal)
       << ", \"distance_to_goal_m\": " << num(f.distance_to_goal) << ", \"nearest_to_start\": " << pose_json(f.nearest_to_start)
       << ", \"distance_to_start_m\": " << num(f.distance_to_start) << ", \"gap_m\": " << num(f.gap)
+      << ", \"gap_start\": " << pose_json(f.gap_start) << ", \"gap_goal\": " << pose_json(f.gap_goal)
       << ", \"start_tree_vertices\": " << f.start_tree_vertices << ", \"goal_tree_vertices\": " << f.goal_tree_vertices
       << ", \"blocked_by\": {";
     for (std::size_t i = 0; i < f.blocked_by.size(); ++i)

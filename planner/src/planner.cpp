@@ -33,6 +33,7 @@ void PlanOptions::validate() const {
   pos("edge_spacing", edge_spacing);
   pos("lto_segment", lto_segment);
   if (birrt_max_iterations <= 0) throw InputError("options.birrt_max_iterations", "must be > 0");
+  validate_focus_iterations(birrt_focus_iterations, "options.birrt_focus_iterations");
   if (rrtstar_max_iterations < 0) throw InputError("options.rrtstar_max_iterations", "must be >= 0");
   if (lto_max_iterations < 0) throw InputError("options.lto_max_iterations", "must be >= 0");
   if (!std::isfinite(lto_shrink) || lto_shrink <= 0 || lto_shrink >= 1)
@@ -71,6 +72,11 @@ void PlanOptions::validate_turn_weight(double w, const std::string& field) {
 void PlanOptions::validate_refine_time(double seconds, const std::string& field) {
   if (!std::isfinite(seconds) || seconds < 0 || seconds > kMaxRefineTimeS)
     throw InputError(field, "must be a finite number in [0, " + std::to_string(static_cast<int>(kMaxRefineTimeS)) + "] (s)");
+}
+
+void PlanOptions::validate_focus_iterations(int64_t n, const std::string& field) {
+  if (n < 0 || n > kMaxBirrtIterations)
+    throw InputError(field, "must be in [0, " + std::to_string(kMaxBirrtIterations) + "] (Bi-RRT iterations; 0: no focus)");
 }
 
 void PlanOptions::validate_refine_evaluations(int64_t n, const std::string& field) {
@@ -239,11 +245,12 @@ std::vector<Pose> to_poses(const TerrainAssessor& ta, const Path3& path, std::op
   return out;
 }
 
-// "; the start's tree came within 4.20 m of the goal, ...; blocked by rough 812, hole 311"
+// "; the start's tree came within 4.20 m of the goal, ... of each other (at x, y); blocked by rough 812, hole 311"
 std::string frontier_summary(const SearchFrontier& f) {
-  char buf[200];
-  std::snprintf(buf, sizeof buf, "; the start's tree came within %.2f m of the goal (at %.2f, %.2f), the trees within %.2f m of each other",
-                f.distance_to_goal, f.nearest_to_goal.x, f.nearest_to_goal.y, f.gap);
+  char buf[240];
+  std::snprintf(buf, sizeof buf, "; the start's tree came within %.2f m of the goal (at %.2f, %.2f), the trees within %.2f m of each other (at %.2f, %.2f)",
+                f.distance_to_goal, f.nearest_to_goal.x, f.nearest_to_goal.y, f.gap, 0.5 * (f.gap_start.x + f.gap_goal.x),
+                0.5 * (f.gap_start.y + f.gap_goal.y));
   std::string out = buf;
   for (std::size_t i = 0; i < f.blocked_by.size() && i < 4; ++i)
     out += (i ? ", " : "; blocked by ") + f.blocked_by[i].first + " " + std::to_string(f.blocked_by[i].second);
@@ -342,8 +349,9 @@ PlanResult search_once(std::shared_ptr<const TerrainMap> map, const PlanRequest&
     return finish(stopped_outcome());
   }
   if (bi.end == PhaseEnd::Failed) {
+    const int focus = req.options.birrt_focus_iterations;
     res.message = "bi-rrt found no path within " + std::to_string(req.options.birrt_cap(ta.map().bounds(), req.vehicle)) +
-                  " iterations" +
+                  " iterations" + (focus > 0 ? " and " + std::to_string(focus) + " more focused where its trees came nearest" : "") +
                   frontier_summary(*res.frontier);
     return finish(PlanOutcome::NoPath);
   }

@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "json_value.hpp"
@@ -45,6 +46,7 @@ ProfilePlanner measured_planner() {
   p.partial_extensions = true;
   p.birrt_max_iterations = 200000;
   p.birrt_scale_with_map = true;
+  p.birrt_focus_iterations = 20000;
   p.refine_evaluations = 100000;
   p.w_terrain = 3.0;
   p.allow_untraversable_start = true;
@@ -109,6 +111,9 @@ class Fields {
     double d = static_cast<double>(out);
     number(key, d);
     if (d != std::floor(d) || std::abs(d) > 9e15) fail(key, *find(key), "must be a whole number");
+    // Out of the field's range: refused here, before a conversion that would wrap it.
+    if (d < static_cast<double>(std::numeric_limits<Int>::min()) || d > static_cast<double>(std::numeric_limits<Int>::max()))
+      fail(key, *find(key), "is out of range");
     out = static_cast<Int>(d);
   }
   void boolean(const char* key, bool& out) {
@@ -216,14 +221,15 @@ VehicleProfile profile_from(const json::Value& root, const std::string& source) 
     f.boolean("partial_extensions", p.planner.partial_extensions);
     f.integer("birrt_max_iterations", p.planner.birrt_max_iterations);
     f.boolean("birrt_scale_with_map", p.planner.birrt_scale_with_map);
+    f.integer("birrt_focus_iterations", p.planner.birrt_focus_iterations);
     f.integer("refine_evaluations", p.planner.refine_evaluations);
     f.number("w_turn", p.planner.w_turn);
     f.number("w_terrain", p.planner.w_terrain);
     f.boolean("allow_untraversable_start", p.planner.allow_untraversable_start);
     f.number("goal_tolerance_m", p.planner.goal_tolerance);
     f.no_others(
-        "partial_extensions, birrt_max_iterations, birrt_scale_with_map, refine_evaluations, w_turn, "
-        "w_terrain, allow_untraversable_start, goal_tolerance_m");
+        "partial_extensions, birrt_max_iterations, birrt_scale_with_map, birrt_focus_iterations, "
+        "refine_evaluations, w_turn, w_terrain, allow_untraversable_start, goal_tolerance_m");
   }
   top.no_others("name, description, vehicle, capability, planner");
   if (p.name.empty()) throw InputError(source + ": name", "is required");
@@ -241,6 +247,7 @@ void ProfilePlanner::validate(const std::string& prefix) const {
   if (birrt_max_iterations < 1 || birrt_max_iterations > PlanOptions::kMaxBirrtIterations)
     throw InputError(prefix + "birrt_max_iterations",
                      "must be in [1, " + std::to_string(PlanOptions::kMaxBirrtIterations) + "]");
+  PlanOptions::validate_focus_iterations(birrt_focus_iterations, prefix + "birrt_focus_iterations");
   PlanOptions::validate_refine_evaluations(refine_evaluations, prefix + "refine_evaluations");
   PlanOptions::validate_turn_weight(w_turn, prefix + "w_turn");
   PlanOptions::validate_terrain_weight(w_terrain, prefix + "w_terrain");
@@ -271,6 +278,7 @@ void VehicleProfile::apply_to(PlanRequest& r) const {
   r.options.partial_extensions = planner.partial_extensions;
   r.options.birrt_max_iterations = planner.birrt_max_iterations;
   r.options.birrt_scale_with_map = planner.birrt_scale_with_map;
+  r.options.birrt_focus_iterations = planner.birrt_focus_iterations;
   r.options.refine_evaluations = planner.refine_evaluations;
   r.options.w_turn = planner.w_turn;
   r.options.w_terrain = planner.w_terrain;
@@ -347,6 +355,7 @@ std::string vehicle_profile_json(const VehicleProfile& p) {
     << (p.planner.partial_extensions ? "true" : "false")
     << ", \"birrt_max_iterations\": " << p.planner.birrt_max_iterations
     << ", \"birrt_scale_with_map\": " << (p.planner.birrt_scale_with_map ? "true" : "false")
+    << ", \"birrt_focus_iterations\": " << p.planner.birrt_focus_iterations
     << ", \"refine_evaluations\": " << p.planner.refine_evaluations << ", \"w_turn\": " << p.planner.w_turn
     << ", \"w_terrain\": " << p.planner.w_terrain
     << ", \"allow_untraversable_start\": " << (p.planner.allow_untraversable_start ? "true" : "false")

@@ -37,6 +37,8 @@ whether every edge passes.
   --partial-extensions  Bi-RRT keeps the drivable beginning of a blocked extension (not the paper's;
                         husky: on)
   --birrt-iterations N  Bi-RRT's iteration cap before no_path (husky 200000, husky-paper 20000; at most 1000000)
+  --birrt-focus N       after the cap, N more iterations sampling where the trees came nearest
+                        (husky 20000, husky-paper 0: none; at most 1000000)
   --keep-out X,Y,R      no pose of the path reaches into this disc (m; repeatable; none may hold
                         the start or the goal)
   --birrt-fixed-cap     keep that cap whatever the map's size (husky: it grows with maps holding more
@@ -145,7 +147,7 @@ int main(int argc, char** argv) {
     }
     std::set<std::string> value_options{"map", "format", "start", "goal", "start-z", "goal-z", "params", "param-values",
                                         "seed", "time-budget", "edge-spacing", "out", "goal-tolerance",
-                                        "birrt-iterations", "refine-time", "refine-evaluations", "w-turn", "w-terrain", "units",
+                                        "birrt-iterations", "birrt-focus", "refine-time", "refine-evaluations", "w-turn", "w-terrain", "units",
                                         "check-paths", "keep-out"};
     value_options.merge(cli::vehicle_options());
     cli::Args args(argc, argv, value_options,
@@ -216,6 +218,8 @@ int main(int argc, char** argv) {
     if (args.flag("birrt-fixed-cap")) req.options.birrt_scale_with_map = false;
     if (auto v = args.get("birrt-iterations")) req.options.birrt_max_iterations = static_cast<int>(
         cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
+    if (auto v = args.get("birrt-focus")) req.options.birrt_focus_iterations = static_cast<int>(
+        cli::parse_int("--birrt-focus", *v, 0, PlanOptions::kMaxBirrtIterations));
     req.params.validate();
     req.options.validate();
 

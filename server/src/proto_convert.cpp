@@ -78,6 +78,7 @@ VehicleProfile to_profile(const v1::VehicleProfile& in) {
   if (pl.has_partial_extensions()) p.planner.partial_extensions = pl.partial_extensions();
   if (pl.has_birrt_max_iterations()) p.planner.birrt_max_iterations = pl.birrt_max_iterations();
   if (pl.has_birrt_scale_with_map()) p.planner.birrt_scale_with_map = pl.birrt_scale_with_map();
+  if (pl.has_birrt_focus_iterations()) p.planner.birrt_focus_iterations = pl.birrt_focus_iterations();
   if (pl.has_refine_evaluations()) p.planner.refine_evaluations = pl.refine_evaluations();
   if (pl.has_w_turn()) p.planner.w_turn = pl.w_turn();
   if (pl.has_w_terrain()) p.planner.w_terrain = pl.w_terrain();
@@ -121,6 +122,7 @@ void to_proto(const VehicleProfile& in, bool builtin, v1::VehicleProfile* out) {
   pl->set_partial_extensions(in.planner.partial_extensions);
   pl->set_birrt_max_iterations(in.planner.birrt_max_iterations);
   pl->set_birrt_scale_with_map(in.planner.birrt_scale_with_map);
+  pl->set_birrt_focus_iterations(in.planner.birrt_focus_iterations);
   pl->set_refine_evaluations(in.planner.refine_evaluations);
   pl->set_w_turn(in.planner.w_turn);
   pl->set_w_terrain(in.planner.w_terrain);
@@ -212,6 +214,10 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
     throw InputError("birrt_max_iterations", "must be in [0, " + std::to_string(PlanOptions::kMaxBirrtIterations) +
                                                  "] (0: the vehicle profile's)");
   if (in.birrt_max_iterations() > 0) r.options.birrt_max_iterations = in.birrt_max_iterations();
+  if (in.has_birrt_focus_iterations()) {
+    PlanOptions::validate_focus_iterations(in.birrt_focus_iterations(), "birrt_focus_iterations");
+    r.options.birrt_focus_iterations = in.birrt_focus_iterations();
+  }
   if (in.keep_out_size() > kMaxKeepOutZones)
     throw InputError("keep_out", "at most " + std::to_string(kMaxKeepOutZones) + " zones, got " + std::to_string(in.keep_out_size()));
   for (const v1::KeepOutZone& z : in.keep_out()) r.keep_out.push_back({z.x(), z.y(), z.radius()});
@@ -352,6 +358,8 @@ void to_proto(const PlanResult& in, const PlanRequest& request, const std::strin
     to_proto(f.nearest_to_start, o->mutable_nearest_to_start());
     o->set_distance_to_start_m(f.distance_to_start);
     o->set_gap_m(f.gap);
+    to_proto(f.gap_start, o->mutable_gap_start());
+    to_proto(f.gap_goal, o->mutable_gap_goal());
     o->set_start_tree_vertices(f.start_tree_vertices);
     o->set_goal_tree_vertices(f.goal_tree_vertices);
     add_reason_counts(f.blocked_by, o->mutable_blocked_by());

@@ -191,6 +191,10 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (c.birrt_max_iterations() < 0 || c.birrt_max_iterations() > PlanOptions::kMaxBirrtIterations)
     throw InputError("birrt_max_iterations", "must be in [0, " + std::to_string(PlanOptions::kMaxBirrtIterations) + "] (0: the planner's default)");
   plan.birrt_max_iterations = c.birrt_max_iterations();
+  if (c.has_birrt_focus_iterations()) {
+    PlanOptions::validate_focus_iterations(c.birrt_focus_iterations(), "birrt_focus_iterations");
+    plan.birrt_focus_iterations = c.birrt_focus_iterations();
+  }
   if (!std::isfinite(c.tracking_margin_m()) || c.tracking_margin_m() < 0 || c.tracking_margin_m() > 10)
     throw InputError("tracking_margin_m", "must be a finite number in [0, 10] (m)");
   plan.tracking_margin_m = c.tracking_margin_m();
@@ -520,6 +524,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     req.goal_tolerance_m = plan.goal_tolerance_m;
     req.partial_extensions = plan.partial_extensions;
     req.birrt_max_iterations = plan.birrt_max_iterations;
+    req.birrt_focus_iterations = plan.birrt_focus_iterations;
     req.refine_time_s = plan.refine_time_s;
     req.refine_evaluations = plan.refine_evaluations;
     req.w_turn = plan.w_turn;

@@ -39,6 +39,7 @@ struct CampaignPlan {
   bool rough_climb = false;      // the measured profile with TA's rough-climb criterion
   bool partial_extensions = false;
   int birrt_max_iterations = 0;  // 0: the planner's default
+  std::optional<int> birrt_focus_iterations;  // unset: the profile's
   double tracking_margin_m = 0;  // added to the profile's vehicle (0: none)
   double drift_margin_m = 0;     // likewise
   double ta_cost_limit = 0;      // likewise (with server_profile: an override of its field)

@@ -92,6 +92,8 @@ trial:
   --allow-untraversable-start  the vehicle's own footprint at the start passes whatever TA says (not the paper's)
   --no-capability-search  with --vehicle: no second search at the profile's capability after NO_PATH
   --birrt-iterations N    Bi-RRT's iteration cap before no_path (default: the planner's 20000)
+  --birrt-focus N         after the cap, N more iterations where the trees came nearest (default:
+                          the profile's; husky 20000, the paper's 0)
   --tracking-margin M     ground M m beside the footprint must pass roughness and obstacle checks too
   --drift-margin M        the vehicle displaced M m to either side of each pose must pass TA too
   --slide-per-roll S      ... and displaced S x |roll| m downhill (m per rad; 0: off)
@@ -181,7 +183,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "tracking-margin", "refine-time", "refine-evaluations",
+                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "birrt-focus", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "dry-run-cautious-margin", "dry-run-hole-fill", "drive-recoveries", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file", "truth-out"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
@@ -414,6 +416,8 @@ int main(int argc, char** argv) {
                                      "--dry-run-plans");
       if (auto v = a.get("birrt-iterations"))
         req.birrt_max_iterations = static_cast<int>(cli::parse_int("--birrt-iterations", *v, 1, PlanOptions::kMaxBirrtIterations));
+      if (auto v = a.get("birrt-focus"))
+        req.birrt_focus_iterations = static_cast<int>(cli::parse_int("--birrt-focus", *v, 0, PlanOptions::kMaxBirrtIterations));
       if (auto v = a.get("goal-tolerance")) {
         req.goal_tolerance_m = cli::parse_double("--goal-tolerance", *v);
         if (req.goal_tolerance_m < 0) throw InputError("--goal-tolerance", "must be >= 0 (m)");

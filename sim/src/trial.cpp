@@ -349,6 +349,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
     if (request.goal_tolerance_m > 0) req.set_goal_tolerance_m(request.goal_tolerance_m);
     if (request.partial_extensions) req.set_partial_extensions(true);
     if (request.birrt_max_iterations > 0) req.set_birrt_max_iterations(request.birrt_max_iterations);
+    if (request.birrt_focus_iterations) req.set_birrt_focus_iterations(*request.birrt_focus_iterations);
     if (request.refine_time_s > 0) req.set_refine_time_s(request.refine_time_s);
     if (request.refine_evaluations > 0) req.set_refine_evaluations(request.refine_evaluations);
     if (request.w_turn > 0) req.set_w_turn(request.w_turn);
@@ -363,6 +364,7 @@ PlanningClient::Plan PlanningClient::plan(const std::string& map_id, const Missi
   req.set_goal_tolerance_m(request.goal_tolerance_m);
   req.set_partial_extensions(request.partial_extensions);
   req.set_birrt_max_iterations(request.birrt_max_iterations);
+  if (request.birrt_focus_iterations) req.set_birrt_focus_iterations(*request.birrt_focus_iterations);
   req.set_refine_time_s(request.refine_time_s);
   req.set_refine_evaluations(request.refine_evaluations);
   req.set_w_turn(request.w_turn);

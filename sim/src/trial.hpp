@@ -77,6 +77,7 @@ struct TrialRequest {
   double goal_tolerance_m = 0;  // the plan request's goal tolerance
   bool partial_extensions = false;  // the plan request's (Bi-RRT keeps blocked extensions' beginnings)
   int birrt_max_iterations = 0;     // the plan request's (0: the planner's default)
+  std::optional<int> birrt_focus_iterations;  // the plan request's (unset: the profile's)
   double refine_time_s = 0;         // the plan request's (refinement after the three phases)
   int64_t refine_evaluations = 0;   // the plan request's (the refinement's work bound)
   double w_turn = 0;                // the plan request's (the refinement's turn cost)

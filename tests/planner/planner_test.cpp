@@ -124,6 +124,11 @@ TEST(Planner, ReportsNoPathInBoundedTimeWhenARidgeBlocksTheWay) {
   EXPECT_LT(f.nearest_to_start.x, 2.0);
   EXPECT_GT(f.gap, 0.5);  // the wall and a footprint's half-length either side of it
   EXPECT_LT(f.gap, 4.0);
+  // Where they came nearest: a vertex of each tree, one on either side of the wall, gap apart.
+  EXPECT_LT(f.gap_start.x, -0.25);
+  EXPECT_GT(f.gap_goal.x, 0.25);
+  EXPECT_NEAR(std::hypot(f.gap_goal.x - f.gap_start.x, f.gap_goal.y - f.gap_start.y), f.gap, 1e-9);
+  EXPECT_NE(res.message.find("of each other (at "), std::string::npos) << res.message;
   EXPECT_GT(f.start_tree_vertices, 10);
   EXPECT_GT(f.goal_tree_vertices, 10);
   ASSERT_FALSE(f.blocked_by.empty());

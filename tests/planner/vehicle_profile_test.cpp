@@ -96,6 +96,11 @@ TEST(VehicleProfile, BadProfilesNameTheField) {
   EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_max_iterations": 0}})"), "p.json: planner.birrt_max_iterations");
   EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_max_iterations": 1.5}})"), "p.json: planner.birrt_max_iterations");
   EXPECT_EQ(field_of(R"({"name": "r", "planner": {"partial_extensions": 1}})"), "p.json: planner.partial_extensions");
+  EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_focus_iterations": -1}})"), "p.json: planner.birrt_focus_iterations");
+  // Beyond the field's type: refused as out of range, not wrapped to a value that would pass.
+  EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_focus_iterations": 4294967296}})"),
+            "p.json: planner.birrt_focus_iterations");
+  EXPECT_EQ(field_of(R"({"name": "r", "planner": {"birrt_max_iterations": 4294967297}})"), "p.json: planner.birrt_max_iterations");
   EXPECT_EQ(field_of(R"({"name": "r", "colour": "red"})"), "p.json: colour");
   EXPECT_EQ(field_of(R"({"name": "r", "capability": {"roughness_limit": 0.1}})"), "p.json: capability.roughness_limit")
       << "tighter than the vehicle's 0.19";

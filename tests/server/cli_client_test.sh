@@ -84,12 +84,16 @@ expect_status 0 "${c[@]}" plan field --start -15,0 --goal 19.95,0 --vehicle husk
 grep -q "goal        substituted (goal was hole)" "$work/out" || fail "goal tolerance summary: $(cat "$work/out")"
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --partial-extensions --json
 grep -q '"outcome": "PLAN_OUTCOME_SUCCESS"' "$work/out" || fail "plan --partial-extensions: $(cat "$work/out")"
-expect_status 1 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-iterations 1 --geojson "$work/none.geojson"   # too few: no_path
-grep -q "within 1 iterations" "$work/out" || fail "plan --birrt-iterations 1: $(cat "$work/out")"
+expect_status 1 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-iterations 1 --birrt-focus 3 --geojson "$work/none.geojson"   # too few: no_path
+grep -q "within 1 iterations and 3 more focused where its trees came nearest" "$work/out" || fail "plan --birrt-iterations 1 --birrt-focus 3: $(cat "$work/out")"
 grep -q "the plan has no path: .* not written (--geojson)" "$work/err" || fail "--geojson without a path: $(cat "$work/err")"
 [ ! -e "$work/none.geojson" ] || fail "--geojson wrote a file for a plan with no path"
-grep -q "^frontier    start tree .* m from the goal at" "$work/out" || fail "no_path without its frontier line: $(cat "$work/out")"
+grep -q "^frontier    start tree .* m from the goal at .*, trees .* m apart at (" "$work/out" || fail "no_path without its frontier line: $(cat "$work/out")"
 expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-iterations 2000000   # INVALID_ARGUMENT
+expect_status 67 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-focus 2000000
+grep -q "birrt_focus_iterations" "$work/err" || fail "--birrt-focus out of range without the field: $(cat "$work/err")"
+expect_status 2 "${c[@]}" plan field --start -15,0 --goal 15,0 --birrt-focus -1
+grep -q -- "--birrt-focus" "$work/err" || fail "--birrt-focus -1 without the flag: $(cat "$work/err")"
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2 --json
 grep -q '"name": "refine"' "$work/out" || fail "plan --refine-time: $(cat "$work/out")"
 expect_status 0 "${c[@]}" plan field --start -15,0 --goal 15,0 --refine-time 0.2 --w-turn 1 --json

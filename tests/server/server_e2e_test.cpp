@@ -485,6 +485,8 @@ TEST_F(ServerTest, VehicleProfilesOverTheNetwork) {
     refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_birrt_max_iterations(-5); },
                 "profile.planner.birrt_max_iterations");
     refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_w_terrain(-1); }, "profile.planner.w_terrain");
+    refused_put([](v1::VehicleProfile& p) { p.mutable_planner()->set_birrt_focus_iterations(-1); },
+                "profile.planner.birrt_focus_iterations");
     refused_put([](v1::VehicleProfile& p) { p.mutable_vehicle()->set_slide_per_roll(-1); }, "profile.vehicle.slide_per_roll");
     refused_put([](v1::VehicleProfile& p) { p.set_name("Cart!"); }, "profile.name");
     refused_put([](v1::VehicleProfile& p) { p.set_name("husky"); }, "profile.name");
@@ -747,6 +749,8 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   EXPECT_GE(f.start_tree_vertices(), 1);
   EXPECT_GE(f.goal_tree_vertices(), 1);
   EXPECT_GT(f.gap_m(), 0);
+  EXPECT_NEAR(std::hypot(f.gap_goal().x() - f.gap_start().x(), f.gap_goal().y() - f.gap_start().y()), f.gap_m(), 1e-6)
+      << "gap_start and gap_goal are the two vertices gap_m apart";
   EXPECT_FALSE(normal.has_frontier());
   req.set_birrt_max_iterations(200000);
   v1::PlanResponse roomy;
@@ -755,6 +759,8 @@ TEST_F(ServerTest, BirrtIterationCapRefineTimeAndTrackingMarginOverTheNetwork) {
   EXPECT_EQ(roomy.phases(0).iterations(), normal.phases(0).iterations());  // same draws, same path
   refused([](v1::PlanRequest& r) { r.set_birrt_max_iterations(-1); }, "birrt_max_iterations");
   refused([](v1::PlanRequest& r) { r.set_birrt_max_iterations(1000001); }, "birrt_max_iterations");
+  refused([](v1::PlanRequest& r) { r.set_birrt_focus_iterations(-1); }, "birrt_focus_iterations");
+  refused([](v1::PlanRequest& r) { r.set_birrt_focus_iterations(1000001); }, "birrt_focus_iterations");
   // A refinement time adds the phase after the paper's three.
   req = base;
   req.set_refine_time_s(0.2);

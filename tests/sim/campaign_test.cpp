@@ -81,6 +81,7 @@ TEST(Campaign, BadFilesNameTheField) {
   const std::string ok = R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}], )";
   EXPECT_EQ(field(ok + R"("birrt_max_iterations": -1})"), "birrt_max_iterations");
   EXPECT_EQ(field(ok + R"("birrt_max_iterations": 2000000})"), "birrt_max_iterations");
+  EXPECT_EQ(field(ok + R"("birrt_focus_iterations": -1})"), "birrt_focus_iterations");
   EXPECT_EQ(field(ok + R"("refine_time_s": -0.5})"), "refine_time_s");
   EXPECT_EQ(field(ok + R"("refine_evaluations": -5})"), "refine_evaluations");
   EXPECT_EQ(field(ok + R"("tracking_margin_m": -0.1})"), "tracking_margin_m");
@@ -251,9 +252,10 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
     "dry_run_weak_friction": 0.6, "w_terrain": 1.5, "dry_run_start_offsets": [0.02, 0.05], "ta_cost_limit": 0.8,
     "dry_run_min_progress_m": 1.2, "slide_per_roll": 2.5, "dry_run_sharpen": 1, "dry_run_keep_out_m": 1.5,
     "live_scan_every_m": 5, "dry_run_every_drive": true, "dry_run_cautious_margin": 0.8, "dry_run_hole_fill": "lowest",
-    "drive_recoveries": 2})",
+    "drive_recoveries": 2, "birrt_focus_iterations": 0})",
                                        "c.json");
   EXPECT_EQ(p.dry_run_plans, 3);
+  EXPECT_EQ(p.birrt_focus_iterations, 0);  // set, to none
   EXPECT_DOUBLE_EQ(p.dry_run_min_progress, 1.2);
   EXPECT_DOUBLE_EQ(p.dry_run_sharpen, 1);
   EXPECT_DOUBLE_EQ(p.dry_run_keep_out, 1.5);
@@ -277,6 +279,7 @@ TEST(Campaign, PlanOptionsBesideThePapersAreReadAndDefaultToThePapers) {
   EXPECT_TRUE(p.partial_extensions);
   const CampaignPlan paper = parse_campaign(R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}]})", "c.json");
   EXPECT_EQ(paper.birrt_max_iterations, 0);  // the planner's default
+  EXPECT_FALSE(paper.birrt_focus_iterations);  // the profile's
   EXPECT_EQ(paper.refine_time_s, 0);
   EXPECT_EQ(paper.refine_evaluations, 0);
   EXPECT_EQ(paper.tracking_margin_m, 0);

@@ -39,6 +39,7 @@ expect "--dry-run-hole-fill: needs --on-map" drive --terrain T2 --size 30 --path
 expect "--dry-run-hole-fill: must be mean or lowest" drive --terrain T2 --size 30 --paths-file /dev/null --on-map --dry-run-hole-fill min
 expect "--drive-recoveries: must be in [0, 10], got 11" trial --terrain T2 --size 30 --distance 12 --mission 1 --drive-recoveries 11 --server 127.0.0.1:1
 expect "--drive-recoveries: must be in [0, 10], got -1" drive --terrain T2 --size 30 --paths-file /dev/null --drive-recoveries -1
+expect "--birrt-focus: must be in [0, 1000000], got -1" trial --terrain T2 --size 30 --distance 12 --mission 1 --birrt-focus -1 --server 127.0.0.1:1
 expect "--slide-per-roll: must be at most 20" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll 25 --server 127.0.0.1:1
 expect "--slide-per-roll: must be a finite number >= 0" trial --terrain T2 --size 30 --distance 12 --mission 1 --slide-per-roll -1 --server 127.0.0.1:1
 expect "--roll-limit: overrides a field of the server's profile: give --vehicle NAME|FILE too" trial --terrain T2 --size 30 --distance 12 --mission 1 --roll-limit 0.3 --server 127.0.0.1:1

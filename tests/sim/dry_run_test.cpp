@@ -88,7 +88,9 @@ TEST(DryRun, AShadowFilledFromItsLowestRimLiesBelowTheMeanFill) {
     }
     for (int i = 0; i < low.nx; ++i) {
       EXPECT_LE(low.at(i, j), mean.at(i, j) + 1e-6);  // never above the mean fill
-      if (i != foot) EXPECT_EQ(low.at(i, j), mean.at(i, j));  // seen cells alike
+      if (i != foot) {
+        EXPECT_EQ(low.at(i, j), mean.at(i, j));  // seen cells alike
+      }
     }
   }
   EXPECT_EQ(parse_hole_fill("mean", "f"), HoleFill::Mean);

@@ -38,6 +38,12 @@ struct PlanOptions {
   // kMaxBirrtIterations): the trees must cover the map to join across it. Not the paper's
   // (false): see docs/PLANNER.md.
   bool birrt_scale_with_map = false;
+  // Bi-RRT's focus (not the paper's: 0, off): when the cap ends the search without the trees
+  // meeting, this many more iterations sample only the square kFocusHalfSideLengths vehicle
+  // lengths either side of where the trees came nearest each other, the narrow passage Voronoi
+  // sampling rarely enters. A plan joined within the cap is unchanged. See docs/PLANNER.md.
+  int birrt_focus_iterations = 0;
+  static constexpr double kFocusHalfSideLengths = 3;
   // The cap Bi-RRT runs with on a map of these bounds for this vehicle.
   int birrt_cap(const Bounds& map, const VehicleModel& vehicle) const;
   // Bi-RRT keeps the drivable beginning of a blocked extension (up to a vehicle length before
@@ -83,6 +89,8 @@ struct PlanOptions {
   // InputError naming `field` unless `seconds` is a refinement time in [0, kMaxRefineTimeS]:
   // one check for the options, the service's request and the tools' flags.
   static void validate_refine_time(double seconds, const std::string& field);
+  // InputError naming `field` unless `n` is a focus in [0, kMaxBirrtIterations] iterations.
+  static void validate_focus_iterations(int64_t n, const std::string& field);
   // InputError naming `field` unless `n` is a refinement work bound in [0, kMaxRefineEvaluations].
   static void validate_refine_evaluations(int64_t n, const std::string& field);
   // InputError naming `field` unless `w` is a turn cost in [0, kMaxTurnWeight] (m/rad).
@@ -137,7 +145,8 @@ struct PhaseStats {
   uint64_t ta_evaluations = 0;
   std::string exit;  // why the phase stopped: "joined", "n_avg", "iterations", "converged",
                      // "budget" (refine: its time ended), "work" (refine: its TA evaluations
-                     // ended), "stopped", "near_goal" (bi-rrt: see goal_tolerance)
+                     // ended), "stopped", "near_goal" (bi-rrt: see goal_tolerance),
+                     // "focused" (bi-rrt: joined in its focus, see birrt_focus_iterations)
 };
 
 // Where a search that found no path stopped (NoPath, or TimedOut/Cancelled during Bi-RRT):
@@ -149,6 +158,7 @@ struct SearchFrontier {
   Pose nearest_to_start;         // the goal tree's vertex nearest the start
   double distance_to_start = 0;
   double gap = 0;                // m: the least xy distance between a vertex of each tree
+  Pose gap_start, gap_goal;      // those two vertices (of the start's tree, of the goal's): where the trees came nearest
   int start_tree_vertices = 0, goal_tree_vertices = 0;
   std::vector<std::pair<std::string, long>> blocked_by;  // TA reason, steps it blocked
 };

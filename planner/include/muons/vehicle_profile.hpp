@@ -22,6 +22,7 @@ struct ProfilePlanner {
   bool partial_extensions = false;
   int birrt_max_iterations = 20000;
   bool birrt_scale_with_map = false;  // the cap grows with maps larger than 100 m x 100 m per footprint
+  int birrt_focus_iterations = 0;     // after the cap, sampling where the trees came nearest (0: none)
   int64_t refine_evaluations = 0;   // the refinement's work bound (0: no refinement)
   double w_turn = 0;
   double w_terrain = 0;             // the refinement's terrain cost
