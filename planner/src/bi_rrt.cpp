@@ -94,14 +94,23 @@ int nearest_on_level(const PhaseContext& ctx, const Tree& from_start, const Eige
   return best;
 }
 
-// Samples in the square `half_side` m either side of the midpoint of the trees' nearest
-// vertices, cut to the map's sampling area (half a footprint inside its bounds).
-std::function<Eigen::Vector2d()> focus_sampler(const PhaseContext& ctx, const SearchFrontier& f, double half_side) {
+// Where samples may fall: half a footprint inside the map, so the patch can be complete.
+struct SamplingArea {
+  double x0, x1, y0, y1;
+};
+SamplingArea sampling_area(const PhaseContext& ctx) {
   const Bounds& b = ctx.ta.map().bounds();
   const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
+  return {b.min.x() + margin, b.max.x() - margin, b.min.y() + margin, b.max.y() - margin};
+}
+
+// Samples in the square `half_side` m either side of the midpoint of the trees' nearest
+// vertices, cut to the sampling area.
+std::function<Eigen::Vector2d()> focus_sampler(const PhaseContext& ctx, const SearchFrontier& f, double half_side) {
+  const SamplingArea a = sampling_area(ctx);
   const double cx = 0.5 * (f.gap_start.x + f.gap_goal.x), cy = 0.5 * (f.gap_start.y + f.gap_goal.y);
-  const double x0 = std::max(cx - half_side, b.min.x() + margin), x1 = std::min(cx + half_side, b.max.x() - margin);
-  const double y0 = std::max(cy - half_side, b.min.y() + margin), y1 = std::min(cy + half_side, b.max.y() - margin);
+  const double x0 = std::max(cx - half_side, a.x0), x1 = std::min(cx + half_side, a.x1);
+  const double y0 = std::max(cy - half_side, a.y0), y1 = std::min(cy + half_side, a.y1);
   return [&ctx, x0, x1, y0, y1] {
     const double x = ctx.rng.uniform(x0, x1);
     return Eigen::Vector2d(x, ctx.rng.uniform(y0, y1));
@@ -111,21 +120,17 @@ std::function<Eigen::Vector2d()> focus_sampler(const PhaseContext& ctx, const Se
 }  // namespace
 
 PhaseOutput run_bi_rrt(const PhaseContext& ctx, const Eigen::Vector3d& start, const Eigen::Vector3d& goal) {
-  const Bounds& b = ctx.ta.map().bounds();
-  // Samples stay half a footprint inside the map so the patch can be complete.
-  const double margin = 0.5 * std::min(ctx.ta.vehicle().length, ctx.ta.vehicle().width);
   BiRrtSetup paper;
   paper.step = ctx.request.params.r_exp_birrt;
-  paper.max_iterations = ctx.request.options.birrt_cap(b, ctx.ta.vehicle());
+  paper.max_iterations = ctx.request.options.birrt_cap(ctx.ta.map().bounds(), ctx.ta.vehicle());
   paper.report_frontier = true;  // the plan's own search: a failure is explained (not the refinement's restarts)
   // Within goal_tolerance of the requested goal, wherever a goal that failed TA moved to.
   const double moved = std::hypot(goal.x() - ctx.request.goal.x, goal.y() - ctx.request.goal.y);
   paper.end_near_goal = std::max(0.0, ctx.request.goal_tolerance - moved);
   paper.focus_iterations = ctx.request.options.birrt_focus_iterations;
   paper.focus_half_side = PlanOptions::kFocusHalfSideLengths * ctx.ta.vehicle().length;
-  paper.sample = [&] {  // one expression as before, so the seed's sequence of draws is today's
-    return Eigen::Vector2d(ctx.rng.uniform(b.min.x() + margin, b.max.x() - margin),
-                           ctx.rng.uniform(b.min.y() + margin, b.max.y() - margin));
+  paper.sample = [&ctx, a = sampling_area(ctx)] {  // one expression as before, so the seed's sequence of draws is today's
+    return Eigen::Vector2d(ctx.rng.uniform(a.x0, a.x1), ctx.rng.uniform(a.y0, a.y1));
   };
   return run_bi_rrt(ctx, start, goal, paper);
 }
