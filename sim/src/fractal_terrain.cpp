@@ -66,8 +66,9 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   t.name = n;
   // A rolling base over the whole spectrum, and rougher patches where the mask is high.
   // G values and T3's mask: calibrated against the paper's straight-line success rates on
-  // joined missions over 30 train seeds (docs/campaigns/generalization/calibration; the first calibration,
-  // on one surface and missions whose ends passed TA on the map, is in docs/SIMULATION.md).
+  // joined missions over 30 train seeds, for the study's trial, which backs out of stalls
+  // (docs/campaigns/generalization/calibration; the first calibration, on one surface and
+  // missions whose ends passed TA on the map, is in docs/SIMULATION.md).
   const auto layers = [](double D, double g_base, double g_patch) {
     WmLayer base;
     base.D = D;
@@ -83,18 +84,18 @@ TerrainSpec terrain_preset(const std::string& name, uint64_t terrain_seed) {
   };
   if (n == "T1") {
     t.seed = 101;
-    // Written as the calibration's scale of the earlier G, so the surfaces are its rows' to the bit.
-    t.layers = layers(2.45, 5.4e-3 * 0.94, 8.1e-3 * 0.94);
+    // Written as the calibrations' scales of the earlier G, so the surfaces are their rows' to the bit.
+    t.layers = layers(2.45, 5.4e-3 * 0.94 * 1.1, 8.1e-3 * 0.94 * 1.1);
   } else if (n == "T2") {
     t.seed = 206;
-    t.layers = layers(2.45, 5.4e-3 * 0.94, 8.1e-3 * 0.94);  // T1's: one class (generalization/calibration)
+    t.layers = layers(2.45, 5.4e-3 * 0.94 * 1.1, 8.1e-3 * 0.94 * 1.1);  // T1's: one class (generalization/calibration)
   } else if (n == "T3") {
     t.seed = 303;
     t.layers = layers(2.6, 2.34e-2, 4.563e-2);  // rough patches 1.3 x the first calibration's (generalization/calibration)
-    // Patches 0.7 x as wide, with sharper edges: a line meets more of them, the ground between
-    // stays smooth enough for 30 starts per surface (straight line 0.50 over 30 train surfaces).
+    // Patches 0.6 x as wide, with sharper edges: a line meets more of them, the ground between
+    // stays smooth enough for 30 starts per surface (straight line 0.53 over 30 train surfaces).
     t.mask_sharpness = 6;
-    t.mask_scale = 0.7;
+    t.mask_scale = 0.6;
   } else {
     throw InputError("terrain", "unknown terrain preset '" + name + "' (T1, T2 or T3)");
   }

@@ -191,13 +191,13 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   test::ServerProcess server(dir.file("data"));
   WorldSpec spec = world_preset("T3", 40, 15, 1);
   spec.missions.min_separation = 3;
-  spec.missions.count = 12;
+  spec.missions.count = 16;
   const World world = make_world(spec, dir.file("cache"));
   PlanningClient client(server.address());
   const std::string id = client.ensure_map(world);
   int explained = 0, failed = 0;
   bool overridden = false;
-  for (int m = 1; m <= 12; ++m) {
+  for (int m = 1; m <= 16; ++m) {
     TrialRequest straight;
     straight.straight_line = true;
     const TrialRecord r = run_trial(client, world, id, m, straight);
@@ -221,7 +221,8 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
     if (!overridden) {
       // With a server profile, the fields the request overrides are the vehicle judged: TA
       // where the drive ended says one thing under limits nothing fails, another under limits
-      // everything fails (unless the map has no ground there for either).
+      // everything fails (unless the map has no ground there for either: a hole is one for
+      // any vehicle, so the missions are enough for a failure elsewhere).
       TrialRequest named = straight;
       named.server_profile = "husky";
       named.vehicle_fields = {{"roll_limit", 1.5}, {"pitch_min", -1.5}, {"pitch_max", 1.5}, {"roughness_limit", 10}};
