@@ -197,7 +197,7 @@ TEST(SimTrial, FailedDrivesAreExplainedWhereTheyEnded) {
   const std::string id = client.ensure_map(world);
   int explained = 0, failed = 0;
   bool overridden = false;
-  for (int m = 1; m <= 16; ++m) {
+  for (int m = 1; m <= spec.missions.count; ++m) {
     TrialRequest straight;
     straight.straight_line = true;
     const TrialRecord r = run_trial(client, world, id, m, straight);
