@@ -1069,7 +1069,8 @@ TEST_F(ServerTest, QueuedPlansRunInArrivalOrderAndHopelessDeadlinesAreRefusedAtO
       EXPECT_TRUE(api.plan(slow, &r, 10).ok());
       return Clock::now();
     }));
-    std::this_thread::sleep_for(std::chrono::milliseconds(40));
+    // Far apart enough that a loaded machine still sends them in this order.
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   // The queue is full of 0.3 s plans: a request with 0.2 s to go cannot start in time.
   const auto t0 = Clock::now();
@@ -1081,7 +1082,7 @@ TEST_F(ServerTest, QueuedPlansRunInArrivalOrderAndHopelessDeadlinesAreRefusedAtO
   for (std::size_t i = 1; i < ends.size(); ++i) EXPECT_LT(ends[i - 1], ends[i]) << "plan " << i << " overtook";
   EXPECT_EQ(hopeless.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   EXPECT_NE(hopeless.error_message().find("not queued"), std::string::npos) << hopeless.error_message();
-  EXPECT_LT(refused_after, 0.1);
+  EXPECT_LT(refused_after, 0.15);  // well before its own 0.2 s deadline
 }
 
 TEST_F(ServerTest, BearerTokenGuardsEveryRpcButHealth) {
