@@ -16,6 +16,7 @@ add_library(muons_sim STATIC
   src/trial.cpp
   src/picture.cpp
   src/campaign.cpp
+  src/trial_claims.cpp
   src/path_drive.cpp
 )
 target_include_directories(muons_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -65,7 +65,7 @@ set_tests_properties(server.reflection_only_client server.cli_client PROPERTIES 
 # The simulation client's parts.
 add_executable(muons_sim_tests sim/fractal_terrain_test.cpp sim/missions_test.cpp sim/virtual_lidar_test.cpp
   sim/husky_test.cpp sim/trial_e2e_test.cpp sim/campaign_test.cpp sim/capability_test.cpp sim/tls_test.cpp
-  sim/dry_run_test.cpp sim/ground_truth_routes_test.cpp)
+  sim/dry_run_test.cpp sim/ground_truth_routes_test.cpp sim/trial_claims_test.cpp)
 target_link_libraries(muons_sim_tests PRIVATE muons_sim GTest::gtest_main)
 target_compile_definitions(muons_sim_tests PRIVATE MUONS_SERVER_BIN="$<TARGET_FILE:muons-server>")
 add_dependencies(muons_sim_tests muons-server)

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -21,6 +22,7 @@
 #include "muons/random.hpp"
 #include "muons/sim/v1/campaign.pb.h"
 #include "trial.hpp"
+#include "trial_claims.hpp"
 #include "world.hpp"
 
 namespace muons::sim {
@@ -447,14 +449,31 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   const auto t0 = std::chrono::steady_clock::now();
   CampaignSummary sum;
   std::vector<const CampaignTrial*> todo;
+  std::vector<bool> to_run(plan.trials.size(), false);
   ensure_results_file(run.results);
   const std::set<std::string> done = finished_keys(run.results, !run.worker);
   for (std::size_t k = 0; k < plan.trials.size(); ++k) {
     if (static_cast<int>(k % run.shards) != run.shard) continue;
     ++sum.in_shard;
-    if (done.count(plan.trials[k].key)) ++sum.already_done;
-    else todo.push_back(&plan.trials[k]);
+    if (done.count(plan.trials[k].key)) {
+      ++sum.already_done;
+    } else {
+      todo.push_back(&plan.trials[k]);
+      to_run[k] = true;
+    }
   }
+  // One of several workers takes trial indices from the shared counter (each index goes to
+  // one worker; one that another worker finished after this one read the results is never
+  // handed out again); alone, a process runs its list in order.
+  std::optional<TrialClaims> claims;
+  if (!run.claims.empty()) claims.emplace(run.claims);
+  std::size_t taken = 0;
+  const auto next_trial = [&]() -> const CampaignTrial* {
+    if (!claims) return taken < todo.size() ? todo[taken++] : nullptr;
+    for (std::size_t k = claims->next(); k < plan.trials.size(); k = claims->next())
+      if (to_run[k]) return &plan.trials[k];
+    return nullptr;
+  };
   const int fd = open(run.results.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd < 0) throw InputError(run.results, "cannot open the results file for appending");
   // Planned paths (for the waypoint heatmaps), one JSON line per trial beside the results.
@@ -512,7 +531,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   };
   PlanningClient client(server, run.token);
   std::exception_ptr failure;
-  for (const CampaignTrial* t : todo) {
+  while (const CampaignTrial* t = next_trial()) {
     const CampaignTrial& tr = *t;
     const CampaignSet& set = plan.sets[tr.set];
     TrialRequest req;

@@ -92,7 +92,8 @@ std::vector<PlannerParameters> sample_parameter_sets(int count, uint64_t seed);
 
 // One process runs its trials one after the other (DART and ODE keep per-process state
 // that is not safe to share between threads); `muons-sim campaign --jobs N` runs N such
-// processes on sub-shards. Each appends its rows to the same results file.
+// processes, each taking the shard's next trial when it is free. Each appends its rows to
+// the same results file.
 struct CampaignRun {
   std::string results = "results.csv";
   std::string server;  // overrides the campaign's
@@ -101,6 +102,9 @@ struct CampaignRun {
   int shard = 0, shards = 1;  // runs trials with index % shards == shard
   bool progress = true;
   bool worker = false;  // one of several processes appending to the same file
+  // With several workers: the TrialClaims counter through which they take this shard's
+  // trials one at a time (empty: this process runs all of them, in order).
+  std::string claims;
 };
 
 // Makes the worlds' maps (cached) and uploads them, so that parallel workers find them ready.

@@ -32,6 +32,7 @@
 #include "path_drive.hpp"
 #include "picture.hpp"
 #include "trial.hpp"
+#include "trial_claims.hpp"
 #include "world.hpp"
 
 namespace {
@@ -183,7 +184,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
-                 "token", "trial", "results", "jobs", "shard", "goal-tolerance", "vehicle-profile", "birrt-iterations", "birrt-focus", "tracking-margin", "refine-time", "refine-evaluations",
+                 "token", "trial", "results", "jobs", "shard", "claims", "goal-tolerance", "vehicle-profile", "birrt-iterations", "birrt-focus", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "dry-run-cautious-margin", "dry-run-hole-fill", "drive-recoveries", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
                  "ta-vehicle", "ta-resolution", "paths-file", "truth-out"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
@@ -220,6 +221,7 @@ int main(int argc, char** argv) {
       if (jobs < 1 || jobs > 64) throw InputError("--jobs", "must be in [1, 64]");
       run.progress = !a.flag("quiet");
       run.worker = a.flag("worker");  // set by --jobs for the processes it starts
+      run.claims = a.get("claims").value_or("");  // set by --jobs too: the workers' shared counter
       if (run.worker) {
         // A worker ends with the process that started it (killed or not): otherwise a killed
         // campaign would go on planning and driving unseen, appending rows to its results.
@@ -238,14 +240,15 @@ int main(int argc, char** argv) {
                       plan.name.c_str(), s.in_shard, s.already_done, s.ran, s.succeeded, s.seconds, run.results.c_str());
         return 0;
       }
-      // N worker processes on sub-shards of this shard (trial k: k % (shards x jobs) == shard + shards x j).
+      // N worker processes on this shard, each taking its next trial from a shared counter.
       prepare_campaign(plan, run);
       setenv(kParentVariable, std::to_string(getpid()).c_str(), 1);
+      const TrialClaims claims = TrialClaims::create();
       std::vector<pid_t> workers;
       for (int j = 0; j < jobs; ++j) {
         std::vector<std::string> args = {"/proc/self/exe", "campaign", a.positional()[1], "--results", run.results,
-                                         "--cache-dir", run.cache_dir, "--quiet", "--worker", "--shard",
-                                         std::to_string(run.shard + run.shards * j) + "/" + std::to_string(run.shards * jobs)};
+                                         "--cache-dir", run.cache_dir, "--quiet", "--worker", "--claims", claims.path(),
+                                         "--shard", std::to_string(run.shard) + "/" + std::to_string(run.shards)};
         if (!run.server.empty()) args.insert(args.end(), {"--server", run.server});
         if (!run.token.empty()) args.insert(args.end(), {"--token", run.token});
         std::vector<char*> argv2;
