@@ -462,15 +462,15 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
       to_run[k] = true;
     }
   }
-  // One of several workers takes trial indices from the shared counter (each index goes to
-  // one worker; one that another worker finished after this one read the results is never
-  // handed out again); alone, a process runs its list in order.
+  // Trial indices in order, or, for one of several workers, from their shared counter (each
+  // index to one worker, so a trial another worker finished since this one read the results
+  // is never handed out twice).
   std::optional<TrialClaims> claims;
   if (!run.claims.empty()) claims.emplace(run.claims);
-  std::size_t taken = 0;
+  std::size_t serial = 0;
+  const auto next_index = [&] { return claims ? claims->next() : serial++; };
   const auto next_trial = [&]() -> const CampaignTrial* {
-    if (!claims) return taken < todo.size() ? todo[taken++] : nullptr;
-    for (std::size_t k = claims->next(); k < plan.trials.size(); k = claims->next())
+    for (std::size_t k = next_index(); k < plan.trials.size(); k = next_index())
       if (to_run[k]) return &plan.trials[k];
     return nullptr;
   };

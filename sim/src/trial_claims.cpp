@@ -4,6 +4,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdint>
 #include <cstdlib>
 #include <stdexcept>
@@ -37,7 +38,8 @@ TrialClaims::~TrialClaims() {
 std::size_t TrialClaims::next() {
   // An exclusive lock around read-increment-write: the processes share no memory. An empty
   // file reads as 0.
-  if (flock(fd_, LOCK_EX) != 0) throw std::runtime_error("cannot lock the campaign's trial counter " + path_);
+  while (flock(fd_, LOCK_EX) != 0)
+    if (errno != EINTR) throw std::runtime_error("cannot lock the campaign's trial counter " + path_);
   uint64_t value = 0;
   const ssize_t got = pread(fd_, &value, sizeof value, 0);
   const uint64_t after = (got == sizeof value ? value : 0) + 1;
