@@ -29,6 +29,10 @@ if(MUONS_BUILD_TESTS)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak.py ${CMAKE_BINARY_DIR} --seconds 20 --clients 4)
   add_test(NAME bench.service_smoke
            COMMAND muons-bench-service --size 40 --missions 3 --clients 2 --plans-per-client 2 --overload-clients 8 --overload-seconds 1)
+  # A map too small for its 35 m missions is an error naming --size (it once divided by zero).
+  add_test(NAME bench.service_small_map COMMAND muons-bench-service --size 30 --missions 3 --overload-clients 0)
+  set_tests_properties(bench.service_small_map PROPERTIES
+                       PASS_REGULAR_EXPRESSION "muons-bench-service: error: --size: a 35 m mission does not fit a 30 x 30 m map")
   # Live maps on a small site: the bench exits non-zero when plans on an update differ from the whole upload's.
   add_test(NAME bench.update_smoke COMMAND muons-bench-update --size 40 --scan-points 2000 --box 5)
 endif()

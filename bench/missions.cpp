@@ -2,13 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <string>
 
+#include "muons/error.hpp"
 #include "muons/random.hpp"
 
 namespace muons::bench {
 
 std::vector<Mission> random_missions(const TerrainAssessor& ta, int n, double distance, uint64_t seed) {
+  if (n < 1) throw InputError("--missions", "must be at least 1, got " + std::to_string(n));
   Rng rng(seed);
   const Bounds& b = ta.map().bounds();
   const double margin = 3.0;
@@ -22,6 +26,18 @@ std::vector<Mission> random_missions(const TerrainAssessor& ta, int n, double di
       continue;
     if (!ta.assess(sx, sy, th).traversable || !ta.assess(gx, gy, th).traversable) continue;
     out.push_back({sx, sy, gx, gy});
+  }
+  // Fewer missions than asked would skew every figure made from them (and none divides by zero).
+  if (static_cast<int>(out.size()) < n) {
+    const double inner = std::hypot(b.max.x() - b.min.x() - 2 * margin, b.max.y() - b.min.y() - 2 * margin);
+    char what[200];
+    if (inner < distance)
+      std::snprintf(what, sizeof what, "a %.0f m mission does not fit a %.0f x %.0f m map (both ends %.0f m inside it)",
+                    distance, b.max.x() - b.min.x(), b.max.y() - b.min.y(), margin);
+    else
+      std::snprintf(what, sizeof what, "found %zu of %d missions of %.0f m whose ends pass TA in 100000 draws",
+                    out.size(), n, distance);
+    throw InputError(inner < distance ? "--size" : "--missions", what);
   }
   return out;
 }

@@ -13,7 +13,7 @@ struct Mission {
 };
 
 // Random missions of the given length whose start and goal pass TA facing each other,
-// at least 3 m inside the map.
+// at least 3 m inside the map. InputError (--size or --missions) when fewer than n are found.
 std::vector<Mission> random_missions(const TerrainAssessor& ta, int n, double distance, uint64_t seed);
 
 double percentile(std::vector<double> v, double q);  // linear interpolation, as numpy's default

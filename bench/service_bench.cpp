@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "report.hpp"
+#include "../tests/support/chunked_stream.hpp"
 #include "../tests/support/server_process.hpp"
 #include "cli_args.hpp"
 #include "missions.hpp"
@@ -50,19 +51,26 @@ v1::PlanRequest to_request(const std::string& map, const bench::Mission& m, uint
 int main(int argc, char** argv) {
   try {
     cli::Args args(argc, argv, {"size", "missions", "clients", "plans-per-client", "overload-clients", "overload-seconds"}, {});
-    const int overload_clients = args.get("overload-clients") ? cli::parse_int("--overload-clients", *args.get("overload-clients")) : 64;
+    const int overload_clients = args.get("overload-clients") ? cli::parse_int("--overload-clients", *args.get("overload-clients"), 0, 4096) : 64;
     const double overload_s = args.get("overload-seconds") ? cli::parse_double("--overload-seconds", *args.get("overload-seconds")) : 30;
-    const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100.0;
-    const int n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions")) : 50;
-    const int per_client = args.get("plans-per-client") ? cli::parse_int("--plans-per-client", *args.get("plans-per-client")) : 20;
+    const double size = args.get("size") ? cli::parse_positive("--size", *args.get("size"), "m") : 100.0;
+    const int n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions"), 1, 100000) : 50;
+    const int per_client = args.get("plans-per-client") ? cli::parse_int("--plans-per-client", *args.get("plans-per-client"), 1, 100000) : 20;
     std::vector<int> client_counts = {1, 2, 4, 8};
     if (auto c = args.get("clients")) {
       client_counts.clear();
       std::stringstream ss(*c);
-      for (std::string v; std::getline(ss, v, ',');) client_counts.push_back(cli::parse_int("--clients", v));
+      for (std::string v; std::getline(ss, v, ',');) client_counts.push_back(cli::parse_int("--clients", v, 1, 4096));
     }
     const std::string work = (std::filesystem::temp_directory_path() / ("muons-bench-svc-" + std::to_string(getpid()))).string();
     std::filesystem::create_directories(work);
+    struct RemoveOnExit {  // declared before the server, so it goes after the server stops
+      std::string dir;
+      ~RemoveOnExit() {
+        std::error_code ec;
+        std::filesystem::remove_all(dir, ec);
+      }
+    } remove_work{work};
 
     synthetic::RoughTerrainOptions opt;
     opt.size = size;
@@ -91,14 +99,7 @@ int main(int argc, char** argv) {
       v1::UploadMapRequest h;
       h.mutable_header()->set_name("bench");
       h.mutable_header()->set_format(v1::MAP_FORMAT_PCD);
-      w->Write(h);
-      for (std::size_t off = 0; off < bytes.size(); off += 1 << 20) {
-        v1::UploadMapRequest c;
-        c.set_chunk(bytes.substr(off, 1 << 20));
-        w->Write(c);
-      }
-      w->WritesDone();
-      const grpc::Status st = w->Finish();
+      const grpc::Status st = test::write_chunked(*w, h, bytes);
       const double ms = ms_since(t0);
       if (!st.ok()) throw std::runtime_error("upload failed: " + st.error_message());
       if (ms < best_ms) {
@@ -284,7 +285,6 @@ int main(int argc, char** argv) {
       busy.stop();
       std::fprintf(stderr, "bench: overload done\n");
     }
-    std::filesystem::remove_all(work);
     std::fputs(md.str().c_str(), stdout);
     return 0;
   } catch (const std::exception& e) {

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "report.hpp"
+#include "../tests/support/chunked_stream.hpp"
 #include "../tests/support/server_process.hpp"
 #include "cli_args.hpp"
 #include "missions.hpp"
@@ -64,14 +65,7 @@ Timed upload(v1::PlanningService::Stub& stub, const std::string& name, const std
   v1::UploadMapRequest h;
   h.mutable_header()->set_name(name);
   h.mutable_header()->set_format(v1::MAP_FORMAT_PCD);
-  w->Write(h);
-  for (std::size_t off = 0; off < bytes.size(); off += 1 << 20) {
-    v1::UploadMapRequest c;
-    c.set_chunk(bytes.substr(off, 1 << 20));
-    w->Write(c);
-  }
-  w->WritesDone();
-  const grpc::Status st = w->Finish();
+  const grpc::Status st = test::write_chunked(*w, h, bytes);
   if (!st.ok()) throw std::runtime_error("upload failed: " + st.error_message());
   t.ms = ms_since(t0);
   return t;
@@ -85,14 +79,7 @@ Timed update(v1::PlanningService::Stub& stub, const v1::MapUpdateHeader& header,
   auto w = stub.UpdateMap(&ctx, &resp);
   v1::UpdateMapRequest h;
   *h.mutable_header() = header;
-  w->Write(h);
-  for (std::size_t off = 0; off < scan.size(); off += 1 << 20) {
-    v1::UpdateMapRequest c;
-    c.set_chunk(scan.substr(off, 1 << 20));
-    w->Write(c);
-  }
-  w->WritesDone();
-  const grpc::Status st = w->Finish();
+  const grpc::Status st = test::write_chunked(*w, h, scan);
   if (!st.ok()) throw std::runtime_error("update failed: " + st.error_message());
   t.ms = ms_since(t0);
   t.info = resp.map();

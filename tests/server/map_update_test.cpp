@@ -27,14 +27,7 @@ grpc::Status update(const Api& api, const Update& u, v1::UpdateMapResponse* out,
   auto w = api.stub->UpdateMap(&ctx, out);
   v1::UpdateMapRequest h;
   *h.mutable_header() = u.header;
-  w->Write(h);
-  for (std::size_t off = 0; off < u.scan.size(); off += chunk) {
-    v1::UpdateMapRequest c;
-    c.set_chunk(u.scan.substr(off, chunk));
-    if (!w->Write(c)) break;
-  }
-  w->WritesDone();
-  return w->Finish();
+  return test::write_chunked(*w, h, u.scan, chunk);
 }
 
 v1::MapInfo get(const Api& api, const std::string& key, grpc::Status* st = nullptr) {

@@ -13,6 +13,7 @@
 #include "muons/point_cloud_io.hpp"
 #include "muons/synthetic_terrain.hpp"
 #include "muons/v1/planning.grpc.pb.h"
+#include "chunked_stream.hpp"
 #include "server_process.hpp"
 
 namespace muons {
@@ -59,14 +60,7 @@ struct Api {
     auto w = stub->UploadMap(&ctx, info);
     v1::UploadMapRequest h;
     *h.mutable_header() = header;
-    w->Write(h);
-    for (std::size_t off = 0; off < bytes.size(); off += chunk) {
-      v1::UploadMapRequest c;
-      c.set_chunk(bytes.substr(off, chunk));
-      if (!w->Write(c)) break;
-    }
-    w->WritesDone();
-    return w->Finish();
+    return test::write_chunked(*w, h, bytes, chunk);
   }
   grpc::Status plan(const v1::PlanRequest& req, v1::PlanResponse* resp, double timeout_s = 60) const {
     grpc::ClientContext ctx;
