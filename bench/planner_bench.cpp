@@ -56,9 +56,9 @@ int main(int argc, char** argv) {
     const double spacing = args.get("spacing") ? cli::parse_double("--spacing", *args.get("spacing")) : 0.1;
     const uint64_t seed = args.get("seed") ? cli::parse_seed("--seed", *args.get("seed")) : 1;
     const int missions_n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions")) : 100;
-    const double distance = args.get("distance") ? cli::parse_double("--distance", *args.get("distance")) : 35.0;
-    const std::size_t index_q = args.get("index-queries") ? cli::parse_int("--index-queries", *args.get("index-queries")) : 100000;
-    const std::size_t ta_q = args.get("ta-queries") ? cli::parse_int("--ta-queries", *args.get("ta-queries")) : 200000;
+    const double distance = args.get("distance") ? cli::parse_positive("--distance", *args.get("distance"), "m") : 35.0;
+    const std::size_t index_q = args.get("index-queries") ? cli::parse_int("--index-queries", *args.get("index-queries"), 1, 100000000) : 100000;
+    const std::size_t ta_q = args.get("ta-queries") ? cli::parse_int("--ta-queries", *args.get("ta-queries"), 1, 100000000) : 200000;
     std::vector<std::string> presets;
     {
       std::stringstream ss(args.get("presets").value_or("PS3,PS13,PS18,DoPC"));

@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
     cli::Args args(argc, argv, {"size", "missions", "clients", "plans-per-client", "overload-clients", "overload-seconds"}, {});
     const int overload_clients = args.get("overload-clients") ? cli::parse_int("--overload-clients", *args.get("overload-clients"), 0, 4096) : 64;
     const double overload_s = args.get("overload-seconds") ? cli::parse_double("--overload-seconds", *args.get("overload-seconds")) : 30;
+    if (overload_s < 0) throw InputError("--overload-seconds", "must be >= 0 (0: no overload run)");
     const double size = args.get("size") ? cli::parse_positive("--size", *args.get("size"), "m") : 100.0;
     const int n = args.get("missions") ? cli::parse_int("--missions", *args.get("missions"), 1, 100000) : 50;
     const int per_client = args.get("plans-per-client") ? cli::parse_int("--plans-per-client", *args.get("plans-per-client"), 1, 100000) : 20;

@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     if (auto b = args.get("baseline")) {
       // Straight-line success rate per terrain preset over N random missions: what the
       // presets' amplitudes are calibrated against (the paper: 0.75 at D 2.45, 0.5 at 2.6).
-      const int n = static_cast<int>(cli::parse_int("--baseline", *b));
+      const int n = static_cast<int>(cli::parse_int("--baseline", *b, 1, 100000));
       std::printf("| terrain | D | straight-line SR over %d missions | rolled over | stuck | other |\n|---|---:|---:|---:|---:|---:|\n", n);
       for (const std::string& t : terrain_preset_names()) {
         WorldSpec spec = world_preset(t);
@@ -63,8 +63,8 @@ int main(int argc, char** argv) {
       return 0;
     }
     const std::string terrain = args.get("terrain").value_or("T1");
-    const double size = args.get("size") ? cli::parse_double("--size", *args.get("size")) : 100;
-    const int seeds = args.get("seeds") ? cli::parse_int("--seeds", *args.get("seeds")) : 4;
+    const double size = args.get("size") ? cli::parse_positive("--size", *args.get("size"), "m") : 100;
+    const int seeds = args.get("seeds") ? cli::parse_int("--seeds", *args.get("seeds"), 1, 1000) : 4;
     const std::string cache = args.get("cache-dir").value_or("muons-sim-cache");
     const auto t_world = Clock::now();
     const World world = make_world(world_preset(terrain, size), cache, [](const std::string& l) { std::fprintf(stderr, "%s\n", l.c_str()); });

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 
@@ -115,6 +116,12 @@ PointList scan_terrain(const Heightmap& h, const LidarMapOptions& o, LidarMapSta
   });
   PointList all;
   for (const auto& v : hits) all.insert(all.end(), v.begin(), v.end());
+  if (all.empty()) {  // else TA's ingest would refuse a map of no points, naming neither
+    char what[160];
+    std::snprintf(what, sizeof what, "no beam of the %zu scans hit the %.1f x %.1f m terrain: it is smaller than the lidar's nearest return",
+                  sensors.size(), h.width(), h.depth());
+    throw InputError("terrain.size", what);
+  }
   LidarMapStats st;
   st.scans = sensors.size();
   st.rays = sensors.size() * dirs.size();
