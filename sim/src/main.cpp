@@ -137,6 +137,8 @@ drive:
                           --dry-run-hole-fill lowest: its shadows filled from their lowest rim)
   --json                  print the JSON record instead of a summary
   --drive-recoveries N    back out of up to N stalls per drive, as a trial with it does
+  --speed-scale F         the tracker's speed times F, in [0.5, 2] (default 1): drives over rough
+                          ground are chaotic, so replays at 0.98-1.02 tell a sure outcome from a draw
   --trajectory            with --json: each record also holds the driven trajectory ([x, y, z]
                           of the Husky's base every 0.1 s)
 picture:
@@ -186,7 +188,7 @@ int main(int argc, char** argv) {
     std::set<std::string> value_options{"terrain", "size", "distance", "cache-dir", "out", "mission", "params", "param-values", "seed", "server",
                  "token", "trial", "results", "jobs", "shard", "claims", "goal-tolerance", "vehicle-profile", "birrt-iterations", "birrt-focus", "tracking-margin", "refine-time", "refine-evaluations",
                  "w-turn", "w-terrain", "dry-run-plans", "dry-run-friction", "dry-run-offsets", "dry-run-min-progress", "dry-run-sharpen", "dry-run-keep-out", "dry-run-cautious-margin", "dry-run-hole-fill", "drive-recoveries", "live-scans", "terrain-seed", "missions", "separation", "threads", "embree-config", "drift-margin", "measured-margin",
-                 "ta-vehicle", "ta-resolution", "paths-file", "truth-out"};
+                 "ta-vehicle", "ta-resolution", "paths-file", "truth-out", "speed-scale"};
     value_options.merge(cli::vehicle_options());  // --vehicle NAME|FILE and a flag per vehicle field
     cli::Args a(argc, argv, value_options,
                 {"straight-line", "paper-mode", "partial-extensions", "allow-untraversable-start", "no-capability-search", "dry-run-every-drive", "paths", "json", "trajectory", "quiet", "worker",
@@ -486,6 +488,9 @@ int main(int argc, char** argv) {
           throw InputError("--ta-cost-limit", "must be in [0, 1] (0: off)");
       }
     }
+    if (cmd != "drive")
+      for (const char* o : {"paths-file", "on-map", "speed-scale"})
+        if (a.get(o) || a.flag(o)) throw InputError(std::string("--") + o, "only the drive command takes it");
     std::vector<NamedPath> given;  // drive: read before the world is made (a scan takes a while)
     PathDriveOptions replay;
     if (cmd == "drive") {
@@ -503,6 +508,7 @@ int main(int argc, char** argv) {
         if (!replay.on_map) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
       }
       replay.recoveries = recoveries;
+      if (auto v = a.get("speed-scale")) validate_speed_scale(replay.speed_scale = cli::parse_double("--speed-scale", *v));
       const std::string file = a.require("paths-file");
       given = read_paths_json(cli::read_file(file, "--paths-file"), file);
     }

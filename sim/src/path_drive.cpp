@@ -10,6 +10,10 @@
 
 namespace muons::sim {
 
+void validate_speed_scale(double scale) {
+  if (!(scale >= 0.5 && scale <= 2)) throw InputError("--speed-scale", "must be in [0.5, 2]");
+}
+
 int drive_paths(const World& world, const std::vector<NamedPath>& paths, const PathDriveOptions& o) {
   if (o.on_map && !world.map_ground) throw InputError("--on-map", "the world has no lidar map");
   if (o.sharpen > 0 && !o.on_map) throw InputError("--dry-run-sharpen", "needs --on-map (it sharpens the map's heightmap)");
@@ -21,6 +25,8 @@ int drive_paths(const World& world, const std::vector<NamedPath>& paths, const P
   const Heightmap& ground = map_grounds ? map_grounds->last() : world.terrain;
   DriveOptions options;  // a trial's
   options.recovery.attempts = o.recoveries;
+  validate_speed_scale(o.speed_scale);
+  options.pursuit.speed *= o.speed_scale;
   int reached = 0, driven = 0;
   for (const NamedPath& p : paths) {
     std::vector<Eigen::Vector2d> xy;

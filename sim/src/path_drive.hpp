@@ -19,7 +19,13 @@ struct PathDriveOptions {
   double sharpen = 0;
   HoleFill fill = HoleFill::Mean;
   int recoveries = 0;  // stall recoveries per drive (DriveOptions::recovery)
+  // The tracker's speed (and so its yaw rates) times this: how sure a drive's outcome is,
+  // since a drive over rough ground is chaotic and 1 % faster is another draw.
+  double speed_scale = 1;
 };
+
+// InputError naming --speed-scale unless scale is in [0.5, 2].
+void validate_speed_scale(double scale);
 
 // Drives every path (xy only; muons::read_paths_json reads them) from its first waypoint as
 // a trial does, prints one line per path and returns 0 when all reach their goal, 1

@@ -77,9 +77,13 @@ for r in rows:
 PY
 # muons-sim drive replays the campaign's paths without a server: the drive is deterministic,
 # so every replayed path ends as its row says.
-"$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" \
-  --paths-file "$work/full.csv.paths.jsonl" --json --trajectory >"$work/replay.out" 2>"$work/replay.err"
-[ $? -le 1 ] || fail "drive: $(tail -3 "$work/replay.err")"
+replay() {  # replay NAME FLAGS...: the full run's paths driven into $work/NAME.out
+  local name=$1; shift
+  "$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" \
+    --paths-file "$work/full.csv.paths.jsonl" --json "$@" >"$work/$name.out" 2>"$work/$name.err"
+  [ $? -le 1 ] || fail "drive $*: $(tail -3 "$work/$name.err")"
+}
+replay replay --trajectory
 /usr/bin/python3 - "$work/full.csv" "$work/replay.out" <<'PY' || fail "replayed drives differ from the rows"
 import csv, json, sys
 rows = {r["key"]: r for r in csv.DictReader(open(sys.argv[1]))}
@@ -103,9 +107,7 @@ for j in driven:
 PY
 # The same paths on the dry runs' heightmap, its shadows filled from their lowest rim: a
 # record for every path the plain replay drove.
-"$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" --on-map \
-  --dry-run-hole-fill lowest --paths-file "$work/full.csv.paths.jsonl" --json >"$work/low.out" 2>"$work/low.err"
-[ $? -le 1 ] || fail "drive --on-map --dry-run-hole-fill lowest: $(tail -3 "$work/low.err")"
+replay low --on-map --dry-run-hole-fill lowest
 /usr/bin/python3 - "$work/replay.out" "$work/low.out" <<'PY' || fail "low-filled replays missing"
 import json, sys
 plain, low = ([json.loads(l) for l in open(f)] for f in sys.argv[1:3])
@@ -113,9 +115,7 @@ assert [j["key"] for j in plain] == [j["key"] for j in low]
 assert all((a["outcome"] is None) == (b["outcome"] is None) for a, b in zip(plain, low))
 PY
 # With stall recoveries: a drive that never stalled is the same, one that stalled backed up.
-"$build/sim/muons-sim" drive --terrain T2 --terrain-seed 1 --size 30 --cache-dir "$work/cache" \
-  --drive-recoveries 2 --paths-file "$work/full.csv.paths.jsonl" --json >"$work/rec.out" 2>"$work/rec.err"
-[ $? -le 1 ] || fail "drive --drive-recoveries 2: $(tail -3 "$work/rec.err")"
+replay rec --drive-recoveries 2
 /usr/bin/python3 - "$work/replay.out" "$work/rec.out" <<'PY' || fail "replays with stall recoveries"
 import json, sys
 plain, rec = ([json.loads(l) for l in open(f)] for f in sys.argv[1:3])
@@ -128,6 +128,18 @@ for a, b in zip(plain, rec):
         assert (b["outcome"], b["tpl_m"], b["recoveries"]) == (a["outcome"], a["tpl_m"], 0), (a, b)
     else:
         assert b["recoveries"] >= 1 and b["tpl_m"] > a["tpl_m"], (a, b)
+PY
+# At half the tracker's speed a drive that reaches the goal both ways takes longer (the
+# perturbed replays of docs/campaigns/generalization use 0.98-1.02).
+replay slow --speed-scale 0.5
+/usr/bin/python3 - "$work/replay.out" "$work/slow.out" <<'PY' || fail "replays at half speed"
+import json, sys
+plain, slow = ([json.loads(l) for l in open(f)] for f in sys.argv[1:3])
+assert [j["key"] for j in plain] == [j["key"] for j in slow]
+both = [(a, b) for a, b in zip(plain, slow) if a["outcome"] == b["outcome"] == "success"]
+assert len(both) >= 3, f"only {len(both)} drives reached the goal at both speeds"
+for a, b in both:
+    assert b["drive_time_s"] > 1.6 * a["drive_time_s"], (a, b)
 PY
 # --trajectory is a field of the JSON record only.
 "$build/sim/muons-sim" drive --terrain T2 --size 30 --paths-file "$work/full.csv.paths.jsonl" --trajectory \

@@ -37,6 +37,9 @@ expect "--dry-run-hole-fill: needs --dry-run-plans >= 1 (there are no dry runs)"
 expect "--dry-run-hole-fill: must be mean or lowest" trial --terrain T2 --size 30 --distance 12 --mission 1 --dry-run-plans 2 --dry-run-hole-fill low --server 127.0.0.1:1
 expect "--dry-run-sharpen: needs --on-map" drive --terrain T2 --size 30 --paths-file /dev/null --dry-run-sharpen 1
 expect "--dry-run-hole-fill: needs --on-map" drive --terrain T2 --size 30 --paths-file /dev/null --dry-run-hole-fill lowest
+expect "--speed-scale: must be in [0.5, 2]" drive --terrain T2 --size 30 --paths-file /dev/null --speed-scale 3
+expect "--speed-scale: only the drive command takes it" trial --terrain T2 --size 30 --distance 12 --mission 1 --speed-scale 1.01 --server 127.0.0.1:1
+expect "--paths-file: only the drive command takes it" picture --terrain T2 --size 30 --paths-file /dev/null
 expect "--dry-run-hole-fill: must be mean or lowest" drive --terrain T2 --size 30 --paths-file /dev/null --on-map --dry-run-hole-fill min
 expect "--drive-recoveries: must be in [0, 10], got 11" trial --terrain T2 --size 30 --distance 12 --mission 1 --drive-recoveries 11 --server 127.0.0.1:1
 expect "--drive-recoveries: must be in [0, 10], got -1" drive --terrain T2 --size 30 --paths-file /dev/null --drive-recoveries -1
