@@ -76,7 +76,7 @@ options:
   --server ADDR        default 127.0.0.1:50051 (or MUONS_SERVER)
   --token TOKEN | --token-file FILE   bearer token (or MUONS_TOKEN)
   --tls [--tls-ca FILE] [--tls-server-name NAME]   use TLS (default roots unless --tls-ca)
-  --timeout S          RPC deadline in seconds (default 600; plans also take --time-budget)
+  --timeout S          RPC deadline in seconds (default 600, at most 604800; plans also take --time-budget)
   --json               print the response as JSON instead of a summary
 exit status: 0 ok, 1 the plan's outcome is not success (or health is not SERVING),
              2 bad usage, 64 + the gRPC status code on an RPC error (as grpcurl does)
@@ -454,7 +454,10 @@ int main(int argc, char** argv) {
     if (auto t = a.get("token")) c.token = *t;
     else if (auto f = a.get("token-file")) c.token = muons::cli::trim(muons::cli::read_file(*f, "--token-file"));
     else if (const char* env = std::getenv("MUONS_TOKEN")) c.token = env;
-    if (auto t = a.get("timeout")) c.timeout_s = muons::cli::parse_positive("--timeout", *t, "s");
+    if (auto t = a.get("timeout")) {
+      c.timeout_s = muons::cli::parse_positive("--timeout", *t, "s");
+      if (c.timeout_s > 604800) throw InputError("--timeout", "must be at most 604800 s (a week), got " + *t);
+    }
     std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(64 << 20);

@@ -25,6 +25,12 @@ execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--params: unknown parameter set")
   message(FATAL_ERROR "bad --params: status ${rc}, stderr: ${err}")
 endif()
+# A planning time beyond a day is refused (its deadline once overflowed the clock).
+execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --time-budget 1e12
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--time-budget: must be a finite number in \\[0, 86400\\]")
+  message(FATAL_ERROR "--time-budget 1e12: status ${rc}, stderr: ${err}")
+endif()
 # Seeds are uint64: a negative one is refused (it used to wrap round to a huge seed unseen),
 # the largest is taken and echoed back.
 execute_process(COMMAND ${PLAN} --map ${WORK}/t.pcd --start -15,0 --goal 15,0 --seed -3

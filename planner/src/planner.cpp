@@ -41,7 +41,7 @@ void PlanOptions::validate() const {
   if (!std::isfinite(w_curvature) || w_curvature < 0) throw InputError("options.w_curvature", "must be >= 0");
   if (!std::isfinite(w_traversability) || w_traversability < 0)
     throw InputError("options.w_traversability", "must be >= 0");
-  if (!std::isfinite(time_budget_s) || time_budget_s < 0) throw InputError("options.time_budget_s", "must be >= 0");
+  validate_time_budget(time_budget_s, "options.time_budget_s");
   validate_refine_time(refine_time_s, "options.refine_time_s");
   validate_refine_evaluations(refine_evaluations, "options.refine_evaluations");
   validate_turn_weight(w_turn, "options.w_turn");
@@ -72,6 +72,11 @@ void PlanOptions::validate_turn_weight(double w, const std::string& field) {
 void PlanOptions::validate_refine_time(double seconds, const std::string& field) {
   if (!std::isfinite(seconds) || seconds < 0 || seconds > kMaxRefineTimeS)
     throw InputError(field, "must be a finite number in [0, " + std::to_string(static_cast<int>(kMaxRefineTimeS)) + "] (s)");
+}
+
+void PlanOptions::validate_time_budget(double seconds, const std::string& field) {
+  if (!std::isfinite(seconds) || seconds < 0 || seconds > kMaxTimeBudgetS)
+    throw InputError(field, "must be a finite number in [0, " + std::to_string(static_cast<int>(kMaxTimeBudgetS)) + "] (s; 0: none)");
 }
 
 void PlanOptions::validate_focus_iterations(int64_t n, const std::string& field) {

@@ -50,8 +50,8 @@ whether every edge passes.
   --params NAME         parameter set: PS1..PS20 or DoPC (default PS3)
   --param-values V      all seven parameters instead: r_exp_birrt,k,r_exp_rrtstar,alpha,n_max_avg,delta_max,delta_min
   --seed N              random seed; the same seed gives the same path (default 0)
-  --time-budget S       planning time in seconds (default: none): the three phases, then the
-                        anytime refinement shortens the path until the budget ends
+  --time-budget S       planning time in seconds, at most 86400 (default: none): the three
+                        phases, then the anytime refinement shortens the path until it ends
   --paper-mode          check waypoints only, not the terrain between them (the paper's behaviour)
   --edge-spacing M      TA spacing along edges (default 0.25)
   --out FILE            write the result as JSON
@@ -191,7 +191,8 @@ int main(int argc, char** argv) {
       const auto v = cli::parse_list("--keep-out", z, 3, 3);
       req.keep_out.push_back({v[0], v[1], v[2]});
     }
-    if (auto v = args.get("time-budget")) req.options.time_budget_s = cli::parse_double("--time-budget", *v);
+    if (auto v = args.get("time-budget"))
+      PlanOptions::validate_time_budget(req.options.time_budget_s = cli::parse_double("--time-budget", *v), "--time-budget");
     if (auto v = args.get("edge-spacing")) req.options.edge_spacing = cli::parse_double("--edge-spacing", *v);
     req.options.check_edges = !args.flag("paper-mode");
     if (auto v = args.get("goal-tolerance")) {

@@ -183,8 +183,7 @@ PlanRequest to_plan_request(const v1::PlanRequest& in, const VehicleProfile& pro
     if (!in.search_at_capability()) r.capability.reset();
   }
   r.seed = in.seed();
-  if (!std::isfinite(in.time_budget_s()) || in.time_budget_s() < 0)
-    throw InputError("time_budget_s", "must be a finite number >= 0");
+  PlanOptions::validate_time_budget(in.time_budget_s(), "time_budget_s");
   r.options.time_budget_s = in.time_budget_s();
   r.options.check_edges = !in.paper_mode();
   // Set fields override the profile's planner settings.

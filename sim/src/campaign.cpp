@@ -184,7 +184,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   if (c.terrain_size() > 0) plan.terrain_size = c.terrain_size();
   if (c.mission_distance() < 0) throw InputError("mission_distance", "must be > 0");
   if (c.mission_distance() > 0) plan.mission_distance = c.mission_distance();
-  if (!(c.time_budget_s() >= 0)) throw InputError("time_budget_s", "must be >= 0");
+  PlanOptions::validate_time_budget(c.time_budget_s(), "time_budget_s");
   plan.time_budget_s = c.time_budget_s();
   if (!(c.goal_tolerance_m() >= 0) || !std::isfinite(c.goal_tolerance_m()))
     throw InputError("goal_tolerance_m", "must be a finite number >= 0 (m)");

@@ -947,6 +947,9 @@ TEST_F(ServerTest, BadInputGetsAClearErrorAndStoredMapsStayIntact) {
   r = plan_request(good);
   r.clear_goal();
   EXPECT_EQ(plan_error(r).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  r = plan_request(good);
+  r.set_time_budget_s(1e12);  // its deadline once overflowed the clock: TIMED_OUT at once
+  EXPECT_NE(plan_error(r).error_message().find("time_budget_s: must be a finite number in [0, 86400]"), std::string::npos);
   {
     grpc::ClientContext ctx;
     api.prepare(ctx);

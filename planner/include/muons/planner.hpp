@@ -67,6 +67,7 @@ struct PlanOptions {
   // time budget ends first). Unlike a budget it never cuts a phase short.
   double refine_time_s = 0;
   static constexpr double kMaxRefineTimeS = 3600;
+  static constexpr double kMaxTimeBudgetS = 86400;  // a day: far beyond any plan, and no clock overflows
   // Refinement work (TA evaluations; 0: none; not the paper's): the refinement stops after
   // this many of its own TA evaluations, less when it converges. A time bound ends at a point
   // that depends on the machine and its load; a work bound gives the same path for the same
@@ -89,6 +90,8 @@ struct PlanOptions {
   // InputError naming `field` unless `seconds` is a refinement time in [0, kMaxRefineTimeS]:
   // one check for the options, the service's request and the tools' flags.
   static void validate_refine_time(double seconds, const std::string& field);
+  // InputError naming `field` unless `seconds` is a planning time in [0, kMaxTimeBudgetS].
+  static void validate_time_budget(double seconds, const std::string& field);
   // InputError naming `field` unless `n` is a focus in [0, kMaxBirrtIterations] iterations.
   static void validate_focus_iterations(int64_t n, const std::string& field);
   // InputError naming `field` unless `n` is a refinement work bound in [0, kMaxRefineEvaluations].
