@@ -27,7 +27,8 @@ The muons planning service (gRPC): map uploads, MUONS plans and terrain assessme
   --metrics-listen ADDR    Prometheus metrics over HTTP (default 127.0.0.1:9464; "off" to disable)
   --log-format human|json  (default human)
   --log-level LEVEL        trace, debug, info, warn, error (default info)
-  --shutdown-grace S       seconds in-flight requests get on SIGTERM before they are cancelled (default 10)
+  --shutdown-grace S       seconds in-flight requests get on SIGTERM before they are cancelled
+                           (default 10, at most 3600)
   --port-file FILE         write the gRPC port and the metrics port there once listening
 Every flag can also be set as an environment variable, e.g. MUONS_DATA_DIR=/data.
 )";
@@ -89,7 +90,8 @@ ServerOptions parse_server_options(int argc, char** argv) {
   if (auto v = get("log-level")) o.log_level = *v;
   if (auto v = get("shutdown-grace")) {
     o.shutdown_grace_s = cli::parse_double("--shutdown-grace", *v);
-    if (o.shutdown_grace_s < 0) throw InputError("--shutdown-grace", "must be >= 0");
+    if (!(o.shutdown_grace_s >= 0 && o.shutdown_grace_s <= 3600))
+      throw InputError("--shutdown-grace", "must be in [0, 3600] s");
   }
   if (auto v = get("port-file")) o.port_file = *v;
   return o;

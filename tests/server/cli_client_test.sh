@@ -220,6 +220,9 @@ for bad in "--listen 127.0.0.1:99999" "--listen 127.0.0.1:" "--metrics-listen 12
   expect_status 2 timeout 20 "$build/server/muons-server" --data-dir "$work/bad" $bad
   grep -q -- "${bad%% *}: must be HOST:PORT" "$work/err" || fail "muons-server $bad: $(cat "$work/err")"
 done
+# A grace past an hour is refused (1e12 s overflowed the clock: plans cancelled at once).
+expect_status 2 timeout 20 "$build/server/muons-server" --data-dir "$work/bad" --shutdown-grace 1e12
+grep -q -- "--shutdown-grace: must be in \[0, 3600\] s" "$work/err" || fail "muons-server --shutdown-grace 1e12: $(cat "$work/err")"
 
 # TLS with a self-signed certificate, and a bearer token.
 openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost -addext subjectAltName=DNS:localhost \
