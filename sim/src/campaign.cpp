@@ -28,6 +28,9 @@
 namespace muons::sim {
 namespace {
 
+// A campaign's trials are listed up front: far more than any night's work is a mistake.
+constexpr std::size_t kMaxCampaignTrials = 10'000'000;
+
 uint64_t mix(uint64_t x) {  // splitmix64 finalizer
   x += 0x9e3779b97f4a7c15ull;
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
@@ -330,7 +333,7 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.missions_per_terrain = std::max(per_terrain, c.baseline_missions());
   std::vector<int> all_missions = missions;
   all_missions.insert(all_missions.end(), baseline_missions.begin(), baseline_missions.end());
-  if (c.repetitions() < 1) throw InputError("repetitions", "must be >= 1");
+  if (c.repetitions() < 1 || c.repetitions() > 10000) throw InputError("repetitions", "must be in [1, 10000]");
   for (int i = 0; i < c.parameter_sets_size(); ++i) {
     const auto& ref = c.parameter_sets(i);
     CampaignSet s;
@@ -366,6 +369,12 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
     throw InputError("sets_per_mission", "must be in [0, " + std::to_string(planned_sets) + "] (the campaign's sets; 0: all)");
   plan.sets_per_mission = c.sets_per_mission();
   if (c.straight_line_baseline()) plan.sets.push_back({"straight-line", "", {}, true});
+  // Counted before they are listed (in double: the product may not fit an int).
+  const double per_surface = static_cast<double>(missions.size()) * (plan.sets_per_mission > 0 ? plan.sets_per_mission : planned_sets) *
+                                 c.repetitions() + (c.straight_line_baseline() ? baseline_missions.size() : 0);
+  if (per_surface * plan.terrains.size() * plan.terrain_seeds.size() > kMaxCampaignTrials)
+    throw InputError("campaign", "more than " + std::to_string(kMaxCampaignTrials) +
+                                     " trials (terrains x terrain_seeds x missions x sets x repetitions)");
 
   for (const auto& t : plan.terrains)
     for (uint64_t ts : plan.terrain_seeds)

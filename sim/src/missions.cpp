@@ -23,13 +23,17 @@ bool area_is(const Heightmap& h, const std::vector<TerrainClass>& cls, double x,
   return true;
 }
 
-MissionDraw random_missions(const Heightmap& h, const MissionOptions& o, const std::function<bool(Mission&)>& accept) {
+void validate_mission_options(const Heightmap& h, const MissionOptions& o) {
   if (o.count < 1 || o.count > 10000) throw InputError("count", "must be in [1, 10000]");
   if (!(o.distance > 0)) throw InputError("distance", "must be > 0");
   if (!(o.margin >= 0)) throw InputError("margin", "must be >= 0");
   if (!(o.min_separation >= 0) || !std::isfinite(o.min_separation)) throw InputError("min_separation", "must be a finite number >= 0 (m)");
   const double room = std::hypot(h.width(), h.depth()) - 2 * o.margin;
   if (o.distance > room) throw InputError("distance", "does not fit inside the map with its margin");
+}
+
+MissionDraw random_missions(const Heightmap& h, const MissionOptions& o, const std::function<bool(Mission&)>& accept) {
+  validate_mission_options(h, o);
   const auto cls = classify(h, o.classes);
   Rng rng(o.seed);
   MissionDraw d;

@@ -43,6 +43,10 @@ struct MissionDraw {
 // was refused). `accept`, when given, must also hold for a mission to be kept (e.g. the ground
 // truth joins its ends); it sees the mission with the index it would get and may fill in its
 // reference_length.
+// InputError naming the option unless missions so asked can be drawn on h at all (the count,
+// and a distance that fits inside the map with its margin).
+void validate_mission_options(const Heightmap& h, const MissionOptions& options);
+
 MissionDraw random_missions(const Heightmap& h, const MissionOptions& options,
                             const std::function<bool(Mission&)>& accept = {});
 

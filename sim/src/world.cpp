@@ -89,6 +89,7 @@ World make_world(const WorldSpec& spec, const std::string& cache_dir, void (*pro
   w.terrain = generate_terrain(spec.terrain);
   w.map_key = (spec.terrain.name.empty() ? std::string("terrain") : w.label) + "-" + hex(fnv1a64(describe(spec)));
   std::filesystem::create_directories(cache_dir);
+  if (parts.missions) validate_mission_options(w.terrain, spec.missions);  // before minutes of scanning
   if (parts.map) make_map(w, cache_dir, progress);
   if (parts.missions) draw_world_missions(w, cache_dir, progress);
   return w;

@@ -80,6 +80,11 @@ TEST(Campaign, BadFilesNameTheField) {
   EXPECT_EQ(field(R"({"terrains": ["T1"], "repetitions": 1})"), "parameter_sets");
   const std::string ok = R"({"terrains": ["T1"], "repetitions": 1, "parameter_sets": [{"preset": "PS3"}], )";
   EXPECT_EQ(field(ok + R"("birrt_max_iterations": -1})"), "birrt_max_iterations");
+  EXPECT_EQ(field(ok + R"("time_budget_s": 1e12})"), "time_budget_s");  // past the clock's range
+  EXPECT_EQ(field(R"({"terrains": ["T1"], "repetitions": 1000000000, "parameter_sets": [{"preset": "PS3"}]})"), "repetitions");
+  // 3 terrains x 10,000 missions x 1 set x 400 repetitions: 12 M trials, refused before they are listed.
+  EXPECT_EQ(field(R"({"terrains": ["T1", "T2", "T3"], "missions_per_terrain": 10000, "repetitions": 400,
+                      "parameter_sets": [{"preset": "PS3"}]})"), "campaign");
   EXPECT_EQ(field(ok + R"("birrt_max_iterations": 2000000})"), "birrt_max_iterations");
   EXPECT_EQ(field(ok + R"("birrt_focus_iterations": -1})"), "birrt_focus_iterations");
   EXPECT_EQ(field(ok + R"("refine_time_s": -0.5})"), "refine_time_s");

@@ -16,6 +16,9 @@ expect "terrain: unknown terrain preset 'T9'" missions --terrain T9
 expect "--size: must be > 0 (m), got -5" missions --terrain T1 --size -5
 expect "--size: must be > 0 (m), got 0" missions --terrain T1 --size 0
 expect "terrain.size: no beam of the 2 scans hit the 5.0 x 5.0 m terrain" map --terrain T1 --size 5
+# A mission that cannot fit is refused before the lidar scans the map.
+expect "distance: does not fit inside the map with its margin" missions --terrain T1 --size 30 --distance 50
+! grep -q "scanning" "$work/err" || { echo "FAIL: the map was scanned before the distance was refused"; exit 1; }
 expect "--distance: must be > 0 (m), got -3" missions --terrain T1 --distance -3
 expect "--distance: must be a finite number, got 'nan'" missions --terrain T1 --distance nan
 expect "--seed: must be an integer in [0, 18446744073709551615], got '-1'" trial --terrain T1 --mission 1 --seed -1 --server 127.0.0.1:1
