@@ -199,6 +199,13 @@ int main(int argc, char** argv) {
     if (auto v = a.get("threads"))
       threads.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(cli::parse_int("--threads", *v, 1, 1024)));
     const std::string cmd = a.positional()[0];
+    // An output in a directory that is not there fails now, not after minutes of scanning.
+    for (const char* o : {"out", "truth-out", "results"})
+      if (auto v = a.get(o)) {
+        const std::filesystem::path dir = std::filesystem::path(*v).parent_path();
+        if (!dir.empty() && !std::filesystem::is_directory(dir))
+          throw InputError(std::string("--") + o, "no directory " + dir.string() + " to write " + *v + " in");
+      }
     // Stall recoveries of the drive a trial judges, and of each drive a replay makes.
     int recoveries = 0;
     if (auto v = a.get("drive-recoveries"))

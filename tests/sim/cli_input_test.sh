@@ -16,6 +16,7 @@ expect "terrain: unknown terrain preset 'T9'" missions --terrain T9
 expect "--size: must be > 0 (m), got -5" missions --terrain T1 --size -5
 expect "--size: must be > 0 (m), got 0" missions --terrain T1 --size 0
 expect "terrain.size: no beam of the 2 scans hit the 5.0 x 5.0 m terrain" map --terrain T1 --size 5
+expect "--out: no directory /nonexistent/dir to write /nonexistent/dir/x.png in" picture --terrain T1 --out /nonexistent/dir/x.png
 # A mission that cannot fit is refused before the lidar scans the map.
 expect "distance: does not fit inside the map with its margin" missions --terrain T1 --size 30 --distance 50
 ! grep -q "scanning" "$work/err" || { echo "FAIL: the map was scanned before the distance was refused"; exit 1; }
@@ -54,7 +55,7 @@ expect "--no-capability-search: needs --vehicle NAME|FILE" trial --terrain T2 --
 expect "--measured-margin: with --vehicle the vehicle is the server's profile 'husky'" trial --terrain T2 --size 30 --distance 12 --mission 1 --vehicle husky --measured-margin 0.9 --server 127.0.0.1:1
 expect "--truth-out: must end in .pcd, .ply or .xyz, got 'truth.txt'" map --terrain T2 --size 30 --truth-out truth.txt
 expect "--truth-out: only the map command writes the ground truth" missions --terrain T2 --size 30 --truth-out truth.pcd
-expect "--truth-out: $work/none/truth.pcd: cannot write" map --terrain T2 --size 30 --truth-out "$work/none/truth.pcd"
+expect "--truth-out: no directory $work/none to write $work/none/truth.pcd in" map --terrain T2 --size 30 --truth-out "$work/none/truth.pcd"
 # ... and given a path it can write, one point per cell of the 30 m terrain's 0.1 m grid.
 "$sim" map --terrain T2 --size 30 --cache-dir "$work/cache" --truth-out "$work/truth.pcd" >/dev/null 2>"$work/err" &&
   grep -aq "^POINTS 90601$" "$work/truth.pcd" && grep -q "wrote the ground truth (90601 points)" "$work/err" ||
