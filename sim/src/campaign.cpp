@@ -370,8 +370,9 @@ CampaignPlan parse_campaign(const std::string& json, const std::string& source) 
   plan.sets_per_mission = c.sets_per_mission();
   if (c.straight_line_baseline()) plan.sets.push_back({"straight-line", "", {}, true});
   // Counted before they are listed (in double: the product may not fit an int).
-  const double per_surface = static_cast<double>(missions.size()) * (plan.sets_per_mission > 0 ? plan.sets_per_mission : planned_sets) *
-                                 c.repetitions() + (c.straight_line_baseline() ? baseline_missions.size() : 0);
+  const int sets_each = plan.sets_per_mission > 0 ? plan.sets_per_mission : planned_sets;
+  const double per_surface = static_cast<double>(missions.size()) * sets_each * c.repetitions() +
+                             (c.straight_line_baseline() ? baseline_missions.size() : 0);
   if (per_surface * plan.terrains.size() * plan.terrain_seeds.size() > kMaxCampaignTrials)
     throw InputError("campaign", "more than " + std::to_string(kMaxCampaignTrials) +
                                      " trials (terrains x terrain_seeds x missions x sets x repetitions)");
