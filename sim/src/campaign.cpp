@@ -458,8 +458,9 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   if (run.shards < 1 || run.shard < 0 || run.shard >= run.shards) throw InputError("--shard", "must be i/N with 0 <= i < N");
   const auto t0 = std::chrono::steady_clock::now();
   CampaignSummary sum;
-  std::vector<const CampaignTrial*> todo;
   std::vector<bool> to_run(plan.trials.size(), false);
+  std::size_t to_run_count = 0;
+  std::set<std::string> needed;  // the worlds of the trials left to run
   ensure_results_file(run.results);
   const std::set<std::string> done = finished_keys(run.results, !run.worker);
   for (std::size_t k = 0; k < plan.trials.size(); ++k) {
@@ -468,8 +469,9 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     if (done.count(plan.trials[k].key)) {
       ++sum.already_done;
     } else {
-      todo.push_back(&plan.trials[k]);
       to_run[k] = true;
+      ++to_run_count;
+      needed.insert(terrain_label(plan.trials[k].terrain, plan.trials[k].terrain_seed));
     }
   }
   // Trial indices in order, or, for one of several workers, from their shared counter (each
@@ -493,8 +495,6 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   // Worlds (terrain, missions, map) once per terrain, before the workers start.
   std::map<std::string, World> worlds;
   // Only the worlds this shard's trials need.
-  std::set<std::string> needed;
-  for (const CampaignTrial* t : todo) needed.insert(terrain_label(t->terrain, t->terrain_seed));
   for (const auto& t : plan.terrains)
     for (uint64_t ts : plan.terrain_seeds)
       if (needed.count(terrain_label(t, ts)))
@@ -529,7 +529,7 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
   ResultsTally tally;  // this run's trials, the planned and the straight line apart
   const bool tty = isatty(STDERR_FILENO);
   const auto report = [&](bool last) {
-    const std::size_t n = finished, total = todo.size();
+    const std::size_t n = finished, total = to_run_count;
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double eta = n ? el / n * (total - n) : 0;
     const int width = 30, bar = total ? static_cast<int>(width * n / total) : width;
@@ -631,8 +631,8 @@ CampaignSummary run_campaign(const CampaignPlan& plan, const CampaignRun& run) {
     ++finished;
     ++(set.straight_line ? tally.straight : tally.planned);
     (set.straight_line ? tally.straight_ok : tally.planned_ok) += r.outcome == "success";
-    if (run.progress && (tty || finished % std::max<std::size_t>(1, todo.size() / 10) == 0 || finished == todo.size()))
-      report(finished == todo.size());
+    if (run.progress && (tty || finished % std::max<std::size_t>(1, to_run_count / 10) == 0 || finished == to_run_count))
+      report(finished == to_run_count);
   }
   close(fd);
   close(pfd);
